@@ -1,0 +1,552 @@
+//! Battery cell: single particle model (SPM) with both electrodes as diffusing spheres
+//! [paper Eq. 6–8, SPEC §4].
+//!
+//! One particle type ([`Particle`]) with two parameter sets ([`ElectrodeParams`]); the anode
+//! surface concentration is the paper's state `c_a`. The radial diffusion
+//! `∂c/∂t = (D/r²) ∂/∂r (r² ∂c/∂r)`, `∂c/∂r(0) = 0`, `D ∂c/∂r(R) = −j/F`
+//! is discretised by a finite-volume scheme on `M` equal-width spherical shells: the
+//! semi-discrete system conserves lithium exactly (to round-off, for any Runge–Kutta method),
+//! which the SPEC prefers over the finite-difference form of Dey et al. 2015.
+//! The surface concentration is reconstructed from the two outer shells and the boundary flux
+//! by a quadratic, second-order accurate in `Δ = R/M`.
+//!
+//! Sign convention: `I > 0` is discharge; lithium leaves the anode and enters the cathode.
+//! `j_n = +I/(a_n A L_n)`, `j_p = −I/(a_p A L_p)`, `a = 3ε_s/R_p`.
+
+use crate::error::{check, Electrode, ModelError, ParamError, Range};
+use serde::{Deserialize, Serialize};
+
+/// Faraday constant F [C/mol].
+pub const FARADAY: f64 = 96485.33;
+/// Gas constant R [J/(mol·K)].
+pub const GAS_CONSTANT: f64 = 8.314;
+/// Largest radial resolution `M` the fixed-size state can hold.
+pub const MAX_SHELLS: usize = 64;
+/// Smallest radial resolution `M` (the surface reconstruction needs two shells plus a centre).
+pub const MIN_SHELLS: usize = 3;
+
+/// Parameters of one electrode's particle and layer [src: Ramadass et al. 2004, PyBaMM `Ramadass2004`].
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ElectrodeParams {
+    /// Particle radius R_p [m].
+    pub radius: f64,
+    /// Solid-phase diffusivity D [m²/s].
+    pub diffusivity: f64,
+    /// Maximum lithium concentration c_max [mol/m³].
+    pub c_max: f64,
+    /// Electrode thickness L [m].
+    pub thickness: f64,
+    /// Active-material volume fraction ε_s [-].
+    pub active_fraction: f64,
+    /// Initial (uniform) lithium concentration [mol/m³].
+    pub c_init: f64,
+    /// Exchange-current constant m_ref [(A/m²)(m³/mol)^1.5]: i₀ = m_ref √(c_e c_s (c_max − c_s)).
+    pub m_ref: f64,
+}
+
+impl ElectrodeParams {
+    /// MCMB graphite anode of the Sony 18650 cell.
+    pub const RAMADASS_ANODE: ElectrodeParams = ElectrodeParams {
+        radius: 2.0e-6,
+        diffusivity: 3.9e-14,
+        c_max: 30555.0,
+        thickness: 88e-6,
+        active_fraction: 0.49,
+        c_init: 22610.7,
+        m_ref: 4.854e-6,
+    };
+    /// LiCoO₂ cathode of the Sony 18650 cell.
+    pub const RAMADASS_CATHODE: ElectrodeParams = ElectrodeParams {
+        radius: 2.0e-6,
+        diffusivity: 1.0e-14,
+        c_max: 51555.0,
+        thickness: 80e-6,
+        active_fraction: 0.59,
+        c_init: 25777.5,
+        m_ref: 2.252e-6,
+    };
+
+    /// Specific interfacial area a = 3ε_s/R_p [1/m].
+    pub fn specific_area(&self) -> f64 {
+        3.0 * self.active_fraction / self.radius
+    }
+
+    fn validate(&self, which: &str) -> Result<(), ParamError> {
+        check(&format!("{which}.radius"), self.radius, Range::positive())?;
+        check(
+            &format!("{which}.diffusivity"),
+            self.diffusivity,
+            Range::positive(),
+        )?;
+        check(&format!("{which}.c_max"), self.c_max, Range::positive())?;
+        check(
+            &format!("{which}.thickness"),
+            self.thickness,
+            Range::positive(),
+        )?;
+        check(
+            &format!("{which}.active_fraction"),
+            self.active_fraction,
+            Range::left_open(0.0, 1.0),
+        )?;
+        check(
+            &format!("{which}.c_init"),
+            self.c_init,
+            Range::open(0.0, self.c_max),
+        )?;
+        check(&format!("{which}.m_ref"), self.m_ref, Range::positive())?;
+        Ok(())
+    }
+}
+
+/// Cell parameters: both electrodes plus the cell-level quantities [SPEC §4].
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct CellParams {
+    pub anode: ElectrodeParams,
+    pub cathode: ElectrodeParams,
+    /// Electrode plate area A [m²] (0.057 m × 1.060692 m).
+    pub area: f64,
+    /// Electrolyte concentration c_e [mol/m³] (uniform: SPM).
+    pub c_electrolyte: f64,
+    /// Temperature T [K] (isothermal).
+    pub temperature: f64,
+    /// Contact (film) resistance R_f [Ω].
+    pub contact_resistance: f64,
+    /// Lower end of the voltage window [V].
+    pub v_min: f64,
+    /// Upper end of the voltage window [V].
+    pub v_max: f64,
+    /// Radial resolution M: number of finite-volume shells per particle.
+    pub shells: usize,
+}
+
+impl Default for CellParams {
+    fn default() -> Self {
+        CellParams {
+            anode: ElectrodeParams::RAMADASS_ANODE,
+            cathode: ElectrodeParams::RAMADASS_CATHODE,
+            area: 0.057 * 1.060692,
+            c_electrolyte: 1000.0,
+            temperature: 298.15,
+            contact_resistance: 0.0,
+            v_min: 2.8,
+            v_max: 4.2,
+            shells: 20,
+        }
+    }
+}
+
+impl CellParams {
+    pub fn validate(&self) -> Result<(), ParamError> {
+        self.anode.validate("battery.anode")?;
+        self.cathode.validate("battery.cathode")?;
+        check("battery.area", self.area, Range::positive())?;
+        check(
+            "battery.c_electrolyte",
+            self.c_electrolyte,
+            Range::positive(),
+        )?;
+        check("battery.temperature", self.temperature, Range::positive())?;
+        check(
+            "battery.contact_resistance",
+            self.contact_resistance,
+            Range::non_negative(),
+        )?;
+        check("battery.v_min", self.v_min, Range::non_negative())?;
+        check(
+            "battery.v_max",
+            self.v_max,
+            Range::open(self.v_min, f64::INFINITY),
+        )?;
+        check(
+            "battery.shells",
+            self.shells as f64,
+            Range::closed(MIN_SHELLS as f64, MAX_SHELLS as f64),
+        )?;
+        Ok(())
+    }
+}
+
+/// Anode (MCMB) open-circuit potential U_n(θ) [V] and dU_n/dθ [SPEC §4].
+pub fn ocp_anode(theta: f64) -> (f64, f64) {
+    let s = theta.sqrt();
+    let inv = 1.0 / theta;
+    let e1 = (0.9 - 15.0 * theta).exp();
+    let e2 = (0.4465 * theta - 0.4108).exp();
+    let u = 0.7222 + 0.1387 * theta + 0.029 * s - 0.0172 * inv + 0.0019 * inv / s + 0.2808 * e1
+        - 0.7984 * e2;
+    let du = 0.1387 + 0.0145 / s + 0.0172 * inv * inv
+        - 0.00285 * inv * inv / s
+        - 15.0 * 0.2808 * e1
+        - 0.4465 * 0.7984 * e2;
+    (u, du)
+}
+
+/// Cathode (LiCoO₂) open-circuit potential U_p(θ) [V] and dU_p/dθ, with y = 1.13θ [SPEC §4].
+pub fn ocp_cathode(theta: f64) -> (f64, f64) {
+    const N: [f64; 6] = [-4.656, 88.669, -401.119, 342.909, -462.471, 433.434];
+    const D: [f64; 6] = [-1.0, 18.933, -79.532, 37.311, -73.083, 95.96];
+    let y = 1.13 * theta;
+    let z = y * y;
+    // Horner in z = y² for the value and d/dz.
+    let (mut n, mut dn, mut d, mut dd) = (N[5], 0.0, D[5], 0.0);
+    for k in (0..5).rev() {
+        dn = dn * z + n;
+        n = n * z + N[k];
+        dd = dd * z + d;
+        d = d * z + D[k];
+    }
+    let u = n / d;
+    // dU/dθ = dU/dz · dz/dy · dy/dθ = (dn·d − n·dd)/d² · 2y · 1.13
+    let du = (dn * d - n * dd) / (d * d) * 2.0 * y * 1.13;
+    (u, du)
+}
+
+/// asinh(x) accurate for small |x| and cheaper than `f64::asinh` (no hypot).
+#[inline]
+pub fn asinh(x: f64) -> f64 {
+    let a = x.abs();
+    let r = (a * a + 1.0).sqrt();
+    (a + a * a / (1.0 + r)).ln_1p().copysign(x)
+}
+
+/// One spherical particle discretised into `m` equal-width shells (finite volumes).
+///
+/// Shell `i` spans `[iΔ, (i+1)Δ]` with volume ∝ (i+1)³ − i³; the diffusive flux through the
+/// face at `r = (i+1)Δ` is `−D (c_{i+1} − c_i)/Δ`, and the outer face carries the molar flux
+/// `j/F` (outward positive).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Particle {
+    pub m: usize,
+    /// Shell width Δ = R/M [m].
+    pub delta: f64,
+    pub diffusivity: f64,
+    /// Coupling of shell i to shell i+1 [1/s].
+    up: [f64; MAX_SHELLS],
+    /// Coupling of shell i to shell i−1 [1/s].
+    down: [f64; MAX_SHELLS],
+    /// Outer-shell gain for the boundary flux j/F [1/m].
+    boundary: f64,
+    /// Normalised shell volumes ((i+1)³ − i³)/M³ (sum 1).
+    weight: [f64; MAX_SHELLS],
+}
+
+impl Particle {
+    pub fn new(radius: f64, diffusivity: f64, m: usize) -> Particle {
+        let delta = radius / m as f64;
+        let mut up = [0.0; MAX_SHELLS];
+        let mut down = [0.0; MAX_SHELLS];
+        let mut weight = [0.0; MAX_SHELLS];
+        let m3 = (m * m * m) as f64;
+        for i in 0..m {
+            let fi = i as f64;
+            let vol = (fi + 1.0).powi(3) - fi.powi(3);
+            weight[i] = vol / m3;
+            let k = 3.0 * diffusivity / (delta * delta * vol);
+            if i + 1 < m {
+                up[i] = k * (fi + 1.0).powi(2);
+            }
+            down[i] = k * fi * fi;
+        }
+        let fm = m as f64;
+        let boundary = 3.0 * fm * fm / (delta * (fm.powi(3) - (fm - 1.0).powi(3)));
+        Particle {
+            m,
+            delta,
+            diffusivity,
+            up,
+            down,
+            boundary,
+            weight,
+        }
+    }
+
+    /// dc/dt of every shell for the outward molar flux density `flux` = j/F [mol/(m²·s)].
+    #[inline]
+    pub fn rate(&self, c: &[f64], flux: f64, out: &mut [f64]) {
+        let m = self.m;
+        let (c, out) = (&c[..m], &mut out[..m]);
+        out[0] = self.up[0] * (c[1] - c[0]);
+        for i in 1..m - 1 {
+            out[i] = self.up[i] * (c[i + 1] - c[i]) - self.down[i] * (c[i] - c[i - 1]);
+        }
+        out[m - 1] = -self.down[m - 1] * (c[m - 1] - c[m - 2]) - self.boundary * flux;
+    }
+
+    /// The part of the surface concentration that does not depend on the flux:
+    /// c_s = base + (3/8)·Δ·(−flux/D) (quadratic through the two outer shells and ∂c/∂r(R)).
+    #[inline]
+    pub fn surface_base(&self, c: &[f64]) -> f64 {
+        let m = self.m;
+        c[m - 1] + (c[m - 1] - c[m - 2]) / 8.0
+    }
+
+    /// dc_s/d(flux) [m·s]: the surface concentration's sensitivity to the boundary flux j/F.
+    pub fn surface_per_flux(&self) -> f64 {
+        -0.375 * self.delta / self.diffusivity
+    }
+
+    /// Volume-averaged concentration c̄ [mol/m³].
+    pub fn mean(&self, c: &[f64]) -> f64 {
+        let mut s = 0.0;
+        for i in 0..self.m {
+            s += self.weight[i] * c[i];
+        }
+        s
+    }
+}
+
+/// One electrode: the particle plus the layer constants that turn the cell current into flux.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ElectrodeModel {
+    pub params: ElectrodeParams,
+    pub particle: Particle,
+    /// dj/dI [1/m²]: j_n = +I/(a_n A L_n), j_p = −I/(a_p A L_p).
+    pub j_per_amp: f64,
+    /// dc_s/dI [mol/(m³·A)] through the boundary flux.
+    pub cs_per_amp: f64,
+    /// Active-material volume ε_s A L [m³] (stored lithium = volume · c̄).
+    pub active_volume: f64,
+}
+
+impl ElectrodeModel {
+    fn new(params: ElectrodeParams, area: f64, m: usize, sign: f64) -> ElectrodeModel {
+        let particle = Particle::new(params.radius, params.diffusivity, m);
+        let j_per_amp = sign / (params.specific_area() * area * params.thickness);
+        ElectrodeModel {
+            params,
+            particle,
+            j_per_amp,
+            cs_per_amp: particle.surface_per_flux() * j_per_amp / FARADAY,
+            active_volume: params.active_fraction * area * params.thickness,
+        }
+    }
+
+    /// Boundary molar flux j/F [mol/(m²·s)] at cell current `i`.
+    #[inline]
+    pub fn flux(&self, i: f64) -> f64 {
+        self.j_per_amp * i / FARADAY
+    }
+
+    /// Stored lithium [mol] of a concentration profile.
+    pub fn lithium(&self, c: &[f64]) -> f64 {
+        self.active_volume * self.particle.mean(c)
+    }
+}
+
+/// Terminal voltage and its derivative with respect to the current at one operating point.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct VoltageEval {
+    /// Terminal voltage V [V].
+    pub v: f64,
+    /// dV/dI [V/A] (through overpotentials, surface concentrations and R_f).
+    pub dv_di: f64,
+    /// Surface concentrations [mol/m³].
+    pub cs_n: f64,
+    pub cs_p: f64,
+    /// Open-circuit voltage at the surface stoichiometries, U_p − U_n [V].
+    pub ocv: f64,
+}
+
+/// The cell: two electrodes and the voltage equation
+/// `V = U_p(θ_p) − U_n(θ_n) + η_p − η_n − R_f·I`, `η = (2RT/F)·asinh(j/(2 i₀))`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Cell {
+    pub params: CellParams,
+    pub anode: ElectrodeModel,
+    pub cathode: ElectrodeModel,
+    /// 2RT/F [V].
+    thermal: f64,
+    sqrt_ce: f64,
+    /// Anode stoichiometries at 0 % and 100 % state of charge (OCV = v_min, v_max along the
+    /// cell's lithium-inventory line through the initial state).
+    pub theta_n_empty: f64,
+    pub theta_n_full: f64,
+}
+
+impl Cell {
+    pub fn new(params: CellParams) -> Result<Cell, ParamError> {
+        params.validate()?;
+        let m = params.shells;
+        let anode = ElectrodeModel::new(params.anode, params.area, m, 1.0);
+        let cathode = ElectrodeModel::new(params.cathode, params.area, m, -1.0);
+        let mut cell = Cell {
+            params,
+            anode,
+            cathode,
+            thermal: 2.0 * GAS_CONSTANT * params.temperature / FARADAY,
+            sqrt_ce: params.c_electrolyte.sqrt(),
+            theta_n_empty: 0.0,
+            theta_n_full: 1.0,
+        };
+        cell.theta_n_empty = cell.inventory_theta_at_ocv(params.v_min);
+        cell.theta_n_full = cell.inventory_theta_at_ocv(params.v_max);
+        Ok(cell)
+    }
+
+    /// Cathode stoichiometry on the lithium-inventory line through the initial state.
+    pub fn inventory_theta_p(&self, theta_n: f64) -> f64 {
+        let (a, c) = (&self.params.anode, &self.params.cathode);
+        let cap_n = a.active_fraction * a.thickness * a.c_max;
+        let cap_p = c.active_fraction * c.thickness * c.c_max;
+        c.c_init / c.c_max + (a.c_init / a.c_max - theta_n) * cap_n / cap_p
+    }
+
+    /// Open-circuit voltage U_p − U_n at uniform stoichiometries.
+    pub fn ocv(&self, theta_n: f64, theta_p: f64) -> f64 {
+        ocp_cathode(theta_p).0 - ocp_anode(theta_n).0
+    }
+
+    /// θ_n where the OCV along the inventory line equals `v` (clamped to the valid range).
+    fn inventory_theta_at_ocv(&self, v: f64) -> f64 {
+        let valid = |tn: f64| {
+            let tp = self.inventory_theta_p(tn);
+            tn > 0.0 && tn < 1.0 && tp > 0.0 && tp < 1.0
+        };
+        // The valid θ_n interval: scan a fine grid for its ends, then bisect the OCV.
+        let n = 10_000;
+        let grid: Vec<f64> = (1..n)
+            .map(|k| k as f64 / n as f64)
+            .filter(|&t| valid(t))
+            .collect();
+        let (Some(&lo0), Some(&hi0)) = (grid.first(), grid.last()) else {
+            return 0.5;
+        };
+        let f = |tn: f64| self.ocv(tn, self.inventory_theta_p(tn)) - v;
+        let (mut lo, mut hi) = (lo0, hi0);
+        if f(lo) >= 0.0 {
+            return lo;
+        }
+        if f(hi) <= 0.0 {
+            return hi;
+        }
+        for _ in 0..200 {
+            let mid = 0.5 * (lo + hi);
+            if f(mid) < 0.0 {
+                lo = mid
+            } else {
+                hi = mid
+            }
+        }
+        0.5 * (lo + hi)
+    }
+
+    /// Uniform initial concentrations of both particles, written into `n` and `p`.
+    pub fn initial_state(&self, n: &mut [f64], p: &mut [f64]) {
+        n[..self.params.shells].fill(self.params.anode.c_init);
+        p[..self.params.shells].fill(self.params.cathode.c_init);
+    }
+
+    /// Concentration rates of both particles at cell current `i`.
+    #[inline]
+    pub fn rates(&self, n: &[f64], p: &[f64], i: f64, dn: &mut [f64], dp: &mut [f64]) {
+        self.anode.particle.rate(n, self.anode.flux(i), dn);
+        self.cathode.particle.rate(p, self.cathode.flux(i), dp);
+    }
+
+    /// Flux-independent parts of both surface concentrations for a state.
+    #[inline]
+    pub fn surface_bases(&self, n: &[f64], p: &[f64]) -> (f64, f64) {
+        (
+            self.anode.particle.surface_base(n),
+            self.cathode.particle.surface_base(p),
+        )
+    }
+
+    /// Whether both surface stoichiometries stay inside (0, 1) at current `i`.
+    #[inline]
+    pub fn current_in_domain(&self, bases: (f64, f64), i: f64) -> bool {
+        let cn = bases.0 + self.anode.cs_per_amp * i;
+        let cp = bases.1 + self.cathode.cs_per_amp * i;
+        cn > 0.0 && cn < self.params.anode.c_max && cp > 0.0 && cp < self.params.cathode.c_max
+    }
+
+    /// The open interval of currents for which both surface stoichiometries stay in (0, 1).
+    pub fn current_domain(&self, bases: (f64, f64)) -> (f64, f64) {
+        let mut lo = f64::NEG_INFINITY;
+        let mut hi = f64::INFINITY;
+        for (base, k, cmax) in [
+            (bases.0, self.anode.cs_per_amp, self.params.anode.c_max),
+            (bases.1, self.cathode.cs_per_amp, self.params.cathode.c_max),
+        ] {
+            // base + k·I ∈ (0, cmax)
+            let (a, b) = ((0.0 - base) / k, (cmax - base) / k);
+            let (l, h) = if k > 0.0 { (a, b) } else { (b, a) };
+            lo = lo.max(l);
+            hi = hi.min(h);
+        }
+        (lo, hi)
+    }
+
+    /// Terminal voltage and dV/dI at current `i` for surface bases `bases`.
+    /// Returns the offending electrode and stoichiometry when one leaves (0, 1).
+    #[inline]
+    pub fn voltage(&self, bases: (f64, f64), i: f64) -> Result<VoltageEval, (Electrode, f64)> {
+        let (a, c) = (&self.anode, &self.cathode);
+        let cs_n = bases.0 + a.cs_per_amp * i;
+        let cs_p = bases.1 + c.cs_per_amp * i;
+        let (cmax_n, cmax_p) = (a.params.c_max, c.params.c_max);
+        let th_n = cs_n / cmax_n;
+        let th_p = cs_p / cmax_p;
+        if !(th_n > 0.0 && th_n < 1.0) {
+            return Err((Electrode::Anode, th_n));
+        }
+        if !(th_p > 0.0 && th_p < 1.0) {
+            return Err((Electrode::Cathode, th_p));
+        }
+        let (un, dun) = ocp_anode(th_n);
+        let (up, dup) = ocp_cathode(th_p);
+        let (eta_n, deta_n) = self.overpotential(a, cs_n, i);
+        let (eta_p, deta_p) = self.overpotential(c, cs_p, i);
+        let rf = self.params.contact_resistance;
+        let v = up - un + eta_p - eta_n - rf * i;
+        let dv_di =
+            dup * c.cs_per_amp / cmax_p - dun * a.cs_per_amp / cmax_n + deta_p - deta_n - rf;
+        Ok(VoltageEval {
+            v,
+            dv_di,
+            cs_n,
+            cs_p,
+            ocv: up - un,
+        })
+    }
+
+    /// Butler–Volmer overpotential η = (2RT/F) asinh(j/(2 i₀)) and dη/dI.
+    #[inline]
+    fn overpotential(&self, e: &ElectrodeModel, cs: f64, i: f64) -> (f64, f64) {
+        let cmax = e.params.c_max;
+        let prod = cs * (cmax - cs);
+        let sq = prod.sqrt();
+        let i0 = e.params.m_ref * self.sqrt_ce * sq;
+        let j = e.j_per_amp * i;
+        let x = j / (2.0 * i0);
+        let eta = self.thermal * asinh(x);
+        // di0/dI = i0 (cmax − 2cs)/(2 cs (cmax − cs)) · dcs/dI
+        let di0 = i0 * (cmax - 2.0 * cs) / (2.0 * prod) * e.cs_per_amp;
+        let dx = e.j_per_amp / (2.0 * i0) - x / i0 * di0;
+        let deta = self.thermal * dx / (1.0 + x * x).sqrt();
+        (eta, deta)
+    }
+
+    /// State of charge from the anode's mean stoichiometry on the [θ_n,0%, θ_n,100%] window.
+    pub fn soc(&self, n: &[f64]) -> f64 {
+        let th = self.anode.particle.mean(n) / self.params.anode.c_max;
+        (th - self.theta_n_empty) / (self.theta_n_full - self.theta_n_empty)
+    }
+
+    /// Check the terminal voltage against the window.
+    pub fn check_window(&self, time: f64, v: f64) -> Result<(), ModelError> {
+        if v < self.params.v_min || v > self.params.v_max {
+            Err(ModelError::VoltageWindow {
+                time,
+                voltage: v,
+                v_min: self.params.v_min,
+                v_max: self.params.v_max,
+            })
+        } else {
+            Ok(())
+        }
+    }
+}

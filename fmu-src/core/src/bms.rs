@@ -1,0 +1,190 @@
+//! Power path and battery-management current loop [paper Eq. 8–12, 14; SPEC §3].
+//!
+//! ```text
+//! u_cmd = u_req' + u_RL          (u_RL enters before the u/P converter)
+//! P_req = κ·u_cmd
+//! BMS:  I = K_b (P_req − V(I)(I + ΔI))      literal mode (paper Eq. 10 with P_f' = V(I+ΔI))
+//!       V(I)(I + ΔI) = P_req                 ideal mode (K_b → ∞): sensed power = request
+//! P = V(I)·I,  u = P/κ
+//! ```
+//! Both modes are the root of one function, `F(I) = α·I + V(I)(I + ΔI) − P_req` with
+//! `α = 1/K_b` (literal) or `α = 0` (ideal), which is solved at every evaluation by a
+//! safeguarded Newton iteration: exact derivative, a bracket kept on the physical branch
+//! (where `F` increases with `I`), bisection whenever a Newton step leaves it, and a search for
+//! the maximum of `F` when no bracket exists — which proves there is no real root.
+
+use crate::battery::{Cell, VoltageEval};
+use crate::error::{check, ParamError, Range};
+use serde::{Deserialize, Serialize};
+
+/// How the BMS closes its power loop.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "lowercase")]
+pub enum PowerLoop {
+    /// The BMS drives the *sensed* power to the request (K_b → ∞). The default: it keeps the
+    /// attack mechanism and reproduces the paper's nominal e ≡ 0 [SPEC §3].
+    #[default]
+    Ideal,
+    /// Paper Eq. 10 with the literal K_b: u ≈ 0.29·u_cmd, so the attack-free follower collides.
+    Literal,
+}
+
+impl PowerLoop {
+    pub fn name(self) -> &'static str {
+        match self {
+            PowerLoop::Ideal => "ideal",
+            PowerLoop::Literal => "literal",
+        }
+    }
+    pub fn from_name(s: &str) -> Option<PowerLoop> {
+        [PowerLoop::Ideal, PowerLoop::Literal]
+            .into_iter()
+            .find(|p| p.name().eq_ignore_ascii_case(s))
+    }
+}
+
+/// Power-path parameters [paper Table 1].
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct BmsParams {
+    pub mode: PowerLoop,
+    /// u/P converter gain κ [W·s²/m].
+    pub kappa: f64,
+    /// BMS proportional gain K_b [A/W] (literal mode).
+    pub kb: f64,
+}
+
+impl Default for BmsParams {
+    fn default() -> Self {
+        BmsParams {
+            mode: PowerLoop::Ideal,
+            kappa: 10.0,
+            kb: 0.1,
+        }
+    }
+}
+
+impl BmsParams {
+    pub fn validate(&self) -> Result<(), ParamError> {
+        check("bms.kappa", self.kappa, Range::positive())?;
+        check("bms.kb", self.kb, Range::positive())?;
+        Ok(())
+    }
+
+    /// α in F(I) = α·I + V(I)(I + ΔI) − P_req.
+    #[inline]
+    pub fn alpha(&self) -> f64 {
+        match self.mode {
+            PowerLoop::Ideal => 0.0,
+            PowerLoop::Literal => 1.0 / self.kb,
+        }
+    }
+}
+
+/// Why the power loop could not be solved.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum SolveFailure {
+    /// No real root: the largest value of `V(I)(I+ΔI) + αI` on the physical branch.
+    NoRoot { p_max: f64 },
+}
+
+/// The solved operating point of the power loop.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct OperatingPoint {
+    /// Battery current I [A] (> 0 discharge).
+    pub current: f64,
+    pub eval: VoltageEval,
+    /// Newton/bisection evaluations used.
+    pub evaluations: u32,
+}
+
+const MAX_EVALS: u32 = 200;
+
+/// Solve F(I) = α·I + V(I)(I + ΔI) − P_req = 0 on the physical branch, starting from `guess`.
+pub fn solve_current(
+    cell: &Cell,
+    bases: (f64, f64),
+    p_req: f64,
+    delta_i: f64,
+    alpha: f64,
+    guess: f64,
+) -> Result<OperatingPoint, SolveFailure> {
+    let (dom_lo, dom_hi) = cell.current_domain(bases);
+    // Work strictly inside the stoichiometry domain.
+    let span = dom_hi - dom_lo;
+    let mut lo = dom_lo; // F(lo) < 0 on the increasing branch (F → −∞ at the lower end)
+    let mut right = dom_hi; // right end of the search region while no F > 0 point is known
+    let mut hi: Option<f64> = None; // a point with F > 0
+    let mut best_f = f64::NEG_INFINITY;
+    let mut i = if guess.is_finite() && guess > dom_lo && guess < dom_hi {
+        guess
+    } else {
+        0.5 * (dom_lo.max(-1e6) + dom_hi.min(1e6))
+    };
+    let eval_at = |i: f64| -> Option<(f64, f64, VoltageEval)> {
+        let ev = cell.voltage(bases, i).ok()?;
+        let f = alpha * i + ev.v * (i + delta_i) - p_req;
+        let fp = alpha + ev.dv_di * (i + delta_i) + ev.v;
+        Some((f, fp, ev))
+    };
+    let scale = 1.0 + p_req.abs();
+    for n in 1..=MAX_EVALS {
+        let Some((f, fp, ev)) = eval_at(i) else {
+            // Outside the domain through round-off at its very edge: step inward.
+            i = if i <= lo {
+                lo + 1e-9 * span
+            } else {
+                0.5 * (lo + i)
+            };
+            continue;
+        };
+        best_f = best_f.max(f + p_req);
+        if f == 0.0 || f.abs() <= 1e-15 * scale {
+            return Ok(OperatingPoint {
+                current: i,
+                eval: ev,
+                evaluations: n,
+            });
+        }
+        if f > 0.0 {
+            hi = Some(i);
+        } else if fp > 0.0 {
+            lo = i;
+        } else {
+            right = i; // past the power maximum
+        }
+        let upper = hi.unwrap_or(right);
+        let newton = if fp > 0.0 { i - f / fp } else { f64::NAN };
+        let next = if newton > lo && newton < upper {
+            newton
+        } else if let Some(h) = hi {
+            0.5 * (lo + h)
+        } else {
+            // No point above the request yet: bisect on the sign of F' towards the maximum.
+            0.5 * (lo + right)
+        };
+        if (next - i).abs() <= 4.0 * f64::EPSILON * (1.0 + i.abs()) {
+            let done = eval_at(next).map(|(_, _, ev)| ev).unwrap_or(ev);
+            return Ok(OperatingPoint {
+                current: next,
+                eval: done,
+                evaluations: n + 1,
+            });
+        }
+        if hi.is_none() && (right - lo) <= 1e-12 * (1.0 + lo.abs()) {
+            return Err(SolveFailure::NoRoot { p_max: best_f });
+        }
+        i = next;
+    }
+    match hi {
+        Some(_) => {
+            let ev = cell.voltage(bases, i).unwrap_or_default();
+            Ok(OperatingPoint {
+                current: i,
+                eval: ev,
+                evaluations: MAX_EVALS,
+            })
+        }
+        None => Err(SolveFailure::NoRoot { p_max: best_f }),
+    }
+}

@@ -1,0 +1,183 @@
+//! Defenders [paper §III, SPEC §7]: the additional control input u_RL.
+//!
+//! The model calls a [`Defender`] at every agent sample `t_k = t₀ + k·T_s` and holds its
+//! action constant until the next sample (zero-order hold). The action is saturated at
+//! `[a_min, a_max]`. Implementations here: [`Off`], the model-based [`Baseline`] and the
+//! [`Oracle`] bound; the learned PPO policy implements the same trait.
+
+use crate::error::{check, ParamError, Range};
+use serde::{Deserialize, Serialize};
+use std::sync::Arc;
+
+/// Which defender acts.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "lowercase")]
+pub enum DefenderMode {
+    /// u_RL ≡ 0.
+    #[default]
+    Off,
+    /// Cancels the net disturbance estimated from the motion residual.
+    Baseline,
+    /// Knows Δa and ΔI exactly: the bound on what any defender can do.
+    Oracle,
+    /// A learned policy supplied by the caller (see [`crate::Model::with_defender`]).
+    Policy,
+}
+
+impl DefenderMode {
+    pub const ALL: [DefenderMode; 4] = [
+        DefenderMode::Off,
+        DefenderMode::Baseline,
+        DefenderMode::Oracle,
+        DefenderMode::Policy,
+    ];
+    pub fn name(self) -> &'static str {
+        match self {
+            DefenderMode::Off => "off",
+            DefenderMode::Baseline => "baseline",
+            DefenderMode::Oracle => "oracle",
+            DefenderMode::Policy => "policy",
+        }
+    }
+    pub fn from_name(s: &str) -> Option<DefenderMode> {
+        DefenderMode::ALL
+            .into_iter()
+            .find(|p| p.name().eq_ignore_ascii_case(s))
+    }
+}
+
+/// Defender parameters.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct DefenderParams {
+    pub mode: DefenderMode,
+    /// Agent sample time T_s [s].
+    pub sample_time: f64,
+    /// Lower action bound a_min [m/s²].
+    pub a_min: f64,
+    /// Upper action bound a_max [m/s²].
+    pub a_max: f64,
+}
+
+impl Default for DefenderParams {
+    fn default() -> Self {
+        DefenderParams {
+            mode: DefenderMode::Off,
+            sample_time: 0.1,
+            a_min: -10.0,
+            a_max: 10.0,
+        }
+    }
+}
+
+impl DefenderParams {
+    pub fn validate(&self) -> Result<(), ParamError> {
+        check("defender.sample_time", self.sample_time, Range::positive())?;
+        check("defender.a_min", self.a_min, Range::closed(f64::MIN, 0.0))?;
+        check("defender.a_max", self.a_max, Range::closed(0.0, f64::MAX))?;
+        Ok(())
+    }
+}
+
+/// What a defender sees at an agent sample. The learned agent uses only `[e, r_v]` (the
+/// paper's observation); the baseline also uses its own memory; the oracle reads the attack.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Observation {
+    pub time: f64,
+    /// Spacing error e [m].
+    pub e: f64,
+    /// Scalar motion residual r_v = a − â [m/s²].
+    pub r_v: f64,
+    /// Full motion residual [d − d̂, w − ŵ, a − â].
+    pub r_v_vec: [f64; 3],
+    /// Battery residual r_b = V − V̂ [V].
+    pub r_b: f64,
+    /// Terminal voltage V [V].
+    pub voltage: f64,
+    /// The action held over the previous interval.
+    pub u_prev: f64,
+    /// The scalar motion residual at the previous sample.
+    pub r_v_prev: f64,
+    /// Ground truth of the attack (only the oracle may read it).
+    pub delta_a: f64,
+    pub delta_i: f64,
+    /// Constants a model-based defender may use.
+    pub kappa: f64,
+    /// exp(−λ·T_s): the motion residual's decay over one agent interval.
+    pub residual_decay: f64,
+    /// DC gain of the scalar residual to the disturbance, 1/(λτ).
+    pub residual_gain: f64,
+}
+
+/// A defender: maps an observation to an (unsaturated) action; the model saturates it.
+/// Implementations must be deterministic and pure: everything they remember between samples
+/// comes from the observation, so a model snapshot captures the whole closed loop.
+pub trait Defender: Send + Sync + std::fmt::Debug {
+    fn act(&self, obs: &Observation) -> f64;
+}
+
+/// u_RL ≡ 0.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct Off;
+
+impl Defender for Off {
+    fn act(&self, _: &Observation) -> f64 {
+        0.0
+    }
+}
+
+/// Model-based disturbance canceller. Between samples the scalar residual obeys
+/// `r_{k+1} = φ r_k + (1 − φ)·g·(D + u_k)` (φ = e^{−λT_s}, g = 1/(λτ)), with D the net attack
+/// disturbance, so `D̂ = (r_k − φ r_{k−1}) / ((1 − φ) g) − u_{k−1}` and the action is `−D̂`.
+/// It uses only the residual, never the attack.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct Baseline;
+
+impl Defender for Baseline {
+    fn act(&self, o: &Observation) -> f64 {
+        let phi = o.residual_decay;
+        let d_hat = (o.r_v - phi * o.r_v_prev) / ((1.0 - phi) * o.residual_gain) - o.u_prev;
+        -d_hat
+    }
+}
+
+/// Cancels the true net disturbance `Δa − (V/κ)ΔI` (exact in the ideal power loop).
+#[derive(Debug, Clone, Copy, Default)]
+pub struct Oracle;
+
+impl Defender for Oracle {
+    fn act(&self, o: &Observation) -> f64 {
+        -(o.delta_a - o.voltage / o.kappa * o.delta_i)
+    }
+}
+
+/// The defender a model runs; cheap to clone (policies are shared).
+#[derive(Debug, Clone)]
+pub enum DefenderImpl {
+    Off,
+    Baseline,
+    Oracle,
+    Policy(Arc<dyn Defender>),
+}
+
+impl DefenderImpl {
+    #[inline]
+    pub fn act(&self, obs: &Observation) -> f64 {
+        match self {
+            DefenderImpl::Off => Off.act(obs),
+            DefenderImpl::Baseline => Baseline.act(obs),
+            DefenderImpl::Oracle => Oracle.act(obs),
+            DefenderImpl::Policy(p) => p.act(obs),
+        }
+    }
+}
+
+/// The paper's reward for one agent step: +10 if |e| ≤ 1 m, else −1000.
+#[inline]
+pub fn paper_reward(e: f64) -> f64 {
+    if e.abs() <= 1.0 {
+        10.0
+    } else {
+        -1000.0
+    }
+}

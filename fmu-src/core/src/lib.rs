@@ -1,0 +1,27 @@
+//! # caev-core — secure control of a connected autonomous electric vehicle
+//!
+//! The model core of the project (no FMI here): the ego follower of a CACC platoon whose
+//! single-particle-model battery feeds the powertrain through a BMS current loop, attacked on
+//! the communicated acceleration (Δa) and on the battery current sensor (ΔI), and defended by
+//! residual generators plus a defender that adds u_RL. One module per block of the paper
+//! (Vyas & Dey, "Secure Control of Connected and Autonomous Electrified Vehicles Under
+//! Adversarial Cyber-Attacks"); `SPEC.md` is the authority on what is computed.
+
+pub mod attack;
+pub mod battery;
+pub mod bms;
+pub mod cacc;
+pub mod defender;
+pub mod error;
+pub mod leader;
+pub mod metrics;
+pub mod model;
+pub mod residual;
+pub mod scenario;
+pub mod vehicle;
+
+pub use attack::Attack;
+pub use defender::{Defender, DefenderMode, Observation};
+pub use error::{ModelError, ParamError, Range};
+pub use metrics::Metrics;
+pub use model::{Inputs, Model, Outputs, Params, State, SIGNALS};

@@ -1,0 +1,843 @@
+//! The closed loop: leader → CACC → u/P → BMS ⇄ battery → P/u → vehicle, with the attack
+//! inputs, the residual generators and the defender, integrated by fixed-step RK4.
+//!
+//! The whole model state is the plain-data [`State`] (`Copy`, fixed-size arrays), so a run can
+//! be snapshotted and restored exactly. The internal step is independent of the caller's step:
+//! [`Model::advance_to`] splits its interval at the internal step, at every leader breakpoint
+//! (so RK4 never integrates across a kink of w_c) and at every agent sample time.
+
+use crate::battery::{Cell, CellParams, VoltageEval, MAX_SHELLS};
+use crate::bms::{solve_current, BmsParams, PowerLoop, SolveFailure};
+use crate::cacc::CaccParams;
+use crate::defender::{paper_reward, DefenderImpl, DefenderMode, DefenderParams, Observation};
+use crate::error::{check, Electrode, ModelError, ParamError, Range};
+use crate::leader::{Leader, LeaderParams, Segment};
+use crate::metrics::Metrics;
+use crate::residual::{MotionEstimator, ResidualParams};
+use crate::vehicle::{self, VehicleParams, VehicleState};
+use serde::{Deserialize, Serialize};
+use std::sync::Arc;
+
+/// What happens when the terminal voltage leaves [v_min, v_max].
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "lowercase")]
+pub enum WindowPolicy {
+    /// Stop the run with [`ModelError::VoltageWindow`].
+    #[default]
+    Error,
+    /// Keep going; the `window_violation` output flags it.
+    Warn,
+}
+
+/// Integration settings.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct SolverParams {
+    /// Internal RK4 step [s] (independent of the caller's communication step).
+    pub internal_step: f64,
+    pub voltage_window: WindowPolicy,
+}
+
+impl Default for SolverParams {
+    fn default() -> Self {
+        SolverParams {
+            internal_step: 0.01,
+            voltage_window: WindowPolicy::Error,
+        }
+    }
+}
+
+/// Every parameter of the model, grouped by paper block.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, Default)]
+#[serde(default, deny_unknown_fields)]
+pub struct Params {
+    pub cacc: CaccParams,
+    pub vehicle: VehicleParams,
+    pub battery: CellParams,
+    pub bms: BmsParams,
+    pub leader: LeaderParams,
+    pub residual: ResidualParams,
+    pub defender: DefenderParams,
+    pub solver: SolverParams,
+}
+
+impl Params {
+    /// Check every parameter against its physical range.
+    pub fn validate(&self) -> Result<(), ParamError> {
+        self.cacc.validate()?;
+        self.vehicle.validate()?;
+        self.battery.validate()?;
+        self.bms.validate()?;
+        self.leader.validate()?;
+        self.residual.validate()?;
+        self.defender.validate()?;
+        check(
+            "solver.internal_step",
+            self.solver.internal_step,
+            Range::left_open(0.0, 1.0),
+        )?;
+        Ok(())
+    }
+}
+
+/// Inputs of a step, held constant over it.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+pub struct Inputs {
+    /// Δa [m/s²]: added to the communicated acceleration a_c.
+    pub delta_a: f64,
+    /// ΔI [A]: added to the battery current-sensor reading.
+    pub delta_i: f64,
+    /// Predecessor speed w_c [m/s] (external leader mode only).
+    pub w_c: f64,
+    /// Predecessor acceleration a_c [m/s²] (external leader mode only).
+    pub a_c: f64,
+}
+
+impl Inputs {
+    pub fn attack(delta_a: f64, delta_i: f64) -> Inputs {
+        Inputs {
+            delta_a,
+            delta_i,
+            ..Default::default()
+        }
+    }
+    fn validate(&self) -> Result<(), ModelError> {
+        for (name, v) in [
+            ("delta_a", self.delta_a),
+            ("delta_i", self.delta_i),
+            ("w_c", self.w_c),
+            ("a_c", self.a_c),
+        ] {
+            if !v.is_finite() {
+                return Err(ModelError::NonFiniteInput { name, value: v });
+            }
+        }
+        Ok(())
+    }
+}
+
+const VEH: usize = 0; // d, w, a
+const EST: usize = 3; // d̂, ŵ, â
+const CHARGE: usize = 6; // ∫ I dt [C]
+const CELLS: usize = 7; // anode, cathode, observer anode, observer cathode
+/// Length of the integrated state vector for the largest radial resolution.
+pub const STATE_LEN: usize = CELLS + 4 * MAX_SHELLS;
+
+/// Algebraic quantities at one point of the trajectory.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Aux {
+    pub w_c: f64,
+    pub a_c: f64,
+    pub e: f64,
+    pub e_dot: f64,
+    pub u_req: f64,
+    pub u_cmd: f64,
+    pub p_req: f64,
+    pub current: f64,
+    pub current_sensed: f64,
+    pub cell: VoltageEval,
+    pub power: f64,
+    pub u: f64,
+    pub v_hat: f64,
+}
+
+/// The complete, plain-data state of a model instance.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct State {
+    /// Time [s].
+    pub t: f64,
+    /// Integrated states (see the layout constants); only the first `7 + 4M` are used.
+    pub x: [f64; STATE_LEN],
+    pub inputs: Inputs,
+    /// Start of the current input interval (the external leader extrapolates from it).
+    pub t_inputs: f64,
+    /// Held defender action u_RL [m/s²].
+    pub u_rl: f64,
+    /// Scalar motion residual at the previous agent sample.
+    pub r_v_prev: f64,
+    /// Index k of the next agent sample t₀ + k·T_s.
+    pub next_sample: u64,
+    /// Warm start for the power-loop solve.
+    pub i_guess: f64,
+    /// Derivative and algebraic values at (t, x) for the current inputs and u_RL.
+    pub k1: [f64; STATE_LEN],
+    pub aux: Aux,
+    pub aux_valid: bool,
+    /// Count of internal steps where V left its window (policy `warn`).
+    pub window_violations: u64,
+    pub metrics: Metrics,
+}
+
+/// Everything a caller reads after a step. Names match the CSV columns and FMU outputs.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize)]
+pub struct Outputs {
+    pub time: f64,
+    pub d: f64,
+    pub w: f64,
+    pub a: f64,
+    pub e: f64,
+    pub e_dot: f64,
+    pub w_c: f64,
+    pub a_c: f64,
+    pub delta_a: f64,
+    pub delta_i: f64,
+    pub u_req: f64,
+    pub u_rl: f64,
+    pub u_cmd: f64,
+    pub p_req: f64,
+    pub current: f64,
+    pub current_sensed: f64,
+    pub voltage: f64,
+    pub ocv: f64,
+    pub power: f64,
+    pub u: f64,
+    pub cs_anode: f64,
+    pub cs_cathode: f64,
+    pub soc: f64,
+    pub r_v_d: f64,
+    pub r_v_w: f64,
+    pub r_v: f64,
+    pub r_b: f64,
+    pub v_hat: f64,
+    pub charge: f64,
+    pub unsafe_gap: f64,
+    pub collision: f64,
+    pub min_margin: f64,
+}
+
+/// One output signal: name, unit, description, accessor. The single list the CSV writer,
+/// the FMU's variable table and the docs are built from.
+#[derive(Clone, Copy)]
+pub struct Signal {
+    pub name: &'static str,
+    pub unit: &'static str,
+    pub description: &'static str,
+    pub get: fn(&Outputs) -> f64,
+}
+
+macro_rules! signals {
+    ($($field:ident, $unit:expr, $desc:expr;)*) => {
+        /// Every output signal, in CSV column order (time first).
+        pub const SIGNALS: &[Signal] = &[
+            $(Signal { name: stringify!($field), unit: $unit, description: $desc, get: |o: &Outputs| o.$field }),*
+        ];
+    };
+}
+
+signals! {
+    time, "s", "Simulation time";
+    d, "m", "Gap to the predecessor d";
+    w, "m/s", "Ego speed w";
+    a, "m/s2", "Ego acceleration a";
+    e, "m", "Spacing error e = d - h*w - d_r";
+    e_dot, "m/s", "Spacing-error rate de/dt = w_c - w - h*a";
+    w_c, "m/s", "Predecessor speed w_c";
+    a_c, "m/s2", "Predecessor acceleration a_c (true, before the attack)";
+    delta_a, "m/s2", "Acceleration attack Delta_a on the communicated a_c";
+    delta_i, "A", "Current-sensor attack Delta_I";
+    u_req, "m/s2", "CACC request u_req' = kp*e + kd*de/dt + a_c + Delta_a";
+    u_rl, "m/s2", "Defender action u_RL (zero-order hold)";
+    u_cmd, "m/s2", "Command to the u/P converter u_cmd = u_req' + u_RL";
+    p_req, "W", "Power request P_req = kappa*u_cmd";
+    current, "A", "Battery current I (> 0 discharge)";
+    current_sensed, "A", "Sensed current I + Delta_I";
+    voltage, "V", "Terminal voltage V";
+    ocv, "V", "Open-circuit voltage at the surface stoichiometries";
+    power, "W", "Delivered power P = V*I";
+    u, "m/s2", "Powertrain input u = P/kappa";
+    cs_anode, "mol/m3", "Anode surface concentration c_a (the paper's anode concentration)";
+    cs_cathode, "mol/m3", "Cathode surface concentration";
+    soc, "1", "State of charge (anode mean stoichiometry on its 0-100 % window)";
+    r_v_d, "m", "Motion residual, gap component d - d_hat";
+    r_v_w, "m/s", "Motion residual, speed component w - w_hat";
+    r_v, "m/s2", "Motion residual r_v = a - a_hat (the agent's observation)";
+    r_b, "V", "Battery residual r_b = V - V_hat";
+    v_hat, "V", "Battery observer's voltage V_hat";
+    charge, "C", "Charge delivered since the start, integral of I dt";
+    unsafe_gap, "1", "1 while d < d_r";
+    collision, "1", "1 once d <= 0 has occurred";
+    min_margin, "m", "Running min(d - d_r)";
+}
+
+/// Derived, immutable constants of a model instance.
+#[derive(Debug, Clone)]
+struct System {
+    p: Params,
+    cell: Cell,
+    leader: Leader,
+    est: MotionEstimator,
+    alpha: f64,
+    m: usize,
+    n: usize,
+    t_start: f64,
+    defender: DefenderImpl,
+    residual_decay: f64,
+    residual_gain: f64,
+}
+
+/// Scratch buffers of the integrator (not part of the state).
+#[derive(Debug, Clone)]
+struct Work {
+    k2: [f64; STATE_LEN],
+    k3: [f64; STATE_LEN],
+    k4: [f64; STATE_LEN],
+    xs: [f64; STATE_LEN],
+}
+
+/// A model instance.
+#[derive(Debug, Clone)]
+pub struct Model {
+    sys: System,
+    s: State,
+    work: Box<Work>,
+}
+
+impl Model {
+    /// A model at t = 0 with the built-in defender selected by `params.defender.mode`.
+    pub fn new(params: Params) -> Result<Model, ParamError> {
+        Model::with_start(params, 0.0, None)
+    }
+
+    /// A model with a caller-supplied defender (used for learned policies).
+    pub fn with_defender(
+        params: Params,
+        defender: Arc<dyn crate::Defender>,
+    ) -> Result<Model, ParamError> {
+        Model::with_start(params, 0.0, Some(defender))
+    }
+
+    /// A model starting at `t_start` [s].
+    pub fn with_start(
+        params: Params,
+        t_start: f64,
+        policy: Option<Arc<dyn crate::Defender>>,
+    ) -> Result<Model, ParamError> {
+        params.validate()?;
+        check("start_time", t_start, Range::finite())?;
+        let cell = Cell::new(params.battery)?;
+        let defender = match (params.defender.mode, policy) {
+            (_, Some(p)) => DefenderImpl::Policy(p),
+            (DefenderMode::Off, None) => DefenderImpl::Off,
+            (DefenderMode::Baseline, None) => DefenderImpl::Baseline,
+            (DefenderMode::Oracle, None) => DefenderImpl::Oracle,
+            (DefenderMode::Policy, None) => {
+                return Err(ParamError {
+                    name: "defender.mode".into(),
+                    value: 3.0,
+                    range: Range::closed(0.0, 2.0),
+                })
+            }
+        };
+        let tau = params.vehicle.tau;
+        let lambda = params.residual.effective_lambda(tau);
+        let m = params.battery.shells;
+        let sys = System {
+            p: params,
+            cell,
+            leader: Leader::new(params.leader, t_start),
+            est: MotionEstimator::new(&params.cacc, tau, lambda),
+            alpha: params.bms.alpha(),
+            m,
+            n: CELLS + 4 * m,
+            t_start,
+            defender,
+            residual_decay: (-lambda * params.defender.sample_time).exp(),
+            residual_gain: 1.0 / (lambda * tau),
+        };
+        let s = State {
+            t: t_start,
+            x: [0.0; STATE_LEN],
+            inputs: Inputs::default(),
+            t_inputs: t_start,
+            u_rl: 0.0,
+            r_v_prev: 0.0,
+            next_sample: 0,
+            i_guess: 0.0,
+            k1: [0.0; STATE_LEN],
+            aux: Aux::default(),
+            aux_valid: false,
+            window_violations: 0,
+            metrics: Metrics::default(),
+        };
+        let work = Box::new(Work {
+            k2: [0.0; STATE_LEN],
+            k3: [0.0; STATE_LEN],
+            k4: [0.0; STATE_LEN],
+            xs: [0.0; STATE_LEN],
+        });
+        let mut model = Model { sys, s, work };
+        model.initialize();
+        Ok(model)
+    }
+
+    /// (Re)set the state to the start of the run: e = ė = 0 behind the leader, uniform
+    /// initial concentrations, estimator and observer equal to the plant. Uses the current
+    /// inputs (the external leader's initial speed).
+    pub fn initialize(&mut self) {
+        let sys = &self.sys;
+        let s = &mut self.s;
+        let w0 = sys.leader.initial_speed((s.inputs.w_c, s.inputs.a_c));
+        let v = sys.p.cacc.initial_state(w0).as_array();
+        s.x = [0.0; STATE_LEN];
+        s.x[VEH..VEH + 3].copy_from_slice(&v);
+        s.x[EST..EST + 3].copy_from_slice(&v);
+        let m = sys.m;
+        let (plant, obs) = s.x[CELLS..].split_at_mut(2 * m);
+        let (pn, pp) = plant.split_at_mut(m);
+        sys.cell.initial_state(pn, pp);
+        let (on, op) = obs.split_at_mut(m);
+        sys.cell.initial_state(on, op);
+        s.t = sys.t_start;
+        s.t_inputs = sys.t_start;
+        s.u_rl = 0.0;
+        s.r_v_prev = 0.0;
+        s.next_sample = 0;
+        s.i_guess = 0.0;
+        s.aux_valid = false;
+        s.window_violations = 0;
+        s.metrics = Metrics::default();
+    }
+
+    pub fn params(&self) -> &Params {
+        &self.sys.p
+    }
+    pub fn cell(&self) -> &Cell {
+        &self.sys.cell
+    }
+    pub fn time(&self) -> f64 {
+        self.s.t
+    }
+    pub fn start_time(&self) -> f64 {
+        self.sys.t_start
+    }
+    pub fn metrics(&self) -> &Metrics {
+        &self.s.metrics
+    }
+    pub fn inputs(&self) -> Inputs {
+        self.s.inputs
+    }
+
+    /// A copy of the complete state.
+    pub fn snapshot(&self) -> State {
+        self.s
+    }
+    /// Restore a state taken from a model with the same parameters.
+    pub fn restore(&mut self, s: &State) {
+        self.s = *s;
+    }
+
+    /// Vehicle state [d, w, a].
+    pub fn vehicle(&self) -> VehicleState {
+        VehicleState::from_slice(&self.s.x[VEH..VEH + 3])
+    }
+    /// Plant anode and cathode shell concentrations.
+    pub fn concentrations(&self) -> (&[f64], &[f64]) {
+        let m = self.sys.m;
+        (
+            &self.s.x[CELLS..CELLS + m],
+            &self.s.x[CELLS + m..CELLS + 2 * m],
+        )
+    }
+    /// Lithium stored in the anode and the cathode [mol].
+    pub fn lithium(&self) -> (f64, f64) {
+        let (n, p) = self.concentrations();
+        (
+            self.sys.cell.anode.lithium(n),
+            self.sys.cell.cathode.lithium(p),
+        )
+    }
+    /// ∫ I dt since the start [C], integrated by the same RK4 as the concentrations.
+    pub fn charge(&self) -> f64 {
+        self.s.x[CHARGE]
+    }
+
+    /// Set the inputs for the following steps. Non-finite values are rejected.
+    pub fn set_inputs(&mut self, inputs: Inputs) -> Result<(), ModelError> {
+        inputs.validate()?;
+        if inputs != self.s.inputs {
+            self.s.inputs = inputs;
+            self.s.aux_valid = false;
+        }
+        self.s.t_inputs = self.s.t;
+        Ok(())
+    }
+
+    /// Set the inputs and advance by `dt`.
+    pub fn step(&mut self, dt: f64, inputs: Inputs) -> Result<(), ModelError> {
+        if !(dt.is_finite() && dt > 0.0) {
+            return Err(ModelError::BadStep { dt });
+        }
+        self.set_inputs(inputs)?;
+        self.advance_to(self.s.t + dt)
+    }
+
+    /// Advance to absolute time `t_end` with the current inputs. On error the state stays at
+    /// the last successful internal step.
+    pub fn advance_to(&mut self, t_end: f64) -> Result<(), ModelError> {
+        if !t_end.is_finite() || t_end < self.s.t {
+            return Err(ModelError::BadStep {
+                dt: t_end - self.s.t,
+            });
+        }
+        let h = self.sys.p.solver.internal_step;
+        let ts = self.sys.p.defender.sample_time;
+        let tol = 1e-12 * (1.0 + t_end.abs());
+        while t_end - self.s.t > tol {
+            let t = self.s.t;
+            let next_sample = self.sys.t_start + self.s.next_sample as f64 * ts;
+            if t >= next_sample - 1e-9 {
+                self.sample_defender()?;
+                continue;
+            }
+            let seg = self.segment(t);
+            let mut t_next = (t + h).min(seg.end).min(next_sample).min(t_end);
+            if t_end - t_next <= tol {
+                t_next = t_end;
+            }
+            self.rk4_step(t, t_next, &seg)?;
+        }
+        // Land exactly on the requested time (drift-free bookkeeping for the caller).
+        self.s.t = t_end;
+        Ok(())
+    }
+
+    /// Outputs at the current time (solves the power loop if inputs changed since the step).
+    pub fn outputs(&mut self) -> Result<Outputs, ModelError> {
+        self.ensure_aux()?;
+        Ok(self.outputs_from_aux())
+    }
+
+    fn segment(&self, t: f64) -> Segment {
+        let s = &self.s;
+        if self.sys.leader.is_external() {
+            // w_c(t) = w_c,k + a_c,k·(t − t_k) over the input interval.
+            Segment {
+                t0: s.t_inputs,
+                w0: s.inputs.w_c,
+                slope: s.inputs.a_c,
+                end: f64::INFINITY,
+            }
+        } else {
+            self.sys.leader.segment(t, (s.inputs.w_c, s.inputs.a_c))
+        }
+    }
+
+    fn ensure_aux(&mut self) -> Result<(), ModelError> {
+        if !self.s.aux_valid {
+            let seg = self.segment(self.s.t);
+            let (sys, s) = (&self.sys, &mut self.s);
+            let aux = rhs(
+                sys,
+                s.t,
+                &s.x,
+                &seg,
+                &s.inputs,
+                s.u_rl,
+                &mut s.i_guess,
+                &mut s.k1,
+            )?;
+            s.aux = aux;
+            s.aux_valid = true;
+        }
+        Ok(())
+    }
+
+    fn sample_defender(&mut self) -> Result<(), ModelError> {
+        self.ensure_aux()?;
+        let (sys, s) = (&self.sys, &mut self.s);
+        let aux = &s.aux;
+        let r = residual_vec(&s.x);
+        let obs = Observation {
+            time: s.t,
+            e: aux.e,
+            r_v: r[2],
+            r_v_vec: r,
+            r_b: aux.cell.v - aux.v_hat,
+            voltage: aux.cell.v,
+            u_prev: s.u_rl,
+            r_v_prev: s.r_v_prev,
+            delta_a: s.inputs.delta_a,
+            delta_i: s.inputs.delta_i,
+            kappa: sys.p.bms.kappa,
+            residual_decay: sys.residual_decay,
+            residual_gain: sys.residual_gain,
+        };
+        let raw = sys.defender.act(&obs);
+        if !raw.is_finite() {
+            return Err(ModelError::NonFinite {
+                time: s.t,
+                quantity: "u_RL (defender action)",
+                value: raw,
+            });
+        }
+        let u = raw.clamp(sys.p.defender.a_min, sys.p.defender.a_max);
+        s.metrics.reward += paper_reward(aux.e);
+        s.metrics.agent_steps += 1;
+        if s.metrics.agent_steps == 1 {
+            // The initial point of the run.
+            let x = VehicleState::from_slice(&s.x[VEH..VEH + 3]);
+            s.metrics
+                .record(s.t, 0.0, x.d - sys.p.cacc.dr, x.d, aux.e, aux.current);
+        }
+        s.r_v_prev = r[2];
+        s.next_sample += 1;
+        if u != s.u_rl {
+            s.u_rl = u;
+            s.aux_valid = false;
+        }
+        Ok(())
+    }
+
+    fn rk4_step(&mut self, t: f64, t_next: f64, seg: &Segment) -> Result<(), ModelError> {
+        self.ensure_aux()?;
+        let dt = t_next - t;
+        let (sys, s, w) = (&self.sys, &mut self.s, &mut *self.work);
+        let n = sys.n;
+        let (inp, u_rl) = (s.inputs, s.u_rl);
+        let mut guess = s.aux.current;
+        let half = 0.5 * dt;
+        let x = &s.x;
+        for k in 0..n {
+            w.xs[k] = x[k] + half * s.k1[k];
+        }
+        rhs(sys, t + half, &w.xs, seg, &inp, u_rl, &mut guess, &mut w.k2)?;
+        for k in 0..n {
+            w.xs[k] = x[k] + half * w.k2[k];
+        }
+        rhs(sys, t + half, &w.xs, seg, &inp, u_rl, &mut guess, &mut w.k3)?;
+        for k in 0..n {
+            w.xs[k] = x[k] + dt * w.k3[k];
+        }
+        rhs(sys, t_next, &w.xs, seg, &inp, u_rl, &mut guess, &mut w.k4)?;
+        let sixth = dt / 6.0;
+        for k in 0..n {
+            w.xs[k] = x[k] + sixth * (s.k1[k] + 2.0 * (w.k2[k] + w.k3[k]) + w.k4[k]);
+        }
+        // Algebraic values at the new point: outputs, metrics, and the next step's k1.
+        let seg_next = if self_is_external(sys) {
+            *seg
+        } else {
+            sys.leader.segment(t_next, (inp.w_c, inp.a_c))
+        };
+        let aux = rhs(
+            sys, t_next, &w.xs, &seg_next, &inp, u_rl, &mut guess, &mut w.k2,
+        )?;
+        for (q, name) in [
+            (aux.current, "battery current I"),
+            (aux.cell.v, "terminal voltage V"),
+            (w.xs[VEH], "gap d"),
+        ] {
+            if !q.is_finite() {
+                return Err(ModelError::NonFinite {
+                    time: t_next,
+                    quantity: name,
+                    value: q,
+                });
+            }
+        }
+        let out_of_window =
+            aux.cell.v < sys.cell.params.v_min || aux.cell.v > sys.cell.params.v_max;
+        if out_of_window {
+            match sys.p.solver.voltage_window {
+                WindowPolicy::Error => sys.cell.check_window(t_next, aux.cell.v)?,
+                WindowPolicy::Warn => s.window_violations += 1,
+            }
+        }
+        // Commit.
+        s.x[..n].copy_from_slice(&w.xs[..n]);
+        s.k1[..n].copy_from_slice(&w.k2[..n]);
+        s.aux = aux;
+        s.aux_valid = true;
+        s.i_guess = aux.current;
+        s.t = t_next;
+        let d = s.x[VEH];
+        s.metrics
+            .record(t_next, dt, d - sys.p.cacc.dr, d, aux.e, aux.current);
+        Ok(())
+    }
+
+    fn outputs_from_aux(&self) -> Outputs {
+        let (sys, s) = (&self.sys, &self.s);
+        let a = &s.aux;
+        let x = VehicleState::from_slice(&s.x[VEH..VEH + 3]);
+        let r = residual_vec(&s.x);
+        let margin = x.d - sys.p.cacc.dr;
+        let m = sys.m;
+        Outputs {
+            time: s.t,
+            d: x.d,
+            w: x.w,
+            a: x.a,
+            e: a.e,
+            e_dot: a.e_dot,
+            w_c: a.w_c,
+            a_c: a.a_c,
+            delta_a: s.inputs.delta_a,
+            delta_i: s.inputs.delta_i,
+            u_req: a.u_req,
+            u_rl: s.u_rl,
+            u_cmd: a.u_cmd,
+            p_req: a.p_req,
+            current: a.current,
+            current_sensed: a.current_sensed,
+            voltage: a.cell.v,
+            ocv: a.cell.ocv,
+            power: a.power,
+            u: a.u,
+            cs_anode: a.cell.cs_n,
+            cs_cathode: a.cell.cs_p,
+            soc: sys.cell.soc(&s.x[CELLS..CELLS + m]),
+            r_v_d: r[0],
+            r_v_w: r[1],
+            r_v: r[2],
+            r_b: a.cell.v - a.v_hat,
+            v_hat: a.v_hat,
+            charge: s.x[CHARGE],
+            unsafe_gap: if margin < 0.0 { 1.0 } else { 0.0 },
+            collision: if s.metrics.collision { 1.0 } else { 0.0 },
+            min_margin: s.metrics.min_margin.min(margin),
+        }
+    }
+
+    /// Number of internal steps whose voltage left the window (policy `warn`).
+    pub fn window_violations(&self) -> u64 {
+        self.s.window_violations
+    }
+}
+
+#[inline]
+fn self_is_external(sys: &System) -> bool {
+    sys.leader.is_external()
+}
+
+#[inline]
+fn residual_vec(x: &[f64]) -> [f64; 3] {
+    [
+        x[VEH] - x[EST],
+        x[VEH + 1] - x[EST + 1],
+        x[VEH + 2] - x[EST + 2],
+    ]
+}
+
+/// Right-hand side of the closed loop at (t, x); writes ẋ into `dx` and returns the
+/// algebraic values. `guess` carries the power-loop solution from stage to stage.
+#[allow(clippy::too_many_arguments)]
+#[inline]
+fn rhs(
+    sys: &System,
+    t: f64,
+    x: &[f64],
+    seg: &Segment,
+    inp: &Inputs,
+    u_rl: f64,
+    guess: &mut f64,
+    dx: &mut [f64],
+) -> Result<Aux, ModelError> {
+    let p = &sys.p;
+    let cell = &sys.cell;
+    let m = sys.m;
+    let veh = VehicleState::from_slice(&x[VEH..VEH + 3]);
+    let (w_c, a_c) = seg.eval(t);
+
+    // CACC and the u/P converter.
+    let e = p.cacc.spacing_error(&veh);
+    let e_dot = p.cacc.spacing_error_rate(&veh, w_c);
+    let u_req = p.cacc.control(e, e_dot, a_c, inp.delta_a);
+    let u_cmd = u_req + u_rl;
+    let p_req = p.bms.kappa * u_cmd;
+
+    // BMS ⇄ battery: the algebraic power loop.
+    let (cn, rest) = x[CELLS..].split_at(m);
+    let (cp, rest) = rest.split_at(m);
+    let (on, rest) = rest.split_at(m);
+    let op = &rest[..m];
+    let bases = cell.surface_bases(cn, cp);
+    let (lo, hi) = cell.current_domain(bases);
+    if !(lo < hi) || !cell.current_in_domain(bases, 0.5 * (lo + hi)) {
+        return Err(stoichiometry_error(cell, bases, t, false));
+    }
+    let op_point =
+        solve_current(cell, bases, p_req, inp.delta_i, sys.alpha, *guess).map_err(|f| match f {
+            SolveFailure::NoRoot { p_max } => ModelError::NoPowerSolution {
+                time: t,
+                p_req,
+                p_max,
+                mode: match p.bms.mode {
+                    PowerLoop::Ideal => "ideal",
+                    PowerLoop::Literal => "literal",
+                },
+            },
+        })?;
+    let current = op_point.current;
+    *guess = current;
+    let ev = op_point.eval;
+    let power = ev.v * current;
+    let u = power / p.bms.kappa;
+
+    // Vehicle.
+    let dv = vehicle::rate(&p.vehicle, &veh, w_c, u);
+    dx[VEH..VEH + 3].copy_from_slice(&dv);
+
+    // Motion estimator, driven by the attack-free leader prediction (û = [w_c, a_c, d_r]).
+    let xv = [veh.d, veh.w, veh.a];
+    let xh = [x[EST], x[EST + 1], x[EST + 2]];
+    dx[EST..EST + 3].copy_from_slice(&sys.est.rate(&xv, &xh, w_c, a_c));
+    dx[CHARGE] = current;
+
+    // Plant particles.
+    let (dcn, drest) = dx[CELLS..].split_at_mut(m);
+    let (dcp, drest) = drest.split_at_mut(m);
+    let (don, drest) = drest.split_at_mut(m);
+    let dop = &mut drest[..m];
+    cell.rates(cn, cp, current, dcn, dcp);
+
+    // Battery observer at the sensed current, with voltage injection.
+    let i_s = current + inp.delta_i;
+    let obases = cell.surface_bases(on, op);
+    let v_hat = match cell.voltage(obases, i_s) {
+        Ok(ev) => ev.v,
+        Err(_) => return Err(stoichiometry_error(cell, obases, t, true)),
+    };
+    cell.rates(on, op, i_s, don, dop);
+    let inj = p.residual.observer_gain * (ev.v - v_hat);
+    if inj != 0.0 {
+        let (gn, gp) = (
+            inj * cell.params.anode.c_max,
+            -inj * cell.params.cathode.c_max,
+        );
+        don.iter_mut().for_each(|v| *v += gn);
+        dop.iter_mut().for_each(|v| *v += gp);
+    }
+
+    Ok(Aux {
+        w_c,
+        a_c,
+        e,
+        e_dot,
+        u_req,
+        u_cmd,
+        p_req,
+        current,
+        current_sensed: i_s,
+        cell: ev,
+        power,
+        u,
+        v_hat,
+    })
+}
+
+fn stoichiometry_error(cell: &Cell, bases: (f64, f64), t: f64, observer: bool) -> ModelError {
+    let th_n = bases.0 / cell.params.anode.c_max;
+    let th_p = bases.1 / cell.params.cathode.c_max;
+    let (electrode, theta) = if !(th_n > 0.0 && th_n < 1.0) {
+        (Electrode::Anode, th_n)
+    } else {
+        (Electrode::Cathode, th_p)
+    };
+    ModelError::Stoichiometry {
+        time: t,
+        electrode,
+        theta,
+        observer,
+    }
+}

@@ -1,0 +1,106 @@
+//! Residual generators [paper Eq. 15–18, SPEC §6].
+//!
+//! **Vehicle motion.** The nominal closed-loop model `ẋ_v = A x_v + B u_v` (u = u_req, no
+//! attack) drives a Luenberger estimator with the *locally predicted*, attack-free predecessor
+//! data `û_v = [ŵ_c, â_c, d_r]`:
+//! `x̂̇ = A x̂ + B û + M_v (x − x̂)`, `r_v = x − x̂`, with `M_v = A + λI` so that
+//! `A − M_v = −λI` and `ṙ_v = −λ r_v + [0, 0, δu/τ]ᵀ`. The estimator never sees u_RL, so the
+//! scalar residual `r_v := a − â` settles to the net disturbance `Δa + u_RL − (V/κ)ΔI` (DC gain
+//! 1/(λτ) = 1 for the default λ = 1/τ).
+//!
+//! **Battery.** A parallel SPM observer driven by the *sensed* current `I + ΔI` with voltage
+//! output injection: `ĉ̇ = f(ĉ, I + ΔI) + ℓ·(V − V̂)·[c_max,n; −c_max,p]`, `r_b = V − V̂`.
+
+use crate::cacc::CaccParams;
+use crate::error::{check, ParamError, Range};
+use nalgebra::{Matrix3, Vector3};
+use serde::{Deserialize, Serialize};
+
+/// Residual-generator parameters.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct ResidualParams {
+    /// Estimator pole λ [1/s]; 0 selects the SPEC's λ = 1/τ.
+    pub lambda: f64,
+    /// Battery-observer voltage-injection gain ℓ [1/(V·s)] (stoichiometry per volt per second).
+    pub observer_gain: f64,
+}
+
+impl Default for ResidualParams {
+    fn default() -> Self {
+        ResidualParams {
+            lambda: 0.0,
+            observer_gain: 0.05,
+        }
+    }
+}
+
+impl ResidualParams {
+    pub fn validate(&self) -> Result<(), ParamError> {
+        check("residual.lambda", self.lambda, Range::non_negative())?;
+        check(
+            "residual.observer_gain",
+            self.observer_gain,
+            Range::non_negative(),
+        )?;
+        Ok(())
+    }
+
+    /// The estimator pole actually used: λ, or 1/τ when λ = 0.
+    pub fn effective_lambda(&self, tau: f64) -> f64 {
+        if self.lambda > 0.0 {
+            self.lambda
+        } else {
+            1.0 / tau
+        }
+    }
+}
+
+/// The vehicle-motion estimator x̂̇ = A x̂ + B û + M_v (x − x̂).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct MotionEstimator {
+    /// Nominal closed-loop matrix A.
+    pub a: Matrix3<f64>,
+    /// Input matrix B for û = [w_c, a_c, d_r].
+    pub b: Matrix3<f64>,
+    /// Estimator gain M_v = A + λI.
+    pub m: Matrix3<f64>,
+    pub lambda: f64,
+    pub dr: f64,
+}
+
+impl MotionEstimator {
+    pub fn new(c: &CaccParams, tau: f64, lambda: f64) -> MotionEstimator {
+        let (kp, kd, h) = (c.kp, c.kd, c.h);
+        #[rustfmt::skip]
+        let a = Matrix3::new(
+            0.0, -1.0, 0.0,
+            0.0, 0.0, 1.0,
+            kp / tau, -(kp * h + kd) / tau, -(1.0 + kd * h) / tau,
+        );
+        #[rustfmt::skip]
+        let b = Matrix3::new(
+            1.0, 0.0, 0.0,
+            0.0, 0.0, 0.0,
+            kd / tau, 1.0 / tau, -kp / tau,
+        );
+        let m = a + Matrix3::identity() * lambda;
+        MotionEstimator {
+            a,
+            b,
+            m,
+            lambda,
+            dr: c.dr,
+        }
+    }
+
+    /// x̂̇ for measured state `x`, estimate `xh`, predicted predecessor data (ŵ_c, â_c).
+    #[inline]
+    pub fn rate(&self, x: &[f64; 3], xh: &[f64; 3], w_hat: f64, a_hat: f64) -> [f64; 3] {
+        let x = Vector3::from(*x);
+        let xh = Vector3::from(*xh);
+        let u = Vector3::new(w_hat, a_hat, self.dr);
+        let r = self.a * xh + self.b * u + self.m * (x - xh);
+        [r[0], r[1], r[2]]
+    }
+}

@@ -1,0 +1,226 @@
+//! Scenario files: one run described as data (TOML or JSON) — leader, parameters, defender
+//! mode and attack profiles — so no user writes code to try an attack.
+//!
+//! ```toml
+//! name = "case1"
+//! stop_time = 600.0
+//! output_interval = 0.01
+//! [leader]
+//! profile = "us06"
+//! [defender]
+//! mode = "oracle"
+//! [[attack.delta_a]]
+//! kind = "step"
+//! magnitude = 10.0
+//! [[attack.delta_i]]
+//! kind = "step"
+//! magnitude = -2.0
+//! ```
+//! The attack profiles are sampled at the start of every output interval and held over it,
+//! exactly as an FMI master sets inputs before each `fmi2DoStep`.
+
+use crate::attack::Attack;
+use crate::battery::CellParams;
+use crate::bms::BmsParams;
+use crate::cacc::CaccParams;
+use crate::defender::{DefenderMode, DefenderParams};
+use crate::error::{check, ModelError, ParamError, Range};
+use crate::leader::LeaderParams;
+use crate::metrics::Metrics;
+use crate::model::{Inputs, Model, Outputs, Params, SolverParams};
+use crate::residual::ResidualParams;
+use crate::vehicle::VehicleParams;
+use crate::Defender;
+use serde::{Deserialize, Serialize};
+use std::path::Path;
+use std::sync::Arc;
+use thiserror::Error;
+
+/// A run described as data.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct Scenario {
+    pub name: String,
+    /// End of the run [s].
+    pub stop_time: f64,
+    /// Output (and input-sampling) interval [s].
+    pub output_interval: f64,
+    pub cacc: CaccParams,
+    pub vehicle: VehicleParams,
+    pub battery: CellParams,
+    pub bms: BmsParams,
+    pub leader: LeaderParams,
+    pub residual: ResidualParams,
+    pub defender: DefenderParams,
+    pub solver: SolverParams,
+    pub attack: Attack,
+}
+
+impl Default for Scenario {
+    fn default() -> Self {
+        let p = Params::default();
+        Scenario {
+            name: "scenario".into(),
+            stop_time: 600.0,
+            output_interval: 0.01,
+            cacc: p.cacc,
+            vehicle: p.vehicle,
+            battery: p.battery,
+            bms: p.bms,
+            leader: p.leader,
+            residual: p.residual,
+            defender: p.defender,
+            solver: p.solver,
+            attack: Attack::default(),
+        }
+    }
+}
+
+/// Why a scenario file could not be used.
+#[derive(Debug, Error)]
+pub enum ScenarioError {
+    #[error("{path}: cannot read: {source}")]
+    Io {
+        path: String,
+        source: std::io::Error,
+    },
+    #[error("{path}: {message}")]
+    Parse { path: String, message: String },
+    #[error("{path}: {source}")]
+    Invalid { path: String, source: ParamError },
+}
+
+impl Scenario {
+    /// The paper's Case 1: steps Δa = +10 m/s², ΔI = −2 A from t = 0 on US06.
+    pub fn case1(mode: DefenderMode) -> Scenario {
+        let mut s = Scenario {
+            name: format!("case1-{}", mode.name()),
+            ..Default::default()
+        };
+        s.defender.mode = mode;
+        s.attack = Attack::steps(10.0, -2.0, 0.0);
+        s
+    }
+
+    /// Attack-free US06.
+    pub fn nominal() -> Scenario {
+        Scenario {
+            name: "nominal".into(),
+            ..Default::default()
+        }
+    }
+
+    /// All model parameters of the scenario.
+    pub fn params(&self) -> Params {
+        Params {
+            cacc: self.cacc,
+            vehicle: self.vehicle,
+            battery: self.battery,
+            bms: self.bms,
+            leader: self.leader,
+            residual: self.residual,
+            defender: self.defender,
+            solver: self.solver,
+        }
+    }
+
+    pub fn validate(&self) -> Result<(), ParamError> {
+        check("stop_time", self.stop_time, Range::positive())?;
+        check(
+            "output_interval",
+            self.output_interval,
+            Range::left_open(0.0, self.stop_time),
+        )?;
+        self.params().validate()?;
+        self.attack.validate()
+    }
+
+    /// Parse TOML (or JSON when `path` ends in `.json`); errors name the file and line.
+    pub fn from_str_named(text: &str, path: &str) -> Result<Scenario, ScenarioError> {
+        let parsed: Result<Scenario, String> = if path.ends_with(".json") {
+            serde_json::from_str(text)
+                .map_err(|e| format!("line {}, column {}: {e}", e.line(), e.column()))
+        } else {
+            toml::from_str(text).map_err(|e| {
+                let line = e
+                    .span()
+                    .map(|s| text[..s.start.min(text.len())].lines().count().max(1));
+                match line {
+                    Some(l) => format!("line {l}: {}", e.message()),
+                    None => e.message().to_string(),
+                }
+            })
+        };
+        let s = parsed.map_err(|message| ScenarioError::Parse {
+            path: path.into(),
+            message,
+        })?;
+        s.validate().map_err(|source| ScenarioError::Invalid {
+            path: path.into(),
+            source,
+        })?;
+        Ok(s)
+    }
+
+    pub fn load(path: &Path) -> Result<Scenario, ScenarioError> {
+        let name = path.display().to_string();
+        let text = std::fs::read_to_string(path).map_err(|source| ScenarioError::Io {
+            path: name.clone(),
+            source,
+        })?;
+        Scenario::from_str_named(&text, &name)
+    }
+}
+
+/// The outcome of a run: metrics so far, and the error that stopped it, if any.
+#[derive(Debug, Clone)]
+pub struct RunResult {
+    pub metrics: Metrics,
+    pub error: Option<ModelError>,
+    /// Time reached [s].
+    pub end_time: f64,
+}
+
+/// Run a scenario, calling `sink` with the outputs at t = 0 and after every output interval.
+/// A learned policy may be supplied for `defender.mode = "policy"`.
+pub fn run(
+    sc: &Scenario,
+    policy: Option<Arc<dyn Defender>>,
+    mut sink: impl FnMut(&Outputs),
+) -> Result<RunResult, ParamError> {
+    sc.validate()?;
+    let mut model = Model::with_start(sc.params(), 0.0, policy)?;
+    let dt = sc.output_interval;
+    let n = (sc.stop_time / dt - 1e-9).ceil() as u64;
+    let mut error = None;
+    let apply = |model: &mut Model, t: f64| {
+        let (da, di) = sc.attack.value(t);
+        model.set_inputs(Inputs::attack(da, di))
+    };
+    let first = apply(&mut model, 0.0).and_then(|_| model.outputs());
+    match first {
+        Ok(o) => sink(&o),
+        Err(e) => error = Some(e),
+    }
+    if error.is_none() {
+        for k in 0..n {
+            let t = k as f64 * dt;
+            let t_next = ((k + 1) as f64 * dt).min(sc.stop_time);
+            let r = apply(&mut model, t)
+                .and_then(|_| model.advance_to(t_next))
+                .and_then(|_| model.outputs());
+            match r {
+                Ok(o) => sink(&o),
+                Err(e) => {
+                    error = Some(e);
+                    break;
+                }
+            }
+        }
+    }
+    Ok(RunResult {
+        metrics: *model.metrics(),
+        error,
+        end_time: model.time(),
+    })
+}
