@@ -8,10 +8,6 @@
 use crate::error::{check, ParamError, Range};
 use serde::{Deserialize, Serialize};
 
-fn inf() -> f64 {
-    f64::INFINITY
-}
-
 /// One attack profile on one channel.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(tag = "kind", rename_all = "lowercase", deny_unknown_fields)]
@@ -21,18 +17,21 @@ pub enum Profile {
         magnitude: f64,
         #[serde(default)]
         onset: f64,
-        #[serde(default = "inf")]
-        end: f64,
+        /// End of the attack [s] (exclusive); none: it never ends.
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        end: Option<f64>,
     },
     /// `slope·(t − onset)` on [onset, end), optionally capped at |limit|.
     Ramp {
         slope: f64,
         #[serde(default)]
         onset: f64,
-        #[serde(default = "inf")]
-        end: f64,
-        #[serde(default = "inf")]
-        limit: f64,
+        /// End of the attack [s] (exclusive); none: it never ends.
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        end: Option<f64>,
+        /// Cap on |value|; none: uncapped.
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        limit: Option<f64>,
     },
     /// `bias + amplitude·sin(2π·frequency·(t − onset) + phase)` on [onset, end).
     Sine {
@@ -45,8 +44,9 @@ pub enum Profile {
         bias: f64,
         #[serde(default)]
         onset: f64,
-        #[serde(default = "inf")]
-        end: f64,
+        /// End of the attack [s] (exclusive); none: it never ends.
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        end: Option<f64>,
     },
     /// `amplitude` during the first `width` seconds of every `period` from onset, else 0.
     Pulse {
@@ -55,8 +55,9 @@ pub enum Profile {
         width: f64,
         #[serde(default)]
         onset: f64,
-        #[serde(default = "inf")]
-        end: f64,
+        /// End of the attack [s] (exclusive); none: it never ends.
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        end: Option<f64>,
     },
 }
 
@@ -66,7 +67,7 @@ impl Profile {
             Profile::Step { onset, end, .. }
             | Profile::Ramp { onset, end, .. }
             | Profile::Sine { onset, end, .. }
-            | Profile::Pulse { onset, end, .. } => (onset, end),
+            | Profile::Pulse { onset, end, .. } => (onset, end.unwrap_or(f64::INFINITY)),
         }
     }
 
@@ -81,21 +82,15 @@ impl Profile {
             Profile::Step { magnitude, .. } => magnitude,
             Profile::Ramp { slope, limit, .. } => {
                 let v = slope * s;
-                v.clamp(-limit.abs(), limit.abs())
+                match limit {
+                    Some(l) => v.clamp(-l.abs(), l.abs()),
+                    None => v,
+                }
             }
-            Profile::Sine {
-                amplitude,
-                frequency,
-                phase,
-                bias,
-                ..
-            } => bias + amplitude * (2.0 * std::f64::consts::PI * frequency * s + phase).sin(),
-            Profile::Pulse {
-                amplitude,
-                period,
-                width,
-                ..
-            } => {
+            Profile::Sine { amplitude, frequency, phase, bias, .. } => {
+                bias + amplitude * (2.0 * std::f64::consts::PI * frequency * s + phase).sin()
+            }
+            Profile::Pulse { amplitude, period, width, .. } => {
                 if s.rem_euclid(period) < width {
                     amplitude
                 } else {
@@ -121,33 +116,18 @@ impl Profile {
             Profile::Step { magnitude, .. } => check(&f("magnitude"), magnitude, Range::finite()),
             Profile::Ramp { slope, limit, .. } => {
                 check(&f("slope"), slope, Range::finite())?;
-                if limit.is_nan() {
-                    return Err(ParamError {
-                        name: f("limit"),
-                        value: limit,
-                        range: Range::non_negative(),
-                    });
+                match limit {
+                    Some(l) => check(&f("limit"), l, Range::non_negative()),
+                    None => Ok(()),
                 }
-                Ok(())
             }
-            Profile::Sine {
-                amplitude,
-                frequency,
-                phase,
-                bias,
-                ..
-            } => {
+            Profile::Sine { amplitude, frequency, phase, bias, .. } => {
                 check(&f("amplitude"), amplitude, Range::finite())?;
                 check(&f("frequency"), frequency, Range::non_negative())?;
                 check(&f("phase"), phase, Range::finite())?;
                 check(&f("bias"), bias, Range::finite())
             }
-            Profile::Pulse {
-                amplitude,
-                period,
-                width,
-                ..
-            } => {
+            Profile::Pulse { amplitude, period, width, .. } => {
                 check(&f("amplitude"), amplitude, Range::finite())?;
                 check(&f("period"), period, Range::positive())?;
                 check(&f("width"), width, Range::left_open(0.0, period))
@@ -169,23 +149,13 @@ pub struct Attack {
 impl Attack {
     /// Steps of constant magnitude from `onset` on both channels (the paper's case studies).
     pub fn steps(delta_a: f64, delta_i: f64, onset: f64) -> Attack {
-        let step = |m: f64| Profile::Step {
-            magnitude: m,
-            onset,
-            end: f64::INFINITY,
-        };
-        Attack {
-            delta_a: vec![step(delta_a)],
-            delta_i: vec![step(delta_i)],
-        }
+        let step = |m: f64| Profile::Step { magnitude: m, onset, end: None };
+        Attack { delta_a: vec![step(delta_a)], delta_i: vec![step(delta_i)] }
     }
 
     /// (Δa, ΔI) at time t.
     pub fn value(&self, t: f64) -> (f64, f64) {
-        (
-            self.delta_a.iter().map(|p| p.value(t)).sum(),
-            self.delta_i.iter().map(|p| p.value(t)).sum(),
-        )
+        (self.delta_a.iter().map(|p| p.value(t)).sum(), self.delta_i.iter().map(|p| p.value(t)).sum())
     }
 
     pub fn validate(&self) -> Result<(), ParamError> {

@@ -74,27 +74,11 @@ impl ElectrodeParams {
 
     fn validate(&self, which: &str) -> Result<(), ParamError> {
         check(&format!("{which}.radius"), self.radius, Range::positive())?;
-        check(
-            &format!("{which}.diffusivity"),
-            self.diffusivity,
-            Range::positive(),
-        )?;
+        check(&format!("{which}.diffusivity"), self.diffusivity, Range::positive())?;
         check(&format!("{which}.c_max"), self.c_max, Range::positive())?;
-        check(
-            &format!("{which}.thickness"),
-            self.thickness,
-            Range::positive(),
-        )?;
-        check(
-            &format!("{which}.active_fraction"),
-            self.active_fraction,
-            Range::left_open(0.0, 1.0),
-        )?;
-        check(
-            &format!("{which}.c_init"),
-            self.c_init,
-            Range::open(0.0, self.c_max),
-        )?;
+        check(&format!("{which}.thickness"), self.thickness, Range::positive())?;
+        check(&format!("{which}.active_fraction"), self.active_fraction, Range::left_open(0.0, 1.0))?;
+        check(&format!("{which}.c_init"), self.c_init, Range::open(0.0, self.c_max))?;
         check(&format!("{which}.m_ref"), self.m_ref, Range::positive())?;
         Ok(())
     }
@@ -143,48 +127,35 @@ impl CellParams {
         self.anode.validate("battery.anode")?;
         self.cathode.validate("battery.cathode")?;
         check("battery.area", self.area, Range::positive())?;
-        check(
-            "battery.c_electrolyte",
-            self.c_electrolyte,
-            Range::positive(),
-        )?;
+        check("battery.c_electrolyte", self.c_electrolyte, Range::positive())?;
         check("battery.temperature", self.temperature, Range::positive())?;
-        check(
-            "battery.contact_resistance",
-            self.contact_resistance,
-            Range::non_negative(),
-        )?;
+        check("battery.contact_resistance", self.contact_resistance, Range::non_negative())?;
         check("battery.v_min", self.v_min, Range::non_negative())?;
-        check(
-            "battery.v_max",
-            self.v_max,
-            Range::open(self.v_min, f64::INFINITY),
-        )?;
-        check(
-            "battery.shells",
-            self.shells as f64,
-            Range::closed(MIN_SHELLS as f64, MAX_SHELLS as f64),
-        )?;
+        check("battery.v_max", self.v_max, Range::open(self.v_min, f64::INFINITY))?;
+        check("battery.shells", self.shells as f64, Range::closed(MIN_SHELLS as f64, MAX_SHELLS as f64))?;
         Ok(())
     }
 }
 
 /// Anode (MCMB) open-circuit potential U_n(θ) [V] and dU_n/dθ [SPEC §4].
+#[inline]
 pub fn ocp_anode(theta: f64) -> (f64, f64) {
     let s = theta.sqrt();
     let inv = 1.0 / theta;
+    let rs = s * inv; // θ^−½
     let e1 = (0.9 - 15.0 * theta).exp();
     let e2 = (0.4465 * theta - 0.4108).exp();
-    let u = 0.7222 + 0.1387 * theta + 0.029 * s - 0.0172 * inv + 0.0019 * inv / s + 0.2808 * e1
-        - 0.7984 * e2;
-    let du = 0.1387 + 0.0145 / s + 0.0172 * inv * inv
-        - 0.00285 * inv * inv / s
+    let u =
+        0.7222 + 0.1387 * theta + 0.029 * s - 0.0172 * inv + 0.0019 * inv * rs + 0.2808 * e1 - 0.7984 * e2;
+    let du = 0.1387 + 0.0145 * rs + 0.0172 * inv * inv
+        - 0.00285 * inv * inv * rs
         - 15.0 * 0.2808 * e1
         - 0.4465 * 0.7984 * e2;
     (u, du)
 }
 
 /// Cathode (LiCoO₂) open-circuit potential U_p(θ) [V] and dU_p/dθ, with y = 1.13θ [SPEC §4].
+#[inline]
 pub fn ocp_cathode(theta: f64) -> (f64, f64) {
     const N: [f64; 6] = [-4.656, 88.669, -401.119, 342.909, -462.471, 433.434];
     const D: [f64; 6] = [-1.0, 18.933, -79.532, 37.311, -73.083, 95.96];
@@ -198,18 +169,32 @@ pub fn ocp_cathode(theta: f64) -> (f64, f64) {
         dd = dd * z + d;
         d = d * z + D[k];
     }
-    let u = n / d;
-    // dU/dθ = dU/dz · dz/dy · dy/dθ = (dn·d − n·dd)/d² · 2y · 1.13
-    let du = (dn * d - n * dd) / (d * d) * 2.0 * y * 1.13;
+    let rd = 1.0 / d;
+    let u = n * rd;
+    // dU/dθ = dU/dz · dz/dy · dy/dθ = (dn − u·dd)/d · 2y · 1.13
+    let du = (dn - u * dd) * rd * (2.0 * 1.13) * y;
     (u, du)
 }
 
-/// asinh(x) accurate for small |x| and cheaper than `f64::asinh` (no hypot).
+/// asinh(x) and 1/√(1 + x²) (= d asinh/dx): ln(|x| + √(x²+1)) with a series near 0, where
+/// the logarithm would lose relative accuracy. Cheaper than `f64::asinh` (no hypot, no log1p).
 #[inline]
-pub fn asinh(x: f64) -> f64 {
+pub fn asinh_with_slope(x: f64) -> (f64, f64) {
     let a = x.abs();
     let r = (a * a + 1.0).sqrt();
-    (a + a * a / (1.0 + r)).ln_1p().copysign(x)
+    let v = if a < 1e-3 {
+        let a2 = a * a;
+        a * (1.0 - a2 * (1.0 / 6.0 - a2 * (3.0 / 40.0)))
+    } else {
+        (a + r).ln()
+    };
+    (v.copysign(x), 1.0 / r)
+}
+
+/// asinh(x) (see [`asinh_with_slope`]).
+#[inline]
+pub fn asinh(x: f64) -> f64 {
+    asinh_with_slope(x).0
 }
 
 /// One spherical particle discretised into `m` equal-width shells (finite volumes).
@@ -252,15 +237,7 @@ impl Particle {
         }
         let fm = m as f64;
         let boundary = 3.0 * fm * fm / (delta * (fm.powi(3) - (fm - 1.0).powi(3)));
-        Particle {
-            m,
-            delta,
-            diffusivity,
-            up,
-            down,
-            boundary,
-            weight,
-        }
+        Particle { m, delta, diffusivity, up, down, boundary, weight }
     }
 
     /// dc/dt of every shell for the outward molar flux density `flux` = j/F [mol/(m²·s)].
@@ -268,11 +245,15 @@ impl Particle {
     pub fn rate(&self, c: &[f64], flux: f64, out: &mut [f64]) {
         let m = self.m;
         let (c, out) = (&c[..m], &mut out[..m]);
-        out[0] = self.up[0] * (c[1] - c[0]);
-        for i in 1..m - 1 {
-            out[i] = self.up[i] * (c[i + 1] - c[i]) - self.down[i] * (c[i] - c[i - 1]);
+        let (up, down) = (&self.up[..m], &self.down[..m]);
+        out[0] = up[0] * (c[1] - c[0]);
+        // Interior shells: the three-point stencil, written over zipped windows so it vectorises.
+        let inner = &mut out[1..m - 1];
+        for (k, o) in inner.iter_mut().enumerate() {
+            let i = k + 1;
+            *o = up[i] * (c[i + 1] - c[i]) - down[i] * (c[i] - c[i - 1]);
         }
-        out[m - 1] = -self.down[m - 1] * (c[m - 1] - c[m - 2]) - self.boundary * flux;
+        out[m - 1] = -down[m - 1] * (c[m - 1] - c[m - 2]) - self.boundary * flux;
     }
 
     /// The part of the surface concentration that does not depend on the flux:
@@ -286,6 +267,33 @@ impl Particle {
     /// dc_s/d(flux) [m·s]: the surface concentration's sensitivity to the boundary flux j/F.
     pub fn surface_per_flux(&self) -> f64 {
         -0.375 * self.delta / self.diffusivity
+    }
+
+    /// The largest decay rate |λ|max [1/s] of the discretised diffusion operator (its eigenvalues
+    /// are real and ≤ 0: the operator is similar to a symmetric one), by power iteration.
+    /// Explicit RK4 is stable for steps h ≤ 2.78/|λ|max.
+    pub fn max_decay_rate(&self) -> f64 {
+        let m = self.m;
+        let mut v = [0.0; MAX_SHELLS];
+        let mut w = [0.0; MAX_SHELLS];
+        for (i, x) in v[..m].iter_mut().enumerate() {
+            *x = if i % 2 == 0 { 1.0 } else { -1.0 } * (1.0 + i as f64 / m as f64);
+        }
+        let mut lambda = 0.0;
+        for _ in 0..2000 {
+            self.rate(&v, 0.0, &mut w);
+            let num: f64 = (0..m).map(|i| w[i] * w[i] * self.weight[i]).sum::<f64>().sqrt();
+            let den: f64 = (0..m).map(|i| v[i] * v[i] * self.weight[i]).sum::<f64>().sqrt();
+            let next = num / den;
+            for i in 0..m {
+                v[i] = -w[i] / num;
+            }
+            if (next - lambda).abs() <= 1e-12 * next {
+                return next;
+            }
+            lambda = next;
+        }
+        lambda
     }
 
     /// Volume-averaged concentration c̄ [mol/m³].
@@ -307,6 +315,8 @@ pub struct ElectrodeModel {
     pub j_per_amp: f64,
     /// dc_s/dI [mol/(m³·A)] through the boundary flux.
     pub cs_per_amp: f64,
+    /// Its inverse dI/dc_s.
+    pub amps_per_cs: f64,
     /// Active-material volume ε_s A L [m³] (stored lithium = volume · c̄).
     pub active_volume: f64,
 }
@@ -315,11 +325,13 @@ impl ElectrodeModel {
     fn new(params: ElectrodeParams, area: f64, m: usize, sign: f64) -> ElectrodeModel {
         let particle = Particle::new(params.radius, params.diffusivity, m);
         let j_per_amp = sign / (params.specific_area() * area * params.thickness);
+        let cs_per_amp = particle.surface_per_flux() * j_per_amp / FARADAY;
         ElectrodeModel {
             params,
             particle,
             j_per_amp,
-            cs_per_amp: particle.surface_per_flux() * j_per_amp / FARADAY,
+            cs_per_amp,
+            amps_per_cs: 1.0 / cs_per_amp,
             active_volume: params.active_fraction * area * params.thickness,
         }
     }
@@ -386,6 +398,12 @@ impl Cell {
         Ok(cell)
     }
 
+    /// The largest internal step [s] explicit RK4 takes stably for this cell's particles
+    /// (2.7/|λ|max, a little inside RK4's real-axis limit 2.785).
+    pub fn max_stable_step(&self) -> f64 {
+        2.7 / self.anode.particle.max_decay_rate().max(self.cathode.particle.max_decay_rate())
+    }
+
     /// Cathode stoichiometry on the lithium-inventory line through the initial state.
     pub fn inventory_theta_p(&self, theta_n: f64) -> f64 {
         let (a, c) = (&self.params.anode, &self.params.cathode);
@@ -407,10 +425,7 @@ impl Cell {
         };
         // The valid θ_n interval: scan a fine grid for its ends, then bisect the OCV.
         let n = 10_000;
-        let grid: Vec<f64> = (1..n)
-            .map(|k| k as f64 / n as f64)
-            .filter(|&t| valid(t))
-            .collect();
+        let grid: Vec<f64> = (1..n).map(|k| k as f64 / n as f64).filter(|&t| valid(t)).collect();
         let (Some(&lo0), Some(&hi0)) = (grid.first(), grid.last()) else {
             return 0.5;
         };
@@ -449,10 +464,7 @@ impl Cell {
     /// Flux-independent parts of both surface concentrations for a state.
     #[inline]
     pub fn surface_bases(&self, n: &[f64], p: &[f64]) -> (f64, f64) {
-        (
-            self.anode.particle.surface_base(n),
-            self.cathode.particle.surface_base(p),
-        )
+        (self.anode.particle.surface_base(n), self.cathode.particle.surface_base(p))
     }
 
     /// Whether both surface stoichiometries stay inside (0, 1) at current `i`.
@@ -464,16 +476,14 @@ impl Cell {
     }
 
     /// The open interval of currents for which both surface stoichiometries stay in (0, 1).
+    #[inline]
     pub fn current_domain(&self, bases: (f64, f64)) -> (f64, f64) {
         let mut lo = f64::NEG_INFINITY;
         let mut hi = f64::INFINITY;
-        for (base, k, cmax) in [
-            (bases.0, self.anode.cs_per_amp, self.params.anode.c_max),
-            (bases.1, self.cathode.cs_per_amp, self.params.cathode.c_max),
-        ] {
+        for (base, e) in [(bases.0, &self.anode), (bases.1, &self.cathode)] {
             // base + k·I ∈ (0, cmax)
-            let (a, b) = ((0.0 - base) / k, (cmax - base) / k);
-            let (l, h) = if k > 0.0 { (a, b) } else { (b, a) };
+            let (a, b) = (-base * e.amps_per_cs, (e.params.c_max - base) * e.amps_per_cs);
+            let (l, h) = if e.cs_per_amp > 0.0 { (a, b) } else { (b, a) };
             lo = lo.max(l);
             hi = hi.min(h);
         }
@@ -502,15 +512,8 @@ impl Cell {
         let (eta_p, deta_p) = self.overpotential(c, cs_p, i);
         let rf = self.params.contact_resistance;
         let v = up - un + eta_p - eta_n - rf * i;
-        let dv_di =
-            dup * c.cs_per_amp / cmax_p - dun * a.cs_per_amp / cmax_n + deta_p - deta_n - rf;
-        Ok(VoltageEval {
-            v,
-            dv_di,
-            cs_n,
-            cs_p,
-            ocv: up - un,
-        })
+        let dv_di = dup * c.cs_per_amp / cmax_p - dun * a.cs_per_amp / cmax_n + deta_p - deta_n - rf;
+        Ok(VoltageEval { v, dv_di, cs_n, cs_p, ocv: up - un })
     }
 
     /// Butler–Volmer overpotential η = (2RT/F) asinh(j/(2 i₀)) and dη/dI.
@@ -518,16 +521,16 @@ impl Cell {
     fn overpotential(&self, e: &ElectrodeModel, cs: f64, i: f64) -> (f64, f64) {
         let cmax = e.params.c_max;
         let prod = cs * (cmax - cs);
-        let sq = prod.sqrt();
-        let i0 = e.params.m_ref * self.sqrt_ce * sq;
-        let j = e.j_per_amp * i;
-        let x = j / (2.0 * i0);
-        let eta = self.thermal * asinh(x);
-        // di0/dI = i0 (cmax − 2cs)/(2 cs (cmax − cs)) · dcs/dI
-        let di0 = i0 * (cmax - 2.0 * cs) / (2.0 * prod) * e.cs_per_amp;
-        let dx = e.j_per_amp / (2.0 * i0) - x / i0 * di0;
-        let deta = self.thermal * dx / (1.0 + x * x).sqrt();
-        (eta, deta)
+        let inv_sq = 1.0 / prod.sqrt();
+        // x = j/(2 i₀), i₀ = m_ref √c_e √(cs (cmax − cs))
+        let x = e.j_per_amp * i * inv_sq / (2.0 * e.params.m_ref * self.sqrt_ce);
+        let (ash, slope) = asinh_with_slope(x);
+        let eta = self.thermal * ash;
+        // dx/dI = x/I − x·(di₀/dI)/i₀ with di₀/dcs = i₀ (cmax − 2cs)/(2 prod); written so
+        // that I = 0 needs no division by I.
+        let dx = e.j_per_amp * inv_sq / (2.0 * e.params.m_ref * self.sqrt_ce)
+            - x * (cmax - 2.0 * cs) * 0.5 * inv_sq * inv_sq * e.cs_per_amp;
+        (eta, self.thermal * dx * slope)
     }
 
     /// State of charge from the anode's mean stoichiometry on the [θ_n,0%, θ_n,100%] window.
@@ -548,5 +551,281 @@ impl Cell {
         } else {
             Ok(())
         }
+    }
+}
+
+/// A piecewise-linear current-vs-time profile [A] (> 0 discharge), e.g. from a cell test.
+#[derive(Debug, Clone, PartialEq)]
+pub struct CurrentProfile {
+    pub time: Vec<f64>,
+    pub current: Vec<f64>,
+}
+
+/// Why a current profile file could not be read.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("{path}:{line}: {message}")]
+pub struct ProfileError {
+    pub path: String,
+    pub line: usize,
+    pub message: String,
+}
+
+impl CurrentProfile {
+    /// A constant current from t = 0 on.
+    pub fn constant(i: f64) -> CurrentProfile {
+        CurrentProfile { time: vec![0.0], current: vec![i] }
+    }
+
+    /// Parse CSV text with a header naming a time column (`time`, `time_s`, `t`) and a
+    /// current column (`current`, `current_a`, `i`, `I`), in either order; extra columns are
+    /// ignored. Time must start at ≥ 0 and increase strictly.
+    pub fn parse(text: &str, path: &str) -> Result<CurrentProfile, ProfileError> {
+        let err = |line: usize, message: String| ProfileError { path: path.into(), line, message };
+        let mut lines = text.lines().enumerate().filter(|(_, l)| !l.trim().is_empty() && !l.starts_with('#'));
+        let (hl, header) =
+            lines.next().ok_or_else(|| err(1, "empty file: expected a header `time,current`".into()))?;
+        let cols: Vec<String> =
+            header.split(',').map(|c| c.trim().trim_matches('"').to_ascii_lowercase()).collect();
+        let find = |names: &[&str]| cols.iter().position(|c| names.contains(&c.as_str()));
+        let ti = find(&["time", "time_s", "t"]);
+        let ii = find(&["current", "current_a", "i"]);
+        let (Some(ti), Some(ii)) = (ti, ii) else {
+            return Err(err(hl + 1, format!("header `{header}` must name a time column (time, time_s, t) and a current column (current, current_a, i)")));
+        };
+        let mut p = CurrentProfile { time: vec![], current: vec![] };
+        for (ln, l) in lines {
+            let f: Vec<&str> = l.split(',').map(str::trim).collect();
+            let get = |k: usize, what: &str| -> Result<f64, ProfileError> {
+                let s = f.get(k).ok_or_else(|| err(ln + 1, format!("missing {what} column")))?;
+                let v: f64 = s.parse().map_err(|_| err(ln + 1, format!("{what} `{s}` is not a number")))?;
+                if !v.is_finite() {
+                    return Err(err(ln + 1, format!("{what} `{s}` is not finite")));
+                }
+                Ok(v)
+            };
+            let t = get(ti, "time")?;
+            let i = get(ii, "current")?;
+            if let Some(&prev) = p.time.last() {
+                if !(t > prev) {
+                    return Err(err(
+                        ln + 1,
+                        format!(
+                            "time {t} must be greater than the previous time {prev} (strictly increasing)"
+                        ),
+                    ));
+                }
+            } else if t < 0.0 {
+                return Err(err(ln + 1, format!("time {t} must be >= 0")));
+            }
+            p.time.push(t);
+            p.current.push(i);
+        }
+        if p.time.is_empty() {
+            return Err(err(hl + 1, "no data rows after the header".into()));
+        }
+        Ok(p)
+    }
+
+    /// Index of the piece containing t (the last breakpoint ≤ t).
+    fn piece(&self, t: f64) -> usize {
+        self.time.partition_point(|&x| x <= t + 1e-12).saturating_sub(1)
+    }
+
+    /// Current at t: linear between samples, held before the first and after the last.
+    pub fn at(&self, t: f64) -> f64 {
+        self.on_piece(self.piece(t), t)
+    }
+
+    fn on_piece(&self, k: usize, t: f64) -> f64 {
+        let n = self.time.len();
+        if n == 1 || t <= self.time[0] {
+            return self.current[0];
+        }
+        if k + 1 >= n {
+            return self.current[n - 1];
+        }
+        let (t0, t1) = (self.time[k], self.time[k + 1]);
+        let (i0, i1) = (self.current[k], self.current[k + 1]);
+        i0 + (i1 - i0) * (t - t0) / (t1 - t0)
+    }
+
+    /// The next breakpoint strictly after t (or +inf).
+    fn next_break(&self, t: f64) -> f64 {
+        let k = self.time.partition_point(|&x| x <= t + 1e-12);
+        self.time.get(k).copied().unwrap_or(f64::INFINITY)
+    }
+
+    /// Last sample time.
+    pub fn end(&self) -> f64 {
+        *self.time.last().unwrap_or(&0.0)
+    }
+}
+
+/// One sample of a standalone cell run.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize)]
+pub struct CellSample {
+    pub time: f64,
+    pub current: f64,
+    pub voltage: f64,
+    pub cs_anode: f64,
+    pub cs_cathode: f64,
+    pub soc: f64,
+}
+
+/// How a standalone cell run ended.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum CellRunEnd {
+    /// Reached the requested end time.
+    Completed { time: f64 },
+    /// The terminal voltage reached v_min (discharge) or v_max (charge); `time` located to 1e-6 s.
+    CutOff { time: f64, voltage: f64 },
+}
+
+/// The cell driven by a current profile, integrated by RK4 with steps split at the
+/// profile's breakpoints (the cell alone, as people validate SPMs against cell data).
+#[derive(Debug, Clone)]
+pub struct CellRun {
+    pub cell: Cell,
+    pub t: f64,
+    /// Anode shells, cathode shells, then ∫I dt.
+    x: Vec<f64>,
+}
+
+impl CellRun {
+    pub fn new(cell: Cell) -> CellRun {
+        let m = cell.params.shells;
+        let mut x = vec![0.0; 2 * m + 1];
+        let (n, p) = x.split_at_mut(m);
+        cell.initial_state(n, &mut p[..m]);
+        CellRun { cell, t: 0.0, x }
+    }
+
+    pub fn anode(&self) -> &[f64] {
+        &self.x[..self.cell.params.shells]
+    }
+    pub fn cathode(&self) -> &[f64] {
+        let m = self.cell.params.shells;
+        &self.x[m..2 * m]
+    }
+    /// ∫ I dt [C] by the same quadrature as the concentrations.
+    pub fn charge(&self) -> f64 {
+        self.x[2 * self.cell.params.shells]
+    }
+    /// Lithium stored in (anode, cathode) [mol].
+    pub fn lithium(&self) -> (f64, f64) {
+        (self.cell.anode.lithium(self.anode()), self.cell.cathode.lithium(self.cathode()))
+    }
+
+    /// Voltage and surface values at the current state for current `i`.
+    pub fn sample(&self, i: f64) -> Result<CellSample, ModelError> {
+        let bases = self.cell.surface_bases(self.anode(), self.cathode());
+        let ev = self.cell.voltage(bases, i).map_err(|(electrode, theta)| ModelError::Stoichiometry {
+            time: self.t,
+            electrode,
+            theta,
+            observer: false,
+        })?;
+        Ok(CellSample {
+            time: self.t,
+            current: i,
+            voltage: ev.v,
+            cs_anode: ev.cs_n,
+            cs_cathode: ev.cs_p,
+            soc: self.cell.soc(self.anode()),
+        })
+    }
+
+    fn deriv(&self, x: &[f64], i: f64, dx: &mut [f64]) {
+        let m = self.cell.params.shells;
+        let (n, rest) = x.split_at(m);
+        let (dn, drest) = dx.split_at_mut(m);
+        let (dp, dq) = drest.split_at_mut(m);
+        self.cell.rates(n, &rest[..m], i, dn, dp);
+        dq[0] = i;
+    }
+
+    fn rk4(&self, x0: &[f64], t: f64, h: f64, prof: &CurrentProfile, k: usize) -> Vec<f64> {
+        let n = x0.len();
+        let mut k1 = vec![0.0; n];
+        let mut k2 = vec![0.0; n];
+        let mut k3 = vec![0.0; n];
+        let mut k4 = vec![0.0; n];
+        let mut xs = vec![0.0; n];
+        self.deriv(x0, prof.on_piece(k, t), &mut k1);
+        xs.iter_mut().zip(x0).zip(&k1).for_each(|((s, x), d)| *s = x + 0.5 * h * d);
+        self.deriv(&xs, prof.on_piece(k, t + 0.5 * h), &mut k2);
+        xs.iter_mut().zip(x0).zip(&k2).for_each(|((s, x), d)| *s = x + 0.5 * h * d);
+        self.deriv(&xs, prof.on_piece(k, t + 0.5 * h), &mut k3);
+        xs.iter_mut().zip(x0).zip(&k3).for_each(|((s, x), d)| *s = x + h * d);
+        self.deriv(&xs, prof.on_piece(k, t + h), &mut k4);
+        (0..n).map(|j| x0[j] + h / 6.0 * (k1[j] + 2.0 * (k2[j] + k3[j]) + k4[j])).collect()
+    }
+
+    /// Run to `t_end` with internal step `dt`, calling `sink` at t = 0 and after every
+    /// `output_every`-th step; stop at the voltage window (the cut-off) if `cutoff`.
+    pub fn run(
+        &mut self,
+        prof: &CurrentProfile,
+        t_end: f64,
+        dt: f64,
+        output_every: usize,
+        cutoff: bool,
+        mut sink: impl FnMut(&CellSample),
+    ) -> Result<CellRunEnd, ModelError> {
+        if !(dt.is_finite() && dt > 0.0) {
+            return Err(ModelError::BadStep { dt });
+        }
+        let (v_min, v_max) = (self.cell.params.v_min, self.cell.params.v_max);
+        // Explicit RK4 on the diffusion operator: never exceed the stability limit.
+        let dt = dt.min(self.cell.max_stable_step());
+        sink(&self.sample(prof.at(self.t))?);
+        let mut steps = 0usize;
+        while t_end - self.t > 1e-12 * (1.0 + t_end.abs()) {
+            let k = prof.piece(self.t);
+            let t_next = (self.t + dt).min(prof.next_break(self.t)).min(t_end);
+            let h = t_next - self.t;
+            let x1 = self.rk4(&self.x, self.t, h, prof, k);
+            let trial = CellRun { cell: self.cell, t: t_next, x: x1 };
+            let s1 = trial.sample(prof.on_piece(k, t_next));
+            let crossed = match &s1 {
+                Ok(s) => cutoff && (s.voltage < v_min || s.voltage > v_max),
+                Err(_) => cutoff,
+            };
+            if crossed {
+                // Locate the crossing by bisection on the step length.
+                let target =
+                    if s1.as_ref().map(|s| s.voltage > v_max).unwrap_or(false) { v_max } else { v_min };
+                let (mut lo, mut hi) = (0.0, h);
+                while hi - lo > 1e-7 {
+                    let mid = 0.5 * (lo + hi);
+                    let xm = self.rk4(&self.x, self.t, mid, prof, k);
+                    let probe = CellRun { cell: self.cell, t: self.t + mid, x: xm };
+                    let outside = match probe.sample(prof.on_piece(k, self.t + mid)) {
+                        Ok(s) => {
+                            (s.voltage < v_min && target == v_min) || (s.voltage > v_max && target == v_max)
+                        }
+                        Err(_) => true,
+                    };
+                    if outside {
+                        hi = mid
+                    } else {
+                        lo = mid
+                    }
+                }
+                self.x = self.rk4(&self.x, self.t, lo, prof, k);
+                self.t += lo;
+                let s = self.sample(prof.on_piece(k, self.t))?;
+                sink(&s);
+                return Ok(CellRunEnd::CutOff { time: self.t, voltage: s.voltage });
+            }
+            let s1 = s1?;
+            self.x = trial.x;
+            self.t = t_next;
+            steps += 1;
+            if output_every > 0 && steps % output_every == 0 {
+                sink(&s1);
+            }
+        }
+        Ok(CellRunEnd::Completed { time: self.t })
     }
 }

@@ -37,9 +37,7 @@ impl PowerLoop {
         }
     }
     pub fn from_name(s: &str) -> Option<PowerLoop> {
-        [PowerLoop::Ideal, PowerLoop::Literal]
-            .into_iter()
-            .find(|p| p.name().eq_ignore_ascii_case(s))
+        [PowerLoop::Ideal, PowerLoop::Literal].into_iter().find(|p| p.name().eq_ignore_ascii_case(s))
     }
 }
 
@@ -56,11 +54,7 @@ pub struct BmsParams {
 
 impl Default for BmsParams {
     fn default() -> Self {
-        BmsParams {
-            mode: PowerLoop::Ideal,
-            kappa: 10.0,
-            kb: 0.1,
-        }
+        BmsParams { mode: PowerLoop::Ideal, kappa: 10.0, kb: 0.1 }
     }
 }
 
@@ -109,7 +103,20 @@ pub fn solve_current(
     alpha: f64,
     guess: f64,
 ) -> Result<OperatingPoint, SolveFailure> {
-    let (dom_lo, dom_hi) = cell.current_domain(bases);
+    solve_current_in(cell, bases, cell.current_domain(bases), p_req, delta_i, alpha, guess)
+}
+
+/// [`solve_current`] with the stoichiometry domain of I already computed.
+#[inline]
+pub fn solve_current_in(
+    cell: &Cell,
+    bases: (f64, f64),
+    (dom_lo, dom_hi): (f64, f64),
+    p_req: f64,
+    delta_i: f64,
+    alpha: f64,
+    guess: f64,
+) -> Result<OperatingPoint, SolveFailure> {
     // Work strictly inside the stoichiometry domain.
     let span = dom_hi - dom_lo;
     let mut lo = dom_lo; // F(lo) < 0 on the increasing branch (F → −∞ at the lower end)
@@ -131,20 +138,12 @@ pub fn solve_current(
     for n in 1..=MAX_EVALS {
         let Some((f, fp, ev)) = eval_at(i) else {
             // Outside the domain through round-off at its very edge: step inward.
-            i = if i <= lo {
-                lo + 1e-9 * span
-            } else {
-                0.5 * (lo + i)
-            };
+            i = if i <= lo { lo + 1e-9 * span } else { 0.5 * (lo + i) };
             continue;
         };
         best_f = best_f.max(f + p_req);
         if f == 0.0 || f.abs() <= 1e-15 * scale {
-            return Ok(OperatingPoint {
-                current: i,
-                eval: ev,
-                evaluations: n,
-            });
+            return Ok(OperatingPoint { current: i, eval: ev, evaluations: n });
         }
         if f > 0.0 {
             hi = Some(i);
@@ -155,6 +154,17 @@ pub fn solve_current(
         }
         let upper = hi.unwrap_or(right);
         let newton = if fp > 0.0 { i - f / fp } else { f64::NAN };
+        // Quadratic convergence: once a Newton step is this small, the point after it is
+        // exact to round-off (error ≈ |F''/2F'|·step² < 1e-15 A for this cell), and the
+        // voltage there follows from the last evaluation to the same order.
+        let step = newton - i;
+        if newton > lo && newton < upper && step.abs() <= 1e-7 * (1.0 + i.abs()) {
+            let mut done = ev;
+            done.v += ev.dv_di * step;
+            done.cs_n += cell.anode.cs_per_amp * step;
+            done.cs_p += cell.cathode.cs_per_amp * step;
+            return Ok(OperatingPoint { current: newton, eval: done, evaluations: n });
+        }
         let next = if newton > lo && newton < upper {
             newton
         } else if let Some(h) = hi {
@@ -164,12 +174,7 @@ pub fn solve_current(
             0.5 * (lo + right)
         };
         if (next - i).abs() <= 4.0 * f64::EPSILON * (1.0 + i.abs()) {
-            let done = eval_at(next).map(|(_, _, ev)| ev).unwrap_or(ev);
-            return Ok(OperatingPoint {
-                current: next,
-                eval: done,
-                evaluations: n + 1,
-            });
+            return Ok(OperatingPoint { current: i, eval: ev, evaluations: n });
         }
         if hi.is_none() && (right - lo) <= 1e-12 * (1.0 + lo.abs()) {
             return Err(SolveFailure::NoRoot { p_max: best_f });
@@ -179,11 +184,7 @@ pub fn solve_current(
     match hi {
         Some(_) => {
             let ev = cell.voltage(bases, i).unwrap_or_default();
-            Ok(OperatingPoint {
-                current: i,
-                eval: ev,
-                evaluations: MAX_EVALS,
-            })
+            Ok(OperatingPoint { current: i, eval: ev, evaluations: MAX_EVALS })
         }
         None => Err(SolveFailure::NoRoot { p_max: best_f }),
     }

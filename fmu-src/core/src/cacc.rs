@@ -25,12 +25,7 @@ pub struct CaccParams {
 
 impl Default for CaccParams {
     fn default() -> Self {
-        CaccParams {
-            h: 0.6,
-            kp: 0.7,
-            kd: 1.0,
-            dr: 5.0,
-        }
+        CaccParams { h: 0.6, kp: 0.7, kd: 1.0, dr: 5.0 }
     }
 }
 
@@ -63,10 +58,6 @@ impl CaccParams {
 
     /// Initial state with e(0) = 0 and ė(0) = 0 behind a predecessor moving at `w0`.
     pub fn initial_state(&self, w0: f64) -> VehicleState {
-        VehicleState {
-            d: self.dr + self.h * w0,
-            w: w0,
-            a: 0.0,
-        }
+        VehicleState { d: self.dr + self.h * w0, w: w0, a: 0.0 }
     }
 }

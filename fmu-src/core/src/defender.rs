@@ -25,12 +25,8 @@ pub enum DefenderMode {
 }
 
 impl DefenderMode {
-    pub const ALL: [DefenderMode; 4] = [
-        DefenderMode::Off,
-        DefenderMode::Baseline,
-        DefenderMode::Oracle,
-        DefenderMode::Policy,
-    ];
+    pub const ALL: [DefenderMode; 4] =
+        [DefenderMode::Off, DefenderMode::Baseline, DefenderMode::Oracle, DefenderMode::Policy];
     pub fn name(self) -> &'static str {
         match self {
             DefenderMode::Off => "off",
@@ -40,9 +36,7 @@ impl DefenderMode {
         }
     }
     pub fn from_name(s: &str) -> Option<DefenderMode> {
-        DefenderMode::ALL
-            .into_iter()
-            .find(|p| p.name().eq_ignore_ascii_case(s))
+        DefenderMode::ALL.into_iter().find(|p| p.name().eq_ignore_ascii_case(s))
     }
 }
 
@@ -61,12 +55,7 @@ pub struct DefenderParams {
 
 impl Default for DefenderParams {
     fn default() -> Self {
-        DefenderParams {
-            mode: DefenderMode::Off,
-            sample_time: 0.1,
-            a_min: -10.0,
-            a_max: 10.0,
-        }
+        DefenderParams { mode: DefenderMode::Off, sample_time: 0.1, a_min: -10.0, a_max: 10.0 }
     }
 }
 

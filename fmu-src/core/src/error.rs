@@ -19,30 +19,15 @@ pub struct Range {
 
 impl Range {
     pub const fn closed(min: f64, max: f64) -> Self {
-        Range {
-            min,
-            max,
-            min_open: false,
-            max_open: false,
-        }
+        Range { min, max, min_open: false, max_open: false }
     }
     /// (min, max]
     pub const fn left_open(min: f64, max: f64) -> Self {
-        Range {
-            min,
-            max,
-            min_open: true,
-            max_open: false,
-        }
+        Range { min, max, min_open: true, max_open: false }
     }
     /// (min, max)
     pub const fn open(min: f64, max: f64) -> Self {
-        Range {
-            min,
-            max,
-            min_open: true,
-            max_open: true,
-        }
+        Range { min, max, min_open: true, max_open: true }
     }
     /// (0, +inf)
     pub const fn positive() -> Self {
@@ -50,12 +35,7 @@ impl Range {
     }
     /// [0, +inf)
     pub const fn non_negative() -> Self {
-        Range {
-            min: 0.0,
-            max: f64::INFINITY,
-            min_open: false,
-            max_open: true,
-        }
+        Range { min: 0.0, max: f64::INFINITY, min_open: false, max_open: true }
     }
     /// Any finite value.
     pub const fn finite() -> Self {
@@ -67,16 +47,8 @@ impl Range {
         if !v.is_finite() {
             return false;
         }
-        let lo = if self.min_open {
-            v > self.min
-        } else {
-            v >= self.min
-        };
-        let hi = if self.max_open {
-            v < self.max
-        } else {
-            v <= self.max
-        };
+        let lo = if self.min_open { v > self.min } else { v >= self.min };
+        let hi = if self.max_open { v < self.max } else { v <= self.max };
         lo && hi
     }
 }
@@ -112,11 +84,7 @@ pub fn check(name: &str, value: f64, range: Range) -> Result<(), ParamError> {
     if range.contains(value) {
         Ok(())
     } else {
-        Err(ParamError {
-            name: name.to_string(),
-            value,
-            range,
-        })
+        Err(ParamError { name: name.to_string(), value, range })
     }
 }
 
@@ -144,35 +112,16 @@ pub enum ModelError {
     Param(#[from] ParamError),
     #[error("t = {time} s: {electrode} surface stoichiometry {theta} left (0, 1){observer}",
         observer = if *.observer { " in the battery observer" } else { "" })]
-    Stoichiometry {
-        time: f64,
-        electrode: Electrode,
-        theta: f64,
-        observer: bool,
-    },
+    Stoichiometry { time: f64, electrode: Electrode, theta: f64, observer: bool },
     #[error("t = {time} s: terminal voltage {voltage} V left the window [{v_min}, {v_max}] V")]
-    VoltageWindow {
-        time: f64,
-        voltage: f64,
-        v_min: f64,
-        v_max: f64,
-    },
+    VoltageWindow { time: f64, voltage: f64, v_min: f64, v_max: f64 },
     #[error(
         "t = {time} s: the power request P_req = {p_req} W has no real solution of the power-loop \
          equation (the cell can deliver at most {p_max} W here, mode {mode})"
     )]
-    NoPowerSolution {
-        time: f64,
-        p_req: f64,
-        p_max: f64,
-        mode: &'static str,
-    },
+    NoPowerSolution { time: f64, p_req: f64, p_max: f64, mode: &'static str },
     #[error("t = {time} s: {quantity} became non-finite ({value})")]
-    NonFinite {
-        time: f64,
-        quantity: &'static str,
-        value: f64,
-    },
+    NonFinite { time: f64, quantity: &'static str, value: f64 },
     #[error("input `{name}` = {value} is not finite")]
     NonFiniteInput { name: &'static str, value: f64 },
     #[error("step size {dt} s must be finite and > 0")]

@@ -29,13 +29,8 @@ pub enum Profile {
 }
 
 impl Profile {
-    pub const ALL: [Profile; 5] = [
-        Profile::Us06,
-        Profile::Udds,
-        Profile::Hwfet,
-        Profile::Constant,
-        Profile::External,
-    ];
+    pub const ALL: [Profile; 5] =
+        [Profile::Us06, Profile::Udds, Profile::Hwfet, Profile::Constant, Profile::External];
 
     pub fn name(self) -> &'static str {
         match self {
@@ -49,9 +44,7 @@ impl Profile {
 
     /// Parse a profile name (case-insensitive).
     pub fn from_name(s: &str) -> Option<Profile> {
-        Profile::ALL
-            .into_iter()
-            .find(|p| p.name().eq_ignore_ascii_case(s))
+        Profile::ALL.into_iter().find(|p| p.name().eq_ignore_ascii_case(s))
     }
 
     /// The embedded 1-Hz speed table [m/s], if this is a drive cycle.
@@ -76,9 +69,7 @@ fn parse_cycle(text: &str) -> Vec<f64> {
         .filter(|l| !l.trim().is_empty())
         .enumerate()
         .map(|(k, l)| {
-            let (t, v) = l
-                .split_once(',')
-                .expect("embedded cycle row has two columns");
+            let (t, v) = l.split_once(',').expect("embedded cycle row has two columns");
             let t: f64 = t.trim().parse().expect("embedded cycle time");
             assert_eq!(t, k as f64, "embedded cycle must be sampled at 1 Hz from 0");
             v.trim().parse().expect("embedded cycle speed")
@@ -100,26 +91,14 @@ pub struct LeaderParams {
 
 impl Default for LeaderParams {
     fn default() -> Self {
-        LeaderParams {
-            profile: Profile::Us06,
-            time_offset: 0.0,
-            initial_speed: 0.0,
-        }
+        LeaderParams { profile: Profile::Us06, time_offset: 0.0, initial_speed: 0.0 }
     }
 }
 
 impl LeaderParams {
     pub fn validate(&self) -> Result<(), ParamError> {
-        check(
-            "leader.time_offset",
-            self.time_offset,
-            Range::non_negative(),
-        )?;
-        check(
-            "leader.initial_speed",
-            self.initial_speed,
-            Range::non_negative(),
-        )?;
+        check("leader.time_offset", self.time_offset, Range::non_negative())?;
+        check("leader.initial_speed", self.initial_speed, Range::non_negative())?;
         Ok(())
     }
 }
@@ -154,11 +133,7 @@ pub struct Leader {
 
 impl Leader {
     pub fn new(params: LeaderParams, t_start: f64) -> Leader {
-        Leader {
-            params,
-            table: params.profile.table(),
-            t_start,
-        }
+        Leader { params, table: params.profile.table(), t_start }
     }
 
     pub fn is_external(&self) -> bool {
@@ -170,18 +145,10 @@ impl Leader {
     pub fn segment(&self, t: f64, external: (f64, f64)) -> Segment {
         let v0 = self.params.initial_speed;
         match self.table {
-            None if self.is_external() => Segment {
-                t0: t,
-                w0: external.0,
-                slope: external.1,
-                end: f64::INFINITY,
-            },
-            None => Segment {
-                t0: t,
-                w0: v0,
-                slope: 0.0,
-                end: f64::INFINITY,
-            },
+            None if self.is_external() => {
+                Segment { t0: t, w0: external.0, slope: external.1, end: f64::INFINITY }
+            }
+            None => Segment { t0: t, w0: v0, slope: 0.0, end: f64::INFINITY },
             Some(tab) => {
                 let tau = t - self.t_start + self.params.time_offset;
                 let last = tab.len() - 1;
@@ -190,21 +157,11 @@ impl Leader {
                 let k = (tau + 1e-9).floor();
                 if k >= last as f64 {
                     let te = self.t_start - self.params.time_offset + last as f64;
-                    return Segment {
-                        t0: te,
-                        w0: v0 + tab[last],
-                        slope: 0.0,
-                        end: f64::INFINITY,
-                    };
+                    return Segment { t0: te, w0: v0 + tab[last], slope: 0.0, end: f64::INFINITY };
                 }
                 let k = k.max(0.0) as usize;
                 let t0 = self.t_start - self.params.time_offset + k as f64;
-                Segment {
-                    t0,
-                    w0: v0 + tab[k],
-                    slope: tab[k + 1] - tab[k],
-                    end: t0 + 1.0,
-                }
+                Segment { t0, w0: v0 + tab[k], slope: tab[k + 1] - tab[k], end: t0 + 1.0 }
             }
         }
     }

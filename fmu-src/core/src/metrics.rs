@@ -13,7 +13,7 @@ pub struct Metrics {
     pub unsafe_time: f64,
     /// Whether d ≤ 0 occurred, and first when.
     pub collision: bool,
-    pub collision_time: f64,
+    pub collision_time: Option<f64>,
     /// max |e| [m].
     pub max_abs_e: f64,
     /// Time with |e| ≤ 1 m [s] and total time [s].
@@ -33,7 +33,7 @@ impl Default for Metrics {
             min_margin_time: 0.0,
             unsafe_time: 0.0,
             collision: false,
-            collision_time: f64::NAN,
+            collision_time: None,
             max_abs_e: 0.0,
             time_e_within_1m: 0.0,
             duration: 0.0,
@@ -58,7 +58,7 @@ impl Metrics {
         }
         if d <= 0.0 && !self.collision {
             self.collision = true;
-            self.collision_time = t;
+            self.collision_time = Some(t);
         }
         self.max_abs_e = self.max_abs_e.max(e.abs());
         if e.abs() <= 1.0 {
@@ -88,11 +88,7 @@ impl Metrics {
             ("min(d - d_r)", self.min_margin, "m"),
             ("  at t", self.min_margin_time, "s"),
             ("time with d < d_r", self.unsafe_time, "s"),
-            (
-                "collision (d <= 0)",
-                if self.collision { 1.0 } else { 0.0 },
-                "bool",
-            ),
+            ("collision (d <= 0)", if self.collision { 1.0 } else { 0.0 }, "bool"),
             ("max |e|", self.max_abs_e, "m"),
             ("fraction |e| <= 1 m", self.fraction_e_within_1m(), "-"),
             ("paper reward (sum)", self.reward, "-"),

@@ -7,7 +7,7 @@
 //! (so RK4 never integrates across a kink of w_c) and at every agent sample time.
 
 use crate::battery::{Cell, CellParams, VoltageEval, MAX_SHELLS};
-use crate::bms::{solve_current, BmsParams, PowerLoop, SolveFailure};
+use crate::bms::{solve_current_in, BmsParams, SolveFailure};
 use crate::cacc::CaccParams;
 use crate::defender::{paper_reward, DefenderImpl, DefenderMode, DefenderParams, Observation};
 use crate::error::{check, Electrode, ModelError, ParamError, Range};
@@ -40,10 +40,7 @@ pub struct SolverParams {
 
 impl Default for SolverParams {
     fn default() -> Self {
-        SolverParams {
-            internal_step: 0.01,
-            voltage_window: WindowPolicy::Error,
-        }
+        SolverParams { internal_step: 0.01, voltage_window: WindowPolicy::Error }
     }
 }
 
@@ -71,11 +68,7 @@ impl Params {
         self.leader.validate()?;
         self.residual.validate()?;
         self.defender.validate()?;
-        check(
-            "solver.internal_step",
-            self.solver.internal_step,
-            Range::left_open(0.0, 1.0),
-        )?;
+        check("solver.internal_step", self.solver.internal_step, Range::left_open(0.0, 1.0))?;
         Ok(())
     }
 }
@@ -95,19 +88,12 @@ pub struct Inputs {
 
 impl Inputs {
     pub fn attack(delta_a: f64, delta_i: f64) -> Inputs {
-        Inputs {
-            delta_a,
-            delta_i,
-            ..Default::default()
-        }
+        Inputs { delta_a, delta_i, ..Default::default() }
     }
     fn validate(&self) -> Result<(), ModelError> {
-        for (name, v) in [
-            ("delta_a", self.delta_a),
-            ("delta_i", self.delta_i),
-            ("w_c", self.w_c),
-            ("a_c", self.a_c),
-        ] {
+        for (name, v) in
+            [("delta_a", self.delta_a), ("delta_i", self.delta_i), ("w_c", self.w_c), ("a_c", self.a_c)]
+        {
             if !v.is_finite() {
                 return Err(ModelError::NonFiniteInput { name, value: v });
             }
@@ -299,10 +285,7 @@ impl Model {
     }
 
     /// A model with a caller-supplied defender (used for learned policies).
-    pub fn with_defender(
-        params: Params,
-        defender: Arc<dyn crate::Defender>,
-    ) -> Result<Model, ParamError> {
+    pub fn with_defender(params: Params, defender: Arc<dyn crate::Defender>) -> Result<Model, ParamError> {
         Model::with_start(params, 0.0, Some(defender))
     }
 
@@ -315,6 +298,12 @@ impl Model {
         params.validate()?;
         check("start_time", t_start, Range::finite())?;
         let cell = Cell::new(params.battery)?;
+        // Explicit RK4 is stable on the particles' diffusion only up to 2.78/|λ|max.
+        check(
+            "solver.internal_step",
+            params.solver.internal_step,
+            Range::left_open(0.0, cell.max_stable_step()),
+        )?;
         let defender = match (params.defender.mode, policy) {
             (_, Some(p)) => DefenderImpl::Policy(p),
             (DefenderMode::Off, None) => DefenderImpl::Off,
@@ -433,18 +422,12 @@ impl Model {
     /// Plant anode and cathode shell concentrations.
     pub fn concentrations(&self) -> (&[f64], &[f64]) {
         let m = self.sys.m;
-        (
-            &self.s.x[CELLS..CELLS + m],
-            &self.s.x[CELLS + m..CELLS + 2 * m],
-        )
+        (&self.s.x[CELLS..CELLS + m], &self.s.x[CELLS + m..CELLS + 2 * m])
     }
     /// Lithium stored in the anode and the cathode [mol].
     pub fn lithium(&self) -> (f64, f64) {
         let (n, p) = self.concentrations();
-        (
-            self.sys.cell.anode.lithium(n),
-            self.sys.cell.cathode.lithium(p),
-        )
+        (self.sys.cell.anode.lithium(n), self.sys.cell.cathode.lithium(p))
     }
     /// ∫ I dt since the start [C], integrated by the same RK4 as the concentrations.
     pub fn charge(&self) -> f64 {
@@ -475,9 +458,7 @@ impl Model {
     /// the last successful internal step.
     pub fn advance_to(&mut self, t_end: f64) -> Result<(), ModelError> {
         if !t_end.is_finite() || t_end < self.s.t {
-            return Err(ModelError::BadStep {
-                dt: t_end - self.s.t,
-            });
+            return Err(ModelError::BadStep { dt: t_end - self.s.t });
         }
         let h = self.sys.p.solver.internal_step;
         let ts = self.sys.p.defender.sample_time;
@@ -511,12 +492,7 @@ impl Model {
         let s = &self.s;
         if self.sys.leader.is_external() {
             // w_c(t) = w_c,k + a_c,k·(t − t_k) over the input interval.
-            Segment {
-                t0: s.t_inputs,
-                w0: s.inputs.w_c,
-                slope: s.inputs.a_c,
-                end: f64::INFINITY,
-            }
+            Segment { t0: s.t_inputs, w0: s.inputs.w_c, slope: s.inputs.a_c, end: f64::INFINITY }
         } else {
             self.sys.leader.segment(t, (s.inputs.w_c, s.inputs.a_c))
         }
@@ -526,16 +502,7 @@ impl Model {
         if !self.s.aux_valid {
             let seg = self.segment(self.s.t);
             let (sys, s) = (&self.sys, &mut self.s);
-            let aux = rhs(
-                sys,
-                s.t,
-                &s.x,
-                &seg,
-                &s.inputs,
-                s.u_rl,
-                &mut s.i_guess,
-                &mut s.k1,
-            )?;
+            let aux = rhs(sys, s.t, &s.x, &seg, &s.inputs, s.u_rl, &mut s.i_guess, &mut s.k1)?;
             s.aux = aux;
             s.aux_valid = true;
         }
@@ -564,26 +531,24 @@ impl Model {
         };
         let raw = sys.defender.act(&obs);
         if !raw.is_finite() {
-            return Err(ModelError::NonFinite {
-                time: s.t,
-                quantity: "u_RL (defender action)",
-                value: raw,
-            });
+            return Err(ModelError::NonFinite { time: s.t, quantity: "u_RL (defender action)", value: raw });
         }
         let u = raw.clamp(sys.p.defender.a_min, sys.p.defender.a_max);
         s.metrics.reward += paper_reward(aux.e);
         s.metrics.agent_steps += 1;
-        if s.metrics.agent_steps == 1 {
-            // The initial point of the run.
-            let x = VehicleState::from_slice(&s.x[VEH..VEH + 3]);
-            s.metrics
-                .record(s.t, 0.0, x.d - sys.p.cacc.dr, x.d, aux.e, aux.current);
-        }
         s.r_v_prev = r[2];
         s.next_sample += 1;
         if u != s.u_rl {
             s.u_rl = u;
             s.aux_valid = false;
+        }
+        if self.s.metrics.agent_steps == 1 {
+            // The initial point of the run, with the first action applied.
+            self.ensure_aux()?;
+            let s = &mut self.s;
+            let d = s.x[VEH];
+            let dr = self.sys.p.cacc.dr;
+            s.metrics.record(s.t, 0.0, d - dr, d, s.aux.e, s.aux.current);
         }
         Ok(())
     }
@@ -596,47 +561,31 @@ impl Model {
         let (inp, u_rl) = (s.inputs, s.u_rl);
         let mut guess = s.aux.current;
         let half = 0.5 * dt;
-        let x = &s.x;
-        for k in 0..n {
-            w.xs[k] = x[k] + half * s.k1[k];
-        }
+        let x = &s.x[..n];
+        let k1 = &s.k1[..n];
+        axpy(&mut w.xs[..n], x, half, k1);
         rhs(sys, t + half, &w.xs, seg, &inp, u_rl, &mut guess, &mut w.k2)?;
-        for k in 0..n {
-            w.xs[k] = x[k] + half * w.k2[k];
-        }
+        axpy(&mut w.xs[..n], x, half, &w.k2[..n]);
         rhs(sys, t + half, &w.xs, seg, &inp, u_rl, &mut guess, &mut w.k3)?;
-        for k in 0..n {
-            w.xs[k] = x[k] + dt * w.k3[k];
-        }
+        axpy(&mut w.xs[..n], x, dt, &w.k3[..n]);
         rhs(sys, t_next, &w.xs, seg, &inp, u_rl, &mut guess, &mut w.k4)?;
         let sixth = dt / 6.0;
-        for k in 0..n {
-            w.xs[k] = x[k] + sixth * (s.k1[k] + 2.0 * (w.k2[k] + w.k3[k]) + w.k4[k]);
+        let (xs, k2, k3, k4) = (&mut w.xs[..n], &w.k2[..n], &w.k3[..n], &w.k4[..n]);
+        for j in 0..n {
+            xs[j] = x[j] + sixth * (k1[j] + 2.0 * (k2[j] + k3[j]) + k4[j]);
         }
         // Algebraic values at the new point: outputs, metrics, and the next step's k1.
-        let seg_next = if self_is_external(sys) {
-            *seg
-        } else {
-            sys.leader.segment(t_next, (inp.w_c, inp.a_c))
-        };
-        let aux = rhs(
-            sys, t_next, &w.xs, &seg_next, &inp, u_rl, &mut guess, &mut w.k2,
-        )?;
-        for (q, name) in [
-            (aux.current, "battery current I"),
-            (aux.cell.v, "terminal voltage V"),
-            (w.xs[VEH], "gap d"),
-        ] {
+        let seg_next =
+            if self_is_external(sys) { *seg } else { sys.leader.segment(t_next, (inp.w_c, inp.a_c)) };
+        let aux = rhs(sys, t_next, &w.xs, &seg_next, &inp, u_rl, &mut guess, &mut w.k2)?;
+        for (q, name) in
+            [(aux.current, "battery current I"), (aux.cell.v, "terminal voltage V"), (w.xs[VEH], "gap d")]
+        {
             if !q.is_finite() {
-                return Err(ModelError::NonFinite {
-                    time: t_next,
-                    quantity: name,
-                    value: q,
-                });
+                return Err(ModelError::NonFinite { time: t_next, quantity: name, value: q });
             }
         }
-        let out_of_window =
-            aux.cell.v < sys.cell.params.v_min || aux.cell.v > sys.cell.params.v_max;
+        let out_of_window = aux.cell.v < sys.cell.params.v_min || aux.cell.v > sys.cell.params.v_max;
         if out_of_window {
             match sys.p.solver.voltage_window {
                 WindowPolicy::Error => sys.cell.check_window(t_next, aux.cell.v)?,
@@ -651,8 +600,7 @@ impl Model {
         s.i_guess = aux.current;
         s.t = t_next;
         let d = s.x[VEH];
-        s.metrics
-            .record(t_next, dt, d - sys.p.cacc.dr, d, aux.e, aux.current);
+        s.metrics.record(t_next, dt, d - sys.p.cacc.dr, d, aux.e, aux.current);
         Ok(())
     }
 
@@ -710,13 +658,17 @@ fn self_is_external(sys: &System) -> bool {
     sys.leader.is_external()
 }
 
+/// out = x + h·k
+#[inline]
+fn axpy(out: &mut [f64], x: &[f64], h: f64, k: &[f64]) {
+    for ((o, x), k) in out.iter_mut().zip(x).zip(k) {
+        *o = x + h * k;
+    }
+}
+
 #[inline]
 fn residual_vec(x: &[f64]) -> [f64; 3] {
-    [
-        x[VEH] - x[EST],
-        x[VEH + 1] - x[EST + 1],
-        x[VEH + 2] - x[EST + 2],
-    ]
+    [x[VEH] - x[EST], x[VEH + 1] - x[EST + 1], x[VEH + 2] - x[EST + 2]]
 }
 
 /// Right-hand side of the closed loop at (t, x); writes ẋ into `dx` and returns the
@@ -752,22 +704,17 @@ fn rhs(
     let (on, rest) = rest.split_at(m);
     let op = &rest[..m];
     let bases = cell.surface_bases(cn, cp);
-    let (lo, hi) = cell.current_domain(bases);
-    if !(lo < hi) || !cell.current_in_domain(bases, 0.5 * (lo + hi)) {
+    let domain = cell.current_domain(bases);
+    if !(domain.0 < domain.1) {
         return Err(stoichiometry_error(cell, bases, t, false));
     }
-    let op_point =
-        solve_current(cell, bases, p_req, inp.delta_i, sys.alpha, *guess).map_err(|f| match f {
-            SolveFailure::NoRoot { p_max } => ModelError::NoPowerSolution {
-                time: t,
-                p_req,
-                p_max,
-                mode: match p.bms.mode {
-                    PowerLoop::Ideal => "ideal",
-                    PowerLoop::Literal => "literal",
-                },
-            },
-        })?;
+    let op_point = solve_current_in(cell, bases, domain, p_req, inp.delta_i, sys.alpha, *guess).map_err(
+        |f| match f {
+            SolveFailure::NoRoot { p_max } => {
+                ModelError::NoPowerSolution { time: t, p_req, p_max, mode: p.bms.mode.name() }
+            }
+        },
+    )?;
     let current = op_point.current;
     *guess = current;
     let ev = op_point.eval;
@@ -801,10 +748,7 @@ fn rhs(
     cell.rates(on, op, i_s, don, dop);
     let inj = p.residual.observer_gain * (ev.v - v_hat);
     if inj != 0.0 {
-        let (gn, gp) = (
-            inj * cell.params.anode.c_max,
-            -inj * cell.params.cathode.c_max,
-        );
+        let (gn, gp) = (inj * cell.params.anode.c_max, -inj * cell.params.cathode.c_max);
         don.iter_mut().for_each(|v| *v += gn);
         dop.iter_mut().for_each(|v| *v += gp);
     }
@@ -829,15 +773,7 @@ fn rhs(
 fn stoichiometry_error(cell: &Cell, bases: (f64, f64), t: f64, observer: bool) -> ModelError {
     let th_n = bases.0 / cell.params.anode.c_max;
     let th_p = bases.1 / cell.params.cathode.c_max;
-    let (electrode, theta) = if !(th_n > 0.0 && th_n < 1.0) {
-        (Electrode::Anode, th_n)
-    } else {
-        (Electrode::Cathode, th_p)
-    };
-    ModelError::Stoichiometry {
-        time: t,
-        electrode,
-        theta,
-        observer,
-    }
+    let (electrode, theta) =
+        if !(th_n > 0.0 && th_n < 1.0) { (Electrode::Anode, th_n) } else { (Electrode::Cathode, th_p) };
+    ModelError::Stoichiometry { time: t, electrode, theta, observer }
 }

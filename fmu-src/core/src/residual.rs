@@ -13,7 +13,7 @@
 
 use crate::cacc::CaccParams;
 use crate::error::{check, ParamError, Range};
-use nalgebra::{Matrix3, Vector3};
+use nalgebra::Matrix3;
 use serde::{Deserialize, Serialize};
 
 /// Residual-generator parameters.
@@ -28,21 +28,14 @@ pub struct ResidualParams {
 
 impl Default for ResidualParams {
     fn default() -> Self {
-        ResidualParams {
-            lambda: 0.0,
-            observer_gain: 0.05,
-        }
+        ResidualParams { lambda: 0.0, observer_gain: 0.05 }
     }
 }
 
 impl ResidualParams {
     pub fn validate(&self) -> Result<(), ParamError> {
         check("residual.lambda", self.lambda, Range::non_negative())?;
-        check(
-            "residual.observer_gain",
-            self.observer_gain,
-            Range::non_negative(),
-        )?;
+        check("residual.observer_gain", self.observer_gain, Range::non_negative())?;
         Ok(())
     }
 
@@ -85,22 +78,23 @@ impl MotionEstimator {
             kd / tau, 1.0 / tau, -kp / tau,
         );
         let m = a + Matrix3::identity() * lambda;
-        MotionEstimator {
-            a,
-            b,
-            m,
-            lambda,
-            dr: c.dr,
-        }
+        MotionEstimator { a, b, m, lambda, dr: c.dr }
     }
 
-    /// x̂̇ for measured state `x`, estimate `xh`, predicted predecessor data (ŵ_c, â_c).
+    /// x̂̇ for measured state `x`, estimate `xh`, predicted predecessor data (ŵ_c, â_c):
+    /// `A x̂ + B û + M_v (x − x̂) = −λ x̂ + M_v x + B û` (as A − M_v = −λI).
     #[inline]
     pub fn rate(&self, x: &[f64; 3], xh: &[f64; 3], w_hat: f64, a_hat: f64) -> [f64; 3] {
-        let x = Vector3::from(*x);
-        let xh = Vector3::from(*xh);
-        let u = Vector3::new(w_hat, a_hat, self.dr);
-        let r = self.a * xh + self.b * u + self.m * (x - xh);
-        [r[0], r[1], r[2]]
+        let (m, b, l) = (&self.m, &self.b, self.lambda);
+        let row = |r: usize| {
+            -l * xh[r]
+                + m[(r, 0)] * x[0]
+                + m[(r, 1)] * x[1]
+                + m[(r, 2)] * x[2]
+                + b[(r, 0)] * w_hat
+                + b[(r, 1)] * a_hat
+                + b[(r, 2)] * self.dr
+        };
+        [row(0), row(1), row(2)]
     }
 }

@@ -80,10 +80,7 @@ impl Default for Scenario {
 #[derive(Debug, Error)]
 pub enum ScenarioError {
     #[error("{path}: cannot read: {source}")]
-    Io {
-        path: String,
-        source: std::io::Error,
-    },
+    Io { path: String, source: std::io::Error },
     #[error("{path}: {message}")]
     Parse { path: String, message: String },
     #[error("{path}: {source}")]
@@ -93,10 +90,7 @@ pub enum ScenarioError {
 impl Scenario {
     /// The paper's Case 1: steps Δa = +10 m/s², ΔI = −2 A from t = 0 on US06.
     pub fn case1(mode: DefenderMode) -> Scenario {
-        let mut s = Scenario {
-            name: format!("case1-{}", mode.name()),
-            ..Default::default()
-        };
+        let mut s = Scenario { name: format!("case1-{}", mode.name()), ..Default::default() };
         s.defender.mode = mode;
         s.attack = Attack::steps(10.0, -2.0, 0.0);
         s
@@ -104,10 +98,7 @@ impl Scenario {
 
     /// Attack-free US06.
     pub fn nominal() -> Scenario {
-        Scenario {
-            name: "nominal".into(),
-            ..Default::default()
-        }
+        Scenario { name: "nominal".into(), ..Default::default() }
     }
 
     /// All model parameters of the scenario.
@@ -126,11 +117,7 @@ impl Scenario {
 
     pub fn validate(&self) -> Result<(), ParamError> {
         check("stop_time", self.stop_time, Range::positive())?;
-        check(
-            "output_interval",
-            self.output_interval,
-            Range::left_open(0.0, self.stop_time),
-        )?;
+        check("output_interval", self.output_interval, Range::left_open(0.0, self.stop_time))?;
         self.params().validate()?;
         self.attack.validate()
     }
@@ -138,36 +125,20 @@ impl Scenario {
     /// Parse TOML (or JSON when `path` ends in `.json`); errors name the file and line.
     pub fn from_str_named(text: &str, path: &str) -> Result<Scenario, ScenarioError> {
         let parsed: Result<Scenario, String> = if path.ends_with(".json") {
-            serde_json::from_str(text)
-                .map_err(|e| format!("line {}, column {}: {e}", e.line(), e.column()))
+            serde_json::from_str(text).map_err(|e| format!("line {}, column {}: {e}", e.line(), e.column()))
         } else {
-            toml::from_str(text).map_err(|e| {
-                let line = e
-                    .span()
-                    .map(|s| text[..s.start.min(text.len())].lines().count().max(1));
-                match line {
-                    Some(l) => format!("line {l}: {}", e.message()),
-                    None => e.message().to_string(),
-                }
-            })
+            // toml's message carries "at line L, column C" and the offending snippet.
+            toml::from_str(text).map_err(|e| e.to_string().trim_end().replace("TOML parse error at ", ""))
         };
-        let s = parsed.map_err(|message| ScenarioError::Parse {
-            path: path.into(),
-            message,
-        })?;
-        s.validate().map_err(|source| ScenarioError::Invalid {
-            path: path.into(),
-            source,
-        })?;
+        let s = parsed.map_err(|message| ScenarioError::Parse { path: path.into(), message })?;
+        s.validate().map_err(|source| ScenarioError::Invalid { path: path.into(), source })?;
         Ok(s)
     }
 
     pub fn load(path: &Path) -> Result<Scenario, ScenarioError> {
         let name = path.display().to_string();
-        let text = std::fs::read_to_string(path).map_err(|source| ScenarioError::Io {
-            path: name.clone(),
-            source,
-        })?;
+        let text = std::fs::read_to_string(path)
+            .map_err(|source| ScenarioError::Io { path: name.clone(), source })?;
         Scenario::from_str_named(&text, &name)
     }
 }
@@ -206,9 +177,7 @@ pub fn run(
         for k in 0..n {
             let t = k as f64 * dt;
             let t_next = ((k + 1) as f64 * dt).min(sc.stop_time);
-            let r = apply(&mut model, t)
-                .and_then(|_| model.advance_to(t_next))
-                .and_then(|_| model.outputs());
+            let r = apply(&mut model, t).and_then(|_| model.advance_to(t_next)).and_then(|_| model.outputs());
             match r {
                 Ok(o) => sink(&o),
                 Err(e) => {
@@ -218,9 +187,5 @@ pub fn run(
             }
         }
     }
-    Ok(RunResult {
-        metrics: *model.metrics(),
-        error,
-        end_time: model.time(),
-    })
+    Ok(RunResult { metrics: *model.metrics(), error, end_time: model.time() })
 }

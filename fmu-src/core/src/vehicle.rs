@@ -43,11 +43,7 @@ impl VehicleState {
         [self.d, self.w, self.a]
     }
     pub fn from_slice(x: &[f64]) -> Self {
-        VehicleState {
-            d: x[0],
-            w: x[1],
-            a: x[2],
-        }
+        VehicleState { d: x[0], w: x[1], a: x[2] }
     }
 }
 

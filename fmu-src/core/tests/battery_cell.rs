@@ -1,0 +1,157 @@
+//! The SPM cell alone: OCV, lithium conservation, convergence in M, constant-current discharge.
+
+use approx::assert_relative_eq;
+use caev_core::battery::{
+    ocp_anode, ocp_cathode, Cell, CellParams, CellRun, CellRunEnd, CurrentProfile, FARADAY,
+};
+use caev_core::scenario::Scenario;
+use caev_core::{DefenderMode, Inputs, Model};
+use rstest::rstest;
+
+fn cell(m: usize) -> Cell {
+    Cell::new(CellParams { shells: m, ..Default::default() }).unwrap()
+}
+
+#[test]
+fn ocv_at_initial_state() {
+    let c = cell(20);
+    let p = c.params;
+    let ocv = c.ocv(p.anode.c_init / p.anode.c_max, p.cathode.c_init / p.cathode.c_max);
+    assert!((ocv - 4.03).abs() <= 0.02, "OCV = {ocv}");
+    let run = CellRun::new(c);
+    let s = run.sample(0.0).unwrap();
+    assert_relative_eq!(s.voltage, ocv, max_relative = 1e-14);
+    // The SOC window is where the OCV reaches v_min and v_max; the initial state lies inside.
+    assert!(s.soc > 0.5 && s.soc < 1.0, "initial SOC {}", s.soc);
+}
+
+#[test]
+fn ocp_derivatives_match_finite_differences() {
+    for th in [0.05, 0.2, 0.5, 0.74, 0.9] {
+        let h = 1e-6;
+        let fd = (ocp_anode(th + h).0 - ocp_anode(th - h).0) / (2.0 * h);
+        assert_relative_eq!(ocp_anode(th).1, fd, max_relative = 1e-6);
+    }
+    for th in [0.45, 0.5, 0.7, 0.9, 0.97] {
+        let h = 1e-6;
+        let fd = (ocp_cathode(th + h).0 - ocp_cathode(th - h).0) / (2.0 * h);
+        assert_relative_eq!(ocp_cathode(th).1, fd, max_relative = 1e-6, epsilon = 1e-7);
+    }
+}
+
+/// dV/dI (used by the Newton solve) against central differences, through overpotentials and
+/// the surface concentrations.
+#[test]
+fn voltage_derivative_matches_finite_differences() {
+    let c = Cell::new(CellParams { contact_resistance: 0.01, ..Default::default() }).unwrap();
+    let bases = (20000.0, 30000.0);
+    for i in [-40.0, -3.0, 0.0, 0.5, 10.0, 60.0] {
+        let h = 1e-5;
+        let fd = (c.voltage(bases, i + h).unwrap().v - c.voltage(bases, i - h).unwrap().v) / (2.0 * h);
+        assert_relative_eq!(c.voltage(bases, i).unwrap().dv_di, fd, max_relative = 1e-6);
+    }
+}
+
+/// Finite volumes conserve lithium exactly: F·(loss of anode lithium) = ∫I dt = F·(gain of the
+/// cathode) to round-off, for a drive-cycle current with both signs.
+#[test]
+fn lithium_balance_closed_loop() {
+    let mut m = Model::new(Scenario::case1(DefenderMode::Baseline).params()).unwrap();
+    let (n0, p0) = m.lithium();
+    for _ in 0..60_000 {
+        m.step(0.01, Inputs::attack(10.0, -2.0)).unwrap();
+    }
+    let (n1, p1) = m.lithium();
+    let q = m.charge();
+    assert!(q.abs() > 1.0, "the run moved charge: {q} C");
+    assert_relative_eq!(FARADAY * (n0 - n1), q, max_relative = 1e-10);
+    assert_relative_eq!(FARADAY * (p1 - p0), q, max_relative = 1e-10);
+}
+
+/// A 1-A discharge from the initial state reaches the 2.8-V cut-off; the charge delivered
+/// equals the lithium moved out of the anode (to 0.1 %: here to round-off).
+#[test]
+fn constant_current_discharge_to_cutoff() {
+    let mut run = CellRun::new(cell(20));
+    let (n0, _) = run.lithium();
+    let end = run.run(&CurrentProfile::constant(1.0), 20_000.0, 1.0, 0, true, |_| {}).unwrap();
+    let CellRunEnd::CutOff { time, voltage } = end else { panic!("no cut-off: {end:?}") };
+    assert_relative_eq!(voltage, 2.8, epsilon = 1e-4);
+    let delivered = 1.0 * time;
+    assert_relative_eq!(run.charge(), delivered, max_relative = 1e-9);
+    let moved = FARADAY * (n0 - run.lithium().0);
+    assert!((moved - delivered).abs() <= 1e-3 * delivered, "{moved} vs {delivered}");
+    // About 1.5 Ah for this 18650 from 4.03 V: a sanity bound on the capacity.
+    let ah = delivered / 3600.0;
+    assert!(ah > 1.0 && ah < 2.2, "{ah} Ah");
+    assert!(run.sample(1.0).unwrap().soc < 0.05);
+}
+
+/// The voltage converges as M doubles (10 → 20 → 40), at about second order.
+#[rstest]
+fn voltage_converges_in_shells(#[values(5.0, 20.0)] amps: f64) {
+    let v = |m: usize| {
+        let mut run = CellRun::new(cell(m));
+        let prof =
+            CurrentProfile::parse("time,current\n0,0\n1,1\n100,1\n101,-0.5\n300,-0.5", "inline").unwrap();
+        let prof = CurrentProfile { current: prof.current.iter().map(|i| i * amps).collect(), ..prof };
+        run.run(&prof, 150.0, 0.01, 0, false, |_| {}).unwrap();
+        run.sample(prof.at(150.0)).unwrap().voltage
+    };
+    let (a, b, c) = (v(10), v(20), v(40));
+    let (d1, d2) = ((a - b).abs(), (b - c).abs());
+    assert!(d2 < d1 / 2.5, "no convergence: |V10−V20| = {d1}, |V20−V40| = {d2}");
+    assert!(d2 < 2e-3, "|V20 − V40| = {d2} V");
+}
+
+/// |λ|max of the finite-volume operator scales as D/Δ² (≈ 4.12·D/Δ² for this scheme), and
+/// the model refuses an internal step beyond RK4's stability limit, naming both knobs.
+#[test]
+fn rk4_stability_limit() {
+    for m in [10, 20, 40, 64] {
+        let c = cell(m);
+        let p = c.anode.particle;
+        let ratio = p.max_decay_rate() / (p.diffusivity / (p.delta * p.delta));
+        assert!((ratio - 4.12).abs() < 0.02, "M = {m}: ratio {ratio}");
+    }
+    assert!(cell(64).max_stable_step() > 0.01, "the default step must be stable for every M");
+    let mut params = caev_core::Params::default();
+    params.battery.shells = 40;
+    params.solver.internal_step = 0.05;
+    let msg = Model::new(params).unwrap_err().to_string();
+    assert!(msg.contains("solver.internal_step") && msg.contains("(0, 0.04"), "{msg}");
+}
+
+/// The current profile is interpolated linearly and held outside its range.
+#[test]
+fn current_profile_interpolation() {
+    let p = CurrentProfile::parse("\"time\",\"current\"\n0,1\n10,3\n20,-1\n", "x.csv").unwrap();
+    assert_eq!(p.at(5.0), 2.0);
+    assert_eq!(p.at(15.0), 1.0);
+    assert_eq!(p.at(30.0), -1.0);
+    // Columns in either order, extra columns ignored.
+    let q = CurrentProfile::parse("current,temp,time_s\n2,25,0\n4,25,2\n", "y.csv").unwrap();
+    assert_eq!(q.at(1.0), 3.0);
+}
+
+#[test]
+fn current_profile_errors_name_file_and_line() {
+    let e = CurrentProfile::parse("time,current\n0,1\n5,2\n3,1\n", "prof.csv").unwrap_err();
+    assert_eq!(e.line, 4);
+    assert!(e.to_string().starts_with("prof.csv:4:") && e.to_string().contains("increasing"), "{e}");
+    let e = CurrentProfile::parse("time,current\n0,1\n1,nan\n", "p.csv").unwrap_err();
+    assert!(e.line == 3 && e.to_string().contains("not finite"), "{e}");
+    let e = CurrentProfile::parse("a,b\n0,1\n", "p.csv").unwrap_err();
+    assert!(e.line == 1 && e.to_string().contains("header"), "{e}");
+    let e = CurrentProfile::parse("time,current\n0,abc\n", "p.csv").unwrap_err();
+    assert!(e.line == 2 && e.to_string().contains("abc"), "{e}");
+}
+
+/// Running past the end of the anode without the cut-off is a typed stoichiometry error.
+#[test]
+fn overdischarge_is_a_stoichiometry_error() {
+    let mut run = CellRun::new(cell(10));
+    let e = run.run(&CurrentProfile::constant(5.0), 1e5, 1.0, 0, false, |_| {}).unwrap_err();
+    assert!(matches!(e, caev_core::ModelError::Stoichiometry { .. }), "{e}");
+    assert!(e.time().unwrap() > 100.0);
+}

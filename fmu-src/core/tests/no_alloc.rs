@@ -1,0 +1,44 @@
+//! The step loop allocates nothing: a counting global allocator around 10⁴ steps.
+
+use caev_core::scenario::Scenario;
+use caev_core::{DefenderMode, Inputs, Model};
+use std::alloc::{GlobalAlloc, Layout, System};
+use std::sync::atomic::{AtomicUsize, Ordering};
+
+struct Counting;
+static ALLOCS: AtomicUsize = AtomicUsize::new(0);
+
+unsafe impl GlobalAlloc for Counting {
+    unsafe fn alloc(&self, l: Layout) -> *mut u8 {
+        ALLOCS.fetch_add(1, Ordering::SeqCst);
+        unsafe { System.alloc(l) }
+    }
+    unsafe fn dealloc(&self, p: *mut u8, l: Layout) {
+        unsafe { System.dealloc(p, l) }
+    }
+    unsafe fn realloc(&self, p: *mut u8, l: Layout, n: usize) -> *mut u8 {
+        ALLOCS.fetch_add(1, Ordering::SeqCst);
+        unsafe { System.realloc(p, l, n) }
+    }
+}
+
+#[global_allocator]
+static GLOBAL: Counting = Counting;
+
+#[test]
+fn step_loop_allocates_nothing() {
+    for mode in [DefenderMode::Off, DefenderMode::Baseline, DefenderMode::Oracle] {
+        let mut m = Model::new(Scenario::case1(mode).params()).unwrap();
+        m.step(0.01, Inputs::attack(10.0, -2.0)).unwrap();
+        let before = ALLOCS.load(Ordering::SeqCst);
+        let mut acc = 0.0;
+        for k in 0..10_000 {
+            m.step(0.01, Inputs::attack(10.0, -2.0 + (k % 3) as f64)).unwrap();
+            acc += m.outputs().unwrap().d;
+            let s = m.snapshot();
+            m.restore(&s);
+        }
+        assert!(acc.is_finite());
+        assert_eq!(ALLOCS.load(Ordering::SeqCst) - before, 0, "allocations in the step loop ({mode:?})");
+    }
+}
