@@ -298,11 +298,7 @@ impl Particle {
 
     /// Volume-averaged concentration c̄ [mol/m³].
     pub fn mean(&self, c: &[f64]) -> f64 {
-        let mut s = 0.0;
-        for i in 0..self.m {
-            s += self.weight[i] * c[i];
-        }
-        s
+        self.weight[..self.m].iter().zip(&c[..self.m]).map(|(w, c)| w * c).sum()
     }
 }
 
@@ -319,10 +315,12 @@ pub struct ElectrodeModel {
     pub amps_per_cs: f64,
     /// Active-material volume ε_s A L [m³] (stored lithium = volume · c̄).
     pub active_volume: f64,
+    /// 1/(2 m_ref √c_e): x = j/(2 i₀) = j·x_coef/√(c_s (c_max − c_s)).
+    x_coef: f64,
 }
 
 impl ElectrodeModel {
-    fn new(params: ElectrodeParams, area: f64, m: usize, sign: f64) -> ElectrodeModel {
+    fn new(params: ElectrodeParams, area: f64, c_e: f64, m: usize, sign: f64) -> ElectrodeModel {
         let particle = Particle::new(params.radius, params.diffusivity, m);
         let j_per_amp = sign / (params.specific_area() * area * params.thickness);
         let cs_per_amp = particle.surface_per_flux() * j_per_amp / FARADAY;
@@ -333,6 +331,7 @@ impl ElectrodeModel {
             cs_per_amp,
             amps_per_cs: 1.0 / cs_per_amp,
             active_volume: params.active_fraction * area * params.thickness,
+            x_coef: 1.0 / (2.0 * params.m_ref * c_e.sqrt()),
         }
     }
 
@@ -382,8 +381,8 @@ impl Cell {
     pub fn new(params: CellParams) -> Result<Cell, ParamError> {
         params.validate()?;
         let m = params.shells;
-        let anode = ElectrodeModel::new(params.anode, params.area, m, 1.0);
-        let cathode = ElectrodeModel::new(params.cathode, params.area, m, -1.0);
+        let anode = ElectrodeModel::new(params.anode, params.area, params.c_electrolyte, m, 1.0);
+        let cathode = ElectrodeModel::new(params.cathode, params.area, params.c_electrolyte, m, -1.0);
         let mut cell = Cell {
             params,
             anode,
@@ -523,14 +522,52 @@ impl Cell {
         let prod = cs * (cmax - cs);
         let inv_sq = 1.0 / prod.sqrt();
         // x = j/(2 i₀), i₀ = m_ref √c_e √(cs (cmax − cs))
-        let x = e.j_per_amp * i * inv_sq / (2.0 * e.params.m_ref * self.sqrt_ce);
+        let dx_dj = e.x_coef * inv_sq;
+        let x = e.j_per_amp * i * dx_dj;
         let (ash, slope) = asinh_with_slope(x);
         let eta = self.thermal * ash;
         // dx/dI = x/I − x·(di₀/dI)/i₀ with di₀/dcs = i₀ (cmax − 2cs)/(2 prod); written so
         // that I = 0 needs no division by I.
-        let dx = e.j_per_amp * inv_sq / (2.0 * e.params.m_ref * self.sqrt_ce)
-            - x * (cmax - 2.0 * cs) * 0.5 * inv_sq * inv_sq * e.cs_per_amp;
+        let dx = e.j_per_amp * dx_dj - x * (cmax - 2.0 * cs) * 0.5 * inv_sq * inv_sq * e.cs_per_amp;
         (eta, self.thermal * dx * slope)
+    }
+
+    /// η alone (no derivative), for the observer.
+    #[inline]
+    fn overpotential_value(&self, e: &ElectrodeModel, cs: f64, i: f64) -> f64 {
+        // The same operations as in `overpotential`, so the observer reproduces the plant bitwise.
+        let prod = cs * (e.params.c_max - cs);
+        let inv_sq = 1.0 / prod.sqrt();
+        let x = e.j_per_amp * i * (e.x_coef * inv_sq);
+        let a = x.abs();
+        let v = if a < 1e-3 {
+            let a2 = a * a;
+            a * (1.0 - a2 * (1.0 / 6.0 - a2 * (3.0 / 40.0)))
+        } else {
+            (a + (a * a + 1.0).sqrt()).ln()
+        };
+        self.thermal * v.copysign(x)
+    }
+
+    /// Terminal voltage alone at current `i` (same value as [`Cell::voltage`], no derivative).
+    #[inline]
+    pub fn voltage_value(&self, bases: (f64, f64), i: f64) -> Result<f64, (Electrode, f64)> {
+        let (a, c) = (&self.anode, &self.cathode);
+        let cs_n = bases.0 + a.cs_per_amp * i;
+        let cs_p = bases.1 + c.cs_per_amp * i;
+        let th_n = cs_n / a.params.c_max;
+        let th_p = cs_p / c.params.c_max;
+        if !(th_n > 0.0 && th_n < 1.0) {
+            return Err((Electrode::Anode, th_n));
+        }
+        if !(th_p > 0.0 && th_p < 1.0) {
+            return Err((Electrode::Cathode, th_p));
+        }
+        let un = ocp_anode(th_n).0;
+        let up = ocp_cathode(th_p).0;
+        let eta_n = self.overpotential_value(a, cs_n, i);
+        let eta_p = self.overpotential_value(c, cs_p, i);
+        Ok(up - un + eta_p - eta_n - self.params.contact_resistance * i)
     }
 
     /// State of charge from the anode's mean stoichiometry on the [θ_n,0%, θ_n,100%] window.
@@ -822,7 +859,7 @@ impl CellRun {
             self.x = trial.x;
             self.t = t_next;
             steps += 1;
-            if output_every > 0 && steps % output_every == 0 {
+            if output_every > 0 && steps.is_multiple_of(output_every) {
                 sink(&s1);
             }
         }

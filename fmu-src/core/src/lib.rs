@@ -7,6 +7,9 @@
 //! (Vyas & Dey, "Secure Control of Connected and Autonomous Electrified Vehicles Under
 //! Adversarial Cyber-Attacks"); `SPEC.md` is the authority on what is computed.
 
+// `!(x > y)` is how this crate rejects NaN along with out-of-range values; keep it.
+#![allow(clippy::neg_cmp_op_on_partial_ord)]
+
 pub mod attack;
 pub mod battery;
 pub mod bms;

@@ -145,6 +145,8 @@ pub struct State {
     pub next_sample: u64,
     /// Warm start for the power-loop solve.
     pub i_guess: f64,
+    /// dI/dt over the last internal step: predicts the current at the next RK4 stages.
+    pub i_rate: f64,
     /// Derivative and algebraic values at (t, x) for the current inputs and u_RL.
     pub k1: [f64; STATE_LEN],
     pub aux: Aux,
@@ -342,6 +344,7 @@ impl Model {
             r_v_prev: 0.0,
             next_sample: 0,
             i_guess: 0.0,
+            i_rate: 0.0,
             k1: [0.0; STATE_LEN],
             aux: Aux::default(),
             aux_valid: false,
@@ -382,6 +385,7 @@ impl Model {
         s.r_v_prev = 0.0;
         s.next_sample = 0;
         s.i_guess = 0.0;
+        s.i_rate = 0.0;
         s.aux_valid = false;
         s.window_violations = 0;
         s.metrics = Metrics::default();
@@ -559,7 +563,10 @@ impl Model {
         let (sys, s, w) = (&self.sys, &mut self.s, &mut *self.work);
         let n = sys.n;
         let (inp, u_rl) = (s.inputs, s.u_rl);
-        let mut guess = s.aux.current;
+        // Predict each stage's current from the last step's dI/dt, so that one Newton
+        // evaluation usually suffices.
+        let i1 = s.aux.current;
+        let mut guess = i1 + s.i_rate * 0.5 * dt;
         let half = 0.5 * dt;
         let x = &s.x[..n];
         let k1 = &s.k1[..n];
@@ -568,6 +575,7 @@ impl Model {
         axpy(&mut w.xs[..n], x, half, &w.k2[..n]);
         rhs(sys, t + half, &w.xs, seg, &inp, u_rl, &mut guess, &mut w.k3)?;
         axpy(&mut w.xs[..n], x, dt, &w.k3[..n]);
+        guess = i1 + 2.0 * (guess - i1);
         rhs(sys, t_next, &w.xs, seg, &inp, u_rl, &mut guess, &mut w.k4)?;
         let sixth = dt / 6.0;
         let (xs, k2, k3, k4) = (&mut w.xs[..n], &w.k2[..n], &w.k3[..n], &w.k4[..n]);
@@ -598,6 +606,7 @@ impl Model {
         s.aux = aux;
         s.aux_valid = true;
         s.i_guess = aux.current;
+        s.i_rate = (aux.current - i1) / dt;
         s.t = t_next;
         let d = s.x[VEH];
         s.metrics.record(t_next, dt, d - sys.p.cacc.dr, d, aux.e, aux.current);
@@ -741,8 +750,8 @@ fn rhs(
     // Battery observer at the sensed current, with voltage injection.
     let i_s = current + inp.delta_i;
     let obases = cell.surface_bases(on, op);
-    let v_hat = match cell.voltage(obases, i_s) {
-        Ok(ev) => ev.v,
+    let v_hat = match cell.voltage_value(obases, i_s) {
+        Ok(v) => v,
         Err(_) => return Err(stoichiometry_error(cell, obases, t, true)),
     };
     cell.rates(on, op, i_s, don, dop);
