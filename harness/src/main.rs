@@ -1,1 +1,273 @@
-fn main() {}
+//! `caev` — the project's command line.
+//!
+//! - `caev simulate SCENARIO` runs a scenario file (TOML/JSON), writes every signal to CSV and
+//!   prints the run's metrics.
+//! - `caev battery --current PROFILE.csv` drives the cell alone with a current profile.
+//! - `caev case1` runs the paper's Case 1 with each defender and prints the metrics side by side.
+//! - `caev pack` builds the FMU; `caev reproduce` packs it and runs Case 1 (the README's main job).
+
+mod csvout;
+mod pack;
+
+use anyhow::{bail, Context, Result};
+use caev_core::battery::{Cell, CellParams, CellRun, CellRunEnd, CurrentProfile};
+use caev_core::scenario::{self, Scenario};
+use caev_core::{DefenderMode, SIGNALS};
+use clap::{Parser, Subcommand};
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+#[derive(Parser)]
+#[command(name = "caev", version, about = "Secure control of a connected autonomous electric vehicle: model, FMU and verification")]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// The main job on embedded defaults: pack the FMU into dist/ and run the paper's Case 1
+    /// with each defender, printing the metrics side by side.
+    Reproduce {
+        /// Also write each run's CSV into this folder.
+        #[arg(long)]
+        out: Option<PathBuf>,
+    },
+    /// Build the release cdylib and write the FMU (modelDescription.xml, binary, documentation).
+    Pack {
+        /// Output .fmu file, or a folder that receives SecureCaev.fmu.
+        #[arg(long, default_value = "dist/SecureCaev.fmu")]
+        out: PathBuf,
+        /// Workspace root (default: the one this binary was built from).
+        #[arg(long)]
+        root: Option<PathBuf>,
+    },
+    /// Run a scenario file and write all signals to CSV.
+    Simulate {
+        /// Scenario file (.toml, or .json).
+        scenario: PathBuf,
+        /// Output CSV (default: <scenario name>.csv in the current folder).
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Override the scenario's defender mode (off, baseline, oracle).
+        #[arg(long)]
+        defender: Option<String>,
+    },
+    /// Drive the battery cell alone with a current-vs-time profile (linear interpolation).
+    Battery {
+        /// CSV with a header naming `time` [s] and `current` [A] (> 0 discharge).
+        #[arg(long)]
+        current: PathBuf,
+        /// Output CSV: time, current, voltage, surface concentrations, SOC.
+        #[arg(long, default_value = "battery.csv")]
+        out: PathBuf,
+        /// Cell parameters as a TOML file (the `[battery]` table of a scenario, without the header).
+        #[arg(long)]
+        cell: Option<PathBuf>,
+        /// Radial resolution M (shells per particle).
+        #[arg(long)]
+        shells: Option<usize>,
+        /// Internal RK4 step [s].
+        #[arg(long, default_value_t = 0.1)]
+        dt: f64,
+        /// Write every n-th step.
+        #[arg(long, default_value_t = 10)]
+        every: usize,
+        /// End time [s] (default: the profile's last time).
+        #[arg(long)]
+        until: Option<f64>,
+        /// Keep going past the voltage window instead of stopping at the cut-off.
+        #[arg(long)]
+        no_cutoff: bool,
+    },
+    /// The paper's Case 1 (Δa = 10 m/s², ΔI = −2 A from t = 0, US06) with each defender.
+    Case1 {
+        /// Also write each run's CSV into this folder.
+        #[arg(long)]
+        out: Option<PathBuf>,
+    },
+}
+
+fn main() -> ExitCode {
+    match run(Cli::parse()) {
+        Ok(code) => code,
+        Err(e) => {
+            eprintln!("error: {e:#}");
+            ExitCode::FAILURE
+        }
+    }
+}
+
+fn run(cli: Cli) -> Result<ExitCode> {
+    match cli.command {
+        Command::Simulate { scenario, out, defender } => {
+            let mut sc = Scenario::load(&scenario)?;
+            if let Some(d) = defender {
+                sc.defender.mode = parse_mode(&d)?;
+            }
+            let out = out.unwrap_or_else(|| PathBuf::from(format!("{}.csv", sc.name)));
+            let ok = simulate(&sc, Some(&out), true)?;
+            Ok(if ok { ExitCode::SUCCESS } else { ExitCode::FAILURE })
+        }
+        Command::Battery { current, out, cell, shells, dt, every, until, no_cutoff } => {
+            battery(&current, &out, cell, shells, dt, every, until, !no_cutoff)
+        }
+        Command::Case1 { out } => case1(out),
+        Command::Reproduce { out } => {
+            let root = PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/.."));
+            let fmu = pack::pack(&root, &root.join("dist/SecureCaev.fmu"))?;
+            println!("FMU written to {}\n", fmu.display());
+            case1(out)
+        }
+        Command::Pack { out, root } => {
+            let root = root.unwrap_or_else(|| PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/..")));
+            let fmu = pack::pack(&root, &out)?;
+            println!("wrote {}", fmu.display());
+            Ok(ExitCode::SUCCESS)
+        }
+    }
+}
+
+fn parse_mode(s: &str) -> Result<DefenderMode> {
+    match DefenderMode::from_name(s) {
+        Some(DefenderMode::Policy) | None => bail!("unknown defender `{s}` (allowed: off, baseline, oracle)"),
+        Some(m) => Ok(m),
+    }
+}
+
+/// Run one scenario, optionally writing its CSV; returns false when a model error stopped it.
+fn simulate(sc: &Scenario, out: Option<&PathBuf>, print: bool) -> Result<bool> {
+    let mut writer = match out {
+        Some(p) => Some(csvout::Writer::create(p, SIGNALS.iter().map(|s| s.name))?),
+        None => None,
+    };
+    let mut io_err = None;
+    let res = scenario::run(sc, None, |o| {
+        if let Some(w) = writer.as_mut() {
+            if let Err(e) = w.row(SIGNALS.iter().map(|s| (s.get)(o))) {
+                io_err.get_or_insert(e);
+            }
+        }
+    })?;
+    if let Some(e) = io_err {
+        return Err(e);
+    }
+    if let Some(w) = writer {
+        w.finish()?;
+    }
+    if print {
+        println!("scenario `{}`: {} s", sc.name, res.end_time);
+        for (name, v, unit) in res.metrics.rows() {
+            println!("  {name:<22} {v:>14.6} {unit}");
+        }
+        if let Some(p) = out {
+            println!("  signals written to {}", p.display());
+        }
+    }
+    if let Some(e) = &res.error {
+        eprintln!("error: run `{}` stopped: {e} (outputs up to t = {} s were written)", sc.name, res.end_time);
+        return Ok(false);
+    }
+    Ok(true)
+}
+
+#[allow(clippy::too_many_arguments)]
+fn battery(
+    current: &PathBuf,
+    out: &PathBuf,
+    cell: Option<PathBuf>,
+    shells: Option<usize>,
+    dt: f64,
+    every: usize,
+    until: Option<f64>,
+    cutoff: bool,
+) -> Result<ExitCode> {
+    let text = std::fs::read_to_string(current).with_context(|| format!("{}: cannot read", current.display()))?;
+    let prof = CurrentProfile::parse(&text, &current.display().to_string())?;
+    let mut params = match cell {
+        Some(p) => {
+            let t = std::fs::read_to_string(&p).with_context(|| format!("{}: cannot read", p.display()))?;
+            toml::from_str::<CellParams>(&t).map_err(|e| anyhow::anyhow!("{}: {}", p.display(), e))?
+        }
+        None => CellParams::default(),
+    };
+    if let Some(m) = shells {
+        params.shells = m;
+    }
+    let cell = Cell::new(params)?;
+    let mut run = CellRun::new(cell);
+    let mut w = csvout::Writer::create(out, ["time", "current", "voltage", "cs_anode", "cs_cathode", "soc"])?;
+    let mut io_err = None;
+    let t_end = until.unwrap_or(prof.end());
+    let res = run.run(&prof, t_end, dt, every, cutoff, |s| {
+        if let Err(e) = w.row([s.time, s.current, s.voltage, s.cs_anode, s.cs_cathode, s.soc]) {
+            io_err.get_or_insert(e);
+        }
+    });
+    if let Some(e) = io_err {
+        return Err(e);
+    }
+    w.finish()?;
+    match res {
+        Ok(CellRunEnd::Completed { time }) => {
+            println!("completed at t = {time} s; charge delivered {:.6} C; written to {}", run.charge(), out.display());
+            Ok(ExitCode::SUCCESS)
+        }
+        Ok(CellRunEnd::CutOff { time, voltage }) => {
+            println!(
+                "voltage cut-off {voltage:.4} V at t = {time:.3} s; charge delivered {:.6} C ({:.4} Ah); written to {}",
+                run.charge(),
+                run.charge() / 3600.0,
+                out.display()
+            );
+            Ok(ExitCode::SUCCESS)
+        }
+        Err(e) => {
+            eprintln!("error: {e} (samples up to t = {} s were written to {})", run.t, out.display());
+            Ok(ExitCode::FAILURE)
+        }
+    }
+}
+
+fn case1(out: Option<PathBuf>) -> Result<ExitCode> {
+    if let Some(dir) = &out {
+        std::fs::create_dir_all(dir).with_context(|| format!("{}: cannot create", dir.display()))?;
+    }
+    let runs = [
+        ("nominal", Scenario::nominal()),
+        ("attack, no defender", Scenario::case1(DefenderMode::Off)),
+        ("attack + baseline", Scenario::case1(DefenderMode::Baseline)),
+        ("attack + oracle", Scenario::case1(DefenderMode::Oracle)),
+    ];
+    let mut table = Vec::new();
+    let mut all_ok = true;
+    for (label, sc) in &runs {
+        let path = out.as_ref().map(|d| d.join(format!("{}.csv", sc.name)));
+        let res = scenario::run(sc, None, |_| {})?;
+        if let Some(p) = &path {
+            simulate(sc, Some(p), false)?;
+        }
+        if let Some(e) = &res.error {
+            eprintln!("error: `{label}` stopped: {e}");
+            all_ok = false;
+        }
+        table.push((label, res.metrics));
+    }
+    println!("Paper Case 1: US06 leader, Δa = +10 m/s² and ΔI = −2 A from t = 0 (ideal power loop)\n");
+    print!("{:<22}", "metric");
+    for (label, _) in &table {
+        print!(" {label:>20}");
+    }
+    println!();
+    let rows = table[0].1.rows();
+    for (k, (name, _, unit)) in rows.iter().enumerate() {
+        print!("{:<22}", format!("{name} [{unit}]"));
+        for (_, m) in &table {
+            print!(" {:>20.4}", m.rows()[k].1);
+        }
+        println!();
+    }
+    println!("\nNet disturbance 10 + (V/κ)·2 ≈ 10.8 m/s² exceeds the ±10 m/s² action bound, so even the oracle");
+    println!("cannot hold d ≥ d_r at standstill (SPEC §8, known tension); it keeps the gap near nominal instead.");
+    Ok(if all_ok { ExitCode::SUCCESS } else { ExitCode::FAILURE })
+}

@@ -29,7 +29,7 @@ fn case1(c: &mut Criterion) {
         let mut k = 0u32;
         b.iter(|| {
             k += 1;
-            if k % 50_000 == 0 {
+            if k.is_multiple_of(50_000) {
                 m.initialize();
             }
             m.step(0.01, inp).unwrap();

@@ -1,0 +1,549 @@
+//! One FMU instance: the FMI state machine, time bookkeeping and the get/set dispatch over
+//! the variable table. No physics here: every number comes from [`caev_core::Model`].
+
+use crate::fmi2::Status;
+use crate::logging::{Category, Logger};
+use crate::variables::{Access, Causality, Type, Variable, TABLE};
+use caev_core::{Inputs, Model, ModelError, Outputs, ParamError, Params};
+use std::fmt;
+
+/// Marks a live instance (first field, checked on every call).
+pub const INSTANCE_MAGIC: u64 = 0x5345_4355_5245_4341; // "SECURECA"
+
+/// Bound on the work of one `fmi2DoStep`: internal steps plus agent samples.
+pub const MAX_WORK_PER_STEP: f64 = 1e7;
+
+/// States of the FMI 2.0 Co-Simulation state machine (bit flags, as the Reference FMUs' masks).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[repr(u32)]
+pub enum Phase {
+    Instantiated = 1 << 0,
+    InitializationMode = 1 << 1,
+    StepComplete = 1 << 2,
+    StepInProgress = 1 << 3,
+    StepFailed = 1 << 4,
+    StepCanceled = 1 << 5,
+    Terminated = 1 << 6,
+    Error = 1 << 7,
+    Fatal = 1 << 8,
+}
+
+impl Phase {
+    pub const ALL: [Phase; 9] = [
+        Phase::Instantiated,
+        Phase::InitializationMode,
+        Phase::StepComplete,
+        Phase::StepInProgress,
+        Phase::StepFailed,
+        Phase::StepCanceled,
+        Phase::Terminated,
+        Phase::Error,
+        Phase::Fatal,
+    ];
+    #[inline]
+    pub fn bit(self) -> u32 {
+        self as u32
+    }
+    /// Whether `fmi2ExitInitializationMode` has happened (the model then runs).
+    pub fn initialized(self) -> bool {
+        !matches!(self, Phase::Instantiated | Phase::InitializationMode)
+    }
+    pub fn code(self) -> u8 {
+        Phase::ALL.iter().position(|p| *p == self).unwrap_or(0) as u8
+    }
+    pub fn from_code(c: u8) -> Option<Phase> {
+        Phase::ALL.get(c as usize).copied()
+    }
+}
+
+impl fmt::Display for Phase {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        fmt::Debug::fmt(self, f)
+    }
+}
+
+/// Allowed-state masks (the Reference FMUs' `MASK_fmi2…`, Co-Simulation subset).
+pub mod mask {
+    use super::Phase::*;
+    const fn m(p: &[super::Phase]) -> u32 {
+        let mut x = 0;
+        let mut k = 0;
+        while k < p.len() {
+            x |= p[k] as u32;
+            k += 1;
+        }
+        x
+    }
+    pub const ANY_LIVE: u32 =
+        m(&[Instantiated, InitializationMode, StepComplete, StepFailed, StepCanceled, Terminated, Error]);
+    pub const SET_DEBUG_LOGGING: u32 = ANY_LIVE;
+    pub const RESET: u32 = ANY_LIVE;
+    pub const FMU_STATE: u32 = ANY_LIVE;
+    pub const SETUP_EXPERIMENT: u32 = m(&[Instantiated]);
+    pub const ENTER_INIT: u32 = m(&[Instantiated]);
+    pub const EXIT_INIT: u32 = m(&[InitializationMode]);
+    pub const TERMINATE: u32 = m(&[StepComplete, StepFailed]);
+    pub const GET: u32 = m(&[InitializationMode, StepComplete, StepFailed, StepCanceled, Terminated, Error]);
+    pub const SET: u32 = m(&[Instantiated, InitializationMode, StepComplete]);
+    pub const DO_STEP: u32 = m(&[StepComplete]);
+    pub const GET_STATUS: u32 = m(&[StepComplete, StepInProgress, StepFailed, Terminated]);
+    pub const DIRECTIONAL_DERIVATIVE: u32 = GET;
+    pub const SET_INPUT_DERIVATIVES: u32 = m(&[Instantiated, InitializationMode, StepComplete]);
+    pub const GET_OUTPUT_DERIVATIVES: u32 = m(&[StepComplete, StepFailed, StepCanceled, Terminated, Error]);
+    pub const CANCEL_STEP: u32 = m(&[StepInProgress]);
+}
+
+/// Why a call failed: the status to return and the message to log.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Failure {
+    pub status: Status,
+    pub message: String,
+}
+
+impl Failure {
+    pub fn error(message: impl Into<String>) -> Failure {
+        Failure { status: Status::Error, message: message.into() }
+    }
+    pub fn discard(message: impl Into<String>) -> Failure {
+        Failure { status: Status::Discard, message: message.into() }
+    }
+    pub fn fatal(message: impl Into<String>) -> Failure {
+        Failure { status: Status::Fatal, message: message.into() }
+    }
+}
+
+impl From<ParamError> for Failure {
+    fn from(e: ParamError) -> Failure {
+        Failure::error(e.to_string())
+    }
+}
+
+pub type Res<T = Status> = Result<T, Failure>;
+
+/// Drift-free communication time: `t = base + n·h` while the step size stays the same; a new
+/// step size starts a new run of steps at the current time.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Clock {
+    pub base: f64,
+    pub h: f64,
+    pub n: u64,
+}
+
+impl Clock {
+    pub fn new(t: f64) -> Clock {
+        Clock { base: t, h: 0.0, n: 0 }
+    }
+    #[inline]
+    pub fn now(&self) -> f64 {
+        if self.n == 0 {
+            self.base
+        } else {
+            self.base + self.n as f64 * self.h
+        }
+    }
+    /// The clock after one more step of `h`.
+    #[inline]
+    pub fn advanced(&self, h: f64) -> Clock {
+        if h == self.h {
+            Clock { n: self.n + 1, ..*self }
+        } else {
+            Clock { base: self.now(), h, n: 1 }
+        }
+    }
+}
+
+/// How far `currentCommunicationPoint` may be from the FMU's own time: importers compute time
+/// as `t₀ + n·h` or as `t += h`, which differ by round-off only.
+#[inline]
+pub fn time_tolerance(t: f64, h: f64) -> f64 {
+    1e-6 * h.min(1.0) + 1e-9 * (1.0 + t.abs())
+}
+
+/// A live FMU instance. `#[repr(C)]` so that `magic` is the first word behind the handle.
+#[repr(C)]
+pub struct Instance {
+    magic: u64,
+    pub name: String,
+    pub logger: Logger,
+    pub logging_on: bool,
+    pub phase: Phase,
+    /// Parameter values as the host set them.
+    pub params: Params,
+    /// Input values as the host set them.
+    pub inputs: Inputs,
+    pub t_start: f64,
+    pub stop_time: Option<f64>,
+    pub model: Model,
+    /// `params` or `t_start` differ from what `model` was built with.
+    pub model_stale: bool,
+    /// `inputs` not yet handed to `model`.
+    pub inputs_pending: bool,
+    pub clock: Clock,
+    pub last_successful_time: f64,
+    outputs: Option<Outputs>,
+}
+
+impl Instance {
+    pub fn new(name: &str, logger: Logger, logging_on: bool) -> Res<Instance> {
+        let model = Model::with_start(Params::default(), 0.0, None)
+            .map_err(|e| Failure::fatal(format!("the default parameters are invalid: {e}")))?;
+        Ok(Instance {
+            magic: INSTANCE_MAGIC,
+            name: name.to_string(),
+            logger,
+            logging_on,
+            phase: Phase::Instantiated,
+            params: Params::default(),
+            inputs: start_inputs(),
+            t_start: 0.0,
+            stop_time: None,
+            model,
+            model_stale: false,
+            inputs_pending: false,
+            clock: Clock::new(0.0),
+            last_successful_time: 0.0,
+            outputs: None,
+        })
+    }
+
+    /// The instance behind an FMI handle, if the handle is non-null, aligned and carries the
+    /// instance mark.
+    ///
+    /// # Safety
+    /// `c` must be null or a handle returned by `fmi2Instantiate` and not yet freed.
+    pub unsafe fn from_handle<'a>(c: *mut std::ffi::c_void) -> Option<&'a mut Instance> {
+        let p = c as *mut Instance;
+        if p.is_null() || !p.is_aligned() {
+            return None;
+        }
+        // SAFETY: per the contract, p points to a live Instance; the magic check catches the
+        // common host bugs (a stale or foreign handle whose memory was not yet reused).
+        let inst = unsafe { &mut *p };
+        (inst.magic == INSTANCE_MAGIC).then_some(inst)
+    }
+
+    /// Invalidate the handle's mark before the memory is freed.
+    pub fn unmark(&mut self) {
+        self.magic = 0;
+    }
+
+    /// Run one FMI call: state check, body, and the status/phase bookkeeping of failures.
+    pub fn call(&mut self, func: &str, allowed: u32, body: impl FnOnce(&mut Self) -> Res) -> Status {
+        #[cfg(test)]
+        crate::test_hooks::maybe_panic(func);
+        if self.logger.enabled(Category::All) {
+            self.logger.log(Status::Ok, Category::All, &format!("{func} (state {})", self.phase));
+        }
+        if self.phase == Phase::Fatal {
+            let f = Failure::error(format!(
+                "{func}: the instance had a fatal error; only fmi2FreeInstance is possible"
+            ));
+            return self.fail(func, f);
+        }
+        if allowed & self.phase.bit() == 0 {
+            let f = Failure::error(format!(
+                "illegal call sequence: {func} is not allowed in state {}",
+                self.phase
+            ));
+            return self.fail(func, f);
+        }
+        match body(self) {
+            Ok(s) => s,
+            Err(f) => self.fail(func, f),
+        }
+    }
+
+    /// Log a failure and apply its consequence: an error moves the instance to Terminated,
+    /// a fatal error ends it.
+    pub fn fail(&mut self, func: &str, f: Failure) -> Status {
+        let msg =
+            if f.message.starts_with(func) { f.message.clone() } else { format!("{func}: {}", f.message) };
+        self.logger.log(f.status, Category::for_status(f.status), &msg);
+        match f.status {
+            Status::Error if self.phase != Phase::Fatal => self.phase = Phase::Terminated,
+            Status::Fatal => self.phase = Phase::Fatal,
+            _ => {}
+        }
+        f.status
+    }
+
+    pub fn event(&self, message: &str) {
+        self.logger.log(Status::Ok, Category::Events, message);
+    }
+
+    /// Back to the state right after `fmi2Instantiate`.
+    pub fn reset(&mut self) -> Res<()> {
+        let fresh =
+            Instance::new(&self.name, Logger::new(None, std::ptr::null_mut(), "", false), self.logging_on)?;
+        self.phase = fresh.phase;
+        self.params = fresh.params;
+        self.inputs = fresh.inputs;
+        self.t_start = fresh.t_start;
+        self.stop_time = fresh.stop_time;
+        self.model = fresh.model;
+        self.model_stale = false;
+        self.inputs_pending = false;
+        self.clock = fresh.clock;
+        self.last_successful_time = fresh.last_successful_time;
+        self.outputs = None;
+        self.logger.reset(self.logging_on);
+        Ok(())
+    }
+
+    pub fn setup_experiment(&mut self, start: f64, stop: Option<f64>) -> Res<()> {
+        if !start.is_finite() {
+            return Err(Failure::error(format!("startTime = {start} must be finite")));
+        }
+        if let Some(s) = stop {
+            if !(s.is_finite() && s >= start) {
+                return Err(Failure::error(format!(
+                    "stopTime = {s} must be finite and >= startTime = {start}"
+                )));
+            }
+        }
+        if start != self.t_start {
+            self.t_start = start;
+            self.model_stale = true;
+        }
+        self.stop_time = stop;
+        self.clock = Clock::new(start);
+        self.last_successful_time = start;
+        Ok(())
+    }
+
+    pub fn exit_initialization_mode(&mut self) -> Res<()> {
+        self.sync()?;
+        self.model
+            .outputs()
+            .map_err(|e| Failure::error(format!("the initial state cannot be evaluated: {e}")))?;
+        self.phase = Phase::StepComplete;
+        self.clock = Clock::new(self.t_start);
+        self.last_successful_time = self.t_start;
+        Ok(())
+    }
+
+    /// Bring the model up to date with the host's parameters and inputs.
+    fn sync(&mut self) -> Res<()> {
+        if self.model_stale {
+            let mut model = Model::with_start(self.params, self.t_start, None)?;
+            if self.phase.initialized() {
+                // A tunable parameter changed: keep the trajectory, re-derive the rest.
+                let mut s = self.model.snapshot();
+                s.aux_valid = false;
+                model.restore(&s);
+            } else {
+                self.inputs_pending = true;
+            }
+            self.model = model;
+            self.model_stale = false;
+            self.outputs = None;
+        }
+        if self.inputs_pending {
+            self.model.set_inputs(self.inputs).map_err(|e| Failure::error(e.to_string()))?;
+            if !self.phase.initialized() {
+                // The initial state depends on the inputs (the external leader's speed).
+                self.model.initialize();
+            }
+            self.inputs_pending = false;
+            self.outputs = None;
+        }
+        Ok(())
+    }
+
+    fn outputs(&mut self) -> Res<&Outputs> {
+        if self.outputs.is_none() {
+            self.sync()?;
+            let o = self.model.outputs().map_err(|e| {
+                Failure::error(format!("the outputs cannot be evaluated at t = {} s: {e}", self.model.time()))
+            })?;
+            self.outputs = Some(o);
+        }
+        // Just filled above.
+        self.outputs.as_ref().ok_or_else(|| Failure::fatal("output cache empty"))
+    }
+
+    fn lookup(vr: u32, ty: Type) -> Res<&'static Variable> {
+        let v = TABLE
+            .get(vr)
+            .ok_or_else(|| Failure::error(format!("value reference {vr} is not a variable of this FMU")))?;
+        if v.ty != ty {
+            return Err(Failure::error(format!(
+                "`{}` (value reference {vr}) is of type {}, not {}",
+                v.name,
+                v.ty.name(),
+                ty.name()
+            )));
+        }
+        Ok(v)
+    }
+
+    /// Read variables as f64 (Integer variables hold exact small integers).
+    pub fn get(&mut self, vrs: &[u32], ty: Type, out: &mut dyn FnMut(usize, f64)) -> Res {
+        for (k, &vr) in vrs.iter().enumerate() {
+            let v = Self::lookup(vr, ty)?;
+            let x = match v.access {
+                Access::Param { get, .. } => get(&self.params),
+                Access::Input { get, .. } => get(&self.inputs),
+                Access::Output { get, .. } => get(self.outputs()?),
+            };
+            out(k, x);
+        }
+        Ok(Status::Ok)
+    }
+
+    /// Write variables, checking causality, the phase and each value's range.
+    pub fn set(&mut self, vrs: &[u32], ty: Type, value: &dyn Fn(usize) -> f64) -> Res {
+        for (k, &vr) in vrs.iter().enumerate() {
+            let v = Self::lookup(vr, ty)?;
+            let x = value(k);
+            let kind = v.causality.name();
+            if !v.is_settable_before_init() {
+                return Err(Failure::error(format!(
+                    "`{}` (value reference {vr}) is an {kind} and cannot be set",
+                    v.name
+                )));
+            }
+            if self.phase.initialized() && !v.is_settable_after_init() {
+                return Err(Failure::error(format!(
+                    "{kind} `{}` (value reference {vr}) is {} and cannot be set after \
+                     initialization",
+                    v.name,
+                    v.variability.name()
+                )));
+            }
+            if !v.accepts(x) {
+                let why = if v.causality == Causality::Input {
+                    "is not finite".to_string()
+                } else {
+                    format!("is outside its allowed range {}", v.range_text())
+                };
+                return Err(Failure::error(format!(
+                    "{kind} `{}` (value reference {vr}) = {x} {why}",
+                    v.name
+                )));
+            }
+            match v.access {
+                Access::Param { get, set } => {
+                    if get(&self.params) != x {
+                        set(&mut self.params, x);
+                        self.model_stale = true;
+                        self.outputs = None;
+                    }
+                }
+                Access::Input { set, .. } => {
+                    set(&mut self.inputs, x);
+                    self.inputs_pending = true;
+                    self.outputs = None;
+                }
+                Access::Output { .. } => {}
+            }
+        }
+        Ok(Status::Ok)
+    }
+
+    /// `fmi2DoStep`.
+    pub fn do_step(&mut self, t: f64, h: f64) -> Res {
+        if !t.is_finite() {
+            return Err(Failure::error(format!("currentCommunicationPoint = {t} is not finite")));
+        }
+        if !(h.is_finite() && h > 0.0) {
+            return Err(Failure::error(format!("communicationStepSize = {h} must be finite and > 0")));
+        }
+        let now = self.clock.now();
+        if (t - now).abs() > time_tolerance(now, h) {
+            return Err(Failure::error(format!(
+                "currentCommunicationPoint = {t} s does not match the FMU's time {now} s"
+            )));
+        }
+        let p = self.model.params();
+        let finest = p.solver.internal_step.min(p.defender.sample_time);
+        if h / finest > MAX_WORK_PER_STEP {
+            return Err(Failure::error(format!(
+                "communicationStepSize = {h} s would take more than {MAX_WORK_PER_STEP:e} \
+                 internal steps of {finest} s in one call; use smaller communication steps"
+            )));
+        }
+        let next = self.clock.advanced(h);
+        let t_end = next.now();
+        if let Some(stop) = self.stop_time {
+            if t_end > stop + time_tolerance(stop, h) {
+                return Err(Failure::error(format!("a step to {t_end} s goes past stopTime = {stop} s")));
+            }
+        }
+        self.sync()?;
+        self.outputs = None;
+        match self.model.advance_to(t_end) {
+            Ok(()) => {
+                self.clock = next;
+                self.last_successful_time = t_end;
+                Ok(Status::Ok)
+            }
+            Err(e) => {
+                self.last_successful_time = self.model.time();
+                let status = match e {
+                    ModelError::Param(_) | ModelError::NonFiniteInput { .. } | ModelError::BadStep { .. } => {
+                        Status::Error
+                    }
+                    _ => Status::Discard,
+                };
+                if status == Status::Discard {
+                    self.phase = Phase::StepFailed;
+                }
+                Err(Failure {
+                    status,
+                    message: format!(
+                        "the step from {now} s to {t_end} s failed (last successful time {} s): {e}",
+                        self.last_successful_time
+                    ),
+                })
+            }
+        }
+    }
+
+    /// Everything a snapshot needs, for [`crate::snapshot`].
+    pub fn snapshot(&self) -> crate::snapshot::Snapshot {
+        crate::snapshot::Snapshot {
+            phase: self.phase,
+            params: self.params,
+            inputs: self.inputs,
+            t_start: self.t_start,
+            stop_time: self.stop_time,
+            clock: self.clock,
+            last_successful_time: self.last_successful_time,
+            model_stale: self.model_stale,
+            inputs_pending: self.inputs_pending,
+            model_params: *self.model.params(),
+            model_t_start: self.model.start_time(),
+            model_state: self.model.snapshot(),
+        }
+    }
+
+    pub fn restore(&mut self, s: &crate::snapshot::Snapshot) -> Res<()> {
+        if *self.model.params() != s.model_params || self.model.start_time() != s.model_t_start {
+            self.model = Model::with_start(s.model_params, s.model_t_start, None)?;
+        }
+        self.model.restore(&s.model_state);
+        self.phase = s.phase;
+        self.params = s.params;
+        self.inputs = s.inputs;
+        self.t_start = s.t_start;
+        self.stop_time = s.stop_time;
+        self.clock = s.clock;
+        self.last_successful_time = s.last_successful_time;
+        self.model_stale = s.model_stale;
+        self.inputs_pending = s.inputs_pending;
+        self.outputs = None;
+        Ok(())
+    }
+}
+
+/// The inputs' start values from the table.
+pub fn start_inputs() -> Inputs {
+    let mut i = Inputs::default();
+    for v in TABLE.inputs() {
+        if let (Access::Input { set, .. }, Some(s)) = (v.access, v.start) {
+            set(&mut i, s);
+        }
+    }
+    i
+}

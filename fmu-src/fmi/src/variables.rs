@@ -1,0 +1,546 @@
+//! The one variable table of the FMU.
+//!
+//! Every FMI variable is declared here once: name, value reference, type, causality,
+//! variability, start, unit, description and allowed range, plus how to read or write it on
+//! the model's data. The get/set dispatch ([`crate::instance`]), `modelDescription.xml`
+//! ([`crate::xml`]), the documentation ([`crate::docs`]), the GUID and the FMU-state format
+//! all come from this table, so value references can never drift between them.
+//!
+//! - Parameters are named by the dotted path of the field of [`caev_core::Params`] they set
+//!   (`cacc.h`, `battery.anode.radius`, …), which is also the name the core's
+//!   [`caev_core::ParamError`] uses, so messages line up. Their start values are
+//!   `Params::default()` and their ranges those of `Params::validate`.
+//! - Inputs are the attack signals and, for `leader.profile = 4` (external), the
+//!   predecessor's speed and acceleration.
+//! - Outputs are every signal of [`caev_core::SIGNALS`] except `time`.
+
+use caev_core::defender::DefenderMode;
+use caev_core::leader::Profile;
+use caev_core::model::WindowPolicy;
+use caev_core::{bms::PowerLoop, Inputs, Outputs, Params, Range, SIGNALS};
+use std::sync::LazyLock;
+
+/// FMI base type of a variable.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Type {
+    Real,
+    Integer,
+}
+
+impl Type {
+    pub fn name(self) -> &'static str {
+        match self {
+            Type::Real => "Real",
+            Type::Integer => "Integer",
+        }
+    }
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Causality {
+    Parameter,
+    Input,
+    Output,
+}
+
+impl Causality {
+    pub fn name(self) -> &'static str {
+        match self {
+            Causality::Parameter => "parameter",
+            Causality::Input => "input",
+            Causality::Output => "output",
+        }
+    }
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Variability {
+    /// Set before initialization only.
+    Fixed,
+    /// May also be changed between steps.
+    Tunable,
+    Discrete,
+    Continuous,
+}
+
+impl Variability {
+    pub fn name(self) -> &'static str {
+        match self {
+            Variability::Fixed => "fixed",
+            Variability::Tunable => "tunable",
+            Variability::Discrete => "discrete",
+            Variability::Continuous => "continuous",
+        }
+    }
+}
+
+/// `initial` attribute of a variable (the legal one for its causality, fixed by the table).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Initial {
+    /// Parameters: `initial="exact"`.
+    Exact,
+    /// Outputs: `initial="calculated"` (no start value).
+    Calculated,
+    /// Inputs: no `initial` attribute (start value required).
+    Unspecified,
+}
+
+impl Initial {
+    pub fn name(self) -> Option<&'static str> {
+        match self {
+            Initial::Exact => Some("exact"),
+            Initial::Calculated => Some("calculated"),
+            Initial::Unspecified => None,
+        }
+    }
+}
+
+/// How a variable reaches the model's data.
+#[derive(Clone, Copy)]
+pub enum Access {
+    Param {
+        get: fn(&Params) -> f64,
+        set: fn(&mut Params, f64),
+    },
+    Input {
+        get: fn(&Inputs) -> f64,
+        set: fn(&mut Inputs, f64),
+    },
+    Output {
+        get: fn(&Outputs) -> f64,
+        /// The inputs this output depends on directly (same instant), by input name.
+        depends_on: &'static [&'static str],
+    },
+}
+
+/// One FMI variable.
+#[derive(Clone)]
+pub struct Variable {
+    pub name: &'static str,
+    pub vr: u32,
+    pub ty: Type,
+    pub causality: Causality,
+    pub variability: Variability,
+    pub initial: Initial,
+    /// Start value (parameters and inputs); `None` for calculated outputs.
+    pub start: Option<f64>,
+    /// Unit name as declared in `<UnitDefinitions>` ("" = none; Integer variables have none).
+    pub unit: &'static str,
+    pub description: &'static str,
+    /// Allowed values: checked on every set, written as min/max where finite.
+    pub range: Option<Range>,
+    /// Names of the integer codes (enumeration-like Integer parameters).
+    pub codes: &'static [&'static str],
+    pub access: Access,
+}
+
+impl Variable {
+    pub fn is_settable_before_init(&self) -> bool {
+        matches!(self.causality, Causality::Parameter | Causality::Input)
+    }
+    /// Whether the host may set it after `fmi2ExitInitializationMode`.
+    pub fn is_settable_after_init(&self) -> bool {
+        self.causality == Causality::Input || self.variability == Variability::Tunable
+    }
+    /// The range as text for messages and docs, with integer codes where there are any.
+    pub fn range_text(&self) -> String {
+        match self.range {
+            None => "any finite value".into(),
+            Some(r) if self.ty == Type::Integer => {
+                let mut s = format!("{{{}..{}}}", r.min, r.max);
+                if !self.codes.is_empty() {
+                    let names: Vec<String> =
+                        self.codes.iter().enumerate().map(|(k, n)| format!("{k}={n}")).collect();
+                    s.push_str(&format!(" ({})", names.join(", ")));
+                }
+                s
+            }
+            Some(r) => r.to_string(),
+        }
+    }
+    /// Whether `v` is an allowed value.
+    pub fn accepts(&self, v: f64) -> bool {
+        if !v.is_finite() {
+            return false;
+        }
+        if self.ty == Type::Integer && v.fract() != 0.0 {
+            return false;
+        }
+        match self.range {
+            Some(r) => r.contains(v),
+            None => true,
+        }
+    }
+}
+
+/// The table, with a dense value-reference index.
+pub struct Table {
+    pub vars: Vec<Variable>,
+    index: Vec<Option<u16>>,
+}
+
+impl Table {
+    /// The variable with value reference `vr`.
+    #[inline]
+    pub fn get(&self, vr: u32) -> Option<&Variable> {
+        let k = (*self.index.get(vr as usize)?)?;
+        self.vars.get(k as usize)
+    }
+    pub fn params(&self) -> impl Iterator<Item = &Variable> {
+        self.vars.iter().filter(|v| v.causality == Causality::Parameter)
+    }
+    pub fn inputs(&self) -> impl Iterator<Item = &Variable> {
+        self.vars.iter().filter(|v| v.causality == Causality::Input)
+    }
+    pub fn outputs(&self) -> impl Iterator<Item = &Variable> {
+        self.vars.iter().filter(|v| v.causality == Causality::Output)
+    }
+    /// 1-based position in `<ModelVariables>`.
+    pub fn position(&self, vr: u32) -> Option<usize> {
+        self.index.get(vr as usize).copied().flatten().map(|k| k as usize + 1)
+    }
+    pub fn by_name(&self, name: &str) -> Option<&Variable> {
+        self.vars.iter().find(|v| v.name == name)
+    }
+}
+
+/// The FMU's variables, built once per process (immutable: instances share nothing mutable).
+pub static TABLE: LazyLock<Table> = LazyLock::new(build);
+
+/// First value reference of each group.
+pub const VR_PARAMS: u32 = 1;
+pub const VR_INPUTS: u32 = 100;
+pub const VR_OUTPUTS: u32 = 1000;
+
+/// Input names (also the names used in `depends_on`).
+pub const IN_DELTA_A: &str = "attack.delta_a";
+pub const IN_DELTA_I: &str = "attack.delta_i";
+pub const IN_W_C: &str = "leader.w_c";
+pub const IN_A_C: &str = "leader.a_c";
+const ALL_INPUTS: &[&str] = &[IN_DELTA_A, IN_DELTA_I, IN_W_C, IN_A_C];
+
+const POSITIVE: Option<Range> = Some(Range::positive());
+const NON_NEGATIVE: Option<Range> = Some(Range::non_negative());
+
+macro_rules! real {
+    ($($field:ident).+, $unit:expr, $range:expr, $desc:expr) => {
+        ParamDecl {
+            name: stringify!($($field).+),
+            ty: Type::Real,
+            variability: Variability::Fixed,
+            unit: $unit,
+            description: $desc,
+            range: $range,
+            codes: &[],
+            get: |p: &Params| p.$($field).+,
+            set: |p: &mut Params, v: f64| p.$($field).+ = v,
+        }
+    };
+}
+
+struct ParamDecl {
+    name: &'static str,
+    ty: Type,
+    variability: Variability,
+    unit: &'static str,
+    description: &'static str,
+    range: Option<Range>,
+    codes: &'static [&'static str],
+    get: fn(&Params) -> f64,
+    set: fn(&mut Params, f64),
+}
+
+impl ParamDecl {
+    fn tunable(mut self) -> Self {
+        self.variability = Variability::Tunable;
+        self
+    }
+}
+
+/// Codes of the enumeration-like Integer parameters, in code order.
+pub const DEFENDER_CODES: &[&str] = &["off", "baseline", "oracle"];
+pub const POWER_LOOP_CODES: &[&str] = &["ideal", "literal"];
+pub const PROFILE_CODES: &[&str] = &["us06", "udds", "hwfet", "constant", "external"];
+pub const WINDOW_CODES: &[&str] = &["error", "warn"];
+
+fn code_range(codes: &[&str]) -> Option<Range> {
+    Some(Range::closed(0.0, (codes.len() - 1) as f64))
+}
+
+fn defender_code(m: DefenderMode) -> f64 {
+    match m {
+        DefenderMode::Off => 0.0,
+        DefenderMode::Baseline => 1.0,
+        DefenderMode::Oracle => 2.0,
+        DefenderMode::Policy => 3.0,
+    }
+}
+
+fn defender_from_code(v: f64) -> DefenderMode {
+    match v as i64 {
+        1 => DefenderMode::Baseline,
+        2 => DefenderMode::Oracle,
+        3 => DefenderMode::Policy,
+        _ => DefenderMode::Off,
+    }
+}
+
+fn profile_code(p: Profile) -> f64 {
+    Profile::ALL.iter().position(|q| *q == p).unwrap_or(0) as f64
+}
+
+fn profile_from_code(v: f64) -> Profile {
+    Profile::ALL.get(v as usize).copied().unwrap_or(Profile::Us06)
+}
+
+#[rustfmt::skip]
+fn param_decls() -> Vec<ParamDecl> {
+    use caev_core::battery::{MAX_SHELLS, MIN_SHELLS};
+    vec![
+        real!(cacc.h, "s", POSITIVE, "Time headway h"),
+        real!(cacc.kp, "1/s2", NON_NEGATIVE, "CACC proportional gain k_p"),
+        real!(cacc.kd, "1/s", NON_NEGATIVE, "CACC derivative gain k_d"),
+        real!(cacc.dr, "m", NON_NEGATIVE, "Standstill distance d_r (unsafe region d < d_r)"),
+        real!(vehicle.tau, "s", POSITIVE, "Powertrain lag tau (the paper uses tau = h)"),
+        real!(battery.anode.radius, "m", POSITIVE, "Anode particle radius R_p,n"),
+        real!(battery.anode.diffusivity, "m2/s", POSITIVE, "Anode solid diffusivity D_n"),
+        real!(battery.anode.c_max, "mol/m3", POSITIVE, "Anode maximum concentration c_max,n"),
+        real!(battery.anode.thickness, "m", POSITIVE, "Anode thickness L_n"),
+        real!(battery.anode.active_fraction, "1", Some(Range::left_open(0.0, 1.0)), "Anode active volume fraction eps_s,n"),
+        real!(battery.anode.c_init, "mol/m3", POSITIVE, "Anode initial concentration (must be < c_max,n)"),
+        real!(battery.anode.m_ref, "A.m2.5/mol1.5", POSITIVE, "Anode exchange-current constant m_ref,n [(A/m2)(m3/mol)^1.5]"),
+        real!(battery.cathode.radius, "m", POSITIVE, "Cathode particle radius R_p,p"),
+        real!(battery.cathode.diffusivity, "m2/s", POSITIVE, "Cathode solid diffusivity D_p"),
+        real!(battery.cathode.c_max, "mol/m3", POSITIVE, "Cathode maximum concentration c_max,p"),
+        real!(battery.cathode.thickness, "m", POSITIVE, "Cathode thickness L_p"),
+        real!(battery.cathode.active_fraction, "1", Some(Range::left_open(0.0, 1.0)), "Cathode active volume fraction eps_s,p"),
+        real!(battery.cathode.c_init, "mol/m3", POSITIVE, "Cathode initial concentration (must be < c_max,p)"),
+        real!(battery.cathode.m_ref, "A.m2.5/mol1.5", POSITIVE, "Cathode exchange-current constant m_ref,p [(A/m2)(m3/mol)^1.5]"),
+        real!(battery.area, "m2", POSITIVE, "Electrode plate area A"),
+        real!(battery.c_electrolyte, "mol/m3", POSITIVE, "Electrolyte concentration c_e"),
+        real!(battery.temperature, "K", POSITIVE, "Cell temperature T (isothermal)"),
+        real!(battery.contact_resistance, "Ohm", NON_NEGATIVE, "Contact (film) resistance R_f"),
+        real!(battery.v_min, "V", NON_NEGATIVE, "Lower end of the voltage window"),
+        real!(battery.v_max, "V", POSITIVE, "Upper end of the voltage window (must be > v_min)"),
+        ParamDecl {
+            name: "battery.shells",
+            ty: Type::Integer,
+            variability: Variability::Fixed,
+            unit: "",
+            description: "Radial resolution M: finite-volume shells per particle",
+            range: Some(Range::closed(MIN_SHELLS as f64, MAX_SHELLS as f64)),
+            codes: &[],
+            get: |p| p.battery.shells as f64,
+            set: |p, v| p.battery.shells = v as usize,
+        },
+        ParamDecl {
+            name: "bms.mode",
+            ty: Type::Integer,
+            variability: Variability::Fixed,
+            unit: "",
+            description: "Power-loop mode: 0 = ideal (sensed power = request), 1 = literal (paper Eq. 10 with K_b)",
+            range: code_range(POWER_LOOP_CODES),
+            codes: POWER_LOOP_CODES,
+            get: |p| match p.bms.mode { PowerLoop::Ideal => 0.0, PowerLoop::Literal => 1.0 },
+            set: |p, v| p.bms.mode = if v == 1.0 { PowerLoop::Literal } else { PowerLoop::Ideal },
+        },
+        real!(bms.kappa, "W.s2/m", POSITIVE, "u/P converter gain kappa"),
+        real!(bms.kb, "A/W", POSITIVE, "BMS proportional gain K_b (literal power loop)"),
+        ParamDecl {
+            name: "leader.profile",
+            ty: Type::Integer,
+            variability: Variability::Fixed,
+            unit: "",
+            description: "Leader speed source: 0 = US06, 1 = UDDS, 2 = HWFET, 3 = constant, 4 = external (inputs leader.w_c, leader.a_c)",
+            range: code_range(PROFILE_CODES),
+            codes: PROFILE_CODES,
+            get: |p| profile_code(p.leader.profile),
+            set: |p, v| p.leader.profile = profile_from_code(v),
+        },
+        real!(leader.time_offset, "s", NON_NEGATIVE, "Where in the drive cycle the run starts"),
+        real!(leader.initial_speed, "m/s", NON_NEGATIVE, "Speed added to the cycle (the constant leader's speed)"),
+        real!(residual.lambda, "1/s", NON_NEGATIVE, "Motion-estimator pole lambda (0 selects 1/tau)"),
+        real!(residual.observer_gain, "1/(V.s)", NON_NEGATIVE, "Battery-observer voltage-injection gain"),
+        ParamDecl {
+            name: "defender.mode",
+            ty: Type::Integer,
+            variability: Variability::Tunable,
+            unit: "",
+            description: "Defender: 0 = off, 1 = model-based baseline, 2 = oracle (knows the attack)",
+            range: code_range(DEFENDER_CODES),
+            codes: DEFENDER_CODES,
+            get: |p| defender_code(p.defender.mode),
+            set: |p, v| p.defender.mode = defender_from_code(v),
+        },
+        real!(defender.sample_time, "s", POSITIVE, "Agent sample time T_s"),
+        real!(defender.a_min, "m/s2", Some(Range::closed(f64::MIN, 0.0)), "Lower action bound a_min of u_RL").tunable(),
+        real!(defender.a_max, "m/s2", Some(Range::closed(0.0, f64::MAX)), "Upper action bound a_max of u_RL").tunable(),
+        real!(solver.internal_step, "s", Some(Range::left_open(0.0, 1.0)), "Internal RK4 step (independent of the communication step)"),
+        ParamDecl {
+            name: "solver.voltage_window",
+            ty: Type::Integer,
+            variability: Variability::Fixed,
+            unit: "",
+            description: "When V leaves [v_min, v_max]: 0 = error (the step fails), 1 = warn (keep going)",
+            range: code_range(WINDOW_CODES),
+            codes: WINDOW_CODES,
+            get: |p| match p.solver.voltage_window { WindowPolicy::Error => 0.0, WindowPolicy::Warn => 1.0 },
+            set: |p, v| p.solver.voltage_window = if v == 1.0 { WindowPolicy::Warn } else { WindowPolicy::Error },
+        },
+    ]
+}
+
+/// Direct feedthrough of each output signal: which inputs change it at the same instant,
+/// given the state. `None` for a signal this table does not know (treated as depending on
+/// every input; a test fails until it is classified).
+pub fn feedthrough(signal: &str) -> Option<&'static [&'static str]> {
+    const NONE: &[&str] = &[];
+    const LEADER: &[&str] = &[IN_W_C];
+    Some(match signal {
+        // States and quantities held between agent samples.
+        "d" | "w" | "a" | "e" | "u_rl" | "soc" | "r_v_d" | "r_v_w" | "r_v" | "charge" | "unsafe_gap"
+        | "collision" | "min_margin" => NONE,
+        "e_dot" | "w_c" => LEADER,
+        "a_c" => &[IN_A_C],
+        "delta_a" => &[IN_DELTA_A],
+        "delta_i" => &[IN_DELTA_I],
+        // The CACC request.
+        "u_req" | "u_cmd" | "p_req" => &[IN_DELTA_A, IN_W_C, IN_A_C],
+        // Everything behind the algebraic power loop.
+        "current" | "current_sensed" | "voltage" | "ocv" | "power" | "u" | "cs_anode" | "cs_cathode"
+        | "r_b" | "v_hat" => ALL_INPUTS,
+        _ => return None,
+    })
+}
+
+/// Output signals that only change at discrete instants.
+fn is_discrete_signal(signal: &str) -> bool {
+    matches!(signal, "u_rl" | "unsafe_gap" | "collision")
+}
+
+fn build() -> Table {
+    let defaults = Params::default();
+    let mut vars = Vec::new();
+    for (k, d) in param_decls().into_iter().enumerate() {
+        vars.push(Variable {
+            name: d.name,
+            vr: VR_PARAMS + k as u32,
+            ty: d.ty,
+            causality: Causality::Parameter,
+            variability: d.variability,
+            initial: Initial::Exact,
+            start: Some((d.get)(&defaults)),
+            unit: d.unit,
+            description: d.description,
+            range: d.range,
+            codes: d.codes,
+            access: Access::Param { get: d.get, set: d.set },
+        });
+    }
+    type InputDecl = (&'static str, &'static str, &'static str, fn(&Inputs) -> f64, fn(&mut Inputs, f64));
+    let inputs: [InputDecl; 4] = [
+        (
+            IN_DELTA_A,
+            "m/s2",
+            "Acceleration attack Delta_a, added to the communicated a_c",
+            |i| i.delta_a,
+            |i, v| i.delta_a = v,
+        ),
+        (
+            IN_DELTA_I,
+            "A",
+            "Current-sensor attack Delta_I, added to the sensed battery current",
+            |i| i.delta_i,
+            |i, v| i.delta_i = v,
+        ),
+        (
+            IN_W_C,
+            "m/s",
+            "Predecessor speed w_c (used when leader.profile = 4, external)",
+            |i| i.w_c,
+            |i, v| i.w_c = v,
+        ),
+        (
+            IN_A_C,
+            "m/s2",
+            "Predecessor acceleration a_c (used when leader.profile = 4, external)",
+            |i| i.a_c,
+            |i, v| i.a_c = v,
+        ),
+    ];
+    let start_inputs = Inputs::default();
+    for (k, (name, unit, description, get, set)) in inputs.into_iter().enumerate() {
+        vars.push(Variable {
+            name,
+            vr: VR_INPUTS + k as u32,
+            ty: Type::Real,
+            causality: Causality::Input,
+            variability: Variability::Continuous,
+            initial: Initial::Unspecified,
+            start: Some(get(&start_inputs)),
+            unit,
+            description,
+            range: Some(Range::finite()),
+            codes: &[],
+            access: Access::Input { get, set },
+        });
+    }
+    for (k, s) in SIGNALS.iter().filter(|s| s.name != "time").enumerate() {
+        vars.push(Variable {
+            name: s.name,
+            vr: VR_OUTPUTS + k as u32,
+            ty: Type::Real,
+            causality: Causality::Output,
+            variability: if is_discrete_signal(s.name) {
+                Variability::Discrete
+            } else {
+                Variability::Continuous
+            },
+            initial: Initial::Calculated,
+            start: None,
+            unit: s.unit,
+            description: s.description,
+            range: None,
+            codes: &[],
+            access: Access::Output { get: s.get, depends_on: feedthrough(s.name).unwrap_or(ALL_INPUTS) },
+        });
+    }
+    let max_vr = vars.iter().map(|v| v.vr).max().unwrap_or(0) as usize;
+    let mut index = vec![None; max_vr + 1];
+    for (k, v) in vars.iter().enumerate() {
+        index[v.vr as usize] = Some(k as u16);
+    }
+    Table { vars, index }
+}
+
+/// Unit definitions: name → SI base-unit exponents (kg, m, s, A, K, mol) and whether
+/// the unit can be written with integer exponents at all.
+pub struct UnitDef {
+    pub name: &'static str,
+    /// Exponents of kg, m, s, A, K, mol; `None` when not expressible with integers.
+    pub base: Option<[i32; 6]>,
+}
+
+pub const UNITS: &[UnitDef] = &[
+    UnitDef { name: "1", base: Some([0, 0, 0, 0, 0, 0]) },
+    UnitDef { name: "s", base: Some([0, 0, 1, 0, 0, 0]) },
+    UnitDef { name: "1/s", base: Some([0, 0, -1, 0, 0, 0]) },
+    UnitDef { name: "1/s2", base: Some([0, 0, -2, 0, 0, 0]) },
+    UnitDef { name: "m", base: Some([0, 1, 0, 0, 0, 0]) },
+    UnitDef { name: "m/s", base: Some([0, 1, -1, 0, 0, 0]) },
+    UnitDef { name: "m/s2", base: Some([0, 1, -2, 0, 0, 0]) },
+    UnitDef { name: "m2", base: Some([0, 2, 0, 0, 0, 0]) },
+    UnitDef { name: "m2/s", base: Some([0, 2, -1, 0, 0, 0]) },
+    UnitDef { name: "mol/m3", base: Some([0, -3, 0, 0, 0, 1]) },
+    UnitDef { name: "A", base: Some([0, 0, 0, 1, 0, 0]) },
+    UnitDef { name: "V", base: Some([1, 2, -3, -1, 0, 0]) },
+    UnitDef { name: "W", base: Some([1, 2, -3, 0, 0, 0]) },
+    UnitDef { name: "C", base: Some([0, 0, 1, 1, 0, 0]) },
+    UnitDef { name: "K", base: Some([0, 0, 0, 0, 1, 0]) },
+    UnitDef { name: "Ohm", base: Some([1, 2, -3, -2, 0, 0]) },
+    UnitDef { name: "A/W", base: Some([-1, -2, 3, 1, 0, 0]) },
+    UnitDef { name: "W.s2/m", base: Some([1, 1, -1, 0, 0, 0]) },
+    UnitDef { name: "1/(V.s)", base: Some([-1, -2, 2, 1, 0, 0]) },
+    // (A/m2)(m3/mol)^1.5 = A·m^2.5·mol^-1.5: half-integer exponents, so no <BaseUnit>.
+    UnitDef { name: "A.m2.5/mol1.5", base: None },
+];

@@ -1,0 +1,117 @@
+//! `fmi2DeSerializeFMUstate` never crashes and accepts nothing but intact blobs.
+
+mod common;
+
+use common::*;
+use proptest::prelude::*;
+use std::sync::OnceLock;
+
+/// A valid blob from a run that is well under way.
+fn valid_blob() -> &'static [u8] {
+    static BLOB: OnceLock<Vec<u8>> = OnceLock::new();
+    BLOB.get_or_init(|| {
+        let f = Fmu::new("src");
+        f.setup(0.0);
+        f.enter();
+        f.set_real("attack.delta_a", 10.0);
+        f.set_real("attack.delta_i", -2.0);
+        f.exit();
+        for n in 0..200 {
+            assert_eq!(f.step(n as f64 * 0.01, 0.01), OK);
+        }
+        let s = f.get_state();
+        let b = f.serialize(s);
+        f.free_state(s);
+        b
+    })
+}
+
+#[derive(Debug, Clone)]
+enum Mutation {
+    Flip { at: usize, bit: u8 },
+    Set { at: usize, byte: u8 },
+    Truncate { len: usize },
+    Extend { bytes: Vec<u8> },
+    Insert { at: usize, byte: u8 },
+    Remove { at: usize },
+}
+
+fn mutation() -> impl Strategy<Value = Mutation> {
+    prop_oneof![
+        (any::<usize>(), 0u8..8).prop_map(|(at, bit)| Mutation::Flip { at, bit }),
+        (any::<usize>(), any::<u8>()).prop_map(|(at, byte)| Mutation::Set { at, byte }),
+        any::<usize>().prop_map(|len| Mutation::Truncate { len }),
+        proptest::collection::vec(any::<u8>(), 1..64).prop_map(|bytes| Mutation::Extend { bytes }),
+        (any::<usize>(), any::<u8>()).prop_map(|(at, byte)| Mutation::Insert { at, byte }),
+        any::<usize>().prop_map(|at| Mutation::Remove { at }),
+    ]
+}
+
+fn apply(b: &mut Vec<u8>, m: &Mutation) {
+    let n = b.len();
+    match m {
+        Mutation::Flip { at, bit } => b[at % n] ^= 1 << bit,
+        Mutation::Set { at, byte } => b[at % n] = *byte,
+        Mutation::Truncate { len } => b.truncate(len % n),
+        Mutation::Extend { bytes } => b.extend_from_slice(bytes),
+        Mutation::Insert { at, byte } => b.insert(at % n, *byte),
+        Mutation::Remove { at } => {
+            b.remove(at % n);
+        }
+    }
+}
+
+fn check(bytes: &[u8]) {
+    let f = Fmu::new("dst");
+    let (st, s) = f.deserialize(bytes);
+    if bytes == valid_blob() {
+        assert_eq!(st, OK);
+        f.free_state(s);
+        return;
+    }
+    assert_eq!(st, ERROR, "a changed blob was accepted");
+    assert!(s.is_null());
+    let m = f.last_message();
+    assert!(m.contains("rejected serialized FMU state"), "{m}");
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 2000, failure_persistence: None, ..ProptestConfig::default() })]
+
+    #[test]
+    fn mutated_blobs_are_rejected(ms in proptest::collection::vec(mutation(), 1..6)) {
+        let mut b = valid_blob().to_vec();
+        for m in &ms {
+            if b.is_empty() {
+                break;
+            }
+            apply(&mut b, m);
+        }
+        check(&b);
+    }
+
+    #[test]
+    fn random_bytes_are_rejected(b in proptest::collection::vec(any::<u8>(), 0..12_000)) {
+        check(&b);
+    }
+
+    /// A forged blob with a *valid* checksum but hostile fields is still bounded.
+    #[test]
+    fn forged_fields_with_a_valid_checksum_never_crash(at in 28usize..4000, byte in any::<u8>()) {
+        let mut b = valid_blob().to_vec();
+        let at = at.min(b.len() - 1);
+        b[at] = byte;
+        let sum = secure_caev::snapshot::fnv1a64(&[&b[..20], &b[28..]]);
+        b[20..28].copy_from_slice(&sum.to_le_bytes());
+        let f = Fmu::new("forged");
+        let (st, s) = f.deserialize(&b);
+        if st == OK {
+            // Accepted: it must then also be usable without crashing or hanging.
+            prop_assert_eq!(f.set_state(s), OK, "{:?}", f.messages());
+            let _ = f.step(2.0, 0.01);
+            f.free_state(s);
+        } else {
+            prop_assert_eq!(st, ERROR);
+        }
+    }
+}

@@ -1,0 +1,441 @@
+<?xml version="1.0" encoding="UTF-8"?>
+<fmiModelDescription fmiVersion="2.0" modelName="SecureCaev" guid="{86a16381-2f15-7c63-d826-485c8fc17b75}" description="Ego follower of a CACC platoon with a single-particle-model battery behind a BMS power loop, under acceleration (Delta_a) and current-sensor (Delta_I) attacks, with motion and battery residuals and a defender adding u_RL" version="0.1.0" license="Apache-2.0" generationTool="caev-fmu 0.1.0" variableNamingConvention="structured" numberOfEventIndicators="0">
+  <CoSimulation modelIdentifier="SecureCaev" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>
+  <UnitDefinitions>
+    <Unit name="1"/>
+    <Unit name="s">
+      <BaseUnit s="1"/>
+    </Unit>
+    <Unit name="1/s">
+      <BaseUnit s="-1"/>
+    </Unit>
+    <Unit name="1/s2">
+      <BaseUnit s="-2"/>
+    </Unit>
+    <Unit name="m">
+      <BaseUnit m="1"/>
+    </Unit>
+    <Unit name="m/s">
+      <BaseUnit m="1" s="-1"/>
+    </Unit>
+    <Unit name="m/s2">
+      <BaseUnit m="1" s="-2"/>
+    </Unit>
+    <Unit name="m2">
+      <BaseUnit m="2"/>
+    </Unit>
+    <Unit name="m2/s">
+      <BaseUnit m="2" s="-1"/>
+    </Unit>
+    <Unit name="mol/m3">
+      <BaseUnit m="-3" mol="1"/>
+    </Unit>
+    <Unit name="A">
+      <BaseUnit A="1"/>
+    </Unit>
+    <Unit name="V">
+      <BaseUnit kg="1" m="2" s="-3" A="-1"/>
+    </Unit>
+    <Unit name="W">
+      <BaseUnit kg="1" m="2" s="-3"/>
+    </Unit>
+    <Unit name="C">
+      <BaseUnit s="1" A="1"/>
+    </Unit>
+    <Unit name="K">
+      <BaseUnit K="1"/>
+    </Unit>
+    <Unit name="Ohm">
+      <BaseUnit kg="1" m="2" s="-3" A="-2"/>
+    </Unit>
+    <Unit name="A/W">
+      <BaseUnit kg="-1" m="-2" s="3" A="1"/>
+    </Unit>
+    <Unit name="W.s2/m">
+      <BaseUnit kg="1" m="1" s="-1"/>
+    </Unit>
+    <Unit name="1/(V.s)">
+      <BaseUnit kg="-1" m="-2" s="2" A="1"/>
+    </Unit>
+    <Unit name="A.m2.5/mol1.5"/>
+  </UnitDefinitions>
+  <LogCategories>
+    <Category name="logEvents" description="Life-cycle events: instantiation, initialization, reset, FMU states"/>
+    <Category name="logStatusWarning" description="Calls that return fmi2Warning"/>
+    <Category name="logStatusDiscard" description="Calls that return fmi2Discard (a step the model could not take)"/>
+    <Category name="logStatusError" description="Calls that return fmi2Error"/>
+    <Category name="logStatusFatal" description="Calls that return fmi2Fatal"/>
+    <Category name="logAll" description="Everything, including a trace of every call"/>
+  </LogCategories>
+  <DefaultExperiment startTime="0.0" stopTime="600.0" stepSize="0.01"/>
+  <ModelVariables>
+    <!-- index 1 -->
+    <ScalarVariable name="cacc.h" valueReference="1" description="Time headway h" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="s" start="0.6" min="0.0"/>
+    </ScalarVariable>
+    <!-- index 2 -->
+    <ScalarVariable name="cacc.kp" valueReference="2" description="CACC proportional gain k_p" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="1/s2" start="0.7" min="0.0"/>
+    </ScalarVariable>
+    <!-- index 3 -->
+    <ScalarVariable name="cacc.kd" valueReference="3" description="CACC derivative gain k_d" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="1/s" start="1.0" min="0.0"/>
+    </ScalarVariable>
+    <!-- index 4 -->
+    <ScalarVariable name="cacc.dr" valueReference="4" description="Standstill distance d_r (unsafe region d &lt; d_r)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="m" start="5.0" min="0.0"/>
+    </ScalarVariable>
+    <!-- index 5 -->
+    <ScalarVariable name="vehicle.tau" valueReference="5" description="Powertrain lag tau (the paper uses tau = h)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="s" start="0.6" min="0.0"/>
+    </ScalarVariable>
+    <!-- index 6 -->
+    <ScalarVariable name="battery.anode.radius" valueReference="6" description="Anode particle radius R_p,n" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="m" start="2e-6" min="0.0"/>
+    </ScalarVariable>
+    <!-- index 7 -->
+    <ScalarVariable name="battery.anode.diffusivity" valueReference="7" description="Anode solid diffusivity D_n" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="m2/s" start="3.9e-14" min="0.0"/>
+    </ScalarVariable>
+    <!-- index 8 -->
+    <ScalarVariable name="battery.anode.c_max" valueReference="8" description="Anode maximum concentration c_max,n" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="mol/m3" start="30555.0" min="0.0"/>
+    </ScalarVariable>
+    <!-- index 9 -->
+    <ScalarVariable name="battery.anode.thickness" valueReference="9" description="Anode thickness L_n" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="m" start="8.8e-5" min="0.0"/>
+    </ScalarVariable>
+    <!-- index 10 -->
+    <ScalarVariable name="battery.anode.active_fraction" valueReference="10" description="Anode active volume fraction eps_s,n" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="1" start="0.49" min="0.0" max="1.0"/>
+    </ScalarVariable>
+    <!-- index 11 -->
+    <ScalarVariable name="battery.anode.c_init" valueReference="11" description="Anode initial concentration (must be &lt; c_max,n)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="mol/m3" start="22610.7" min="0.0"/>
+    </ScalarVariable>
+    <!-- index 12 -->
+    <ScalarVariable name="battery.anode.m_ref" valueReference="12" description="Anode exchange-current constant m_ref,n [(A/m2)(m3/mol)^1.5]" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="A.m2.5/mol1.5" start="4.854e-6" min="0.0"/>
+    </ScalarVariable>
+    <!-- index 13 -->
+    <ScalarVariable name="battery.cathode.radius" valueReference="13" description="Cathode particle radius R_p,p" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="m" start="2e-6" min="0.0"/>
+    </ScalarVariable>
+    <!-- index 14 -->
+    <ScalarVariable name="battery.cathode.diffusivity" valueReference="14" description="Cathode solid diffusivity D_p" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="m2/s" start="1e-14" min="0.0"/>
+    </ScalarVariable>
+    <!-- index 15 -->
+    <ScalarVariable name="battery.cathode.c_max" valueReference="15" description="Cathode maximum concentration c_max,p" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="mol/m3" start="51555.0" min="0.0"/>
+    </ScalarVariable>
+    <!-- index 16 -->
+    <ScalarVariable name="battery.cathode.thickness" valueReference="16" description="Cathode thickness L_p" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="m" start="8e-5" min="0.0"/>
+    </ScalarVariable>
+    <!-- index 17 -->
+    <ScalarVariable name="battery.cathode.active_fraction" valueReference="17" description="Cathode active volume fraction eps_s,p" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="1" start="0.59" min="0.0" max="1.0"/>
+    </ScalarVariable>
+    <!-- index 18 -->
+    <ScalarVariable name="battery.cathode.c_init" valueReference="18" description="Cathode initial concentration (must be &lt; c_max,p)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="mol/m3" start="25777.5" min="0.0"/>
+    </ScalarVariable>
+    <!-- index 19 -->
+    <ScalarVariable name="battery.cathode.m_ref" valueReference="19" description="Cathode exchange-current constant m_ref,p [(A/m2)(m3/mol)^1.5]" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="A.m2.5/mol1.5" start="2.252e-6" min="0.0"/>
+    </ScalarVariable>
+    <!-- index 20 -->
+    <ScalarVariable name="battery.area" valueReference="20" description="Electrode plate area A" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="m2" start="0.060459444" min="0.0"/>
+    </ScalarVariable>
+    <!-- index 21 -->
+    <ScalarVariable name="battery.c_electrolyte" valueReference="21" description="Electrolyte concentration c_e" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="mol/m3" start="1000.0" min="0.0"/>
+    </ScalarVariable>
+    <!-- index 22 -->
+    <ScalarVariable name="battery.temperature" valueReference="22" description="Cell temperature T (isothermal)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="K" start="298.15" min="0.0"/>
+    </ScalarVariable>
+    <!-- index 23 -->
+    <ScalarVariable name="battery.contact_resistance" valueReference="23" description="Contact (film) resistance R_f" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="Ohm" start="0.0" min="0.0"/>
+    </ScalarVariable>
+    <!-- index 24 -->
+    <ScalarVariable name="battery.v_min" valueReference="24" description="Lower end of the voltage window" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="V" start="2.8" min="0.0"/>
+    </ScalarVariable>
+    <!-- index 25 -->
+    <ScalarVariable name="battery.v_max" valueReference="25" description="Upper end of the voltage window (must be &gt; v_min)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="V" start="4.2" min="0.0"/>
+    </ScalarVariable>
+    <!-- index 26 -->
+    <ScalarVariable name="battery.shells" valueReference="26" description="Radial resolution M: finite-volume shells per particle" causality="parameter" variability="fixed" initial="exact">
+      <Integer start="20" min="3" max="64"/>
+    </ScalarVariable>
+    <!-- index 27 -->
+    <ScalarVariable name="bms.mode" valueReference="27" description="Power-loop mode: 0 = ideal (sensed power = request), 1 = literal (paper Eq. 10 with K_b)" causality="parameter" variability="fixed" initial="exact">
+      <Integer start="0" min="0" max="1"/>
+    </ScalarVariable>
+    <!-- index 28 -->
+    <ScalarVariable name="bms.kappa" valueReference="28" description="u/P converter gain kappa" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="W.s2/m" start="10.0" min="0.0"/>
+    </ScalarVariable>
+    <!-- index 29 -->
+    <ScalarVariable name="bms.kb" valueReference="29" description="BMS proportional gain K_b (literal power loop)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="A/W" start="0.1" min="0.0"/>
+    </ScalarVariable>
+    <!-- index 30 -->
+    <ScalarVariable name="leader.profile" valueReference="30" description="Leader speed source: 0 = US06, 1 = UDDS, 2 = HWFET, 3 = constant, 4 = external (inputs leader.w_c, leader.a_c)" causality="parameter" variability="fixed" initial="exact">
+      <Integer start="0" min="0" max="4"/>
+    </ScalarVariable>
+    <!-- index 31 -->
+    <ScalarVariable name="leader.time_offset" valueReference="31" description="Where in the drive cycle the run starts" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="s" start="0.0" min="0.0"/>
+    </ScalarVariable>
+    <!-- index 32 -->
+    <ScalarVariable name="leader.initial_speed" valueReference="32" description="Speed added to the cycle (the constant leader&apos;s speed)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="m/s" start="0.0" min="0.0"/>
+    </ScalarVariable>
+    <!-- index 33 -->
+    <ScalarVariable name="residual.lambda" valueReference="33" description="Motion-estimator pole lambda (0 selects 1/tau)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="1/s" start="0.0" min="0.0"/>
+    </ScalarVariable>
+    <!-- index 34 -->
+    <ScalarVariable name="residual.observer_gain" valueReference="34" description="Battery-observer voltage-injection gain" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="1/(V.s)" start="0.05" min="0.0"/>
+    </ScalarVariable>
+    <!-- index 35 -->
+    <ScalarVariable name="defender.mode" valueReference="35" description="Defender: 0 = off, 1 = model-based baseline, 2 = oracle (knows the attack)" causality="parameter" variability="tunable" initial="exact">
+      <Integer start="0" min="0" max="2"/>
+    </ScalarVariable>
+    <!-- index 36 -->
+    <ScalarVariable name="defender.sample_time" valueReference="36" description="Agent sample time T_s" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="s" start="0.1" min="0.0"/>
+    </ScalarVariable>
+    <!-- index 37 -->
+    <ScalarVariable name="defender.a_min" valueReference="37" description="Lower action bound a_min of u_RL" causality="parameter" variability="tunable" initial="exact">
+      <Real unit="m/s2" start="-10.0" max="0.0"/>
+    </ScalarVariable>
+    <!-- index 38 -->
+    <ScalarVariable name="defender.a_max" valueReference="38" description="Upper action bound a_max of u_RL" causality="parameter" variability="tunable" initial="exact">
+      <Real unit="m/s2" start="10.0" min="0.0"/>
+    </ScalarVariable>
+    <!-- index 39 -->
+    <ScalarVariable name="solver.internal_step" valueReference="39" description="Internal RK4 step (independent of the communication step)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="s" start="0.01" min="0.0" max="1.0"/>
+    </ScalarVariable>
+    <!-- index 40 -->
+    <ScalarVariable name="solver.voltage_window" valueReference="40" description="When V leaves [v_min, v_max]: 0 = error (the step fails), 1 = warn (keep going)" causality="parameter" variability="fixed" initial="exact">
+      <Integer start="0" min="0" max="1"/>
+    </ScalarVariable>
+    <!-- index 41 -->
+    <ScalarVariable name="attack.delta_a" valueReference="100" description="Acceleration attack Delta_a, added to the communicated a_c" causality="input" variability="continuous">
+      <Real unit="m/s2" start="0.0"/>
+    </ScalarVariable>
+    <!-- index 42 -->
+    <ScalarVariable name="attack.delta_i" valueReference="101" description="Current-sensor attack Delta_I, added to the sensed battery current" causality="input" variability="continuous">
+      <Real unit="A" start="0.0"/>
+    </ScalarVariable>
+    <!-- index 43 -->
+    <ScalarVariable name="leader.w_c" valueReference="102" description="Predecessor speed w_c (used when leader.profile = 4, external)" causality="input" variability="continuous">
+      <Real unit="m/s" start="0.0"/>
+    </ScalarVariable>
+    <!-- index 44 -->
+    <ScalarVariable name="leader.a_c" valueReference="103" description="Predecessor acceleration a_c (used when leader.profile = 4, external)" causality="input" variability="continuous">
+      <Real unit="m/s2" start="0.0"/>
+    </ScalarVariable>
+    <!-- index 45 -->
+    <ScalarVariable name="d" valueReference="1000" description="Gap to the predecessor d" causality="output" variability="continuous" initial="calculated">
+      <Real unit="m"/>
+    </ScalarVariable>
+    <!-- index 46 -->
+    <ScalarVariable name="w" valueReference="1001" description="Ego speed w" causality="output" variability="continuous" initial="calculated">
+      <Real unit="m/s"/>
+    </ScalarVariable>
+    <!-- index 47 -->
+    <ScalarVariable name="a" valueReference="1002" description="Ego acceleration a" causality="output" variability="continuous" initial="calculated">
+      <Real unit="m/s2"/>
+    </ScalarVariable>
+    <!-- index 48 -->
+    <ScalarVariable name="e" valueReference="1003" description="Spacing error e = d - h*w - d_r" causality="output" variability="continuous" initial="calculated">
+      <Real unit="m"/>
+    </ScalarVariable>
+    <!-- index 49 -->
+    <ScalarVariable name="e_dot" valueReference="1004" description="Spacing-error rate de/dt = w_c - w - h*a" causality="output" variability="continuous" initial="calculated">
+      <Real unit="m/s"/>
+    </ScalarVariable>
+    <!-- index 50 -->
+    <ScalarVariable name="w_c" valueReference="1005" description="Predecessor speed w_c" causality="output" variability="continuous" initial="calculated">
+      <Real unit="m/s"/>
+    </ScalarVariable>
+    <!-- index 51 -->
+    <ScalarVariable name="a_c" valueReference="1006" description="Predecessor acceleration a_c (true, before the attack)" causality="output" variability="continuous" initial="calculated">
+      <Real unit="m/s2"/>
+    </ScalarVariable>
+    <!-- index 52 -->
+    <ScalarVariable name="delta_a" valueReference="1007" description="Acceleration attack Delta_a on the communicated a_c" causality="output" variability="continuous" initial="calculated">
+      <Real unit="m/s2"/>
+    </ScalarVariable>
+    <!-- index 53 -->
+    <ScalarVariable name="delta_i" valueReference="1008" description="Current-sensor attack Delta_I" causality="output" variability="continuous" initial="calculated">
+      <Real unit="A"/>
+    </ScalarVariable>
+    <!-- index 54 -->
+    <ScalarVariable name="u_req" valueReference="1009" description="CACC request u_req&apos; = kp*e + kd*de/dt + a_c + Delta_a" causality="output" variability="continuous" initial="calculated">
+      <Real unit="m/s2"/>
+    </ScalarVariable>
+    <!-- index 55 -->
+    <ScalarVariable name="u_rl" valueReference="1010" description="Defender action u_RL (zero-order hold)" causality="output" variability="discrete" initial="calculated">
+      <Real unit="m/s2"/>
+    </ScalarVariable>
+    <!-- index 56 -->
+    <ScalarVariable name="u_cmd" valueReference="1011" description="Command to the u/P converter u_cmd = u_req&apos; + u_RL" causality="output" variability="continuous" initial="calculated">
+      <Real unit="m/s2"/>
+    </ScalarVariable>
+    <!-- index 57 -->
+    <ScalarVariable name="p_req" valueReference="1012" description="Power request P_req = kappa*u_cmd" causality="output" variability="continuous" initial="calculated">
+      <Real unit="W"/>
+    </ScalarVariable>
+    <!-- index 58 -->
+    <ScalarVariable name="current" valueReference="1013" description="Battery current I (&gt; 0 discharge)" causality="output" variability="continuous" initial="calculated">
+      <Real unit="A"/>
+    </ScalarVariable>
+    <!-- index 59 -->
+    <ScalarVariable name="current_sensed" valueReference="1014" description="Sensed current I + Delta_I" causality="output" variability="continuous" initial="calculated">
+      <Real unit="A"/>
+    </ScalarVariable>
+    <!-- index 60 -->
+    <ScalarVariable name="voltage" valueReference="1015" description="Terminal voltage V" causality="output" variability="continuous" initial="calculated">
+      <Real unit="V"/>
+    </ScalarVariable>
+    <!-- index 61 -->
+    <ScalarVariable name="ocv" valueReference="1016" description="Open-circuit voltage at the surface stoichiometries" causality="output" variability="continuous" initial="calculated">
+      <Real unit="V"/>
+    </ScalarVariable>
+    <!-- index 62 -->
+    <ScalarVariable name="power" valueReference="1017" description="Delivered power P = V*I" causality="output" variability="continuous" initial="calculated">
+      <Real unit="W"/>
+    </ScalarVariable>
+    <!-- index 63 -->
+    <ScalarVariable name="u" valueReference="1018" description="Powertrain input u = P/kappa" causality="output" variability="continuous" initial="calculated">
+      <Real unit="m/s2"/>
+    </ScalarVariable>
+    <!-- index 64 -->
+    <ScalarVariable name="cs_anode" valueReference="1019" description="Anode surface concentration c_a (the paper&apos;s anode concentration)" causality="output" variability="continuous" initial="calculated">
+      <Real unit="mol/m3"/>
+    </ScalarVariable>
+    <!-- index 65 -->
+    <ScalarVariable name="cs_cathode" valueReference="1020" description="Cathode surface concentration" causality="output" variability="continuous" initial="calculated">
+      <Real unit="mol/m3"/>
+    </ScalarVariable>
+    <!-- index 66 -->
+    <ScalarVariable name="soc" valueReference="1021" description="State of charge (anode mean stoichiometry on its 0-100 % window)" causality="output" variability="continuous" initial="calculated">
+      <Real unit="1"/>
+    </ScalarVariable>
+    <!-- index 67 -->
+    <ScalarVariable name="r_v_d" valueReference="1022" description="Motion residual, gap component d - d_hat" causality="output" variability="continuous" initial="calculated">
+      <Real unit="m"/>
+    </ScalarVariable>
+    <!-- index 68 -->
+    <ScalarVariable name="r_v_w" valueReference="1023" description="Motion residual, speed component w - w_hat" causality="output" variability="continuous" initial="calculated">
+      <Real unit="m/s"/>
+    </ScalarVariable>
+    <!-- index 69 -->
+    <ScalarVariable name="r_v" valueReference="1024" description="Motion residual r_v = a - a_hat (the agent&apos;s observation)" causality="output" variability="continuous" initial="calculated">
+      <Real unit="m/s2"/>
+    </ScalarVariable>
+    <!-- index 70 -->
+    <ScalarVariable name="r_b" valueReference="1025" description="Battery residual r_b = V - V_hat" causality="output" variability="continuous" initial="calculated">
+      <Real unit="V"/>
+    </ScalarVariable>
+    <!-- index 71 -->
+    <ScalarVariable name="v_hat" valueReference="1026" description="Battery observer&apos;s voltage V_hat" causality="output" variability="continuous" initial="calculated">
+      <Real unit="V"/>
+    </ScalarVariable>
+    <!-- index 72 -->
+    <ScalarVariable name="charge" valueReference="1027" description="Charge delivered since the start, integral of I dt" causality="output" variability="continuous" initial="calculated">
+      <Real unit="C"/>
+    </ScalarVariable>
+    <!-- index 73 -->
+    <ScalarVariable name="unsafe_gap" valueReference="1028" description="1 while d &lt; d_r" causality="output" variability="discrete" initial="calculated">
+      <Real unit="1"/>
+    </ScalarVariable>
+    <!-- index 74 -->
+    <ScalarVariable name="collision" valueReference="1029" description="1 once d &lt;= 0 has occurred" causality="output" variability="discrete" initial="calculated">
+      <Real unit="1"/>
+    </ScalarVariable>
+    <!-- index 75 -->
+    <ScalarVariable name="min_margin" valueReference="1030" description="Running min(d - d_r)" causality="output" variability="continuous" initial="calculated">
+      <Real unit="m"/>
+    </ScalarVariable>
+  </ModelVariables>
+  <ModelStructure>
+    <Outputs>
+      <Unknown index="45" dependencies=""/>
+      <Unknown index="46" dependencies=""/>
+      <Unknown index="47" dependencies=""/>
+      <Unknown index="48" dependencies=""/>
+      <Unknown index="49" dependencies="43"/>
+      <Unknown index="50" dependencies="43"/>
+      <Unknown index="51" dependencies="44"/>
+      <Unknown index="52" dependencies="41"/>
+      <Unknown index="53" dependencies="42"/>
+      <Unknown index="54" dependencies="41 43 44"/>
+      <Unknown index="55" dependencies=""/>
+      <Unknown index="56" dependencies="41 43 44"/>
+      <Unknown index="57" dependencies="41 43 44"/>
+      <Unknown index="58" dependencies="41 42 43 44"/>
+      <Unknown index="59" dependencies="41 42 43 44"/>
+      <Unknown index="60" dependencies="41 42 43 44"/>
+      <Unknown index="61" dependencies="41 42 43 44"/>
+      <Unknown index="62" dependencies="41 42 43 44"/>
+      <Unknown index="63" dependencies="41 42 43 44"/>
+      <Unknown index="64" dependencies="41 42 43 44"/>
+      <Unknown index="65" dependencies="41 42 43 44"/>
+      <Unknown index="66" dependencies=""/>
+      <Unknown index="67" dependencies=""/>
+      <Unknown index="68" dependencies=""/>
+      <Unknown index="69" dependencies=""/>
+      <Unknown index="70" dependencies="41 42 43 44"/>
+      <Unknown index="71" dependencies="41 42 43 44"/>
+      <Unknown index="72" dependencies=""/>
+      <Unknown index="73" dependencies=""/>
+      <Unknown index="74" dependencies=""/>
+      <Unknown index="75" dependencies=""/>
+    </Outputs>
+    <InitialUnknowns>
+      <Unknown index="45"/>
+      <Unknown index="46"/>
+      <Unknown index="47"/>
+      <Unknown index="48"/>
+      <Unknown index="49"/>
+      <Unknown index="50"/>
+      <Unknown index="51"/>
+      <Unknown index="52"/>
+      <Unknown index="53"/>
+      <Unknown index="54"/>
+      <Unknown index="55"/>
+      <Unknown index="56"/>
+      <Unknown index="57"/>
+      <Unknown index="58"/>
+      <Unknown index="59"/>
+      <Unknown index="60"/>
+      <Unknown index="61"/>
+      <Unknown index="62"/>
+      <Unknown index="63"/>
+      <Unknown index="64"/>
+      <Unknown index="65"/>
+      <Unknown index="66"/>
+      <Unknown index="67"/>
+      <Unknown index="68"/>
+      <Unknown index="69"/>
+      <Unknown index="70"/>
+      <Unknown index="71"/>
+      <Unknown index="72"/>
+      <Unknown index="73"/>
+      <Unknown index="74"/>
+      <Unknown index="75"/>
+    </InitialUnknowns>
+  </ModelStructure>
+</fmiModelDescription>
