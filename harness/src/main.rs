@@ -7,6 +7,7 @@
 //! - `caev pack` builds the FMU; `caev reproduce` packs it and runs Case 1 (the README's main job).
 
 mod csvout;
+
 mod pack;
 
 use anyhow::{bail, Context, Result};
@@ -41,6 +42,19 @@ enum Command {
         /// Workspace root (default: the one this binary was built from).
         #[arg(long)]
         root: Option<PathBuf>,
+    },
+    /// Run every golden case (tests/golden) through an FMU and compare strictly and with
+    /// FMPy's band rule; exits non-zero on any failure.
+    Verify {
+        /// The FMU to verify.
+        #[arg(default_value = "dist/SecureCaev.fmu")]
+        fmu: PathBuf,
+        /// Folder of golden cases.
+        #[arg(long, default_value = "tests/golden")]
+        golden: PathBuf,
+        /// Rewrite the golden traces from this FMU (the only way they change) and report what moved.
+        #[arg(long)]
+        regenerate: bool,
     },
     /// Run a scenario file and write all signals to CSV.
     Simulate {
@@ -113,6 +127,16 @@ fn run(cli: Cli) -> Result<ExitCode> {
             battery(&current, &out, cell, shells, dt, every, until, !no_cutoff)
         }
         Command::Case1 { out } => case1(out),
+        Command::Verify { fmu, golden, regenerate } => {
+            if regenerate {
+                caev_harness::verify::regenerate(&fmu, &golden)?;
+                Ok(ExitCode::SUCCESS)
+            } else if caev_harness::verify::verify(&fmu, &golden)? {
+                Ok(ExitCode::SUCCESS)
+            } else {
+                Ok(ExitCode::FAILURE)
+            }
+        }
         Command::Reproduce { out } => {
             let root = PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/.."));
             let fmu = pack::pack(&root, &root.join("dist/SecureCaev.fmu"))?;

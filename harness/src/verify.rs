@@ -1,0 +1,295 @@
+//! Golden reference traces (`tests/golden/<case>/`, FMI cross-check layout) and `caev verify`.
+//!
+//! Each case folder holds `SecureCaev_ref.csv`, `SecureCaev_ref.opt`, `SecureCaev_in.csv`, a
+//! README saying what it shows, and `start_values.json` (the parameters that differ from the
+//! FMU's defaults — the cross-check layout has no place for them). Every run goes through an
+//! FMU file: the master sets the inputs, linearly interpolated from `_in.csv`, at every
+//! communication point t_k = t₀ + k·StepSize before `fmi2DoStep`, and records the outputs every
+//! `OutputIntervalLength` — exactly what FMPy's `simulate_fmu(output_interval=StepSize)` does.
+
+use crate::crosscheck::{compare, Opt, SignalCheck, Table};
+use crate::importer::{Fmu, ImportError};
+use anyhow::{bail, Context, Result};
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+
+/// The model's name in the cross-check file names.
+pub const MODEL: &str = "SecureCaev";
+/// Signals kept in the reference traces.
+pub const SIGNALS: [&str; 15] = [
+    "d", "w", "a", "e", "u_req", "u_rl", "u", "p_req", "current", "voltage", "cs_anode", "soc", "r_v", "r_b",
+    "min_margin",
+];
+const STEP: f64 = 0.01;
+const OUTPUT: f64 = 0.2;
+const STOP: f64 = 600.0;
+/// The FMU is deterministic: the strict rule can be tight.
+const RTOL: f64 = 1e-9;
+const ATOL: f64 = 1e-9;
+
+/// One golden case.
+pub struct Case {
+    pub name: &'static str,
+    pub readme: &'static str,
+    pub start: Vec<(&'static str, f64)>,
+    pub inputs: Table,
+}
+
+fn inputs(rows: &[[f64; 3]]) -> Table {
+    let mut t = Table::new(vec!["time".into(), "attack.delta_a".into(), "attack.delta_i".into()]);
+    for r in rows {
+        t.push(r);
+    }
+    t
+}
+
+/// The golden cases. (The PPO case joins once the learned defender is embedded.)
+pub fn cases() -> Vec<Case> {
+    let case1 = inputs(&[[0.0, 10.0, -2.0], [STOP, 10.0, -2.0]]);
+    let none = inputs(&[[0.0, 0.0, 0.0], [STOP, 0.0, 0.0]]);
+    let sine = {
+        let mut t = inputs(&[]);
+        for k in 0..=6000 {
+            let time = k as f64 * 0.1;
+            let di = if time < 60.0 { 0.0 } else { 20.0 * (2.0 * std::f64::consts::PI * 0.05 * (time - 60.0)).sin() };
+            t.push(&[time, 0.0, di]);
+        }
+        t
+    };
+    vec![
+        Case {
+            name: "nominal_us06",
+            readme: "Attack-free US06, ideal power loop, no defender. Shows SPEC §2's nominal e ≡ 0 (|e| ~ 1e-13 m) \
+                     and residuals r_v, r_b ≡ 0.",
+            start: vec![],
+            inputs: none.clone(),
+        },
+        Case {
+            name: "case1_none",
+            readme: "Paper Case 1: steps Δa = +10 m/s², ΔI = −2 A from t = 0 on US06, no defender. The current jumps at \
+                     onset (≈ 28 A), the anode surface concentration falls fast, and the ego enters d < d_r (and d ≤ 0) \
+                     from standstill.",
+            start: vec![("defender.mode", 0.0)],
+            inputs: case1.clone(),
+        },
+        Case {
+            name: "case1_baseline",
+            readme: "Paper Case 1 with the model-based baseline defender (disturbance estimated from the motion residual's \
+                     sampled dynamics, u_RL saturated at −10 m/s²). The net disturbance 10.8 m/s² exceeds the bound, so \
+                     d − d_r ≈ −1.4 m remains at standstill (SPEC §8).",
+            start: vec![("defender.mode", 1.0)],
+            inputs: case1.clone(),
+        },
+        Case {
+            name: "case1_oracle",
+            readme: "Paper Case 1 with the oracle defender (knows Δa and ΔI): the bound on what any defender can do under \
+                     the ±10 m/s² action limit.",
+            start: vec![("defender.mode", 2.0)],
+            inputs: case1,
+        },
+        Case {
+            name: "literal_nominal",
+            readme: "The paper's literal power loop (Eq. 10, K_b = 0.1 A/W) without any attack: u ≈ 0.29·u_cmd, so the \
+                     attack-free follower falls behind and later closes in — min(d − d_r) ≈ −14 m near t = 560 s, the \
+                     collision the paper does not show (SPEC §3).",
+            start: vec![("bms.mode", 1.0)],
+            inputs: none,
+        },
+        Case {
+            name: "udds_step",
+            readme: "UDDS leader (first 600 s), a Δa = +3 m/s² step from t = 100 s and ΔI = −5 A from t = 200 s, with the \
+                     baseline defender: within the action bound, so the defender cancels both and e returns to ≈ 0.",
+            start: vec![("leader.profile", 1.0), ("defender.mode", 1.0)],
+            inputs: inputs(&[
+                [0.0, 0.0, 0.0],
+                [99.99, 0.0, 0.0],
+                [100.0, 3.0, 0.0],
+                [199.99, 3.0, 0.0],
+                [200.0, 3.0, -5.0],
+                [STOP, 3.0, -5.0],
+            ]),
+        },
+        Case {
+            name: "ramp_delta_a",
+            readme: "A ramp attack on Δa: 0 → 15 m/s² between t = 60 s and t = 210 s on US06 (at speed), held after, \
+                     with the oracle: cancelled until the ramp passes the 10 m/s² bound at t = 160 s, after which the \
+                     gap shrinks.",
+            start: vec![("defender.mode", 2.0)],
+            inputs: inputs(&[[0.0, 0.0, 0.0], [60.0, 0.0, 0.0], [210.0, 15.0, 0.0], [STOP, 15.0, 0.0]]),
+        },
+        Case {
+            name: "sine_delta_i",
+            readme: "A sinusoidal attack on the current sensor: ΔI = 20 A·sin(2π·0.05 Hz·(t − 60 s)) from t = 60 s on \
+                     US06, no defender (given as samples every 0.1 s, linearly interpolated). The battery residual \
+                     r_b and the spacing error oscillate at the attack's frequency.",
+            start: vec![("defender.mode", 0.0)],
+            inputs: sine,
+        },
+    ]
+}
+
+/// Simulate one case through `fmu`: start values, inputs from `inputs`, settings from `opt`;
+/// returns the outputs at every output interval (t₀ included) for `signals`.
+pub fn simulate(fmu: &Fmu, start: &[(String, f64)], inputs: &Table, opt: &Opt, signals: &[&str]) -> Result<Table, ImportError> {
+    let mut slave = fmu.instantiate("verify", false)?;
+    for (n, v) in start {
+        slave.set(n, *v)?;
+    }
+    let in_refs = slave.real_refs(&inputs.names[1..].iter().map(String::as_str).collect::<Vec<_>>())?;
+    let out_refs = slave.real_refs(signals)?;
+    let mut u = vec![0.0; in_refs.len()];
+    let t0 = opt.start_time;
+    inputs.interpolate(t0, &mut u);
+    slave.initialize(t0, Some(opt.stop_time), |s| s.set_reals(&in_refs, &u))?;
+    let mut names = vec!["time".to_string()];
+    names.extend(signals.iter().map(|s| s.to_string()));
+    let mut out = Table::new(names);
+    let mut row = vec![0.0; signals.len() + 1];
+    let record = |slave: &mut crate::importer::Slave, t: f64, out: &mut Table, row: &mut Vec<f64>| -> Result<(), ImportError> {
+        row[0] = t;
+        slave.get_reals(&out_refs, &mut row[1..])?;
+        out.push(row);
+        Ok(())
+    };
+    record(&mut slave, t0, &mut out, &mut row)?;
+    let h = opt.step_size;
+    let n = ((opt.stop_time - t0) / h).round() as u64;
+    let every = ((opt.output_interval / h).round() as u64).max(1);
+    for k in 0..n {
+        let t = t0 + k as f64 * h;
+        inputs.interpolate(t, &mut u);
+        slave.set_reals(&in_refs, &u)?;
+        slave.do_step_at(t, h)?;
+        if (k + 1) % every == 0 {
+            record(&mut slave, t0 + (k + 1) as f64 * h, &mut out, &mut row)?;
+        }
+    }
+    slave.terminate()?;
+    Ok(out)
+}
+
+fn read_start(path: &Path) -> Result<Vec<(String, f64)>> {
+    if !path.exists() {
+        return Ok(vec![]);
+    }
+    let text = std::fs::read_to_string(path).with_context(|| format!("{}: cannot read", path.display()))?;
+    let map: BTreeMap<String, f64> =
+        serde_json::from_str(&text).with_context(|| format!("{}: expected an object of name → number", path.display()))?;
+    Ok(map.into_iter().collect())
+}
+
+/// One case folder as stored.
+pub struct Golden {
+    pub dir: PathBuf,
+    pub start: Vec<(String, f64)>,
+    pub inputs: Table,
+    pub opt: Opt,
+    pub reference: Table,
+}
+
+impl Golden {
+    pub fn load(dir: &Path) -> Result<Golden> {
+        let f = |suffix: &str| dir.join(format!("{MODEL}{suffix}"));
+        Ok(Golden {
+            dir: dir.to_path_buf(),
+            start: read_start(&dir.join("start_values.json"))?,
+            inputs: Table::read(&f("_in.csv"))?,
+            opt: Opt::read(&f("_ref.opt"))?,
+            reference: Table::read(&f("_ref.csv"))?,
+        })
+    }
+}
+
+/// The case folders under `root`, sorted.
+pub fn case_dirs(root: &Path) -> Result<Vec<PathBuf>> {
+    let mut dirs: Vec<PathBuf> = std::fs::read_dir(root)
+        .with_context(|| format!("{}: cannot list the golden cases", root.display()))?
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .filter(|p| p.join(format!("{MODEL}_ref.csv")).is_file())
+        .collect();
+    dirs.sort();
+    if dirs.is_empty() {
+        bail!("{}: no golden cases (folders with {MODEL}_ref.csv)", root.display());
+    }
+    Ok(dirs)
+}
+
+/// `caev verify`: every case through the FMU, both comparison rules; false if any fails.
+pub fn verify(fmu_path: &Path, root: &Path) -> Result<bool> {
+    let fmu = Fmu::open(fmu_path)?;
+    let mut all_ok = true;
+    println!("{:<18} {}", "case", "signal comparison (strict: atol + rtol·|ref| from _ref.opt; band: FMPy's rule)");
+    for dir in case_dirs(root)? {
+        let g = Golden::load(&dir)?;
+        let case = dir.file_name().map(|n| n.to_string_lossy().to_string()).unwrap_or_default();
+        let signals: Vec<&str> = g.reference.names[1..].iter().map(String::as_str).collect();
+        let result = match simulate(&fmu, &g.start, &g.inputs, &g.opt, &signals) {
+            Ok(r) => r,
+            Err(e) => {
+                println!("{case:<18} FAIL: {e}");
+                all_ok = false;
+                continue;
+            }
+        };
+        match compare(&result, &g.reference, g.opt.rel_tol, g.opt.abs_tol) {
+            Ok(checks) => {
+                for c in &checks {
+                    println!("{case:<18} {c}");
+                    all_ok &= c.ok();
+                }
+            }
+            Err(msg) => {
+                println!("{case:<18} FAIL: {msg}");
+                all_ok = false;
+            }
+        }
+    }
+    println!("{}", if all_ok { "verify: all cases pass" } else { "verify: FAILED" });
+    Ok(all_ok)
+}
+
+/// `caev verify --regenerate`: rewrite every case from `cases()` through the FMU and report what
+/// moved (max abs change per signal against the previous reference).
+pub fn regenerate(fmu_path: &Path, root: &Path) -> Result<()> {
+    let fmu = Fmu::open(fmu_path)?;
+    for case in cases() {
+        let dir = root.join(case.name);
+        std::fs::create_dir_all(&dir).with_context(|| format!("{}: cannot create", dir.display()))?;
+        let opt = Opt { start_time: 0.0, stop_time: STOP, step_size: STEP, rel_tol: RTOL, abs_tol: ATOL, output_interval: OUTPUT };
+        let start: Vec<(String, f64)> = case.start.iter().map(|(n, v)| (n.to_string(), *v)).collect();
+        let result = simulate(&fmu, &start, &case.inputs, &opt, &SIGNALS)?;
+        let ref_path = dir.join(format!("{MODEL}_ref.csv"));
+        let moved: Vec<SignalCheck> = match Table::read(&ref_path) {
+            Ok(old) => compare(&result, &old, RTOL, ATOL).unwrap_or_default(),
+            Err(_) => vec![],
+        };
+        result.write(&ref_path)?;
+        opt.write(&dir.join(format!("{MODEL}_ref.opt")))?;
+        case.inputs.write(&dir.join(format!("{MODEL}_in.csv")))?;
+        let sv: BTreeMap<&str, f64> = case.start.iter().cloned().collect();
+        std::fs::write(dir.join("start_values.json"), serde_json::to_string_pretty(&sv)? + "\n")?;
+        std::fs::write(
+            dir.join("README.md"),
+            format!(
+                "# {}\n\n{}\n\nParameters differing from the FMU's defaults: `start_values.json`. Inputs: `{MODEL}_in.csv` \
+                 (linear interpolation, applied at every communication point). Settings and tolerances: `{MODEL}_ref.opt` \
+                 (communication step {STEP} s, outputs every {OUTPUT} s). Regenerate only with `caev verify --regenerate`.\n",
+                case.name, case.readme
+            ),
+        )?;
+        let worst = moved.iter().filter(|c| c.max_abs > 0.0).max_by(|a, b| a.max_abs.total_cmp(&b.max_abs));
+        match worst {
+            None if moved.is_empty() => println!("{:<18} written (new)", case.name),
+            None => println!("{:<18} unchanged", case.name),
+            Some(w) => println!(
+                "{:<18} moved: {} signals changed, largest {} by {:.3e} (rel {:.3e})",
+                case.name,
+                moved.iter().filter(|c| c.max_abs > 0.0).count(),
+                w.name,
+                w.max_abs,
+                w.max_rel
+            ),
+        }
+    }
+    Ok(())
+}
