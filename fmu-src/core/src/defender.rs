@@ -22,17 +22,26 @@ pub enum DefenderMode {
     Oracle,
     /// A learned policy supplied by the caller (see [`crate::Model::with_defender`]).
     Policy,
+    /// u_RL from the `u_rl` input (an external agent, e.g. a Python RL loop over the FMU),
+    /// sampled at the agent sample times like every other defender.
+    External,
 }
 
 impl DefenderMode {
-    pub const ALL: [DefenderMode; 4] =
-        [DefenderMode::Off, DefenderMode::Baseline, DefenderMode::Oracle, DefenderMode::Policy];
+    pub const ALL: [DefenderMode; 5] = [
+        DefenderMode::Off,
+        DefenderMode::Baseline,
+        DefenderMode::Oracle,
+        DefenderMode::Policy,
+        DefenderMode::External,
+    ];
     pub fn name(self) -> &'static str {
         match self {
             DefenderMode::Off => "off",
             DefenderMode::Baseline => "baseline",
             DefenderMode::Oracle => "oracle",
             DefenderMode::Policy => "policy",
+            DefenderMode::External => "external",
         }
     }
     pub fn from_name(s: &str) -> Option<DefenderMode> {
@@ -87,6 +96,8 @@ pub struct Observation {
     pub u_prev: f64,
     /// The scalar motion residual at the previous sample.
     pub r_v_prev: f64,
+    /// The `u_rl` input (external mode).
+    pub u_external: f64,
     /// Ground truth of the attack (only the oracle may read it).
     pub delta_a: f64,
     pub delta_i: f64,
@@ -146,6 +157,7 @@ pub enum DefenderImpl {
     Off,
     Baseline,
     Oracle,
+    External,
     Policy(Arc<dyn Defender>),
 }
 
@@ -156,6 +168,7 @@ impl DefenderImpl {
             DefenderImpl::Off => Off.act(obs),
             DefenderImpl::Baseline => Baseline.act(obs),
             DefenderImpl::Oracle => Oracle.act(obs),
+            DefenderImpl::External => obs.u_external,
             DefenderImpl::Policy(p) => p.act(obs),
         }
     }

@@ -84,6 +84,8 @@ pub struct Inputs {
     pub w_c: f64,
     /// Predecessor acceleration a_c [m/s²] (external leader mode only).
     pub a_c: f64,
+    /// Defender action u_RL [m/s²] (external defender mode only; sampled every T_s).
+    pub u_rl: f64,
 }
 
 impl Inputs {
@@ -91,9 +93,13 @@ impl Inputs {
         Inputs { delta_a, delta_i, ..Default::default() }
     }
     fn validate(&self) -> Result<(), ModelError> {
-        for (name, v) in
-            [("delta_a", self.delta_a), ("delta_i", self.delta_i), ("w_c", self.w_c), ("a_c", self.a_c)]
-        {
+        for (name, v) in [
+            ("delta_a", self.delta_a),
+            ("delta_i", self.delta_i),
+            ("w_c", self.w_c),
+            ("a_c", self.a_c),
+            ("u_rl", self.u_rl),
+        ] {
             if !v.is_finite() {
                 return Err(ModelError::NonFiniteInput { name, value: v });
             }
@@ -311,12 +317,14 @@ impl Model {
             (DefenderMode::Off, None) => DefenderImpl::Off,
             (DefenderMode::Baseline, None) => DefenderImpl::Baseline,
             (DefenderMode::Oracle, None) => DefenderImpl::Oracle,
+            (DefenderMode::External, None) => DefenderImpl::External,
             (DefenderMode::Policy, None) => {
+                // A caller-supplied policy mode without a policy: nothing to run.
                 return Err(ParamError {
-                    name: "defender.mode".into(),
-                    value: 3.0,
+                    name: "defender.mode (policy needs a defender from Model::with_defender)".into(),
+                    value: f64::NAN,
                     range: Range::closed(0.0, 2.0),
-                })
+                });
             }
         };
         let tau = params.vehicle.tau;
@@ -527,6 +535,7 @@ impl Model {
             voltage: aux.cell.v,
             u_prev: s.u_rl,
             r_v_prev: s.r_v_prev,
+            u_external: s.inputs.u_rl,
             delta_a: s.inputs.delta_a,
             delta_i: s.inputs.delta_i,
             kappa: sys.p.bms.kappa,

@@ -290,3 +290,27 @@ fn external_leader_matches_drive_cycle() {
     assert_relative_eq!(oa.d, ob.d, max_relative = 1e-9, epsilon = 1e-9);
     assert!(ob.e.abs() < 1e-6);
 }
+
+/// External defender mode: the `u_rl` input is applied at the agent samples (zero-order hold),
+/// so feeding the oracle's action from outside reproduces the oracle run.
+#[test]
+fn external_defender_reproduces_oracle() {
+    let sc = Scenario::case1(DefenderMode::Oracle);
+    let mut ext = sc.params();
+    ext.defender.mode = DefenderMode::External;
+    let mut a = Model::new(sc.params()).unwrap();
+    let mut b = Model::new(ext).unwrap();
+    for _ in 0..6000 {
+        let v = b.outputs().unwrap().voltage;
+        let u = (-(10.0 - v / 10.0 * -2.0)).clamp(-10.0, 10.0);
+        a.step(0.1, Inputs::attack(10.0, -2.0)).unwrap();
+        b.step(0.1, Inputs { u_rl: u, ..Inputs::attack(10.0, -2.0) }).unwrap();
+    }
+    let (oa, ob) = (a.outputs().unwrap(), b.outputs().unwrap());
+    assert_eq!(oa.d.to_bits(), ob.d.to_bits());
+    assert_eq!(oa.u_rl, -10.0);
+    assert!(matches!(
+        b.step(0.1, Inputs { u_rl: f64::NAN, ..Default::default() }),
+        Err(caev_core::ModelError::NonFiniteInput { name: "u_rl", .. })
+    ));
+}
