@@ -3,4 +3,5 @@
 
 pub mod crosscheck;
 pub mod importer;
+pub mod sweep;
 pub mod verify;

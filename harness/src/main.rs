@@ -56,6 +56,37 @@ enum Command {
         #[arg(long)]
         regenerate: bool,
     },
+    /// Attack-bound sweeps through the FMU (paper Case 2): thresholds by bisection for each
+    /// defender and channel, or with --map the 2-D safe region. Resumes from the results file.
+    Sweep {
+        /// The FMU to sweep.
+        #[arg(default_value = "dist/SecureCaev.fmu")]
+        fmu: PathBuf,
+        /// Output folder (sweep_points.csv, thresholds.csv/.md; map_points.csv with --map).
+        #[arg(long, default_value = "out/sweep")]
+        out: PathBuf,
+        /// Defenders (repeatable): off, baseline, oracle, ppo. Default: all built in.
+        #[arg(long = "defender")]
+        defenders: Vec<String>,
+        /// Channels (repeatable). Default: both.
+        #[arg(long = "channel", value_enum)]
+        channels: Vec<caev_harness::sweep::Channel>,
+        /// Attack onset [s].
+        #[arg(long, default_value_t = 0.0)]
+        onset: f64,
+        /// Start this far into the drive cycle [s] (a start at speed).
+        #[arg(long, default_value_t = 0.0)]
+        time_offset: f64,
+        /// Safety criterion.
+        #[arg(long, value_enum, default_value = "margin")]
+        criterion: caev_harness::sweep::Criterion,
+        /// The 2-D (Δa × |ΔI|) safe-region map instead of the 1-D thresholds.
+        #[arg(long)]
+        map: bool,
+        /// Grid points per axis for --map.
+        #[arg(long, default_value_t = 100)]
+        grid: usize,
+    },
     /// Run a scenario file and write all signals to CSV.
     Simulate {
         /// Scenario file (.toml, or .json).
@@ -100,6 +131,9 @@ enum Command {
         #[arg(long)]
         out: Option<PathBuf>,
     },
+    /// Train the PPO defender (reward curve CSV + PNG, policy file, summary), or with
+    /// --pendulum the trainer's Pendulum-v1 benchmark.
+    Train(caev_train::TrainArgs),
 }
 
 fn main() -> ExitCode {
@@ -127,6 +161,10 @@ fn run(cli: Cli) -> Result<ExitCode> {
             battery(&current, &out, cell, shells, dt, every, until, !no_cutoff)
         }
         Command::Case1 { out } => case1(out),
+        Command::Sweep { fmu, out, defenders, channels, onset, time_offset, criterion, map, grid } => {
+            sweep(&fmu, &out, &defenders, &channels, onset, time_offset, criterion, map, grid)
+        }
+        Command::Train(args) => caev_train::cli_main(&args).map(|_| ExitCode::SUCCESS),
         Command::Verify { fmu, golden, regenerate } => {
             if regenerate {
                 caev_harness::verify::regenerate(&fmu, &golden)?;
@@ -150,6 +188,59 @@ fn run(cli: Cli) -> Result<ExitCode> {
             Ok(ExitCode::SUCCESS)
         }
     }
+}
+
+#[allow(clippy::too_many_arguments)]
+fn sweep(
+    fmu: &std::path::Path,
+    out: &std::path::Path,
+    defenders: &[String],
+    channels: &[caev_harness::sweep::Channel],
+    onset: f64,
+    time_offset: f64,
+    criterion: caev_harness::sweep::Criterion,
+    map: bool,
+    grid: usize,
+) -> Result<ExitCode> {
+    use caev_harness::sweep::{self as sw, Channel, Settings, DEFENDERS};
+    let defs: Vec<usize> = if defenders.is_empty() {
+        vec![0, 1, 2]
+    } else {
+        defenders
+            .iter()
+            .map(|d| {
+                DEFENDERS[..4]
+                    .iter()
+                    .position(|n| n.eq_ignore_ascii_case(d))
+                    .ok_or_else(|| anyhow::anyhow!("unknown defender `{d}` (allowed: off, baseline, oracle, ppo)"))
+            })
+            .collect::<Result<_>>()?
+    };
+    let chans = if channels.is_empty() { vec![Channel::DeltaA, Channel::DeltaI] } else { channels.to_vec() };
+    for (name, v, lo) in [("--onset", onset, 0.0), ("--time-offset", time_offset, 0.0)] {
+        if !(v.is_finite() && v >= lo) {
+            bail!("{name} = {v}: must be finite and >= {lo}");
+        }
+    }
+    if map && grid < 2 {
+        bail!("--grid {grid}: needs at least 2 points per axis");
+    }
+    let s = Settings { onset, time_offset, criterion, ..Settings::default() };
+    std::fs::create_dir_all(out).with_context(|| format!("{}: cannot create", out.display()))?;
+    let t0 = std::time::Instant::now();
+    if map {
+        let pts = sw::sweep_map(fmu, out, &defs, grid, &s)?;
+        for d in &defs {
+            let n = pts.iter().filter(|p| p.defender == *d).count();
+            let safe = pts.iter().filter(|p| p.defender == *d && p.safe).count();
+            println!("{:<9} {safe}/{n} grid points safe", DEFENDERS[*d]);
+        }
+    } else {
+        let (th, _) = sw::sweep_1d(fmu, out, &defs, &chans, &s)?;
+        print!("{}", sw::thresholds_markdown(&th, &s));
+    }
+    println!("results in {} ({:.1} s)", out.display(), t0.elapsed().as_secs_f64());
+    Ok(ExitCode::SUCCESS)
 }
 
 fn parse_mode(s: &str) -> Result<DefenderMode> {

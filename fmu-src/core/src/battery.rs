@@ -22,6 +22,8 @@ pub const FARADAY: f64 = 96485.33;
 pub const GAS_CONSTANT: f64 = 8.314;
 /// Largest radial resolution `M` the fixed-size state can hold.
 pub const MAX_SHELLS: usize = 64;
+/// How close to 0 or 1 an observer's stoichiometry may get before it is clamped.
+pub const OBSERVER_THETA_CLAMP: f64 = 1e-4;
 /// Smallest radial resolution `M` (the surface reconstruction needs two shells plus a centre).
 pub const MIN_SHELLS: usize = 3;
 
@@ -549,6 +551,32 @@ impl Cell {
         self.thermal * v.copysign(x)
     }
 
+    /// [`Cell::voltage_value`] with both surface stoichiometries clamped into
+    /// [θ_clamp, 1 − θ_clamp]: for an observer, whose estimate may be driven to the edge of the
+    /// range by a biased sensor (a real BMS clamps its estimates the same way).
+    #[inline]
+    pub fn voltage_value_clamped(&self, bases: (f64, f64), i: f64) -> f64 {
+        let (a, c) = (&self.anode, &self.cathode);
+        let clamp = |cs: f64, cmax: f64| cs.clamp(OBSERVER_THETA_CLAMP * cmax, (1.0 - OBSERVER_THETA_CLAMP) * cmax);
+        let cs_n = clamp(bases.0 + a.cs_per_amp * i, a.params.c_max);
+        let cs_p = clamp(bases.1 + c.cs_per_amp * i, c.params.c_max);
+        let un = ocp_anode(cs_n / a.params.c_max).0;
+        let up = ocp_cathode(cs_p / c.params.c_max).0;
+        let eta_n = self.overpotential_value(a, cs_n, i);
+        let eta_p = self.overpotential_value(c, cs_p, i);
+        up - un + eta_p - eta_n - self.params.contact_resistance * i
+    }
+
+    /// Clamp every shell of an observer's particles into [θ_clamp, 1 − θ_clamp]·c_max.
+    pub fn clamp_observer(&self, n: &mut [f64], p: &mut [f64]) {
+        let m = self.params.shells;
+        for (c, cmax) in [(&mut n[..m], self.anode.params.c_max), (&mut p[..m], self.cathode.params.c_max)] {
+            for v in c.iter_mut() {
+                *v = v.clamp(OBSERVER_THETA_CLAMP * cmax, (1.0 - OBSERVER_THETA_CLAMP) * cmax);
+            }
+        }
+    }
+
     /// Terminal voltage alone at current `i` (same value as [`Cell::voltage`], no derivative).
     #[inline]
     pub fn voltage_value(&self, bases: (f64, f64), i: f64) -> Result<f64, (Electrode, f64)> {
@@ -760,7 +788,6 @@ impl CellRun {
             time: self.t,
             electrode,
             theta,
-            observer: false,
         })?;
         Ok(CellSample {
             time: self.t,

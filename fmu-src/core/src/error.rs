@@ -110,9 +110,8 @@ impl fmt::Display for Electrode {
 pub enum ModelError {
     #[error(transparent)]
     Param(#[from] ParamError),
-    #[error("t = {time} s: {electrode} surface stoichiometry {theta} left (0, 1){observer}",
-        observer = if *.observer { " in the battery observer" } else { "" })]
-    Stoichiometry { time: f64, electrode: Electrode, theta: f64, observer: bool },
+    #[error("t = {time} s: {electrode} surface stoichiometry left (0, 1) (θ = {theta} where it failed)")]
+    Stoichiometry { time: f64, electrode: Electrode, theta: f64 },
     #[error("t = {time} s: terminal voltage {voltage} V left the window [{v_min}, {v_max}] V")]
     VoltageWindow { time: f64, voltage: f64, v_min: f64, v_max: f64 },
     #[error(

@@ -609,8 +609,11 @@ impl Model {
                 WindowPolicy::Warn => s.window_violations += 1,
             }
         }
-        // Commit.
+        // Commit (the observer's shells stay inside the valid range).
         s.x[..n].copy_from_slice(&w.xs[..n]);
+        let m = sys.m;
+        let (on, op) = s.x[CELLS + 2 * m..CELLS + 4 * m].split_at_mut(m);
+        sys.cell.clamp_observer(on, op);
         s.k1[..n].copy_from_slice(&w.k2[..n]);
         s.aux = aux;
         s.aux_valid = true;
@@ -724,7 +727,7 @@ fn rhs(
     let bases = cell.surface_bases(cn, cp);
     let domain = cell.current_domain(bases);
     if !(domain.0 < domain.1) {
-        return Err(stoichiometry_error(cell, bases, t, false));
+        return Err(stoichiometry_error(cell, bases, t));
     }
     let op_point = solve_current_in(cell, bases, domain, p_req, inp.delta_i, sys.alpha, *guess).map_err(
         |f| match f {
@@ -759,9 +762,11 @@ fn rhs(
     // Battery observer at the sensed current, with voltage injection.
     let i_s = current + inp.delta_i;
     let obases = cell.surface_bases(on, op);
+    // The observer is clamped to the valid stoichiometry range instead of failing: a biased
+    // sensor (ΔI) can drive its estimate to the edge, which is what r_b then shows.
     let v_hat = match cell.voltage_value(obases, i_s) {
         Ok(v) => v,
-        Err(_) => return Err(stoichiometry_error(cell, obases, t, true)),
+        Err(_) => cell.voltage_value_clamped(obases, i_s),
     };
     cell.rates(on, op, i_s, don, dop);
     let inj = p.residual.observer_gain * (ev.v - v_hat);
@@ -788,10 +793,11 @@ fn rhs(
     })
 }
 
-fn stoichiometry_error(cell: &Cell, bases: (f64, f64), t: f64, observer: bool) -> ModelError {
+fn stoichiometry_error(cell: &Cell, bases: (f64, f64), t: f64) -> ModelError {
+    // No current keeps both surfaces inside (0, 1): name the electrode nearest to its limit.
     let th_n = bases.0 / cell.params.anode.c_max;
     let th_p = bases.1 / cell.params.cathode.c_max;
-    let (electrode, theta) =
-        if !(th_n > 0.0 && th_n < 1.0) { (Electrode::Anode, th_n) } else { (Electrode::Cathode, th_p) };
-    ModelError::Stoichiometry { time: t, electrode, theta, observer }
+    let edge = |th: f64| th.min(1.0 - th);
+    let (electrode, theta) = if edge(th_n) <= edge(th_p) { (Electrode::Anode, th_n) } else { (Electrode::Cathode, th_p) };
+    ModelError::Stoichiometry { time: t, electrode, theta }
 }

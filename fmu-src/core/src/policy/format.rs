@@ -1,0 +1,265 @@
+//! The policy file format `caev-ppo-policy` v1 and its validation. This file is shared by
+//! the crate (`Policy::from_json`) and `build.rs` (which embeds the deployed policy), so a
+//! file the build accepts is exactly a file the run-time loader accepts. It depends on
+//! `serde_json` and `std` only.
+//!
+//! ```json
+//! {
+//!   "format": "caev-ppo-policy", "version": 1,
+//!   "observation": ["e", "r_v"], "action": "u_rl",
+//!   "hidden_activation": "tanh", "output_activation": "identity",
+//!   "layers": [{"inputs": 2, "outputs": 64, "weights": [[w_00, w_01], …], "biases": […]}, …],
+//!   "obs_mean": [m_e, m_r], "obs_var": [v_e, v_r], "obs_eps": 1e-8, "obs_clip": 10.0,
+//!   "action_scale": 10.0, "action_min": -10.0, "action_max": 10.0,
+//!   "provenance": { … free-form: seed, config, steps, date … }
+//! }
+//! ```
+//! Inference: `x = clip((o − mean)/√(var + eps), ±obs_clip)`, hidden layers `tanh(W x + b)`,
+//! linear output μ, action `clamp(action_scale·μ, action_min, action_max)`.
+
+use serde_json::Value;
+use std::fmt;
+
+pub const FORMAT_TAG: &str = "caev-ppo-policy";
+pub const FORMAT_VERSION: u64 = 1;
+/// The observation the defender sees [paper §III]: spacing error and scalar motion residual.
+pub const OBSERVATION: [&str; 2] = ["e", "r_v"];
+/// Widest layer the allocation-free inference supports.
+pub const MAX_WIDTH: usize = 256;
+/// Most layers (hidden + output) the inference supports.
+pub const MAX_LAYERS: usize = 8;
+
+/// What is wrong with a policy file.
+#[derive(Debug, Clone, PartialEq)]
+pub enum PolicyError {
+    /// Not JSON at all.
+    Json(String),
+    Missing { field: String },
+    WrongType { field: String, expected: &'static str },
+    Format { found: String },
+    Version { found: u64 },
+    Observation { found: String },
+    Shape { field: String, why: String },
+    NonFinite { field: String, value: String },
+    Range { field: String, why: String },
+}
+
+impl fmt::Display for PolicyError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            PolicyError::Json(m) => write!(f, "not valid JSON: {m}"),
+            PolicyError::Missing { field } => write!(f, "missing field `{field}`"),
+            PolicyError::WrongType { field, expected } => write!(f, "field `{field}` must be {expected}"),
+            PolicyError::Format { found } => {
+                write!(f, "field `format` is {found:?}, expected {FORMAT_TAG:?}")
+            }
+            PolicyError::Version { found } => {
+                write!(f, "field `version` is {found}, this build reads version {FORMAT_VERSION}")
+            }
+            PolicyError::Observation { found } => {
+                write!(f, "field `observation` is {found}, expected [\"e\", \"r_v\"] (2 inputs)")
+            }
+            PolicyError::Shape { field, why } => write!(f, "wrong shape at `{field}`: {why}"),
+            PolicyError::NonFinite { field, value } => write!(f, "non-finite number {value} at `{field}`"),
+            PolicyError::Range { field, why } => write!(f, "field `{field}`: {why}"),
+        }
+    }
+}
+
+impl std::error::Error for PolicyError {}
+
+/// A validated policy: dense layers (row-major `outputs × inputs` weights) and the frozen
+/// observation normaliser.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PolicyData {
+    /// `[inputs, hidden…, 1]`.
+    pub widths: Vec<usize>,
+    /// Per layer, `outputs × inputs`, row-major.
+    pub weights: Vec<Vec<f64>>,
+    pub biases: Vec<Vec<f64>>,
+    pub obs_mean: [f64; 2],
+    pub obs_var: [f64; 2],
+    pub obs_eps: f64,
+    pub obs_clip: f64,
+    pub action_scale: f64,
+    pub action_min: f64,
+    pub action_max: f64,
+    /// The `provenance` object, re-serialised (empty object if absent).
+    pub provenance: String,
+}
+
+impl PolicyData {
+    /// All layers' weights transposed (`inputs × outputs`, row-major) and concatenated:
+    /// the layout the inference loop streams through.
+    pub fn weights_transposed(&self) -> Vec<f64> {
+        let mut out = Vec::new();
+        for (l, w) in self.weights.iter().enumerate() {
+            let (n_in, n_out) = (self.widths[l], self.widths[l + 1]);
+            for j in 0..n_in {
+                for i in 0..n_out {
+                    out.push(w[i * n_in + j]);
+                }
+            }
+        }
+        out
+    }
+    pub fn biases_flat(&self) -> Vec<f64> {
+        self.biases.iter().flatten().copied().collect()
+    }
+}
+
+fn get<'a>(v: &'a Value, field: &str) -> Result<&'a Value, PolicyError> {
+    v.get(field).ok_or_else(|| PolicyError::Missing { field: field.into() })
+}
+
+fn number(v: &Value, field: &str) -> Result<f64, PolicyError> {
+    // Non-finite numbers cannot appear in strict JSON; writers emit them as strings or null.
+    match v {
+        Value::Number(n) => n.as_f64().ok_or_else(|| PolicyError::WrongType { field: field.into(), expected: "a number" }),
+        Value::String(s) if ["nan", "inf", "-inf", "infinity", "-infinity"].contains(&s.to_ascii_lowercase().as_str()) => {
+            Err(PolicyError::NonFinite { field: field.into(), value: s.clone() })
+        }
+        Value::Null => Err(PolicyError::NonFinite { field: field.into(), value: "null".into() }),
+        _ => Err(PolicyError::WrongType { field: field.into(), expected: "a number" }),
+    }
+}
+
+fn finite(v: &Value, field: &str) -> Result<f64, PolicyError> {
+    let x = number(v, field)?;
+    if x.is_finite() {
+        Ok(x)
+    } else {
+        Err(PolicyError::NonFinite { field: field.into(), value: x.to_string() })
+    }
+}
+
+fn array<'a>(v: &'a Value, field: &str) -> Result<&'a Vec<Value>, PolicyError> {
+    v.as_array().ok_or_else(|| PolicyError::WrongType { field: field.into(), expected: "an array" })
+}
+
+fn vector(v: &Value, field: &str, len: usize) -> Result<Vec<f64>, PolicyError> {
+    let a = array(v, field)?;
+    if a.len() != len {
+        return Err(PolicyError::Shape { field: field.into(), why: format!("{} entries, expected {len}", a.len()) });
+    }
+    a.iter().enumerate().map(|(k, x)| finite(x, &format!("{field}[{k}]"))).collect()
+}
+
+fn count(v: &Value, field: &str) -> Result<usize, PolicyError> {
+    v.as_u64()
+        .map(|n| n as usize)
+        .ok_or_else(|| PolicyError::WrongType { field: field.into(), expected: "a non-negative integer" })
+}
+
+/// Parse and validate a policy file's text.
+pub fn parse(text: &str) -> Result<PolicyData, PolicyError> {
+    let root: Value = serde_json::from_str(text).map_err(|e| PolicyError::Json(e.to_string()))?;
+    if !root.is_object() {
+        return Err(PolicyError::WrongType { field: "(root)".into(), expected: "an object" });
+    }
+    let tag = get(&root, "format")?
+        .as_str()
+        .ok_or_else(|| PolicyError::WrongType { field: "format".into(), expected: "a string" })?;
+    if tag != FORMAT_TAG {
+        return Err(PolicyError::Format { found: tag.into() });
+    }
+    let version = get(&root, "version")?
+        .as_u64()
+        .ok_or_else(|| PolicyError::WrongType { field: "version".into(), expected: "an integer" })?;
+    if version != FORMAT_VERSION {
+        return Err(PolicyError::Version { found: version });
+    }
+    let obs = get(&root, "observation")?;
+    let names: Option<Vec<&str>> = obs.as_array().map(|a| a.iter().filter_map(|s| s.as_str()).collect());
+    if names.as_deref() != Some(&OBSERVATION[..]) {
+        return Err(PolicyError::Observation { found: obs.to_string() });
+    }
+    for (field, want) in [("action", "u_rl"), ("hidden_activation", "tanh"), ("output_activation", "identity")] {
+        let v = get(&root, field)?;
+        if v.as_str() != Some(want) {
+            return Err(PolicyError::Range { field: field.into(), why: format!("is {v}, expected {want:?}") });
+        }
+    }
+
+    let layers = array(get(&root, "layers")?, "layers")?;
+    if layers.len() < 2 || layers.len() > MAX_LAYERS {
+        return Err(PolicyError::Shape {
+            field: "layers".into(),
+            why: format!("{} layers, expected 2..={MAX_LAYERS} (hidden layers + output)", layers.len()),
+        });
+    }
+    let mut widths = vec![OBSERVATION.len()];
+    let mut weights = Vec::new();
+    let mut biases = Vec::new();
+    for (l, layer) in layers.iter().enumerate() {
+        let p = format!("layers[{l}]");
+        let n_in = count(get(layer, "inputs").map_err(|_| PolicyError::Missing { field: format!("{p}.inputs") })?, &format!("{p}.inputs"))?;
+        let n_out =
+            count(get(layer, "outputs").map_err(|_| PolicyError::Missing { field: format!("{p}.outputs") })?, &format!("{p}.outputs"))?;
+        let prev = widths[l];
+        if n_in != prev {
+            return Err(PolicyError::Shape {
+                field: format!("{p}.inputs"),
+                why: format!("{n_in}, but the previous layer (or the 2-element observation) gives {prev}"),
+            });
+        }
+        let last = l + 1 == layers.len();
+        if last && n_out != 1 {
+            return Err(PolicyError::Shape { field: format!("{p}.outputs"), why: format!("{n_out}, the output layer must have 1 (u_RL)") });
+        }
+        if n_out == 0 || n_out > MAX_WIDTH {
+            return Err(PolicyError::Shape { field: format!("{p}.outputs"), why: format!("{n_out}, expected 1..={MAX_WIDTH}") });
+        }
+        let wf = format!("{p}.weights");
+        let rows = array(get(layer, "weights").map_err(|_| PolicyError::Missing { field: wf.clone() })?, &wf)?;
+        if rows.len() != n_out {
+            return Err(PolicyError::Shape { field: wf, why: format!("{} rows, expected {n_out} (outputs)", rows.len()) });
+        }
+        let mut w = Vec::with_capacity(n_out * n_in);
+        for (i, row) in rows.iter().enumerate() {
+            w.extend(vector(row, &format!("{wf}[{i}]"), n_in)?);
+        }
+        let bf = format!("{p}.biases");
+        let b = vector(get(layer, "biases").map_err(|_| PolicyError::Missing { field: bf.clone() })?, &bf, n_out)?;
+        widths.push(n_out);
+        weights.push(w);
+        biases.push(b);
+    }
+
+    let obs_mean = vector(get(&root, "obs_mean")?, "obs_mean", 2)?;
+    let obs_var = vector(get(&root, "obs_var")?, "obs_var", 2)?;
+    if let Some(k) = obs_var.iter().position(|v| *v < 0.0) {
+        return Err(PolicyError::Range { field: format!("obs_var[{k}]"), why: "a variance must be ≥ 0".into() });
+    }
+    let obs_eps = finite(get(&root, "obs_eps")?, "obs_eps")?;
+    if obs_eps < 0.0 || obs_var.iter().any(|v| v + obs_eps <= 0.0) {
+        return Err(PolicyError::Range { field: "obs_eps".into(), why: "var + eps must be > 0".into() });
+    }
+    let obs_clip = finite(get(&root, "obs_clip")?, "obs_clip")?;
+    if !(obs_clip > 0.0) {
+        return Err(PolicyError::Range { field: "obs_clip".into(), why: "must be > 0".into() });
+    }
+    let action_scale = finite(get(&root, "action_scale")?, "action_scale")?;
+    if !(action_scale > 0.0) {
+        return Err(PolicyError::Range { field: "action_scale".into(), why: "must be > 0".into() });
+    }
+    let action_min = finite(get(&root, "action_min")?, "action_min")?;
+    let action_max = finite(get(&root, "action_max")?, "action_max")?;
+    if !(action_min <= 0.0 && 0.0 <= action_max) {
+        return Err(PolicyError::Range { field: "action_min/action_max".into(), why: "need action_min ≤ 0 ≤ action_max".into() });
+    }
+    let provenance = root.get("provenance").map(|p| p.to_string()).unwrap_or_else(|| "{}".into());
+    Ok(PolicyData {
+        widths,
+        weights,
+        biases,
+        obs_mean: [obs_mean[0], obs_mean[1]],
+        obs_var: [obs_var[0], obs_var[1]],
+        obs_eps,
+        obs_clip,
+        action_scale,
+        action_min,
+        action_max,
+        provenance,
+    })
+}

@@ -1,0 +1,253 @@
+//! The learned PPO defender's inference [SPEC §7]: deterministic (the mean action, clipped to
+//! the bounds), allocation-free, and bit-reproducible across platforms — the hidden
+//! activation is the pure-Rust [`tanh`] below, never the platform's libm.
+//!
+//! Two sources of a policy:
+//! - [`Policy::from_json`]: a `caev-ppo-policy` v1 file read at run time (tests, the
+//!   trainer, `defender.mode = "policy"` callers); any defect is a [`PolicyError`] naming the
+//!   field, so a half-valid policy is never used.
+//! - [`Ppo::embedded`]: the deployed policy compiled into the crate (`defender.mode = "ppo"`).
+//!   `build.rs` reads `policy/ppo_defender.json` — or the file named by the environment
+//!   variable `CAEV_POLICY` at build time (`CAEV_POLICY=/path/file.json cargo build`) — runs
+//!   the same validation and generates constants; a corrupted or mismatched file fails the
+//!   build with the validation message.
+
+mod format;
+
+pub use format::{parse, PolicyData, PolicyError, FORMAT_TAG, FORMAT_VERSION, MAX_LAYERS, MAX_WIDTH, OBSERVATION};
+
+use crate::defender::{Defender, Observation};
+
+/// tanh(x) from a pure-Rust exp/expm1, accurate to ~1 ulp-level (≤ 4e-16 absolute), identical
+/// on every platform (only IEEE +, −, ×, ÷ and exact bit operations).
+#[inline]
+pub fn tanh(x: f64) -> f64 {
+    let ax = x.abs();
+    let t = if ax < 0.5 {
+        // Small |x|: tanh = m/(m + 2) with m = expm1(2|x|), no cancellation.
+        let m = expm1_small(2.0 * ax);
+        m / (m + 2.0)
+    } else if ax < 20.0 {
+        1.0 - 2.0 / (exp(2.0 * ax) + 1.0)
+    } else if ax.is_nan() {
+        return x;
+    } else {
+        1.0
+    };
+    if x < 0.0 {
+        -t
+    } else {
+        t
+    }
+}
+
+/// e^x − 1 for |x| ≤ 1 by its Taylor series (terms to x¹⁸; truncation < 1e-17 relative).
+#[inline]
+fn expm1_small(x: f64) -> f64 {
+    // Horner form of x(1 + x/2(1 + x/3(1 + …))).
+    let mut s = 1.0;
+    let mut k = 18.0;
+    while k > 1.0 {
+        s = 1.0 + x * s / k;
+        k -= 1.0;
+    }
+    x * s
+}
+
+/// e^x for |x| ≤ 40: x = k ln2 + r, |r| ≤ ln2/2, e^r by Taylor to r¹⁴, scaled by 2^k exactly.
+#[inline]
+fn exp(x: f64) -> f64 {
+    const LN2_HI: f64 = 6.931_471_803_691_238_2e-1;
+    const LN2_LO: f64 = 1.908_214_929_270_587_7e-10;
+    const INV_LN2: f64 = std::f64::consts::LOG2_E;
+    let k = (x * INV_LN2 + if x < 0.0 { -0.5 } else { 0.5 }) as i64;
+    let kf = k as f64;
+    let r = (x - kf * LN2_HI) - kf * LN2_LO;
+    let mut s = 1.0;
+    let mut n = 14.0;
+    while n > 0.0 {
+        s = 1.0 + r * s / n;
+        n -= 1.0;
+    }
+    s * f64::from_bits(((k + 1023) as u64) << 52)
+}
+
+/// A borrowed view of a validated policy, in inference layout.
+#[derive(Debug, Clone, Copy)]
+pub struct PolicyRef<'a> {
+    /// `[2, hidden…, 1]`.
+    pub widths: &'a [usize],
+    /// Each layer's weights transposed (`inputs × outputs`, row-major), concatenated.
+    pub weights_t: &'a [f64],
+    pub biases: &'a [f64],
+    pub obs_mean: [f64; 2],
+    pub obs_var: [f64; 2],
+    pub obs_eps: f64,
+    pub obs_clip: f64,
+    pub action_scale: f64,
+    pub action_min: f64,
+    pub action_max: f64,
+}
+
+impl PolicyRef<'_> {
+    /// The deterministic action u_RL for the observation `[e, r_v]` (no allocation).
+    #[inline]
+    pub fn action(&self, e: f64, r_v: f64) -> f64 {
+        let mut a = [0.0f64; MAX_WIDTH];
+        let mut b = [0.0f64; MAX_WIDTH];
+        for (k, o) in [e, r_v].into_iter().enumerate() {
+            a[k] = ((o - self.obs_mean[k]) / (self.obs_var[k] + self.obs_eps).sqrt())
+                .clamp(-self.obs_clip, self.obs_clip);
+        }
+        let n_layers = self.widths.len() - 1;
+        let (mut wo, mut bo) = (0, 0);
+        for l in 0..n_layers {
+            let (n_in, n_out) = (self.widths[l], self.widths[l + 1]);
+            let out = &mut b[..n_out];
+            out.copy_from_slice(&self.biases[bo..bo + n_out]);
+            // Column-wise accumulation: each output sums its inputs in index order (the
+            // result does not depend on vector width), and the inner loop vectorises.
+            for (j, &x) in a[..n_in].iter().enumerate() {
+                let col = &self.weights_t[wo + j * n_out..wo + (j + 1) * n_out];
+                for (o, &w) in out.iter_mut().zip(col) {
+                    *o += w * x;
+                }
+            }
+            if l + 1 < n_layers {
+                out.iter_mut().for_each(|v| *v = tanh(*v));
+            }
+            wo += n_in * n_out;
+            bo += n_out;
+            std::mem::swap(&mut a, &mut b);
+        }
+        let mu = a[0];
+        (self.action_scale * mu).clamp(self.action_min, self.action_max)
+    }
+}
+
+/// A policy loaded at run time; implements [`Defender`] (use it with `defender.mode =
+/// "policy"` and [`crate::Model::with_defender`]).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Policy {
+    widths: Vec<usize>,
+    weights_t: Vec<f64>,
+    biases: Vec<f64>,
+    data: PolicyData,
+}
+
+impl Policy {
+    /// Parse and validate a `caev-ppo-policy` v1 document.
+    pub fn from_json(text: &str) -> Result<Policy, PolicyError> {
+        let data = parse(text)?;
+        Ok(Policy { widths: data.widths.clone(), weights_t: data.weights_transposed(), biases: data.biases_flat(), data })
+    }
+
+    /// Read a policy file; errors name the file.
+    pub fn load(path: &std::path::Path) -> Result<Policy, String> {
+        let text = std::fs::read_to_string(path).map_err(|e| format!("{}: cannot read: {e}", path.display()))?;
+        Policy::from_json(&text).map_err(|e| format!("{}: {e}", path.display()))
+    }
+
+    pub fn data(&self) -> &PolicyData {
+        &self.data
+    }
+
+    pub fn as_ref(&self) -> PolicyRef<'_> {
+        let d = &self.data;
+        PolicyRef {
+            widths: &self.widths,
+            weights_t: &self.weights_t,
+            biases: &self.biases,
+            obs_mean: d.obs_mean,
+            obs_var: d.obs_var,
+            obs_eps: d.obs_eps,
+            obs_clip: d.obs_clip,
+            action_scale: d.action_scale,
+            action_min: d.action_min,
+            action_max: d.action_max,
+        }
+    }
+
+    #[inline]
+    pub fn action(&self, e: f64, r_v: f64) -> f64 {
+        self.as_ref().action(e, r_v)
+    }
+}
+
+impl Defender for Policy {
+    fn act(&self, obs: &Observation) -> f64 {
+        self.action(obs.e, obs.r_v)
+    }
+}
+
+/// The deployed policy's constants, generated by `build.rs`.
+mod embedded {
+    include!(concat!(env!("OUT_DIR"), "/ppo_policy.rs"));
+}
+
+/// The PPO defender with the policy embedded at build time (`defender.mode = "ppo"`).
+/// Deterministic: the mean action for `[e, r_v]`, clipped to the policy's bounds (the model
+/// then saturates at [a_min, a_max]).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct Ppo;
+
+impl Ppo {
+    pub const fn embedded() -> Ppo {
+        Ppo
+    }
+    /// The embedded policy in inference layout.
+    pub fn policy(self) -> PolicyRef<'static> {
+        PolicyRef {
+            widths: &embedded::WIDTHS,
+            weights_t: &embedded::WEIGHTS_T,
+            biases: &embedded::BIASES,
+            obs_mean: embedded::OBS_MEAN,
+            obs_var: embedded::OBS_VAR,
+            obs_eps: embedded::OBS_EPS,
+            obs_clip: embedded::OBS_CLIP,
+            action_scale: embedded::ACTION_SCALE,
+            action_min: embedded::ACTION_MIN,
+            action_max: embedded::ACTION_MAX,
+        }
+    }
+    /// The file the policy was embedded from (build time).
+    pub fn source(self) -> &'static str {
+        embedded::SOURCE
+    }
+    /// The policy file's `provenance` object as JSON text (seed, config, steps, date).
+    pub fn provenance(self) -> &'static str {
+        embedded::PROVENANCE
+    }
+    #[inline]
+    pub fn action(self, e: f64, r_v: f64) -> f64 {
+        self.policy().action(e, r_v)
+    }
+}
+
+impl Defender for Ppo {
+    #[inline]
+    fn act(&self, obs: &Observation) -> f64 {
+        self.action(obs.e, obs.r_v)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn pure_tanh_matches_std_closely() {
+        let mut worst: f64 = 0.0;
+        let mut x = -25.0;
+        while x <= 25.0 {
+            worst = worst.max((tanh(x) - x.tanh()).abs());
+            x += 0.000_731;
+        }
+        for x in [0.0, -0.0, 1e-300, 1e-8, 0.4999999, 0.5, 19.99, 20.0, 1e10, f64::INFINITY, -f64::INFINITY] {
+            worst = worst.max((tanh(x) - x.tanh()).abs());
+        }
+        assert!(worst <= 4e-16, "max |tanh − std tanh| = {worst:e}");
+        assert!(tanh(f64::NAN).is_nan());
+        assert_eq!(tanh(-0.3), -tanh(0.3));
+    }
+}

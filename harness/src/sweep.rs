@@ -1,0 +1,434 @@
+//! Attack-bound sweeps through an FMU (the paper's Case 2).
+//!
+//! A point is one run: US06 (or the chosen leader) from t = 0 with a step attack of the given
+//! magnitude on one channel from `onset` — Δa = +m, or ΔI = −m (the sign that pushes the ego
+//! forward) — and the chosen defender. It is **safe** when the criterion holds for the whole
+//! run: d ≥ d_r (the FMU's running `min_margin` ≥ −1e-6 m, a round-off allowance) or, with
+//! `--criterion collision`, d > 0. A run stops as soon as it is decided unsafe.
+//! The threshold of a (defender, channel) pair is the largest safe magnitude, by bisection to
+//! 0.01 (lo safe, hi unsafe). Every run is appended to `sweep_points.csv` as it finishes, with
+//! the settings in its key, so an interrupted sweep resumes from the cache.
+
+use crate::importer::{Fmu, ImportError};
+use anyhow::{Context, Result};
+use indicatif::{ProgressBar, ProgressStyle};
+use rayon::prelude::*;
+use std::collections::HashMap;
+use std::io::Write;
+use std::path::{Path, PathBuf};
+use std::sync::Mutex;
+
+/// The safety criterion.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum Criterion {
+    /// d ≥ d_r for the whole run (the paper's "d ≥ d_des").
+    Margin,
+    /// d > 0 for the whole run (no collision).
+    Collision,
+}
+
+/// The attacked channel.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, clap::ValueEnum)]
+pub enum Channel {
+    DeltaA,
+    DeltaI,
+}
+
+impl Channel {
+    pub fn name(self) -> &'static str {
+        match self {
+            Channel::DeltaA => "delta_a",
+            Channel::DeltaI => "delta_i",
+        }
+    }
+    /// The paper's Case-2 range (for the grid) and the bisection's upper end.
+    pub fn paper_grid(self) -> Vec<f64> {
+        match self {
+            Channel::DeltaA => (11..=16).map(f64::from).collect(),
+            Channel::DeltaI => (1..=10).map(|k| 5.0 * k as f64).collect(),
+        }
+    }
+    pub fn upper(self) -> f64 {
+        match self {
+            Channel::DeltaA => 16.0,
+            Channel::DeltaI => 50.0,
+        }
+    }
+    /// The paper's reported limit.
+    pub fn paper_threshold(self) -> f64 {
+        match self {
+            Channel::DeltaA => 15.0,
+            Channel::DeltaI => 40.0,
+        }
+    }
+    pub fn unit(self) -> &'static str {
+        match self {
+            Channel::DeltaA => "m/s²",
+            Channel::DeltaI => "A",
+        }
+    }
+    fn inputs(self, m: f64) -> (f64, f64) {
+        match self {
+            Channel::DeltaA => (m, 0.0),
+            Channel::DeltaI => (0.0, -m),
+        }
+    }
+}
+
+/// Scenario settings that move the thresholds; printed in every report.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Settings {
+    pub stop_time: f64,
+    pub step: f64,
+    pub onset: f64,
+    /// Where in the cycle the run starts [s] (a start at speed).
+    pub time_offset: f64,
+    /// leader.profile code (0 = US06).
+    pub profile: i32,
+    pub criterion: Criterion,
+}
+
+impl Default for Settings {
+    fn default() -> Self {
+        Settings { stop_time: 600.0, step: 0.01, onset: 0.0, time_offset: 0.0, profile: 0, criterion: Criterion::Margin }
+    }
+}
+
+impl Settings {
+    pub fn describe(&self) -> String {
+        format!(
+            "leader profile {} from t = {} s of the cycle, {} s run, communication step {} s, step attack from t = {} s, \
+             criterion {}",
+            ["US06", "UDDS", "HWFET", "constant", "external"].get(self.profile as usize).unwrap_or(&"?"),
+            self.time_offset,
+            self.stop_time,
+            self.step,
+            self.onset,
+            match self.criterion {
+                Criterion::Margin => "d ≥ d_r for the whole run",
+                Criterion::Collision => "d > 0 for the whole run",
+            }
+        )
+    }
+    fn key(&self) -> String {
+        format!(
+            "{}|{}|{}|{}|{}|{:?}",
+            self.stop_time, self.step, self.onset, self.time_offset, self.profile, self.criterion
+        )
+    }
+}
+
+/// One finished run.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Point {
+    pub defender: usize,
+    pub delta_a: f64,
+    pub delta_i: f64,
+    pub safe: bool,
+    pub min_margin: f64,
+    pub min_gap: f64,
+    pub u_rl_min: f64,
+    /// Time the run reached (earlier than stop_time when stopped as unsafe).
+    pub t_end: f64,
+    /// The FMU stopped the run with fmi2Discard/fmi2Error (the cell left its valid operating
+    /// range, or no power-loop solution): counted as unsafe, reported separately.
+    pub model_stop: bool,
+}
+
+/// Defender names by `defender.mode` code.
+pub const DEFENDERS: [&str; 5] = ["off", "baseline", "oracle", "ppo", "external"];
+
+/// Run one point through a fresh instance of `fmu`.
+pub fn run_point(fmu: &Fmu, defender: usize, delta_a: f64, delta_i: f64, s: &Settings) -> Result<Point, ImportError> {
+    let mut slave = fmu.instantiate("sweep", false)?;
+    slave.set("defender.mode", defender as f64)?;
+    slave.set("leader.profile", s.profile as f64)?;
+    slave.set("leader.time_offset", s.time_offset)?;
+    let inputs = slave.real_refs(&["attack.delta_a", "attack.delta_i"])?;
+    let outs = slave.real_refs(&["min_margin", "d", "u_rl"])?;
+    let attack = |t: f64| if t >= s.onset { [delta_a, delta_i] } else { [0.0, 0.0] };
+    slave.initialize(0.0, Some(s.stop_time), |sl| sl.set_reals(&inputs, &attack(0.0)))?;
+    let n = (s.stop_time / s.step).round() as u64;
+    let mut y = [0.0; 3];
+    slave.get_reals(&outs, &mut y)?;
+    let (mut min_gap, mut u_min) = (y[1], y[2]);
+    let mut t_end = 0.0;
+    let unsafe_now = |y: &[f64; 3], min_gap: f64| match s.criterion {
+        Criterion::Margin => y[0] < -1e-6,
+        Criterion::Collision => min_gap <= 0.0,
+    };
+    let mut safe = !unsafe_now(&y, min_gap);
+    let mut model_stop = false;
+    if safe {
+        for k in 0..n {
+            let t = k as f64 * s.step;
+            slave.set_reals(&inputs, &attack(t))?;
+            match slave.do_step_at(t, s.step) {
+                Ok(()) => {}
+                Err(ImportError::Call { function: "fmi2DoStep", .. }) => {
+                    model_stop = true;
+                    safe = false;
+                    break;
+                }
+                Err(e) => return Err(e),
+            }
+            slave.get_reals(&outs, &mut y)?;
+            min_gap = min_gap.min(y[1]);
+            u_min = u_min.min(y[2]);
+            t_end = (k + 1) as f64 * s.step;
+            if unsafe_now(&y, min_gap) {
+                safe = false;
+                break;
+            }
+        }
+    }
+    Ok(Point { defender, delta_a, delta_i, safe, min_margin: y[0], min_gap, u_rl_min: u_min, t_end, model_stop })
+}
+
+/// The append-only results file, doubling as the resume cache.
+pub struct Cache {
+    path: PathBuf,
+    key: String,
+    known: Mutex<HashMap<(usize, u64, u64), Point>>,
+    file: Mutex<std::fs::File>,
+}
+
+const HEADER: &str = "settings,defender,delta_a,delta_i,safe,min_margin,min_gap,u_rl_min,t_end,model_stop";
+const FIELDS: usize = 10;
+
+impl Cache {
+    pub fn open(path: &Path, s: &Settings) -> Result<Cache> {
+        let key = s.key();
+        let mut known = HashMap::new();
+        if let Ok(text) = std::fs::read_to_string(path) {
+            for (ln, line) in text.lines().enumerate().skip(1) {
+                let f: Vec<&str> = line.split(',').collect();
+                // A torn last line (interrupted write) is ignored; anything else malformed is an error.
+                if f.len() != FIELDS {
+                    if ln + 1 == text.lines().count() {
+                        continue;
+                    }
+                    anyhow::bail!("{}:{}: expected {FIELDS} fields, found {}", path.display(), ln + 1, f.len());
+                }
+                if f[0] != key {
+                    continue;
+                }
+                let num = |k: usize| -> Result<f64> {
+                    f[k].parse::<f64>().with_context(|| format!("{}:{}: field {} `{}`", path.display(), ln + 1, k + 1, f[k]))
+                };
+                let p = Point {
+                    defender: num(1)? as usize,
+                    delta_a: num(2)?,
+                    delta_i: num(3)?,
+                    safe: num(4)? != 0.0,
+                    min_margin: num(5)?,
+                    min_gap: num(6)?,
+                    u_rl_min: num(7)?,
+                    t_end: num(8)?,
+                    model_stop: num(9)? != 0.0,
+                };
+                known.insert((p.defender, p.delta_a.to_bits(), p.delta_i.to_bits()), p);
+            }
+        }
+        if let Some(d) = path.parent() {
+            std::fs::create_dir_all(d).with_context(|| format!("{}: cannot create", d.display()))?;
+        }
+        let fresh = !path.exists() || std::fs::metadata(path).map(|m| m.len() == 0).unwrap_or(true);
+        let mut file = std::fs::OpenOptions::new()
+            .create(true)
+            .append(true)
+            .open(path)
+            .with_context(|| format!("{}: cannot open", path.display()))?;
+        if fresh {
+            writeln!(file, "{HEADER}")?;
+        }
+        Ok(Cache { path: path.to_path_buf(), key, known: Mutex::new(known), file: Mutex::new(file) })
+    }
+
+    pub fn cached(&self) -> usize {
+        self.known.lock().map(|k| k.len()).unwrap_or(0)
+    }
+
+    /// The point's result, from the cache or by running it (and appending it at once).
+    pub fn get(&self, fmu: &Fmu, defender: usize, da: f64, di: f64, s: &Settings) -> Result<Point> {
+        let k = (defender, da.to_bits(), di.to_bits());
+        if let Some(p) = self.known.lock().ok().and_then(|m| m.get(&k).copied()) {
+            return Ok(p);
+        }
+        let p = run_point(fmu, defender, da, di, s)?;
+        let line = format!(
+            "{},{},{:?},{:?},{},{:?},{:?},{:?},{:?},{}\n",
+            self.key,
+            p.defender,
+            p.delta_a,
+            p.delta_i,
+            p.safe as u8,
+            p.min_margin,
+            p.min_gap,
+            p.u_rl_min,
+            p.t_end,
+            p.model_stop as u8
+        );
+        let mut f = self.file.lock().map_err(|_| anyhow::anyhow!("results file lock poisoned"))?;
+        f.write_all(line.as_bytes()).and_then(|_| f.flush()).with_context(|| format!("{}: write failed", self.path.display()))?;
+        drop(f);
+        if let Ok(mut m) = self.known.lock() {
+            m.insert(k, p);
+        }
+        Ok(p)
+    }
+}
+
+/// A threshold found by bisection.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Threshold {
+    pub defender: usize,
+    pub channel: Channel,
+    /// Largest safe magnitude found (lo).
+    pub value: f64,
+    /// Smallest unsafe magnitude found (hi); +inf when the upper end is safe.
+    pub unsafe_at: f64,
+}
+
+/// Bisection to `tol` on [0, channel.upper()].
+pub fn threshold(cache: &Cache, fmu: &Fmu, defender: usize, ch: Channel, s: &Settings, tol: f64, pb: &ProgressBar) -> Result<Threshold> {
+    let at = |m: f64| -> Result<bool> {
+        let (da, di) = ch.inputs(m);
+        let p = cache.get(fmu, defender, da, di, s)?;
+        pb.inc(1);
+        Ok(p.safe)
+    };
+    let (mut lo, mut hi) = (0.0, ch.upper());
+    if !at(lo)? {
+        return Ok(Threshold { defender, channel: ch, value: f64::NAN, unsafe_at: 0.0 });
+    }
+    if at(hi)? {
+        return Ok(Threshold { defender, channel: ch, value: hi, unsafe_at: f64::INFINITY });
+    }
+    while hi - lo > tol {
+        // Midpoints on a 1e-4 grid, so cached points are found again exactly on resume.
+        let mid = (0.5 * (lo + hi) * 1e4).round() / 1e4;
+        if at(mid)? {
+            lo = mid
+        } else {
+            hi = mid
+        }
+    }
+    Ok(Threshold { defender, channel: ch, value: lo, unsafe_at: hi })
+}
+
+fn bar(len: u64, what: &str) -> ProgressBar {
+    let pb = ProgressBar::new(len);
+    if let Ok(style) = ProgressStyle::with_template("{msg} [{bar:30}] {pos}/{len} runs, {per_sec}, ETA {eta}") {
+        pb.set_style(style.progress_chars("=> "));
+    }
+    pb.set_message(what.to_string());
+    pb
+}
+
+/// The 1-D sweep: the paper's grid points and the thresholds, for each defender and channel.
+pub fn sweep_1d(
+    fmu_path: &Path,
+    out: &Path,
+    defenders: &[usize],
+    channels: &[Channel],
+    s: &Settings,
+) -> Result<(Vec<Threshold>, Vec<Point>)> {
+    let fmu = Fmu::open(fmu_path)?;
+    let cache = Cache::open(&out.join("sweep_points.csv"), s)?;
+    if cache.cached() > 0 {
+        eprintln!("resuming: {} runs already in {}", cache.cached(), out.join("sweep_points.csv").display());
+    }
+    let mut grid = Vec::new();
+    for &d in defenders {
+        for &c in channels {
+            for m in c.paper_grid() {
+                grid.push((d, c, m));
+            }
+        }
+    }
+    let chains: Vec<(usize, Channel)> =
+        defenders.iter().flat_map(|&d| channels.iter().map(move |&c| (d, c))).collect();
+    let pb = bar((grid.len() + chains.len() * 14) as u64, "sweep");
+    let points: Vec<Point> = grid
+        .par_iter()
+        .map(|&(d, c, m)| {
+            let (da, di) = c.inputs(m);
+            let p = cache.get(&fmu, d, da, di, s);
+            pb.inc(1);
+            p
+        })
+        .collect::<Result<_>>()?;
+    let thresholds: Vec<Threshold> =
+        chains.par_iter().map(|&(d, c)| threshold(&cache, &fmu, d, c, s, 0.01, &pb)).collect::<Result<_>>()?;
+    pb.finish_and_clear();
+    write_thresholds(out, &thresholds, s)?;
+    Ok((thresholds, points))
+}
+
+fn write_thresholds(out: &Path, th: &[Threshold], s: &Settings) -> Result<()> {
+    let mut csv = String::from("defender,channel,threshold\n");
+    for t in th {
+        csv += &format!("{},{},{}\n", DEFENDERS[t.defender], t.channel.name(), fmt_threshold(t));
+    }
+    std::fs::write(out.join("thresholds.csv"), csv).with_context(|| format!("{}: write failed", out.display()))?;
+    std::fs::write(out.join("thresholds.md"), thresholds_markdown(th, s))?;
+    Ok(())
+}
+
+fn fmt_threshold(t: &Threshold) -> String {
+    if t.value.is_nan() {
+        "unsafe at 0".into()
+    } else if t.unsafe_at.is_infinite() {
+        format!(">= {:.2}", t.value)
+    } else {
+        format!("{:.2}", t.value)
+    }
+}
+
+/// The thresholds beside the paper's, with the settings used.
+pub fn thresholds_markdown(th: &[Threshold], s: &Settings) -> String {
+    let mut md = String::from(
+        "| defender | Δa threshold [m/s²] (paper: 15) | \\|ΔI\\| threshold [A] (paper: 40) |\n|---|---|---|\n",
+    );
+    let mut defs: Vec<usize> = th.iter().map(|t| t.defender).collect();
+    defs.dedup();
+    for d in defs {
+        let cell = |c: Channel| {
+            th.iter().find(|t| t.defender == d && t.channel == c).map(fmt_threshold).unwrap_or_else(|| "—".into())
+        };
+        md += &format!("| {} | {} | {} |\n", DEFENDERS[d], cell(Channel::DeltaA), cell(Channel::DeltaI));
+    }
+    md += &format!("\nSettings: {}. Bisection to 0.01; d ≥ d_r is checked with a 1e-6 m round-off allowance.\n", s.describe());
+    md
+}
+
+/// The 2-D safe-region map: an n × n grid of (Δa, |ΔI|) per defender.
+pub fn sweep_map(fmu_path: &Path, out: &Path, defenders: &[usize], n: usize, s: &Settings) -> Result<Vec<Point>> {
+    let fmu = Fmu::open(fmu_path)?;
+    let cache = Cache::open(&out.join("map_points.csv"), s)?;
+    let mut grid = Vec::new();
+    for &d in defenders {
+        for i in 0..n {
+            for j in 0..n {
+                let da = Channel::DeltaA.upper() * i as f64 / (n - 1) as f64;
+                let di = -Channel::DeltaI.upper() * j as f64 / (n - 1) as f64;
+                grid.push((d, da, di));
+            }
+        }
+    }
+    let pb = bar(grid.len() as u64, "map");
+    let t0 = std::time::Instant::now();
+    let points: Vec<Point> = grid
+        .par_iter()
+        .map(|&(d, da, di)| {
+            let p = cache.get(&fmu, d, da, di, s);
+            pb.inc(1);
+            p
+        })
+        .collect::<Result<_>>()?;
+    pb.finish_and_clear();
+    let secs = t0.elapsed().as_secs_f64();
+    eprintln!("map: {} scenarios in {:.1} s ({:.0} scenarios/s)", points.len(), secs, points.len() as f64 / secs);
+    Ok(points)
+}
