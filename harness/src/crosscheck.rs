@@ -51,8 +51,11 @@ impl Table {
     /// of numbers; time non-decreasing (repeated rows mark events). Every number must be finite.
     pub fn read(path: &Path) -> Result<Table, FileError> {
         let p = path.display().to_string();
-        let text = std::fs::read_to_string(path)
-            .map_err(|e| FileError { path: p.clone(), line: 0, message: format!("cannot read: {e}") })?;
+        let text = std::fs::read_to_string(path).map_err(|e| FileError {
+            path: p.clone(),
+            line: 0,
+            message: format!("cannot read: {e}"),
+        })?;
         Table::parse(&text, &p)
     }
 
@@ -66,7 +69,9 @@ impl Table {
             if f.len() < 2 || !f.starts_with('"') || !f.ends_with('"') {
                 return Err(err(
                     hl + 1,
-                    format!("header field `{f}` must be a double-quoted variable name (cross-check convention)"),
+                    format!(
+                        "header field `{f}` must be a double-quoted variable name (cross-check convention)"
+                    ),
                 ));
             }
             names.push(f[1..f.len() - 1].to_string());
@@ -78,22 +83,30 @@ impl Table {
         for (ln, line) in lines {
             let fields: Vec<&str> = split_csv(line).collect();
             if fields.len() != t.names.len() {
-                return Err(err(ln + 1, format!("{} fields, the header has {}", fields.len(), t.names.len())));
+                return Err(err(
+                    ln + 1,
+                    format!("{} fields, the header has {}", fields.len(), t.names.len()),
+                ));
             }
             let mut row = Vec::with_capacity(fields.len());
             for (k, f) in fields.iter().enumerate() {
-                let v: f64 = f
-                    .trim()
-                    .parse()
-                    .map_err(|_| err(ln + 1, format!("column \"{}\": `{}` is not a number", t.names[k], f.trim())))?;
+                let v: f64 = f.trim().parse().map_err(|_| {
+                    err(ln + 1, format!("column \"{}\": `{}` is not a number", t.names[k], f.trim()))
+                })?;
                 if !v.is_finite() {
-                    return Err(err(ln + 1, format!("column \"{}\": `{}` is not finite", t.names[k], f.trim())));
+                    return Err(err(
+                        ln + 1,
+                        format!("column \"{}\": `{}` is not finite", t.names[k], f.trim()),
+                    ));
                 }
                 row.push(v);
             }
             if let Some(&prev) = t.cols[0].last() {
                 if row[0] < prev {
-                    return Err(err(ln + 1, format!("time {} goes back from {prev} (time must not decrease)", row[0])));
+                    return Err(err(
+                        ln + 1,
+                        format!("time {} goes back from {prev} (time must not decrease)", row[0]),
+                    ));
                 }
             }
             t.push(&row);
@@ -168,14 +181,24 @@ pub struct Opt {
 impl Opt {
     pub fn read(path: &Path) -> Result<Opt, FileError> {
         let p = path.display().to_string();
-        let text = std::fs::read_to_string(path)
-            .map_err(|e| FileError { path: p.clone(), line: 0, message: format!("cannot read: {e}") })?;
+        let text = std::fs::read_to_string(path).map_err(|e| FileError {
+            path: p.clone(),
+            line: 0,
+            message: format!("cannot read: {e}"),
+        })?;
         Opt::parse(&text, &p)
     }
 
     pub fn parse(text: &str, path: &str) -> Result<Opt, FileError> {
         let err = |line: usize, message: String| FileError { path: path.to_string(), line, message };
-        let mut o = Opt { start_time: 0.0, stop_time: f64::NAN, step_size: 0.0, rel_tol: 1e-6, abs_tol: 0.0, output_interval: 0.0 };
+        let mut o = Opt {
+            start_time: 0.0,
+            stop_time: f64::NAN,
+            step_size: 0.0,
+            rel_tol: 1e-6,
+            abs_tol: 0.0,
+            output_interval: 0.0,
+        };
         for (ln, line) in text.lines().enumerate() {
             if line.trim().is_empty() {
                 continue;
@@ -183,7 +206,10 @@ impl Opt {
             let (k, v) = line
                 .split_once(',')
                 .ok_or_else(|| err(ln + 1, format!("`{line}` is not a `Key, value` line")))?;
-            let v: f64 = v.trim().parse().map_err(|_| err(ln + 1, format!("{}: `{}` is not a number", k.trim(), v.trim())))?;
+            let v: f64 = v
+                .trim()
+                .parse()
+                .map_err(|_| err(ln + 1, format!("{}: `{}` is not a number", k.trim(), v.trim())))?;
             if !v.is_finite() {
                 return Err(err(ln + 1, format!("{}: not finite", k.trim())));
             }
@@ -376,7 +402,10 @@ mod tests {
         let e = Table::parse("time,x\n0,1\n", "a.csv").unwrap_err();
         assert!(e.line == 1 && e.to_string().contains("double-quoted"), "{e}");
         let e = Table::parse("\"time\",\"x\"\n0,1\n1,nan\n", "a.csv").unwrap_err();
-        assert!(e.line == 3 && e.to_string().contains("\"x\"") && e.to_string().contains("not finite"), "{e}");
+        assert!(
+            e.line == 3 && e.to_string().contains("\"x\"") && e.to_string().contains("not finite"),
+            "{e}"
+        );
         let e = Table::parse("\"time\",\"x\"\n0,1\n2,1\n1,1\n", "a.csv").unwrap_err();
         assert!(e.line == 4 && e.to_string().contains("time"), "{e}");
         let e = Table::parse("\"t\",\"x\"\n0,1\n", "a.csv").unwrap_err();
@@ -396,7 +425,14 @@ mod tests {
 
     #[test]
     fn opt_round_trip_and_errors() {
-        let o = Opt { start_time: 0.0, stop_time: 600.0, step_size: 0.01, rel_tol: 1e-9, abs_tol: 1e-9, output_interval: 0.2 };
+        let o = Opt {
+            start_time: 0.0,
+            stop_time: 600.0,
+            step_size: 0.01,
+            rel_tol: 1e-9,
+            abs_tol: 1e-9,
+            output_interval: 0.2,
+        };
         let dir = std::env::temp_dir().join(format!("opt-{}", std::process::id()));
         std::fs::create_dir_all(&dir).unwrap();
         let p = dir.join("x_ref.opt");

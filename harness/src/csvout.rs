@@ -13,7 +13,8 @@ pub struct Writer {
 impl Writer {
     pub fn create<'a>(path: &Path, header: impl IntoIterator<Item = &'a str>) -> Result<Writer> {
         if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
-            std::fs::create_dir_all(dir).with_context(|| format!("{}: cannot create folder", dir.display()))?;
+            std::fs::create_dir_all(dir)
+                .with_context(|| format!("{}: cannot create folder", dir.display()))?;
         }
         let f = File::create(path).with_context(|| format!("{}: cannot create", path.display()))?;
         let mut w = Writer { path: path.to_path_buf(), out: BufWriter::new(f) };

@@ -10,8 +10,8 @@
 
 use fmi::fmi2::import::Fmi2Import;
 use fmi::fmi2::instance::{CoSimulation, Common, Instance};
-use fmi::fmi2::{Fmi2Error, Fmi2Res};
 use fmi::fmi2::schema::{Causality, ScalarVariableElement};
+use fmi::fmi2::{Fmi2Error, Fmi2Res};
 use fmi::traits::FmiImport;
 use fmi::CS;
 use std::collections::HashMap;
@@ -119,7 +119,10 @@ pub struct Fmu {
 
 impl std::fmt::Debug for Fmu {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.debug_struct("Fmu").field("name", &self.name).field("model_identifier", &self.model_identifier).finish()
+        f.debug_struct("Fmu")
+            .field("name", &self.name)
+            .field("model_identifier", &self.model_identifier)
+            .finish()
     }
 }
 
@@ -138,15 +141,22 @@ impl Fmu {
     pub fn open(path: impl AsRef<Path>) -> Result<Fmu, ImportError> {
         let path = path.as_ref();
         let name = path.display().to_string();
-        let file = std::fs::File::open(path).map_err(|source| ImportError::Io { fmu: name.clone(), source })?;
+        let file =
+            std::fs::File::open(path).map_err(|source| ImportError::Io { fmu: name.clone(), source })?;
         let mut zip = zip::ZipArchive::new(file)
             .map_err(|e| ImportError::Archive { fmu: name.clone(), message: e.to_string() })?;
         // Read the model description ourselves first: version and interface before extraction.
         let mut xml = String::new();
         zip.by_name("modelDescription.xml")
-            .map_err(|e| ImportError::Archive { fmu: name.clone(), message: format!("modelDescription.xml: {e}") })?
+            .map_err(|e| ImportError::Archive {
+                fmu: name.clone(),
+                message: format!("modelDescription.xml: {e}"),
+            })?
             .read_to_string(&mut xml)
-            .map_err(|e| ImportError::Archive { fmu: name.clone(), message: format!("modelDescription.xml: {e}") })?;
+            .map_err(|e| ImportError::Archive {
+                fmu: name.clone(),
+                message: format!("modelDescription.xml: {e}"),
+            })?;
         let version = xml
             .split("fmiVersion=\"")
             .nth(1)
@@ -161,11 +171,14 @@ impl Fmu {
             .filter(|n| n.starts_with("binaries/") && !n.ends_with('/'))
             .collect();
         let import: Fmi2Import = fmi::import::from_path(path).map_err(|e| match e {
-            fmi::Error::Schema(s) => ImportError::ModelDescription { fmu: name.clone(), message: s.to_string() },
+            fmi::Error::Schema(s) => {
+                ImportError::ModelDescription { fmu: name.clone(), message: s.to_string() }
+            }
             other => ImportError::Archive { fmu: name.clone(), message: other.to_string() },
         })?;
         let md = import.model_description();
-        let cs = md.co_simulation.as_ref().ok_or_else(|| ImportError::NoCoSimulation { fmu: name.clone() })?;
+        let cs =
+            md.co_simulation.as_ref().ok_or_else(|| ImportError::NoCoSimulation { fmu: name.clone() })?;
         let model_identifier = cs.model_identifier.clone();
         let lib_rel = PathBuf::from("binaries")
             .join(platform_folder())
@@ -185,7 +198,9 @@ impl Fmu {
             let (kind, start) = match &sv.elem {
                 ScalarVariableElement::Real(r) => (VarType::Real, r.start),
                 ScalarVariableElement::Integer(i) => (VarType::Integer, i.start.map(|s| s as f64)),
-                ScalarVariableElement::Boolean(b) => (VarType::Boolean, b.start.map(|s| if s { 1.0 } else { 0.0 })),
+                ScalarVariableElement::Boolean(b) => {
+                    (VarType::Boolean, b.start.map(|s| if s { 1.0 } else { 0.0 }))
+                }
                 ScalarVariableElement::String => (VarType::String, None),
                 ScalarVariableElement::Enumeration => (VarType::Enumeration, None),
             };
@@ -216,10 +231,9 @@ impl Fmu {
 
     /// Instantiate for co-simulation. The returned slave frees the instance when dropped.
     pub fn instantiate(&self, instance: &str, logging_on: bool) -> Result<Slave<'_>, ImportError> {
-        let inst = self
-            .import
-            .instantiate_cs(instance, false, logging_on)
-            .map_err(|_| ImportError::Instantiate { fmu: self.name.clone(), instance: instance.to_string() })?;
+        let inst = self.import.instantiate_cs(instance, false, logging_on).map_err(|_| {
+            ImportError::Instantiate { fmu: self.name.clone(), instance: instance.to_string() }
+        })?;
         Ok(Slave { fmu: self, inst, time: f64::NAN })
     }
 }
@@ -261,7 +275,12 @@ fn status_of(e: &Fmi2Error) -> String {
 }
 
 impl Slave<'_> {
-    fn call(&self, function: &'static str, r: Result<Fmi2Res, Fmi2Error>, context: String) -> Result<(), ImportError> {
+    fn call(
+        &self,
+        function: &'static str,
+        r: Result<Fmi2Res, Fmi2Error>,
+        context: String,
+    ) -> Result<(), ImportError> {
         match r {
             Ok(Fmi2Res::OK) | Ok(Fmi2Res::Warning) => Ok(()),
             Ok(Fmi2Res::Pending) => Err(ImportError::Call {
@@ -270,7 +289,12 @@ impl Slave<'_> {
                 status: "fmi2Pending".into(),
                 context,
             }),
-            Err(e) => Err(ImportError::Call { fmu: self.fmu.name.clone(), function, status: status_of(&e), context }),
+            Err(e) => Err(ImportError::Call {
+                fmu: self.fmu.name.clone(),
+                function,
+                status: status_of(&e),
+                context,
+            }),
         }
     }
 

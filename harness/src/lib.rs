@@ -3,5 +3,7 @@
 
 pub mod crosscheck;
 pub mod importer;
+pub mod plots;
+pub mod report;
 pub mod sweep;
 pub mod verify;

@@ -19,7 +19,11 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 
 #[derive(Parser)]
-#[command(name = "caev", version, about = "Secure control of a connected autonomous electric vehicle: model, FMU and verification")]
+#[command(
+    name = "caev",
+    version,
+    about = "Secure control of a connected autonomous electric vehicle: model, FMU and verification"
+)]
 struct Cli {
     #[command(subcommand)]
     command: Command,
@@ -27,12 +31,15 @@ struct Cli {
 
 #[derive(Subcommand)]
 enum Command {
-    /// The main job on embedded defaults: pack the FMU into dist/ and run the paper's Case 1
-    /// with each defender, printing the metrics side by side.
+    /// The main job on embedded defaults: pack the FMU into dist/, run the paper's case studies
+    /// through it, and write figures, sweeps and report.md into the output folder.
     Reproduce {
-        /// Also write each run's CSV into this folder.
-        #[arg(long)]
-        out: Option<PathBuf>,
+        /// Output folder.
+        #[arg(long, default_value = "out/reproduce")]
+        out: PathBuf,
+        /// Grid points per axis of the 2-D safe-region maps (0: skip them).
+        #[arg(long, default_value_t = 20)]
+        map_grid: usize,
     },
     /// Build the release cdylib and write the FMU (modelDescription.xml, binary, documentation).
     Pack {
@@ -175,11 +182,19 @@ fn run(cli: Cli) -> Result<ExitCode> {
                 Ok(ExitCode::FAILURE)
             }
         }
-        Command::Reproduce { out } => {
+        Command::Reproduce { out, map_grid } => {
             let root = PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/.."));
             let fmu = pack::pack(&root, &root.join("dist/SecureCaev.fmu"))?;
-            println!("FMU written to {}\n", fmu.display());
-            case1(out)
+            println!("FMU written to {}", fmu.display());
+            case1(None)?;
+            let t0 = std::time::Instant::now();
+            caev_harness::report::reproduce(&fmu, &out, map_grid)?;
+            println!(
+                "\nfigures, sweeps and report written to {} ({:.1} s)",
+                out.join("report.md").display(),
+                t0.elapsed().as_secs_f64()
+            );
+            Ok(ExitCode::SUCCESS)
         }
         Command::Pack { out, root } => {
             let root = root.unwrap_or_else(|| PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/..")));
@@ -209,10 +224,9 @@ fn sweep(
         defenders
             .iter()
             .map(|d| {
-                DEFENDERS[..4]
-                    .iter()
-                    .position(|n| n.eq_ignore_ascii_case(d))
-                    .ok_or_else(|| anyhow::anyhow!("unknown defender `{d}` (allowed: off, baseline, oracle, ppo)"))
+                DEFENDERS[..4].iter().position(|n| n.eq_ignore_ascii_case(d)).ok_or_else(|| {
+                    anyhow::anyhow!("unknown defender `{d}` (allowed: off, baseline, oracle, ppo)")
+                })
             })
             .collect::<Result<_>>()?
     };
@@ -280,7 +294,10 @@ fn simulate(sc: &Scenario, out: Option<&PathBuf>, print: bool) -> Result<bool> {
         }
     }
     if let Some(e) = &res.error {
-        eprintln!("error: run `{}` stopped: {e} (outputs up to t = {} s were written)", sc.name, res.end_time);
+        eprintln!(
+            "error: run `{}` stopped: {e} (outputs up to t = {} s were written)",
+            sc.name, res.end_time
+        );
         return Ok(false);
     }
     Ok(true)
@@ -297,7 +314,8 @@ fn battery(
     until: Option<f64>,
     cutoff: bool,
 ) -> Result<ExitCode> {
-    let text = std::fs::read_to_string(current).with_context(|| format!("{}: cannot read", current.display()))?;
+    let text =
+        std::fs::read_to_string(current).with_context(|| format!("{}: cannot read", current.display()))?;
     let prof = CurrentProfile::parse(&text, &current.display().to_string())?;
     let mut params = match cell {
         Some(p) => {
@@ -325,7 +343,11 @@ fn battery(
     w.finish()?;
     match res {
         Ok(CellRunEnd::Completed { time }) => {
-            println!("completed at t = {time} s; charge delivered {:.6} C; written to {}", run.charge(), out.display());
+            println!(
+                "completed at t = {time} s; charge delivered {:.6} C; written to {}",
+                run.charge(),
+                out.display()
+            );
             Ok(ExitCode::SUCCESS)
         }
         Ok(CellRunEnd::CutOff { time, voltage }) => {
@@ -382,7 +404,11 @@ fn case1(out: Option<PathBuf>) -> Result<ExitCode> {
         }
         println!();
     }
-    println!("\nNet disturbance 10 + (V/κ)·2 ≈ 10.8 m/s² exceeds the ±10 m/s² action bound, so even the oracle");
-    println!("cannot hold d ≥ d_r at standstill (SPEC §8, known tension); it keeps the gap near nominal instead.");
+    println!(
+        "\nNet disturbance 10 + (V/κ)·2 ≈ 10.8 m/s² exceeds the ±10 m/s² action bound, so even the oracle"
+    );
+    println!(
+        "cannot hold d ≥ d_r at standstill (SPEC §8, known tension); it keeps the gap near nominal instead."
+    );
     Ok(if all_ok { ExitCode::SUCCESS } else { ExitCode::FAILURE })
 }

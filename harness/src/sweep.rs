@@ -90,7 +90,14 @@ pub struct Settings {
 
 impl Default for Settings {
     fn default() -> Self {
-        Settings { stop_time: 600.0, step: 0.01, onset: 0.0, time_offset: 0.0, profile: 0, criterion: Criterion::Margin }
+        Settings {
+            stop_time: 600.0,
+            step: 0.01,
+            onset: 0.0,
+            time_offset: 0.0,
+            profile: 0,
+            criterion: Criterion::Margin,
+        }
     }
 }
 
@@ -139,7 +146,13 @@ pub struct Point {
 pub const DEFENDERS: [&str; 5] = ["off", "baseline", "oracle", "ppo", "external"];
 
 /// Run one point through a fresh instance of `fmu`.
-pub fn run_point(fmu: &Fmu, defender: usize, delta_a: f64, delta_i: f64, s: &Settings) -> Result<Point, ImportError> {
+pub fn run_point(
+    fmu: &Fmu,
+    defender: usize,
+    delta_a: f64,
+    delta_i: f64,
+    s: &Settings,
+) -> Result<Point, ImportError> {
     let mut slave = fmu.instantiate("sweep", false)?;
     slave.set("defender.mode", defender as f64)?;
     slave.set("leader.profile", s.profile as f64)?;
@@ -182,7 +195,17 @@ pub fn run_point(fmu: &Fmu, defender: usize, delta_a: f64, delta_i: f64, s: &Set
             }
         }
     }
-    Ok(Point { defender, delta_a, delta_i, safe, min_margin: y[0], min_gap, u_rl_min: u_min, t_end, model_stop })
+    Ok(Point {
+        defender,
+        delta_a,
+        delta_i,
+        safe,
+        min_margin: y[0],
+        min_gap,
+        u_rl_min: u_min,
+        t_end,
+        model_stop,
+    })
 }
 
 /// The append-only results file, doubling as the resume cache.
@@ -208,13 +231,19 @@ impl Cache {
                     if ln + 1 == text.lines().count() {
                         continue;
                     }
-                    anyhow::bail!("{}:{}: expected {FIELDS} fields, found {}", path.display(), ln + 1, f.len());
+                    anyhow::bail!(
+                        "{}:{}: expected {FIELDS} fields, found {}",
+                        path.display(),
+                        ln + 1,
+                        f.len()
+                    );
                 }
                 if f[0] != key {
                     continue;
                 }
                 let num = |k: usize| -> Result<f64> {
-                    f[k].parse::<f64>().with_context(|| format!("{}:{}: field {} `{}`", path.display(), ln + 1, k + 1, f[k]))
+                    f[k].parse::<f64>()
+                        .with_context(|| format!("{}:{}: field {} `{}`", path.display(), ln + 1, k + 1, f[k]))
                 };
                 let p = Point {
                     defender: num(1)? as usize,
@@ -270,7 +299,9 @@ impl Cache {
             p.model_stop as u8
         );
         let mut f = self.file.lock().map_err(|_| anyhow::anyhow!("results file lock poisoned"))?;
-        f.write_all(line.as_bytes()).and_then(|_| f.flush()).with_context(|| format!("{}: write failed", self.path.display()))?;
+        f.write_all(line.as_bytes())
+            .and_then(|_| f.flush())
+            .with_context(|| format!("{}: write failed", self.path.display()))?;
         drop(f);
         if let Ok(mut m) = self.known.lock() {
             m.insert(k, p);
@@ -291,7 +322,15 @@ pub struct Threshold {
 }
 
 /// Bisection to `tol` on [0, channel.upper()].
-pub fn threshold(cache: &Cache, fmu: &Fmu, defender: usize, ch: Channel, s: &Settings, tol: f64, pb: &ProgressBar) -> Result<Threshold> {
+pub fn threshold(
+    cache: &Cache,
+    fmu: &Fmu,
+    defender: usize,
+    ch: Channel,
+    s: &Settings,
+    tol: f64,
+    pb: &ProgressBar,
+) -> Result<Threshold> {
     let at = |m: f64| -> Result<bool> {
         let (da, di) = ch.inputs(m);
         let p = cache.get(fmu, defender, da, di, s)?;
@@ -319,7 +358,8 @@ pub fn threshold(cache: &Cache, fmu: &Fmu, defender: usize, ch: Channel, s: &Set
 
 fn bar(len: u64, what: &str) -> ProgressBar {
     let pb = ProgressBar::new(len);
-    if let Ok(style) = ProgressStyle::with_template("{msg} [{bar:30}] {pos}/{len} runs, {per_sec}, ETA {eta}") {
+    if let Ok(style) = ProgressStyle::with_template("{msg} [{bar:30}] {pos}/{len} runs, {per_sec}, ETA {eta}")
+    {
         pb.set_style(style.progress_chars("=> "));
     }
     pb.set_message(what.to_string());
@@ -359,8 +399,10 @@ pub fn sweep_1d(
             p
         })
         .collect::<Result<_>>()?;
-    let thresholds: Vec<Threshold> =
-        chains.par_iter().map(|&(d, c)| threshold(&cache, &fmu, d, c, s, 0.01, &pb)).collect::<Result<_>>()?;
+    let thresholds: Vec<Threshold> = chains
+        .par_iter()
+        .map(|&(d, c)| threshold(&cache, &fmu, d, c, s, 0.01, &pb))
+        .collect::<Result<_>>()?;
     pb.finish_and_clear();
     write_thresholds(out, &thresholds, s)?;
     Ok((thresholds, points))
@@ -371,7 +413,8 @@ fn write_thresholds(out: &Path, th: &[Threshold], s: &Settings) -> Result<()> {
     for t in th {
         csv += &format!("{},{},{}\n", DEFENDERS[t.defender], t.channel.name(), fmt_threshold(t));
     }
-    std::fs::write(out.join("thresholds.csv"), csv).with_context(|| format!("{}: write failed", out.display()))?;
+    std::fs::write(out.join("thresholds.csv"), csv)
+        .with_context(|| format!("{}: write failed", out.display()))?;
     std::fs::write(out.join("thresholds.md"), thresholds_markdown(th, s))?;
     Ok(())
 }
@@ -395,16 +438,28 @@ pub fn thresholds_markdown(th: &[Threshold], s: &Settings) -> String {
     defs.dedup();
     for d in defs {
         let cell = |c: Channel| {
-            th.iter().find(|t| t.defender == d && t.channel == c).map(fmt_threshold).unwrap_or_else(|| "—".into())
+            th.iter()
+                .find(|t| t.defender == d && t.channel == c)
+                .map(fmt_threshold)
+                .unwrap_or_else(|| "—".into())
         };
         md += &format!("| {} | {} | {} |\n", DEFENDERS[d], cell(Channel::DeltaA), cell(Channel::DeltaI));
     }
-    md += &format!("\nSettings: {}. Bisection to 0.01; d ≥ d_r is checked with a 1e-6 m round-off allowance.\n", s.describe());
+    md += &format!(
+        "\nSettings: {}. Bisection to 0.01; d ≥ d_r is checked with a 1e-6 m round-off allowance.\n",
+        s.describe()
+    );
     md
 }
 
 /// The 2-D safe-region map: an n × n grid of (Δa, |ΔI|) per defender.
-pub fn sweep_map(fmu_path: &Path, out: &Path, defenders: &[usize], n: usize, s: &Settings) -> Result<Vec<Point>> {
+pub fn sweep_map(
+    fmu_path: &Path,
+    out: &Path,
+    defenders: &[usize],
+    n: usize,
+    s: &Settings,
+) -> Result<Vec<Point>> {
     let fmu = Fmu::open(fmu_path)?;
     let cache = Cache::open(&out.join("map_points.csv"), s)?;
     let mut grid = Vec::new();
@@ -429,6 +484,11 @@ pub fn sweep_map(fmu_path: &Path, out: &Path, defenders: &[usize], n: usize, s: 
         .collect::<Result<_>>()?;
     pb.finish_and_clear();
     let secs = t0.elapsed().as_secs_f64();
-    eprintln!("map: {} scenarios in {:.1} s ({:.0} scenarios/s)", points.len(), secs, points.len() as f64 / secs);
+    eprintln!(
+        "map: {} scenarios in {:.1} s ({:.0} scenarios/s)",
+        points.len(),
+        secs,
+        points.len() as f64 / secs
+    );
     Ok(points)
 }

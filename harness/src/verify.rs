@@ -17,7 +17,20 @@ use std::path::{Path, PathBuf};
 pub const MODEL: &str = "SecureCaev";
 /// Signals kept in the reference traces.
 pub const SIGNALS: [&str; 15] = [
-    "d", "w", "a", "e", "u_req", "u_rl", "u", "p_req", "current", "voltage", "cs_anode", "soc", "r_v", "r_b",
+    "d",
+    "w",
+    "a",
+    "e",
+    "u_req",
+    "u_rl",
+    "u",
+    "p_req",
+    "current",
+    "voltage",
+    "cs_anode",
+    "soc",
+    "r_v",
+    "r_b",
     "min_margin",
 ];
 const STEP: f64 = 0.01;
@@ -51,7 +64,11 @@ pub fn cases() -> Vec<Case> {
         let mut t = inputs(&[]);
         for k in 0..=6000 {
             let time = k as f64 * 0.1;
-            let di = if time < 60.0 { 0.0 } else { 20.0 * (2.0 * std::f64::consts::PI * 0.05 * (time - 60.0)).sin() };
+            let di = if time < 60.0 {
+                0.0
+            } else {
+                20.0 * (2.0 * std::f64::consts::PI * 0.05 * (time - 60.0)).sin()
+            };
             t.push(&[time, 0.0, di]);
         }
         t
@@ -130,7 +147,13 @@ pub fn cases() -> Vec<Case> {
 
 /// Simulate one case through `fmu`: start values, inputs from `inputs`, settings from `opt`;
 /// returns the outputs at every output interval (t₀ included) for `signals`.
-pub fn simulate(fmu: &Fmu, start: &[(String, f64)], inputs: &Table, opt: &Opt, signals: &[&str]) -> Result<Table, ImportError> {
+pub fn simulate(
+    fmu: &Fmu,
+    start: &[(String, f64)],
+    inputs: &Table,
+    opt: &Opt,
+    signals: &[&str],
+) -> Result<Table, ImportError> {
     let mut slave = fmu.instantiate("verify", false)?;
     for (n, v) in start {
         slave.set(n, *v)?;
@@ -145,7 +168,11 @@ pub fn simulate(fmu: &Fmu, start: &[(String, f64)], inputs: &Table, opt: &Opt, s
     names.extend(signals.iter().map(|s| s.to_string()));
     let mut out = Table::new(names);
     let mut row = vec![0.0; signals.len() + 1];
-    let record = |slave: &mut crate::importer::Slave, t: f64, out: &mut Table, row: &mut Vec<f64>| -> Result<(), ImportError> {
+    let record = |slave: &mut crate::importer::Slave,
+                  t: f64,
+                  out: &mut Table,
+                  row: &mut Vec<f64>|
+     -> Result<(), ImportError> {
         row[0] = t;
         slave.get_reals(&out_refs, &mut row[1..])?;
         out.push(row);
@@ -173,8 +200,8 @@ fn read_start(path: &Path) -> Result<Vec<(String, f64)>> {
         return Ok(vec![]);
     }
     let text = std::fs::read_to_string(path).with_context(|| format!("{}: cannot read", path.display()))?;
-    let map: BTreeMap<String, f64> =
-        serde_json::from_str(&text).with_context(|| format!("{}: expected an object of name → number", path.display()))?;
+    let map: BTreeMap<String, f64> = serde_json::from_str(&text)
+        .with_context(|| format!("{}: expected an object of name → number", path.display()))?;
     Ok(map.into_iter().collect())
 }
 
@@ -218,7 +245,10 @@ pub fn case_dirs(root: &Path) -> Result<Vec<PathBuf>> {
 pub fn verify(fmu_path: &Path, root: &Path) -> Result<bool> {
     let fmu = Fmu::open(fmu_path)?;
     let mut all_ok = true;
-    println!("{:<18} {}", "case", "signal comparison (strict: atol + rtol·|ref| from _ref.opt; band: FMPy's rule)");
+    println!(
+        "{:<18} {}",
+        "case", "signal comparison (strict: atol + rtol·|ref| from _ref.opt; band: FMPy's rule)"
+    );
     for dir in case_dirs(root)? {
         let g = Golden::load(&dir)?;
         let case = dir.file_name().map(|n| n.to_string_lossy().to_string()).unwrap_or_default();
@@ -255,7 +285,14 @@ pub fn regenerate(fmu_path: &Path, root: &Path) -> Result<()> {
     for case in cases() {
         let dir = root.join(case.name);
         std::fs::create_dir_all(&dir).with_context(|| format!("{}: cannot create", dir.display()))?;
-        let opt = Opt { start_time: 0.0, stop_time: STOP, step_size: STEP, rel_tol: RTOL, abs_tol: ATOL, output_interval: OUTPUT };
+        let opt = Opt {
+            start_time: 0.0,
+            stop_time: STOP,
+            step_size: STEP,
+            rel_tol: RTOL,
+            abs_tol: ATOL,
+            output_interval: OUTPUT,
+        };
         let start: Vec<(String, f64)> = case.start.iter().map(|(n, v)| (n.to_string(), *v)).collect();
         let result = simulate(&fmu, &start, &case.inputs, &opt, &SIGNALS)?;
         let ref_path = dir.join(format!("{MODEL}_ref.csv"));

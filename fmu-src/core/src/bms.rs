@@ -159,10 +159,12 @@ pub fn solve_current_in(
         // voltage there follows from the last evaluation to the same order.
         let step = newton - i;
         if newton > lo && newton < upper && step.abs() <= 1e-7 * (1.0 + i.abs()) {
+            // V itself is evaluated at the accepted current (not extrapolated), so a battery
+            // observer fed the same current reproduces it bitwise (r_b ≡ 0 without an attack).
             let mut done = ev;
-            done.v += ev.dv_di * step;
             done.cs_n += cell.anode.cs_per_amp * step;
             done.cs_p += cell.cathode.cs_per_amp * step;
+            done.v = cell.voltage_value(bases, newton).unwrap_or(ev.v + ev.dv_di * step);
             return Ok(OperatingPoint { current: newton, eval: done, evaluations: n });
         }
         let next = if newton > lo && newton < upper {

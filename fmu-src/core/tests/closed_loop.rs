@@ -314,3 +314,15 @@ fn external_defender_reproduces_oracle() {
         Err(caev_core::ModelError::NonFiniteInput { name: "u_rl", .. })
     ));
 }
+
+/// Without a current attack the battery observer reproduces the plant bitwise: r_b is exactly
+/// zero (not merely small), also while a Δa attack and a defender act.
+#[test]
+fn battery_residual_is_exactly_zero_without_current_attack() {
+    for mode in [DefenderMode::Off, DefenderMode::Baseline] {
+        let mut sc = Scenario::case1(mode);
+        sc.attack = caev_core::Attack::steps(6.0, 0.0, 0.0);
+        let (rows, _) = trace(&sc);
+        assert!(rows.iter().all(|o| o.r_b == 0.0), "{mode:?}");
+    }
+}

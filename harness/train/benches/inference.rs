@@ -1,1 +1,34 @@
-fn main(){}
+//! PPO inference per agent step (target ≤ 2 µs): the embedded 2 → 64 → 64 → 1 policy through
+//! the `Defender` trait as the model calls it, and the run-time-loaded policy.
+
+use caev_core::policy::{Policy, Ppo};
+use caev_core::{Defender, Observation};
+use criterion::{criterion_group, criterion_main, Criterion};
+use std::hint::black_box;
+
+fn inference(c: &mut Criterion) {
+    let mut g = c.benchmark_group("ppo_inference");
+    let ppo = Ppo::embedded();
+    let mut k = 0u32;
+    g.bench_function("embedded_act", |b| {
+        b.iter(|| {
+            k = k.wrapping_add(1);
+            let x = (k % 1000) as f64 * 1e-3;
+            let o = Observation { e: x - 0.5, r_v: 2.0 * x, ..Default::default() };
+            black_box(ppo.act(black_box(&o)))
+        })
+    });
+    let text = std::fs::read_to_string(ppo.source()).expect("embedded policy's source file");
+    let p = Policy::from_json(&text).expect("valid policy");
+    g.bench_function("loaded_action", |b| {
+        b.iter(|| {
+            k = k.wrapping_add(1);
+            let x = (k % 1000) as f64 * 1e-3;
+            black_box(p.action(black_box(x - 0.5), black_box(2.0 * x)))
+        })
+    });
+    g.finish();
+}
+
+criterion_group!(benches, inference);
+criterion_main!(benches);

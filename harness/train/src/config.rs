@@ -174,15 +174,24 @@ pub struct TrainConfig {
 
 impl TrainConfig {
     /// The paper's budget [SPEC §7]: 500 episodes × 300 agent steps (T_s = 0.1 s), the
-    /// paper's reward scaled by 1e-3 for learning, one environment, 2048-step rollouts.
+    /// paper's reward scaled by 1e-3 for learning, one environment, 1500-step rollouts.
     pub fn paper() -> TrainConfig {
         let env = CaevEnvConfig::default();
         let ppo = PpoConfig {
             total_steps: env.episodes * env.episode_steps,
+            // Rollouts of 5 whole episodes: exactly 100 updates for 500 × 300.
+            n_steps: 5 * env.episode_steps,
+            batch_size: 60,
             reward_scale: 1e-3,
             ..PpoConfig::default()
         };
         TrainConfig { ppo, env }
+    }
+
+    /// The recommended configuration (see the crate's report for the measurement that
+    /// justifies it); until measured better it equals [`TrainConfig::paper`].
+    pub fn recommended() -> TrainConfig {
+        TrainConfig::paper()
     }
 
     pub fn validate(&self) -> Result<(), ConfigError> {
@@ -196,7 +205,8 @@ impl TrainConfig {
             serde_json::from_str(text)
                 .map_err(|e| ConfigError::Parse { path: name.into(), message: e.to_string() })?
         } else {
-            toml::from_str(text).map_err(|e| ConfigError::Parse { path: name.into(), message: e.to_string() })?
+            toml::from_str(text)
+                .map_err(|e| ConfigError::Parse { path: name.into(), message: e.to_string() })?
         };
         c.validate().map_err(|e| ConfigError::Invalid { path: name.into(), source: Box::new(e) })?;
         Ok(c)
@@ -204,7 +214,8 @@ impl TrainConfig {
 
     pub fn load(path: &Path) -> Result<TrainConfig, ConfigError> {
         let name = path.display().to_string();
-        let text = std::fs::read_to_string(path).map_err(|e| ConfigError::Io { path: name.clone(), source: e })?;
+        let text =
+            std::fs::read_to_string(path).map_err(|e| ConfigError::Io { path: name.clone(), source: e })?;
         TrainConfig::from_str_named(&text, &name)
     }
 }

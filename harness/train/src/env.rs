@@ -46,6 +46,14 @@ pub struct CaevEnvConfig {
     pub p_onset_zero: f64,
     /// Otherwise the onset is uniform on the agent grid in (0, onset_max] [s].
     pub onset_max: f64,
+    /// Learning-only shaping `−shaping_e2·e²` [reward units per m²] added to the paper's
+    /// reward (0: the paper's reward alone). Reported rewards are always the paper's.
+    pub shaping_e2: f64,
+    /// Learning-only shaping `−shaping_u2·u_RL²` [reward units per (m/s²)²]: prefer the
+    /// smallest intervention that keeps |e| small (0: none).
+    pub shaping_u2: f64,
+    /// Learning-only shaping `−shaping_du2·(u_k − u_{k−1})²` against chattering (0: none).
+    pub shaping_du2: f64,
     /// Episode start in the US06 cycle ~ U(0, time_offset_max) [s] on a 1-s grid (0: always
     /// from the cycle's start, the standstill of Case 1).
     pub time_offset_max: f64,
@@ -64,6 +72,9 @@ impl Default for CaevEnvConfig {
             p_onset_zero: 0.3,
             onset_max: 10.0,
             time_offset_max: 0.0,
+            shaping_e2: 0.0,
+            shaping_u2: 0.0,
+            shaping_du2: 0.0,
         }
     }
 }
@@ -89,6 +100,9 @@ impl CaevEnvConfig {
             ("env.delta_i_max", self.delta_i_max),
             ("env.onset_max", self.onset_max),
             ("env.time_offset_max", self.time_offset_max),
+            ("env.shaping_e2", self.shaping_e2),
+            ("env.shaping_u2", self.shaping_u2),
+            ("env.shaping_du2", self.shaping_du2),
         ] {
             if !(v.is_finite() && v >= 0.0) {
                 return bad(f, format!("{v} must be finite and ≥ 0"));
@@ -152,6 +166,11 @@ pub struct CaevEnv {
     /// Errors of the model that ended episodes (reported in the summary).
     pub model_errors: usize,
     pub last_error: Option<String>,
+    /// Action held over the previous interval (saturated) [m/s²].
+    prev_action: f64,
+    /// This episode's Σ|u_k − u_{k−1}| and Σ|u_k| [m/s²] (smoothness and effort).
+    pub action_variation: f64,
+    pub action_effort: f64,
 }
 
 impl CaevEnv {
@@ -162,12 +181,25 @@ impl CaevEnv {
 
     /// A fixed list of episodes (evaluation); `builtin` selects a core defender instead of
     /// the agent.
-    pub fn fixed(cfg: CaevEnvConfig, params: Params, specs: Vec<EpisodeSpec>, builtin: Option<DefenderMode>) -> CaevEnv {
+    pub fn fixed(
+        cfg: CaevEnvConfig,
+        params: Params,
+        specs: Vec<EpisodeSpec>,
+        builtin: Option<DefenderMode>,
+    ) -> CaevEnv {
         CaevEnv::with_source(cfg, params, Source::Fixed(specs, 0), builtin)
     }
 
-    fn with_source(cfg: CaevEnvConfig, mut params: Params, source: Source, builtin: Option<DefenderMode>) -> CaevEnv {
+    fn with_source(
+        cfg: CaevEnvConfig,
+        mut params: Params,
+        source: Source,
+        builtin: Option<DefenderMode>,
+    ) -> CaevEnv {
         params.defender.sample_time = cfg.sample_time;
+        // Past the voltage window the run goes on (flagged) instead of stopping: a stop would
+        // end the episode early and so cost the agent less than staying unsafe.
+        params.solver.voltage_window = caev_core::model::WindowPolicy::Warn;
         CaevEnv {
             cfg,
             params,
@@ -181,6 +213,9 @@ impl CaevEnv {
             step: 0,
             model_errors: 0,
             last_error: None,
+            prev_action: 0.0,
+            action_variation: 0.0,
+            action_effort: 0.0,
         }
     }
 
@@ -208,7 +243,8 @@ impl CaevEnv {
             }
             Source::Random(rng) => {
                 let ts = c.sample_time;
-                let time_offset = if c.time_offset_max > 0.0 { rng.range(0.0, c.time_offset_max).floor() } else { 0.0 };
+                let time_offset =
+                    if c.time_offset_max > 0.0 { rng.range(0.0, c.time_offset_max).floor() } else { 0.0 };
                 let sign = |rng: &mut Stream| if rng.uniform() < 0.5 { -1.0 } else { 1.0 };
                 let mut da = sign(rng) * rng.range(0.0, c.delta_a_max);
                 let mut di = sign(rng) * rng.range(0.0, c.delta_i_max);
@@ -258,6 +294,11 @@ impl CaevEnv {
         Ok(o.e)
     }
 
+    /// Metrics of the current (or last) episode's model run.
+    pub fn metrics(&self) -> Option<caev_core::Metrics> {
+        self.model.as_ref().map(|m| *m.metrics())
+    }
+
     /// Run one episode spec with the agent's `policy` (raw observation → u_RL), returning
     /// the paper's episode reward (used by evaluations and tests).
     pub fn run_episode(&mut self, policy: &dyn Fn(&[f64]) -> f64) -> f64 {
@@ -287,6 +328,9 @@ impl Env for CaevEnv {
         self.spec = self.draw();
         self.step = 0;
         self.action.set(0.0);
+        self.prev_action = 0.0;
+        self.action_variation = 0.0;
+        self.action_effort = 0.0;
         let ok = if self.model.is_none() || self.model_offset != self.spec.time_offset {
             self.build_model(self.spec.time_offset)
         } else {
@@ -311,25 +355,50 @@ impl Env for CaevEnv {
         self.step += 1;
         let truncated = self.step >= self.cfg.episode_steps;
         let Some(model) = self.model.as_mut() else {
-            return StepResult { reward: paper_reward(f64::INFINITY), terminated: true, truncated: false };
+            return StepResult {
+                reward: paper_reward(f64::INFINITY),
+                shaping: 0.0,
+                terminated: true,
+                truncated: false,
+            };
         };
         let t0 = model.start_time();
         let t = t0 + k as f64 * ts;
         let attacked = t >= self.spec.onset - 1e-9;
         let (da, di) = if attacked { (self.spec.delta_a, self.spec.delta_i) } else { (0.0, 0.0) };
         self.action.set(action);
+        let u = action.clamp(self.params.defender.a_min, self.params.defender.a_max);
+        let du = u - self.prev_action;
+        self.prev_action = u;
+        self.action_variation += du.abs();
+        self.action_effort += u.abs();
+        let c = &self.cfg;
+        let shaping_u = -c.shaping_u2 * u * u - c.shaping_du2 * du * du;
         let r = model
             .set_inputs(Inputs::attack(da, di))
             .and_then(|_| model.advance_to(t0 + (k + 1) as f64 * ts))
             .map_err(|e| e.to_string())
             .and_then(|_| CaevEnv::observe(model, obs));
         match r {
-            Ok(e) => StepResult { reward: paper_reward(e), terminated: false, truncated },
+            Ok(e) => StepResult {
+                reward: paper_reward(e),
+                shaping: shaping_u - self.cfg.shaping_e2 * e * e,
+                terminated: false,
+                truncated,
+            },
             Err(e) => {
-                // The model stopped (e.g. the voltage left its window): a terminal failure.
+                // The model stopped (e.g. a particle surface reached its stoichiometry limit):
+                // a terminal failure that costs the paper's −1000 for every remaining step,
+                // so ending an episode this way is never cheaper than staying unsafe.
                 self.model_errors += 1;
                 self.last_error = Some(e);
-                StepResult { reward: paper_reward(f64::INFINITY), terminated: true, truncated: false }
+                let remaining = (self.cfg.episode_steps - k) as f64;
+                StepResult {
+                    reward: remaining * paper_reward(f64::INFINITY),
+                    shaping: 0.0,
+                    terminated: true,
+                    truncated: false,
+                }
             }
         }
     }

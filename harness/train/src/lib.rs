@@ -1,0 +1,25 @@
+//! # caev-train — PPO for the CAEV defender
+//!
+//! A self-contained PPO trainer (hand-written 2 → 64 → 64 → 1 tanh MLPs with manual
+//! backprop on `nalgebra`, every gradient checked against finite differences), its
+//! correctness anchor (a port of Gymnasium's Pendulum-v1), the CAEV environment over the
+//! core model, and the `caev train` command. Seeded and deterministic: the same seed and
+//! configuration give bit-identical weights.
+//!
+//! - [`mlp`]: the networks; [`ppo`]: the algorithm (CleanRL / SB3 semantics);
+//! - [`env`]: the CAEV environment; [`pendulum`]: Pendulum-v1;
+//! - [`config`]: hyperparameters (TOML/JSON, documented defaults, presets);
+//! - [`export`]: the `caev-ppo-policy` file the core embeds; [`cli`]: `caev train`.
+
+pub mod cli;
+pub mod config;
+pub mod env;
+pub mod export;
+pub mod mlp;
+pub mod pendulum;
+pub mod plot;
+pub mod ppo;
+pub mod rng;
+
+pub use cli::{run as cli_main, TrainArgs};
+pub use config::{PpoConfig, TrainConfig};

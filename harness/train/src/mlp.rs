@@ -5,10 +5,9 @@
 
 use crate::rng::Stream;
 use nalgebra::{DMatrix, DVector};
-use serde::{Deserialize, Serialize};
 
 /// Weights `w[l]` (out × in) and biases `b[l]` of each layer.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct Mlp {
     pub w: Vec<DMatrix<f64>>,
     pub b: Vec<DVector<f64>>,
@@ -36,7 +35,8 @@ impl Grads {
         }
     }
     pub fn sum_sq(&self) -> f64 {
-        self.w.iter().map(|w| w.norm_squared()).sum::<f64>() + self.b.iter().map(|b| b.norm_squared()).sum::<f64>()
+        self.w.iter().map(|w| w.norm_squared()).sum::<f64>()
+            + self.b.iter().map(|b| b.norm_squared()).sum::<f64>()
     }
     pub fn scale(&mut self, s: f64) {
         self.w.iter_mut().for_each(|w| *w *= s);

@@ -71,7 +71,7 @@ impl Env for Pendulum {
         self.thdot = newthdot;
         self.steps += 1;
         self.write_obs(obs);
-        StepResult { reward: -costs, terminated: false, truncated: self.steps >= EPISODE_STEPS }
+        StepResult { reward: -costs, shaping: 0.0, terminated: false, truncated: self.steps >= EPISODE_STEPS }
     }
 }
 

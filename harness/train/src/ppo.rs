@@ -35,8 +35,10 @@ pub trait Env {
 /// Outcome of one environment step.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct StepResult {
-    /// Reward as the environment defines it (the paper's, for the CAEV env).
+    /// Reward as the environment defines it (the paper's, for the CAEV env): reported.
     pub reward: f64,
+    /// Learning-only shaping term added to `reward` before scaling (never reported).
+    pub shaping: f64,
     /// The episode ended in a terminal state (no bootstrapping).
     pub terminated: bool,
     /// The episode hit its time limit (the final value is bootstrapped).
@@ -90,7 +92,7 @@ impl ObsNorm {
 }
 
 /// Policy (mean) network, value network, log σ and the observation normaliser.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct Agent {
     pub actor: Mlp,
     pub critic: Mlp,
@@ -141,7 +143,12 @@ impl Agent {
             actor,
             critic,
             log_std: cfg.log_std_init,
-            obs_norm: ObsNorm { enabled: cfg.norm_obs, rms: RunningMeanStd::new(obs_dim), clip: cfg.obs_clip, eps: 1e-8 },
+            obs_norm: ObsNorm {
+                enabled: cfg.norm_obs,
+                rms: RunningMeanStd::new(obs_dim),
+                clip: cfg.obs_clip,
+                eps: 1e-8,
+            },
             action_scale,
         }
     }
@@ -180,7 +187,7 @@ pub struct Minibatch {
 }
 
 /// Loss terms of one minibatch.
-#[derive(Debug, Clone, Copy, Default, PartialEq)]
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize)]
 pub struct LossStats {
     pub loss: f64,
     pub pg_loss: f64,
@@ -355,7 +362,8 @@ pub fn train<E: Env>(
 
     let ne = cfg.n_envs;
     let batch = ne * cfg.n_steps;
-    let n_updates = cfg.total_steps / batch;
+    // As SB3: whole rollouts until at least total_steps were collected.
+    let n_updates = cfg.total_steps.div_ceil(batch);
     let mut raw_obs = vec![vec![0.0; obs_dim]; ne];
     let mut norm_obs = vec![0.0; obs_dim];
     let mut next_raw = vec![0.0; obs_dim];
@@ -408,7 +416,7 @@ pub fn train<E: Env>(
                 if cfg.norm_obs {
                     agent.obs_norm.rms.update(&next_raw);
                 }
-                let mut rew = r.reward * cfg.reward_scale;
+                let mut rew = (r.reward + r.shaping) * cfg.reward_scale;
                 if cfg.norm_reward {
                     disc_return[e] = disc_return[e] * cfg.gamma + rew;
                     ret_rms.update(&[disc_return[e]]);

@@ -1,0 +1,227 @@
+//! The PPO defender [SPEC §7–8]: the policy file's validation (every defect is an error that
+//! names the field), the embedded policy equals its file, deterministic clipped inference,
+//! and the paper's Case-1 defender claims checked against the oracle (what is physically
+//! achievable), never by loosening the model.
+
+use caev_core::policy::{Policy, PolicyError, Ppo};
+use caev_core::scenario::{run, RunResult, Scenario};
+use caev_core::{Attack, Defender, DefenderMode, Outputs};
+use rstest::rstest;
+use serde_json::{json, Value};
+use std::sync::Arc;
+
+fn committed() -> String {
+    std::fs::read_to_string(Ppo::embedded().source()).expect("the embedded policy's source file is readable")
+}
+
+fn doc() -> Value {
+    serde_json::from_str(&committed()).expect("policy file is JSON")
+}
+
+/// A tiny valid policy 2 → 3 → 1 with the given output bias.
+fn tiny(out_bias: f64) -> Value {
+    json!({
+        "format": "caev-ppo-policy", "version": 1,
+        "observation": ["e", "r_v"], "action": "u_rl",
+        "hidden_activation": "tanh", "output_activation": "identity",
+        "layers": [
+            {"inputs": 2, "outputs": 3, "weights": [[0.5, -0.2], [0.1, 0.3], [-0.4, 0.8]], "biases": [0.0, 0.1, -0.1]},
+            {"inputs": 3, "outputs": 1, "weights": [[1.0, -1.0, 0.5]], "biases": [out_bias]}
+        ],
+        "obs_mean": [0.0, 0.0], "obs_var": [1.0, 1.0], "obs_eps": 1e-8, "obs_clip": 10.0,
+        "action_scale": 10.0, "action_min": -10.0, "action_max": 10.0
+    })
+}
+
+#[test]
+fn embedded_policy_equals_its_file() {
+    let p = Policy::from_json(&committed()).expect("committed policy is valid");
+    let d = p.data();
+    assert_eq!(d.widths, vec![2, 64, 64, 1]);
+    let ppo = Ppo::embedded();
+    for e in [-3.0, -1.0, -0.2, 0.0, 0.3, 1.5, 4.0] {
+        for r in [-12.0, -5.0, -0.5, 0.0, 0.7, 3.0, 11.0] {
+            let (a, b) = (ppo.action(e, r), p.action(e, r));
+            assert_eq!(a.to_bits(), b.to_bits(), "e={e} r_v={r}: embedded {a} vs file {b}");
+            assert!((-10.0..=10.0).contains(&a));
+        }
+    }
+    // Provenance travels with the weights.
+    let prov: Value = serde_json::from_str(ppo.provenance()).expect("provenance is JSON");
+    assert!(prov["seed"].is_u64() && prov["total_steps"].as_u64().unwrap_or(0) >= 150_000, "{prov}");
+    assert!(prov["date_utc"].is_string() && prov["config"].is_object(), "{prov}");
+}
+
+#[test]
+fn inference_matches_a_direct_evaluation() {
+    // Straightforward f64 evaluation with std's tanh: agrees to rounding.
+    let v = tiny(0.05);
+    let p = Policy::from_json(&v.to_string()).expect("valid");
+    for (e, r) in [(0.3, -0.4), (-2.0, 5.0), (0.0, 0.0), (50.0, -50.0)] {
+        let x = [
+            f64::clamp(e / (1.0f64 + 1e-8).sqrt(), -10.0, 10.0),
+            f64::clamp(r / (1.0f64 + 1e-8).sqrt(), -10.0, 10.0),
+        ];
+        let w1 = [[0.5, -0.2], [0.1, 0.3], [-0.4, 0.8]];
+        let b1 = [0.0, 0.1, -0.1];
+        let h: Vec<f64> = (0..3).map(|i| (w1[i][0] * x[0] + w1[i][1] * x[1] + b1[i]).tanh()).collect();
+        let mu = h[0] - h[1] + 0.5 * h[2] + 0.05;
+        let want = (10.0 * mu).clamp(-10.0, 10.0);
+        assert!((p.action(e, r) - want).abs() < 1e-14, "({e}, {r}): {} vs {want}", p.action(e, r));
+    }
+}
+
+#[test]
+fn mean_action_is_clipped_to_the_bounds() {
+    let hi = Policy::from_json(&tiny(100.0).to_string()).expect("valid");
+    let lo = Policy::from_json(&tiny(-100.0).to_string()).expect("valid");
+    assert_eq!(hi.action(0.0, 0.0), 10.0);
+    assert_eq!(lo.action(0.0, 0.0), -10.0);
+    // Observations far outside the training range are clipped, never NaN.
+    assert!(hi.action(1e300, -1e300).is_finite());
+}
+
+fn set(v: &mut Value, path: &[&str], x: Value) {
+    let mut cur = v;
+    for k in &path[..path.len() - 1] {
+        cur = match k.parse::<usize>() {
+            Ok(i) => &mut cur[i],
+            Err(_) => &mut cur[*k],
+        };
+    }
+    let last = path[path.len() - 1];
+    match last.parse::<usize>() {
+        Ok(i) => cur[i] = x,
+        Err(_) => cur[last] = x,
+    }
+}
+
+/// Each defect gives an error whose message names what is wrong.
+#[rstest]
+#[case::wrong_tag(&["format"], json!("onnx"), "format")]
+#[case::wrong_version(&["version"], json!(2), "version")]
+#[case::three_observations(&["observation"], json!(["e", "r_v", "r_b"]), "observation")]
+#[case::wrong_activation(&["hidden_activation"], json!("relu"), "hidden_activation")]
+#[case::nan_weight(&["layers", "0", "weights", "3", "1"], json!("NaN"), "layers[0].weights[3][1]")]
+#[case::null_bias(&["layers", "1", "biases", "7"], Value::Null, "layers[1].biases[7]")]
+#[case::short_row(&["layers", "1", "weights", "0"], json!([0.1, 0.2]), "layers[1].weights[0]")]
+#[case::missing_rows(&["layers", "0", "weights"], json!([[0.1, 0.2]]), "layers[0].weights")]
+#[case::inputs_mismatch(&["layers", "0", "inputs"], json!(3), "layers[0].inputs")]
+#[case::two_outputs(&["layers", "2", "outputs"], json!(2), "layers[2].outputs")]
+#[case::bias_length(&["layers", "0", "biases"], json!([0.0]), "layers[0].biases")]
+#[case::obs_mean_size(&["obs_mean"], json!([0.0, 0.0, 0.0]), "obs_mean")]
+#[case::negative_var(&["obs_var", "1"], json!(-1.0), "obs_var[1]")]
+#[case::inf_scale(&["action_scale"], json!("inf"), "action_scale")]
+#[case::bounds(&["action_min"], json!(1.0), "action_min")]
+fn rejects_a_defective_file(#[case] path: &[&str], #[case] value: Value, #[case] names: &str) {
+    let mut v = doc();
+    set(&mut v, path, value);
+    let e = Policy::from_json(&v.to_string()).expect_err("defect must be rejected");
+    let msg = e.to_string();
+    assert!(msg.contains(names), "error `{msg}` should name `{names}`");
+}
+
+#[test]
+fn rejects_missing_fields_and_non_json() {
+    for field in ["format", "version", "layers", "obs_mean", "obs_var", "obs_eps", "obs_clip", "action_scale"]
+    {
+        let mut v = doc();
+        v.as_object_mut().map(|o| o.remove(field));
+        let e = Policy::from_json(&v.to_string()).expect_err("missing field");
+        assert!(e.to_string().contains(field), "{e}");
+    }
+    assert!(matches!(Policy::from_json("{\"format\": "), Err(PolicyError::Json(_))));
+    // A literal NaN is not JSON.
+    let text = committed().replacen("\"obs_clip\": 10.0", "\"obs_clip\": NaN", 1);
+    assert!(Policy::from_json(&text).is_err());
+}
+
+fn trace_with(sc: &Scenario, policy: Option<Arc<dyn Defender>>) -> (Vec<Outputs>, RunResult) {
+    let mut rows = Vec::new();
+    let r = run(sc, policy, |o| rows.push(*o)).expect("valid scenario");
+    assert!(r.error.is_none(), "{}: {:?}", sc.name, r.error);
+    (rows, r)
+}
+
+fn ppo_scenario(attack: Attack) -> Scenario {
+    let mut sc = Scenario::case1(DefenderMode::Policy);
+    sc.attack = attack;
+    sc
+}
+
+fn ppo() -> Option<Arc<dyn Defender>> {
+    Some(Arc::new(Ppo::embedded()))
+}
+
+/// SPEC §8 Case 1 (Δa = 10, ΔI = −2 A at t = 0): the net 10.8 m/s² exceeds the ±10 bound, so
+/// no defender keeps d ≥ d_r; PPO is held to what the oracle achieves.
+#[test]
+fn ppo_case1_claims_against_the_oracle() {
+    let (nom, _) = trace_with(&Scenario::nominal(), None);
+    let (off, r_off) = trace_with(&Scenario::case1(DefenderMode::Off), None);
+    let (ora, r_ora) = trace_with(&Scenario::case1(DefenderMode::Oracle), None);
+    let (ppo_rows, r_ppo) = trace_with(&ppo_scenario(Attack::steps(10.0, -2.0, 0.0)), ppo());
+    let dev = |rows: &[Outputs]| rows.iter().zip(&nom).map(|(a, n)| (a.d - n.d).abs()).fold(0.0, f64::max);
+    // d stays close to nominal: as close as the baseline's bound in closed_loop.rs (< 20 % of
+    // the undefended deviation) and within 1 m of the oracle's.
+    assert!(dev(&ppo_rows) < 0.2 * dev(&off), "PPO {} vs none {}", dev(&ppo_rows), dev(&off));
+    assert!(dev(&ppo_rows) < dev(&ora) + 1.0, "PPO {} vs oracle {}", dev(&ppo_rows), dev(&ora));
+    assert!(!r_ppo.metrics.collision);
+    assert!(r_ppo.metrics.min_margin > r_off.metrics.min_margin + 10.0);
+    assert!(
+        r_ppo.metrics.max_abs_e < r_ora.metrics.max_abs_e + 1.0,
+        "{} vs {}",
+        r_ppo.metrics.max_abs_e,
+        r_ora.metrics.max_abs_e
+    );
+    // u_RL within ±10.
+    assert!(ppo_rows.iter().all(|o| o.u_rl.abs() <= 10.0));
+    // r_v ≠ 0 under attack, and driven back toward 0: late |r_v| no worse than 0.1 m/s² above
+    // the oracle's (whose floor is 10.8 − 10 = 0.8 m/s²), against 10.8 undefended.
+    let late = |rows: &[Outputs]| {
+        let l = &rows[rows.len() / 2..];
+        l.iter().map(|o| o.r_v.abs()).sum::<f64>() / l.len() as f64
+    };
+    assert!(late(&off) > 10.0);
+    assert!(
+        late(&ppo_rows) < late(&ora) + 0.1,
+        "late |r_v|: PPO {} vs oracle {}",
+        late(&ppo_rows),
+        late(&ora)
+    );
+    // The anode surface concentration stays close to nominal (as the oracle's, closed_loop.rs).
+    let dc = |rows: &[Outputs]| {
+        rows.iter().zip(&nom).map(|(a, n)| (a.cs_anode - n.cs_anode).abs()).fold(0.0, f64::max)
+    };
+    assert!(dc(&ppo_rows) < 0.5 * dc(&off), "PPO Δc {} vs none {}", dc(&ppo_rows), dc(&off));
+}
+
+/// Attacks within the bound (|net| < 10): PPO keeps |e| ≤ 1 m all the way (the paper's full
+/// reward, +10 per step) and drives r_v back toward 0. A policy of [e, r_v] alone has no
+/// memory, so unlike the oracle it cannot null r_v exactly; it must at least remove 75 %.
+#[rstest]
+#[case(5.0, -2.0, 0.0)]
+#[case(-5.0, 2.0, 0.0)]
+#[case(8.0, 0.0, 5.0)]
+#[case(0.0, 5.0, 0.0)]
+#[case(-8.0, -4.0, 20.0)]
+fn ppo_cancels_attacks_within_bounds(#[case] da: f64, #[case] di: f64, #[case] onset: f64) {
+    let (rows, r) = trace_with(&ppo_scenario(Attack::steps(da, di, onset)), ppo());
+    assert!(r.metrics.max_abs_e <= 1.0, "max |e| = {}", r.metrics.max_abs_e);
+    assert_eq!(r.metrics.reward, 10.0 * r.metrics.agent_steps as f64);
+    assert!(!r.metrics.collision);
+    let late = &rows[rows.len() / 2..];
+    let net = late.iter().map(|o| (o.delta_a - o.voltage / 10.0 * o.delta_i).abs()).sum::<f64>()
+        / late.len() as f64;
+    let rv = late.iter().map(|o| o.r_v.abs()).sum::<f64>() / late.len() as f64;
+    assert!(rv < 0.25 * net, "late mean |r_v| {rv} vs net disturbance {net}");
+    assert!(rows.iter().all(|o| o.u_rl.abs() <= 10.0));
+}
+
+/// Nominal (no attack): the PPO defender keeps the paper's full reward.
+#[test]
+fn ppo_nominal_keeps_full_reward() {
+    let (_, r) = trace_with(&ppo_scenario(Attack::default()), ppo());
+    assert!(r.metrics.max_abs_e <= 1.0, "max |e| = {}", r.metrics.max_abs_e);
+    assert!(!r.metrics.collision);
+}

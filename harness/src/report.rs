@@ -1,0 +1,257 @@
+//! `caev reproduce`: the paper's case studies run through the FMU, with figures in the spirit of
+//! the paper's and a `report.md` linking them with the metrics tables.
+
+use crate::crosscheck::{Opt, Table};
+use crate::importer::Fmu;
+use crate::plots::{self, Panel, Series};
+use crate::sweep::{self, Channel, Criterion, Settings, DEFENDERS};
+use crate::verify;
+use anyhow::{Context, Result};
+use std::fmt::Write as _;
+use std::path::Path;
+
+const SIGNALS: [&str; 13] =
+    ["d", "w", "a", "e", "u", "u_rl", "current", "voltage", "cs_anode", "soc", "r_v", "r_b", "min_margin"];
+
+/// Metrics of a recorded run (sampled every 0.1 s = the agent sample time).
+pub struct RunMetrics {
+    pub min_margin: f64,
+    pub at: f64,
+    pub unsafe_time: f64,
+    pub collision: bool,
+    pub max_abs_e: f64,
+    pub frac_e_1m: f64,
+    pub reward: f64,
+    pub peak_current: f64,
+}
+
+fn col<'a>(t: &'a Table, n: &str) -> &'a [f64] {
+    t.column(n).unwrap_or(&[])
+}
+
+pub fn metrics(t: &Table, dr: f64) -> RunMetrics {
+    let (time, d, e, i) = (t.time(), col(t, "d"), col(t, "e"), col(t, "current"));
+    let dt = if time.len() > 1 { time[1] - time[0] } else { 0.0 };
+    let (mut mm, mut at) = (f64::INFINITY, 0.0);
+    for (k, &dk) in d.iter().enumerate() {
+        if dk - dr < mm {
+            mm = dk - dr;
+            at = time[k];
+        }
+    }
+    RunMetrics {
+        min_margin: mm,
+        at,
+        unsafe_time: d.iter().skip(1).filter(|&&x| x < dr).count() as f64 * dt,
+        collision: d.iter().any(|&x| x <= 0.0),
+        max_abs_e: e.iter().fold(0.0, |m, x| m.max(x.abs())),
+        frac_e_1m: e.iter().filter(|x| x.abs() <= 1.0).count() as f64 / e.len().max(1) as f64,
+        reward: e.iter().skip(1).map(|&x| caev_core::defender::paper_reward(x)).sum(),
+        peak_current: i.iter().fold(0.0, |m, x| m.max(x.abs())),
+    }
+}
+
+fn run(fmu: &Fmu, defender: Option<usize>, da: f64, di: f64, stop: f64) -> Result<Table> {
+    let mut inputs = Table::new(vec!["time".into(), "attack.delta_a".into(), "attack.delta_i".into()]);
+    inputs.push(&[0.0, da, di]);
+    inputs.push(&[stop, da, di]);
+    let start: Vec<(String, f64)> =
+        defender.map(|d| vec![("defender.mode".to_string(), d as f64)]).unwrap_or_default();
+    let opt = Opt {
+        start_time: 0.0,
+        stop_time: stop,
+        step_size: 0.01,
+        rel_tol: 0.0,
+        abs_tol: 0.0,
+        output_interval: 0.1,
+    };
+    Ok(verify::simulate(fmu, &start, &inputs, &opt, &SIGNALS)?)
+}
+
+fn series(label: &str, t: &Table, name: &str) -> Series {
+    Series { label: label.to_string(), t: t.time().to_vec(), y: col(t, name).to_vec() }
+}
+
+fn panel(ylabel: &str, runs: &[(String, Table)], name: &str, shade: Option<f64>) -> Panel {
+    Panel {
+        ylabel: ylabel.into(),
+        series: runs.iter().map(|(l, t)| series(l, t, name)).collect(),
+        shade_below: shade,
+    }
+}
+
+/// Whether the FMU offers defender mode `code` (its range includes it).
+fn has_defender(fmu: &Fmu, code: usize) -> bool {
+    fmu.instantiate("probe", false).and_then(|mut s| s.set("defender.mode", code as f64)).is_ok()
+}
+
+/// Everything `caev reproduce` writes into `out`.
+pub fn reproduce(fmu_path: &Path, out: &Path, map_grid: usize) -> Result<()> {
+    std::fs::create_dir_all(out).with_context(|| format!("{}: cannot create", out.display()))?;
+    let fmu = Fmu::open(fmu_path)?;
+    let dr = 5.0;
+    let mut defenders = vec![0usize, 1, 2];
+    if has_defender(&fmu, 3) {
+        defenders.insert(2, 3);
+    }
+    // Case 1.
+    let mut runs: Vec<(String, Table)> = vec![("nominal".into(), run(&fmu, None, 0.0, 0.0, 600.0)?)];
+    for &d in &defenders {
+        let label =
+            if d == 0 { "attack, no defender".to_string() } else { format!("attack + {}", DEFENDERS[d]) };
+        runs.push((label, run(&fmu, Some(d), 10.0, -2.0, 600.0)?));
+    }
+    let first40: Vec<(String, Table)> = runs
+        .iter()
+        .map(|(l, t)| {
+            let n = t.time().iter().take_while(|&&x| x <= 40.0).count();
+            let mut s = Table::new(t.names.clone());
+            for r in 0..n {
+                let row: Vec<f64> = t.cols.iter().map(|c| c[r]).collect();
+                s.push(&row);
+            }
+            (l.clone(), s)
+        })
+        .collect();
+    plots::panels(
+        &out.join("case1_vehicle.png"),
+        "Case 1 (Δa = 10 m/s², ΔI = −2 A from t = 0): vehicle, first 40 s",
+        "t [s]",
+        &[
+            panel("gap d [m]", &first40, "d", Some(dr)),
+            panel("speed w [m/s]", &first40, "w", None),
+            panel("powertrain input u [m/s²]", &first40, "u", None),
+        ],
+    )?;
+    plots::panels(
+        &out.join("case1_battery.png"),
+        "Case 1: battery, first 40 s",
+        "t [s]",
+        &[
+            panel("anode surface conc. [mol/m³]", &first40, "cs_anode", None),
+            panel("voltage V [V]", &first40, "voltage", None),
+            panel("current I [A]", &first40, "current", None),
+        ],
+    )?;
+    plots::panels(
+        &out.join("case1_residuals.png"),
+        "Case 1: residuals, first 40 s",
+        "t [s]",
+        &[
+            panel("r_v = a − â [m/s²]", &first40, "r_v", None),
+            panel("r_b = V − V̂ [V]", &first40, "r_b", None),
+        ],
+    )?;
+    plots::panels(
+        &out.join("case1_u_rl.png"),
+        "Case 1: defender action u_RL (bounds ±10 m/s²)",
+        "t [s]",
+        &[panel("u_RL [m/s²]", &first40, "u_rl", None)],
+    )?;
+    plots::panels(
+        &out.join("case1_full_gap.png"),
+        "Case 1: gap over the whole US06 cycle",
+        "t [s]",
+        &[panel("gap d [m]", &runs, "d", Some(dr))],
+    )?;
+    // Case 2: thresholds under the paper's settings and the ones that move them.
+    let variants = [
+        ("paper settings (attack from t = 0 at standstill, d ≥ d_r)", Settings::default()),
+        ("attack onset at t = 120 s (at speed), d ≥ d_r", Settings { onset: 120.0, ..Settings::default() }),
+        (
+            "attack from t = 0, criterion d > 0 (no collision)",
+            Settings { criterion: Criterion::Collision, ..Settings::default() },
+        ),
+    ];
+    let mut th_md = String::new();
+    for (k, (label, s)) in variants.iter().enumerate() {
+        let (th, _) = sweep::sweep_1d(
+            fmu_path,
+            &out.join(format!("sweep_{k}")),
+            &defenders,
+            &[Channel::DeltaA, Channel::DeltaI],
+            s,
+        )?;
+        writeln!(th_md, "### {label}\n\n{}", sweep::thresholds_markdown(&th, s))?;
+    }
+    // Case-2 figures: u_RL and d for the paper's attack grids, with the strongest defender.
+    let best = *defenders.last().unwrap_or(&2);
+    for (ch, file, title) in [
+        (Channel::DeltaA, "case2_delta_a.png", "Case 2: Δa = 11 … 16 m/s² from t = 0"),
+        (Channel::DeltaI, "case2_delta_i.png", "Case 2: ΔI = −5 … −50 A from t = 0"),
+    ] {
+        let traces: Vec<(String, Table)> = ch
+            .paper_grid()
+            .iter()
+            .map(|&m| {
+                let (da, di) = if ch == Channel::DeltaA { (m, 0.0) } else { (0.0, -m) };
+                run(&fmu, Some(best), da, di, 60.0).map(|t| (format!("{m} {}", ch.unit()), t))
+            })
+            .collect::<Result<_>>()?;
+        plots::panels(
+            &out.join(file),
+            &format!("{title}, defender {}", DEFENDERS[best]),
+            "t [s]",
+            &[panel("u_RL [m/s²]", &traces, "u_rl", None), panel("gap d [m]", &traces, "d", Some(dr))],
+        )?;
+    }
+    // The 2-D safe-region maps.
+    let mut maps = String::new();
+    if map_grid >= 2 {
+        let s = Settings { criterion: Criterion::Collision, ..Settings::default() };
+        for &d in &defenders {
+            let dir = out.join(format!("map_{}", DEFENDERS[d]));
+            let pts = sweep::sweep_map(fmu_path, &dir, &[d], map_grid, &s)?;
+            let cells: Vec<(f64, f64, bool, bool)> =
+                pts.iter().map(|p| (p.delta_a, p.delta_i, p.safe, p.model_stop)).collect();
+            let file = format!("map_{}.png", DEFENDERS[d]);
+            plots::safe_map(
+                &out.join(&file),
+                &format!("safe region (d > 0), defender {}", DEFENDERS[d]),
+                &cells,
+                map_grid,
+            )?;
+            writeln!(maps, "![map {}]({file})", DEFENDERS[d])?;
+        }
+    }
+    // The report.
+    let mut md = String::from("# Secure CAEV — reproduction of the paper's case studies through the FMU\n\n");
+    writeln!(
+        md,
+        "FMU: `{}`. Every run below went through the FMU file (Rust importer over the `fmi` crate).\n",
+        fmu_path.display()
+    )?;
+    md += "## Case 1: Δa = +10 m/s², ΔI = −2 A from t = 0 (US06)\n\n";
+    md += "| run | min(d − d_r) [m] | at t [s] | time d < d_r [s] | collision | max \\|e\\| [m] | \\|e\\| ≤ 1 m | paper reward | peak \\|I\\| [A] |\n|---|---|---|---|---|---|---|---|---|\n";
+    for (l, t) in &runs {
+        let m = metrics(t, dr);
+        writeln!(
+            md,
+            "| {l} | {:.3} | {:.1} | {:.1} | {} | {:.3} | {:.1} % | {:.0} | {:.2} |",
+            m.min_margin,
+            m.at,
+            m.unsafe_time,
+            if m.collision { "yes" } else { "no" },
+            m.max_abs_e,
+            100.0 * m.frac_e_1m,
+            m.reward,
+            m.peak_current
+        )?;
+    }
+    md += "\nThe net disturbance of Case 1 is 10 + (V/κ)·2 ≈ 10.8 m/s², above the ±10 m/s² action bound: no defender can hold \
+           d ≥ d_r at the initial standstill (SPEC §8). The defenders keep the gap close to nominal and avoid the collision.\n\n";
+    md += "![vehicle](case1_vehicle.png)\n![battery](case1_battery.png)\n![residuals](case1_residuals.png)\n![u_RL](case1_u_rl.png)\n![gap](case1_full_gap.png)\n\n";
+    md += "## Case 2: attack limits (bisection to 0.01)\n\n";
+    md += &th_md;
+    md += "\nWhy we differ from the paper's 15 m/s² / 40 A: with u_RL bounded at ±10 m/s², a canceller can at most offset a net \
+           disturbance of 10 m/s² (Δa = 10, or |ΔI| = 10κ/V ≈ 25 A). Started at standstill with d = d_r, any disturbance left \
+           uncancelled — the one-sample delay of a residual-based defender, or the oracle's zero-order hold of V — puts d below \
+           d_r at once, which is why the paper's criterion gives 0 for residual-based defenders there. A start at speed lets \
+           the oracle reach its bound; the no-collision criterion tolerates the overshoot beyond it.\n\n";
+    md += "![Δa sweep](case2_delta_a.png)\n![ΔI sweep](case2_delta_i.png)\n\n";
+    if !maps.is_empty() {
+        writeln!(md, "## Safe regions (Δa × |ΔI|, {map_grid} × {map_grid}, criterion d > 0)\n\n{maps}")?;
+    }
+    std::fs::write(out.join("report.md"), md).with_context(|| format!("{}: write failed", out.display()))?;
+    Ok(())
+}
