@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="SecureCaev" guid="{86a16381-2f15-7c63-d826-485c8fc17b75}" description="Ego follower of a CACC platoon with a single-particle-model battery behind a BMS power loop, under acceleration (Delta_a) and current-sensor (Delta_I) attacks, with motion and battery residuals and a defender adding u_RL" version="0.1.0" license="Apache-2.0" generationTool="caev-fmu 0.1.0" variableNamingConvention="structured" numberOfEventIndicators="0">
+<fmiModelDescription fmiVersion="2.0" modelName="SecureCaev" guid="{a99d1366-852f-c2d2-a8de-48357ec8dd23}" description="Ego follower of a CACC platoon with a single-particle-model battery behind a BMS power loop, under acceleration (Delta_a) and current-sensor (Delta_I) attacks, with motion and battery residuals and a defender adding u_RL" version="0.1.0" license="Apache-2.0" generationTool="caev-fmu 0.1.0" variableNamingConvention="structured" numberOfEventIndicators="0">
   <CoSimulation modelIdentifier="SecureCaev" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>
   <UnitDefinitions>
     <Unit name="1"/>
@@ -206,8 +206,8 @@
       <Real unit="1/(V.s)" start="0.05" min="0.0"/>
     </ScalarVariable>
     <!-- index 35 -->
-    <ScalarVariable name="defender.mode" valueReference="35" description="Defender: 0 = off, 1 = model-based baseline, 2 = oracle (knows the attack)" causality="parameter" variability="tunable" initial="exact">
-      <Integer start="0" min="0" max="2"/>
+    <ScalarVariable name="defender.mode" valueReference="35" description="Defender: 0 = off, 1 = model-based baseline, 2 = oracle (knows the attack), 3 = reserved (learned PPO policy), 4 = external (input defender.u_rl)" causality="parameter" variability="tunable" initial="exact">
+      <Integer start="0" min="0" max="4"/>
     </ScalarVariable>
     <!-- index 36 -->
     <ScalarVariable name="defender.sample_time" valueReference="36" description="Agent sample time T_s" causality="parameter" variability="fixed" initial="exact">
@@ -246,146 +246,149 @@
       <Real unit="m/s2" start="0.0"/>
     </ScalarVariable>
     <!-- index 45 -->
+    <ScalarVariable name="defender.u_rl" valueReference="104" description="Defender action u_RL from an external agent (used when defender.mode = 4, sampled every T_s)" causality="input" variability="continuous">
+      <Real unit="m/s2" start="0.0"/>
+    </ScalarVariable>
+    <!-- index 46 -->
     <ScalarVariable name="d" valueReference="1000" description="Gap to the predecessor d" causality="output" variability="continuous" initial="calculated">
       <Real unit="m"/>
     </ScalarVariable>
-    <!-- index 46 -->
+    <!-- index 47 -->
     <ScalarVariable name="w" valueReference="1001" description="Ego speed w" causality="output" variability="continuous" initial="calculated">
       <Real unit="m/s"/>
     </ScalarVariable>
-    <!-- index 47 -->
+    <!-- index 48 -->
     <ScalarVariable name="a" valueReference="1002" description="Ego acceleration a" causality="output" variability="continuous" initial="calculated">
       <Real unit="m/s2"/>
     </ScalarVariable>
-    <!-- index 48 -->
+    <!-- index 49 -->
     <ScalarVariable name="e" valueReference="1003" description="Spacing error e = d - h*w - d_r" causality="output" variability="continuous" initial="calculated">
       <Real unit="m"/>
     </ScalarVariable>
-    <!-- index 49 -->
+    <!-- index 50 -->
     <ScalarVariable name="e_dot" valueReference="1004" description="Spacing-error rate de/dt = w_c - w - h*a" causality="output" variability="continuous" initial="calculated">
       <Real unit="m/s"/>
     </ScalarVariable>
-    <!-- index 50 -->
+    <!-- index 51 -->
     <ScalarVariable name="w_c" valueReference="1005" description="Predecessor speed w_c" causality="output" variability="continuous" initial="calculated">
       <Real unit="m/s"/>
     </ScalarVariable>
-    <!-- index 51 -->
+    <!-- index 52 -->
     <ScalarVariable name="a_c" valueReference="1006" description="Predecessor acceleration a_c (true, before the attack)" causality="output" variability="continuous" initial="calculated">
       <Real unit="m/s2"/>
     </ScalarVariable>
-    <!-- index 52 -->
+    <!-- index 53 -->
     <ScalarVariable name="delta_a" valueReference="1007" description="Acceleration attack Delta_a on the communicated a_c" causality="output" variability="continuous" initial="calculated">
       <Real unit="m/s2"/>
     </ScalarVariable>
-    <!-- index 53 -->
+    <!-- index 54 -->
     <ScalarVariable name="delta_i" valueReference="1008" description="Current-sensor attack Delta_I" causality="output" variability="continuous" initial="calculated">
       <Real unit="A"/>
     </ScalarVariable>
-    <!-- index 54 -->
+    <!-- index 55 -->
     <ScalarVariable name="u_req" valueReference="1009" description="CACC request u_req&apos; = kp*e + kd*de/dt + a_c + Delta_a" causality="output" variability="continuous" initial="calculated">
       <Real unit="m/s2"/>
     </ScalarVariable>
-    <!-- index 55 -->
+    <!-- index 56 -->
     <ScalarVariable name="u_rl" valueReference="1010" description="Defender action u_RL (zero-order hold)" causality="output" variability="discrete" initial="calculated">
       <Real unit="m/s2"/>
     </ScalarVariable>
-    <!-- index 56 -->
+    <!-- index 57 -->
     <ScalarVariable name="u_cmd" valueReference="1011" description="Command to the u/P converter u_cmd = u_req&apos; + u_RL" causality="output" variability="continuous" initial="calculated">
       <Real unit="m/s2"/>
     </ScalarVariable>
-    <!-- index 57 -->
+    <!-- index 58 -->
     <ScalarVariable name="p_req" valueReference="1012" description="Power request P_req = kappa*u_cmd" causality="output" variability="continuous" initial="calculated">
       <Real unit="W"/>
     </ScalarVariable>
-    <!-- index 58 -->
+    <!-- index 59 -->
     <ScalarVariable name="current" valueReference="1013" description="Battery current I (&gt; 0 discharge)" causality="output" variability="continuous" initial="calculated">
       <Real unit="A"/>
     </ScalarVariable>
-    <!-- index 59 -->
+    <!-- index 60 -->
     <ScalarVariable name="current_sensed" valueReference="1014" description="Sensed current I + Delta_I" causality="output" variability="continuous" initial="calculated">
       <Real unit="A"/>
     </ScalarVariable>
-    <!-- index 60 -->
+    <!-- index 61 -->
     <ScalarVariable name="voltage" valueReference="1015" description="Terminal voltage V" causality="output" variability="continuous" initial="calculated">
       <Real unit="V"/>
     </ScalarVariable>
-    <!-- index 61 -->
+    <!-- index 62 -->
     <ScalarVariable name="ocv" valueReference="1016" description="Open-circuit voltage at the surface stoichiometries" causality="output" variability="continuous" initial="calculated">
       <Real unit="V"/>
     </ScalarVariable>
-    <!-- index 62 -->
+    <!-- index 63 -->
     <ScalarVariable name="power" valueReference="1017" description="Delivered power P = V*I" causality="output" variability="continuous" initial="calculated">
       <Real unit="W"/>
     </ScalarVariable>
-    <!-- index 63 -->
+    <!-- index 64 -->
     <ScalarVariable name="u" valueReference="1018" description="Powertrain input u = P/kappa" causality="output" variability="continuous" initial="calculated">
       <Real unit="m/s2"/>
     </ScalarVariable>
-    <!-- index 64 -->
+    <!-- index 65 -->
     <ScalarVariable name="cs_anode" valueReference="1019" description="Anode surface concentration c_a (the paper&apos;s anode concentration)" causality="output" variability="continuous" initial="calculated">
       <Real unit="mol/m3"/>
     </ScalarVariable>
-    <!-- index 65 -->
+    <!-- index 66 -->
     <ScalarVariable name="cs_cathode" valueReference="1020" description="Cathode surface concentration" causality="output" variability="continuous" initial="calculated">
       <Real unit="mol/m3"/>
     </ScalarVariable>
-    <!-- index 66 -->
+    <!-- index 67 -->
     <ScalarVariable name="soc" valueReference="1021" description="State of charge (anode mean stoichiometry on its 0-100 % window)" causality="output" variability="continuous" initial="calculated">
       <Real unit="1"/>
     </ScalarVariable>
-    <!-- index 67 -->
+    <!-- index 68 -->
     <ScalarVariable name="r_v_d" valueReference="1022" description="Motion residual, gap component d - d_hat" causality="output" variability="continuous" initial="calculated">
       <Real unit="m"/>
     </ScalarVariable>
-    <!-- index 68 -->
+    <!-- index 69 -->
     <ScalarVariable name="r_v_w" valueReference="1023" description="Motion residual, speed component w - w_hat" causality="output" variability="continuous" initial="calculated">
       <Real unit="m/s"/>
     </ScalarVariable>
-    <!-- index 69 -->
+    <!-- index 70 -->
     <ScalarVariable name="r_v" valueReference="1024" description="Motion residual r_v = a - a_hat (the agent&apos;s observation)" causality="output" variability="continuous" initial="calculated">
       <Real unit="m/s2"/>
     </ScalarVariable>
-    <!-- index 70 -->
+    <!-- index 71 -->
     <ScalarVariable name="r_b" valueReference="1025" description="Battery residual r_b = V - V_hat" causality="output" variability="continuous" initial="calculated">
       <Real unit="V"/>
     </ScalarVariable>
-    <!-- index 71 -->
+    <!-- index 72 -->
     <ScalarVariable name="v_hat" valueReference="1026" description="Battery observer&apos;s voltage V_hat" causality="output" variability="continuous" initial="calculated">
       <Real unit="V"/>
     </ScalarVariable>
-    <!-- index 72 -->
+    <!-- index 73 -->
     <ScalarVariable name="charge" valueReference="1027" description="Charge delivered since the start, integral of I dt" causality="output" variability="continuous" initial="calculated">
       <Real unit="C"/>
     </ScalarVariable>
-    <!-- index 73 -->
+    <!-- index 74 -->
     <ScalarVariable name="unsafe_gap" valueReference="1028" description="1 while d &lt; d_r" causality="output" variability="discrete" initial="calculated">
       <Real unit="1"/>
     </ScalarVariable>
-    <!-- index 74 -->
+    <!-- index 75 -->
     <ScalarVariable name="collision" valueReference="1029" description="1 once d &lt;= 0 has occurred" causality="output" variability="discrete" initial="calculated">
       <Real unit="1"/>
     </ScalarVariable>
-    <!-- index 75 -->
+    <!-- index 76 -->
     <ScalarVariable name="min_margin" valueReference="1030" description="Running min(d - d_r)" causality="output" variability="continuous" initial="calculated">
       <Real unit="m"/>
     </ScalarVariable>
   </ModelVariables>
   <ModelStructure>
     <Outputs>
-      <Unknown index="45" dependencies=""/>
       <Unknown index="46" dependencies=""/>
       <Unknown index="47" dependencies=""/>
       <Unknown index="48" dependencies=""/>
-      <Unknown index="49" dependencies="43"/>
+      <Unknown index="49" dependencies=""/>
       <Unknown index="50" dependencies="43"/>
-      <Unknown index="51" dependencies="44"/>
-      <Unknown index="52" dependencies="41"/>
-      <Unknown index="53" dependencies="42"/>
-      <Unknown index="54" dependencies="41 43 44"/>
-      <Unknown index="55" dependencies=""/>
-      <Unknown index="56" dependencies="41 43 44"/>
+      <Unknown index="51" dependencies="43"/>
+      <Unknown index="52" dependencies="44"/>
+      <Unknown index="53" dependencies="41"/>
+      <Unknown index="54" dependencies="42"/>
+      <Unknown index="55" dependencies="41 43 44"/>
+      <Unknown index="56" dependencies=""/>
       <Unknown index="57" dependencies="41 43 44"/>
-      <Unknown index="58" dependencies="41 42 43 44"/>
+      <Unknown index="58" dependencies="41 43 44"/>
       <Unknown index="59" dependencies="41 42 43 44"/>
       <Unknown index="60" dependencies="41 42 43 44"/>
       <Unknown index="61" dependencies="41 42 43 44"/>
@@ -393,19 +396,19 @@
       <Unknown index="63" dependencies="41 42 43 44"/>
       <Unknown index="64" dependencies="41 42 43 44"/>
       <Unknown index="65" dependencies="41 42 43 44"/>
-      <Unknown index="66" dependencies=""/>
+      <Unknown index="66" dependencies="41 42 43 44"/>
       <Unknown index="67" dependencies=""/>
       <Unknown index="68" dependencies=""/>
       <Unknown index="69" dependencies=""/>
-      <Unknown index="70" dependencies="41 42 43 44"/>
+      <Unknown index="70" dependencies=""/>
       <Unknown index="71" dependencies="41 42 43 44"/>
-      <Unknown index="72" dependencies=""/>
+      <Unknown index="72" dependencies="41 42 43 44"/>
       <Unknown index="73" dependencies=""/>
       <Unknown index="74" dependencies=""/>
       <Unknown index="75" dependencies=""/>
+      <Unknown index="76" dependencies=""/>
     </Outputs>
     <InitialUnknowns>
-      <Unknown index="45"/>
       <Unknown index="46"/>
       <Unknown index="47"/>
       <Unknown index="48"/>
@@ -436,6 +439,7 @@
       <Unknown index="73"/>
       <Unknown index="74"/>
       <Unknown index="75"/>
+      <Unknown index="76"/>
     </InitialUnknowns>
   </ModelStructure>
 </fmiModelDescription>

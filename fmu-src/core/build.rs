@@ -38,8 +38,9 @@ fn main() {
         _ => manifest.join("policy").join("ppo_defender.json"),
     };
     println!("cargo::rerun-if-changed={}", path.display());
-    let text = std::fs::read_to_string(&path)
-        .unwrap_or_else(|e| fail(format!("PPO policy {}: cannot read: {e} (set CAEV_POLICY to another file)", path.display())));
+    let text = std::fs::read_to_string(&path).unwrap_or_else(|e| {
+        fail(format!("PPO policy {}: cannot read: {e} (set CAEV_POLICY to another file)", path.display()))
+    });
     let p = format::parse(&text).unwrap_or_else(|e| fail(format!("PPO policy {}: {e}", path.display())));
     let wt = p.weights_transposed();
     let b = p.biases_flat();

@@ -223,20 +223,21 @@ impl Cache {
     pub fn open(path: &Path, s: &Settings) -> Result<Cache> {
         let key = s.key();
         let mut known = HashMap::new();
-        if let Ok(text) = std::fs::read_to_string(path) {
+        if let Ok(mut text) = std::fs::read_to_string(path) {
+            // A run interrupted mid-write leaves a torn last line: drop it (it is recomputed).
+            if !text.is_empty() && !text.ends_with('\n') {
+                let keep = text.rfind('\n').map_or(0, |k| k + 1);
+                text.truncate(keep);
+                std::fs::OpenOptions::new()
+                    .write(true)
+                    .open(path)
+                    .and_then(|f| f.set_len(keep as u64))
+                    .with_context(|| format!("{}: cannot drop the torn last line", path.display()))?;
+            }
             for (ln, line) in text.lines().enumerate().skip(1) {
                 let f: Vec<&str> = line.split(',').collect();
-                // A torn last line (interrupted write) is ignored; anything else malformed is an error.
                 if f.len() != FIELDS {
-                    if ln + 1 == text.lines().count() {
-                        continue;
-                    }
-                    anyhow::bail!(
-                        "{}:{}: expected {FIELDS} fields, found {}",
-                        path.display(),
-                        ln + 1,
-                        f.len()
-                    );
+                    anyhow::bail!("{}:{}: expected {FIELDS} fields, found {}", path.display(), ln + 1, f.len());
                 }
                 if f[0] != key {
                     continue;

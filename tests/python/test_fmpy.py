@@ -62,12 +62,12 @@ def test_case1_equals_the_core_to_1e9(fmu_path, case1_reference):
     worst = 0.0
     for n in names:
         a, b = res[n], ref[n]
-        err = np.max(np.abs(a - b) / (1e-300 + np.maximum(np.abs(b), 1e-12)))
-        worst = max(worst, err)
+        # The same measure as assert_allclose: <= 1 passes.
+        worst = max(worst, float(np.max(np.abs(a - b) / (1e-12 + 1e-9 * np.abs(b)))))
         np.testing.assert_allclose(a, b, rtol=1e-9, atol=1e-12, err_msg=n)
     # Case 1 without defender: the ego enters the unsafe region (SPEC §8 claim 1).
     assert res["min_margin"][-1] < 0
-    print(f"simulate_fmu Case 1: {wall:.2f} s wall, worst relative difference {worst:.3g}")
+    print(f"simulate_fmu Case 1: {wall:.2f} s wall; max |fmu - ref| / (1e-12 + 1e-9 |ref|) = {worst:.3g}")
 
 
 def test_variable_step_and_accumulated_time_in_fmpy(fmu_path):

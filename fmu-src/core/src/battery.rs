@@ -557,7 +557,8 @@ impl Cell {
     #[inline]
     pub fn voltage_value_clamped(&self, bases: (f64, f64), i: f64) -> f64 {
         let (a, c) = (&self.anode, &self.cathode);
-        let clamp = |cs: f64, cmax: f64| cs.clamp(OBSERVER_THETA_CLAMP * cmax, (1.0 - OBSERVER_THETA_CLAMP) * cmax);
+        let clamp =
+            |cs: f64, cmax: f64| cs.clamp(OBSERVER_THETA_CLAMP * cmax, (1.0 - OBSERVER_THETA_CLAMP) * cmax);
         let cs_n = clamp(bases.0 + a.cs_per_amp * i, a.params.c_max);
         let cs_p = clamp(bases.1 + c.cs_per_amp * i, c.params.c_max);
         let un = ocp_anode(cs_n / a.params.c_max).0;

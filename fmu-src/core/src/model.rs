@@ -453,6 +453,11 @@ impl Model {
             self.s.inputs = inputs;
             self.s.aux_valid = false;
         }
+        // The external leader extrapolates from the input interval's start: a new anchor
+        // changes w_c even when the values are the same.
+        if self.sys.leader.is_external() && self.s.t_inputs != self.s.t {
+            self.s.aux_valid = false;
+        }
         self.s.t_inputs = self.s.t;
         Ok(())
     }
@@ -798,6 +803,7 @@ fn stoichiometry_error(cell: &Cell, bases: (f64, f64), t: f64) -> ModelError {
     let th_n = bases.0 / cell.params.anode.c_max;
     let th_p = bases.1 / cell.params.cathode.c_max;
     let edge = |th: f64| th.min(1.0 - th);
-    let (electrode, theta) = if edge(th_n) <= edge(th_p) { (Electrode::Anode, th_n) } else { (Electrode::Cathode, th_p) };
+    let (electrode, theta) =
+        if edge(th_n) <= edge(th_p) { (Electrode::Anode, th_n) } else { (Electrode::Cathode, th_p) };
     ModelError::Stoichiometry { time: t, electrode, theta }
 }

@@ -326,3 +326,26 @@ fn battery_residual_is_exactly_zero_without_current_attack() {
         assert!(rows.iter().all(|o| o.r_b == 0.0), "{mode:?}");
     }
 }
+
+/// External leader: re-sending the same (w_c, a_c) at a later communication point re-anchors
+/// the extrapolation there; the result equals a run whose master sends them every step.
+#[test]
+fn external_leader_reanchors_on_repeated_inputs() {
+    let mut p = Scenario::nominal().params();
+    p.leader.profile = caev_core::leader::Profile::External;
+    let inp = Inputs { w_c: 10.0, a_c: 0.5, ..Default::default() };
+    let mut a = Model::new(p).unwrap();
+    let mut b = Model::new(p).unwrap();
+    a.set_inputs(inp).unwrap();
+    b.set_inputs(inp).unwrap();
+    a.initialize();
+    b.initialize();
+    for _ in 0..100 {
+        a.step(0.01, inp).unwrap();
+    }
+    b.step(1.0, inp).unwrap();
+    // a: w_c restarts from 10 at every step (10 + a_c·0.01 at its end); b: one ramp over 1 s.
+    let (oa, ob) = (a.outputs().unwrap(), b.outputs().unwrap());
+    assert!((oa.w_c - 10.005).abs() < 1e-12, "w_c re-anchored: {}", oa.w_c);
+    assert!((ob.w_c - 10.5).abs() < 1e-12, "w_c extrapolated: {}", ob.w_c);
+}

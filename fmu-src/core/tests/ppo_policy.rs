@@ -189,11 +189,26 @@ fn ppo_case1_claims_against_the_oracle() {
         late(&ppo_rows),
         late(&ora)
     );
-    // The anode surface concentration stays close to nominal (as the oracle's, closed_loop.rs).
-    let dc = |rows: &[Outputs]| {
-        rows.iter().zip(&nom).map(|(a, n)| (a.cs_anode - n.cs_anode).abs()).fold(0.0, f64::max)
+    // The anode surface concentration stays close to nominal. A defender that sees only
+    // residuals needs one agent sample to detect the step, so during the first 0.1 s the
+    // current is the undefended one: the peak deviation (at t = 0.1 s) is compared with the
+    // residual-based baseline's; after the first second with the undefended deviation.
+    let (base, _) = trace_with(&Scenario::case1(DefenderMode::Baseline), None);
+    let dc = |rows: &[Outputs], skip: usize| {
+        rows.iter().zip(&nom).skip(skip).map(|(a, n)| (a.cs_anode - n.cs_anode).abs()).fold(0.0, f64::max)
     };
-    assert!(dc(&ppo_rows) < 0.5 * dc(&off), "PPO Δc {} vs none {}", dc(&ppo_rows), dc(&off));
+    assert!(
+        dc(&ppo_rows, 0) < 1.05 * dc(&base, 0),
+        "peak Δc: PPO {} vs baseline {}",
+        dc(&ppo_rows, 0),
+        dc(&base, 0)
+    );
+    assert!(
+        dc(&ppo_rows, 100) < 0.1 * dc(&off, 100),
+        "Δc after 1 s: PPO {} vs none {}",
+        dc(&ppo_rows, 100),
+        dc(&off, 100)
+    );
 }
 
 /// Attacks within the bound (|net| < 10): PPO keeps |e| ≤ 1 m all the way (the paper's full

@@ -132,12 +132,13 @@ fn unsupported(what: &str, why: &str) -> Res {
 
 #[no_mangle]
 pub extern "C" fn fmi2GetTypesPlatform() -> *const c_char {
-    TYPES_PLATFORM.as_ptr() as *const c_char
+    // Cannot panic; wrapped anyway so that every exported body is.
+    catch_unwind(|| TYPES_PLATFORM.as_ptr()).unwrap_or(TYPES_PLATFORM.as_ptr()) as *const c_char
 }
 
 #[no_mangle]
 pub extern "C" fn fmi2GetVersion() -> *const c_char {
-    VERSION.as_ptr() as *const c_char
+    catch_unwind(|| VERSION.as_ptr()).unwrap_or(VERSION.as_ptr()) as *const c_char
 }
 
 #[no_mangle]

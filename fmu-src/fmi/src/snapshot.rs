@@ -113,8 +113,8 @@ impl Writer {
         }
     }
     fn inputs(&mut self, i: &Inputs) {
-        let Inputs { delta_a, delta_i, w_c, a_c } = *i;
-        self.f64s(&[delta_a, delta_i, w_c, a_c]);
+        let Inputs { delta_a, delta_i, w_c, a_c, u_rl } = *i;
+        self.f64s(&[delta_a, delta_i, w_c, a_c, u_rl]);
     }
     fn state(&mut self, s: &State) {
         // Exhaustive destructuring: a new field in the core's State fails to compile here.
@@ -315,6 +315,7 @@ impl<'a> Reader<'a> {
             ("delta_i", &mut i.delta_i),
             ("w_c", &mut i.w_c),
             ("a_c", &mut i.a_c),
+            ("u_rl", &mut i.u_rl),
         ] {
             *slot = self.finite(&format!("input {name}"))?;
         }

@@ -10,8 +10,8 @@
 //!   (`cacc.h`, `battery.anode.radius`, …), which is also the name the core's
 //!   [`caev_core::ParamError`] uses, so messages line up. Their start values are
 //!   `Params::default()` and their ranges those of `Params::validate`.
-//! - Inputs are the attack signals and, for `leader.profile = 4` (external), the
-//!   predecessor's speed and acceleration.
+//! - Inputs are the attack signals, for `leader.profile = 4` (external) the predecessor's
+//!   speed and acceleration, and for `defender.mode = 4` (external) the agent's action u_RL.
 //! - Outputs are every signal of [`caev_core::SIGNALS`] except `time`.
 
 use caev_core::defender::DefenderMode;
@@ -155,7 +155,22 @@ impl Variable {
                 }
                 s
             }
-            Some(r) => r.to_string(),
+            Some(r) => {
+                let show = |x: f64| {
+                    if x == f64::INFINITY {
+                        "+inf".to_string()
+                    } else if x == f64::NEG_INFINITY {
+                        "-inf".to_string()
+                    } else if x.abs() >= 1e16 {
+                        format!("{x:e}")
+                    } else {
+                        format!("{x}")
+                    }
+                };
+                let l = if r.min_open { '(' } else { '[' };
+                let h = if r.max_open { ')' } else { ']' };
+                format!("{l}{}, {}{h} (finite)", show(r.min), show(r.max))
+            }
         }
     }
     /// Whether `v` is an allowed value.
@@ -164,6 +179,9 @@ impl Variable {
             return false;
         }
         if self.ty == Type::Integer && v.fract() != 0.0 {
+            return false;
+        }
+        if self.codes.get(v as usize) == Some(&RESERVED) {
             return false;
         }
         match self.range {
@@ -217,7 +235,11 @@ pub const IN_DELTA_A: &str = "attack.delta_a";
 pub const IN_DELTA_I: &str = "attack.delta_i";
 pub const IN_W_C: &str = "leader.w_c";
 pub const IN_A_C: &str = "leader.a_c";
-const ALL_INPUTS: &[&str] = &[IN_DELTA_A, IN_DELTA_I, IN_W_C, IN_A_C];
+pub const IN_U_RL: &str = "defender.u_rl";
+const ALL_INPUTS: &[&str] = &[IN_DELTA_A, IN_DELTA_I, IN_W_C, IN_A_C, IN_U_RL];
+/// The inputs that reach the algebraic power loop at the same instant (u_RL from the input
+/// only acts through the next agent sample).
+const LOOP_INPUTS: &[&str] = &[IN_DELTA_A, IN_DELTA_I, IN_W_C, IN_A_C];
 
 const POSITIVE: Option<Range> = Some(Range::positive());
 const NON_NEGATIVE: Option<Range> = Some(Range::non_negative());
@@ -258,7 +280,10 @@ impl ParamDecl {
 }
 
 /// Codes of the enumeration-like Integer parameters, in code order.
-pub const DEFENDER_CODES: &[&str] = &["off", "baseline", "oracle"];
+/// Code 3 is kept for the learned PPO policy, which is not embedded yet.
+pub const DEFENDER_CODES: &[&str] = &["off", "baseline", "oracle", RESERVED, "external"];
+/// The name of an integer code that is declared but not available.
+pub const RESERVED: &str = "reserved";
 pub const POWER_LOOP_CODES: &[&str] = &["ideal", "literal"];
 pub const PROFILE_CODES: &[&str] = &["us06", "udds", "hwfet", "constant", "external"];
 pub const WINDOW_CODES: &[&str] = &["error", "warn"];
@@ -273,6 +298,7 @@ fn defender_code(m: DefenderMode) -> f64 {
         DefenderMode::Baseline => 1.0,
         DefenderMode::Oracle => 2.0,
         DefenderMode::Policy => 3.0,
+        DefenderMode::External => 4.0,
     }
 }
 
@@ -281,6 +307,7 @@ fn defender_from_code(v: f64) -> DefenderMode {
         1 => DefenderMode::Baseline,
         2 => DefenderMode::Oracle,
         3 => DefenderMode::Policy,
+        4 => DefenderMode::External,
         _ => DefenderMode::Off,
     }
 }
@@ -366,7 +393,8 @@ fn param_decls() -> Vec<ParamDecl> {
             ty: Type::Integer,
             variability: Variability::Tunable,
             unit: "",
-            description: "Defender: 0 = off, 1 = model-based baseline, 2 = oracle (knows the attack)",
+            description: "Defender: 0 = off, 1 = model-based baseline, 2 = oracle (knows the attack), \
+                          3 = reserved (learned PPO policy), 4 = external (input defender.u_rl)",
             range: code_range(DEFENDER_CODES),
             codes: DEFENDER_CODES,
             get: |p| defender_code(p.defender.mode),
@@ -408,7 +436,7 @@ pub fn feedthrough(signal: &str) -> Option<&'static [&'static str]> {
         "u_req" | "u_cmd" | "p_req" => &[IN_DELTA_A, IN_W_C, IN_A_C],
         // Everything behind the algebraic power loop.
         "current" | "current_sensed" | "voltage" | "ocv" | "power" | "u" | "cs_anode" | "cs_cathode"
-        | "r_b" | "v_hat" => ALL_INPUTS,
+        | "r_b" | "v_hat" => LOOP_INPUTS,
         _ => return None,
     })
 }
@@ -438,7 +466,7 @@ fn build() -> Table {
         });
     }
     type InputDecl = (&'static str, &'static str, &'static str, fn(&Inputs) -> f64, fn(&mut Inputs, f64));
-    let inputs: [InputDecl; 4] = [
+    let inputs: [InputDecl; 5] = [
         (
             IN_DELTA_A,
             "m/s2",
@@ -466,6 +494,13 @@ fn build() -> Table {
             "Predecessor acceleration a_c (used when leader.profile = 4, external)",
             |i| i.a_c,
             |i, v| i.a_c = v,
+        ),
+        (
+            IN_U_RL,
+            "m/s2",
+            "Defender action u_RL from an external agent (used when defender.mode = 4, sampled every T_s)",
+            |i| i.u_rl,
+            |i, v| i.u_rl = v,
         ),
     ];
     let start_inputs = Inputs::default();

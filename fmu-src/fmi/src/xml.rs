@@ -251,3 +251,26 @@ fn unknown_attrs(v: &Variable, with_deps: bool) -> Vec<(&'static str, String)> {
     }
     a
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn guid_is_a_hash_of_the_whole_interface() {
+        let text = interface_text();
+        for v in &TABLE.vars {
+            assert!(text.contains(v.name), "{} missing from the GUID input", v.name);
+        }
+        // Any change of the text changes the hash (here: one start value, one unit).
+        let a = fnv1a128(text.as_bytes());
+        let b = fnv1a128(text.replacen("Some(\"0.6\")", "Some(\"0.7\")", 1).as_bytes());
+        let c = fnv1a128(text.replacen("|m/s2|", "|m/s|", 1).as_bytes());
+        assert!(a != b && a != c && b != c);
+        let g = guid();
+        assert_eq!(g.len(), 38);
+        assert!(g.starts_with('{') && g.ends_with('}'));
+        assert_eq!(format_guid(&guid_bytes()), g);
+        assert!(model_description().contains(&format!("guid=\"{g}\"")));
+    }
+}

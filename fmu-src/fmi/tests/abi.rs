@@ -86,7 +86,24 @@ fn parameter_errors_name_the_variable_and_its_range() {
     let f = Fmu::new("p2");
     assert_eq!(f.set_int("defender.mode", 3), ERROR);
     let m = f.last_message();
-    assert!(m.contains("`defender.mode`") && m.contains("{0..2}") && m.contains("2=oracle"), "{m}");
+    assert!(m.contains("`defender.mode`") && m.contains("{0..4}") && m.contains("3=reserved"), "{m}");
+    let f = Fmu::new("p2b");
+    assert_eq!(f.set_int("defender.mode", 5), ERROR);
+
+    // Mode 4: u_RL comes from the input defender.u_rl, sampled every T_s, saturated.
+    let f = Fmu::new("external-defender");
+    assert_eq!(f.set_int("defender.mode", 4), OK);
+    f.init(0.0);
+    assert_eq!(f.set_real("defender.u_rl", -3.0), OK);
+    for n in 0..20 {
+        assert_eq!(f.step(n as f64 * 0.01, 0.01), OK, "{:?}", f.messages());
+    }
+    assert_eq!(f.get_real("u_rl"), (OK, -3.0));
+    f.set_real("defender.u_rl", 25.0);
+    for n in 20..40 {
+        f.step(n as f64 * 0.01, 0.01);
+    }
+    assert_eq!(f.get_real("u_rl"), (OK, 10.0), "saturated at a_max");
 
     let f = Fmu::new("p3");
     assert_eq!(f.set_int("battery.shells", 65), ERROR);
@@ -636,4 +653,40 @@ fn get_types_platform_and_version() {
     assert_eq!(p.to_str().unwrap(), "default");
     assert_eq!(v.to_str().unwrap(), "2.0");
     let _: *const c_char = fmi2GetVersion();
+}
+
+#[test]
+fn setup_experiment_and_set_debug_logging_check_their_arguments() {
+    for (start, stop_defined, stop, what) in [
+        (f64::NAN, 0, 0.0, "startTime"),
+        (f64::INFINITY, 0, 0.0, "startTime"),
+        (1.0, 1, 0.5, "stopTime"),
+        (0.0, 1, f64::NAN, "stopTime"),
+    ] {
+        let f = Fmu::new("setup");
+        assert_eq!(unsafe { fmi2SetupExperiment(f.c, 0, 0.0, start, stop_defined, stop) }, ERROR);
+        assert!(f.last_message().contains(what), "{}", f.last_message());
+    }
+    let f = Fmu::new("cats");
+    assert_eq!(unsafe { fmi2SetDebugLogging(f.c, 1, 2, std::ptr::null()) }, ERROR);
+    assert!(f.last_message().contains("`categories` is NULL"), "{}", f.last_message());
+    let f = Fmu::new("cats2");
+    let cats = [std::ptr::null::<c_char>()];
+    assert_eq!(unsafe { fmi2SetDebugLogging(f.c, 1, 1, cats.as_ptr()) }, ERROR);
+    assert!(f.last_message().contains("categories[0] is NULL"), "{}", f.last_message());
+}
+
+#[test]
+fn serialize_checks_the_buffer_size_and_the_state_handle() {
+    let f = Fmu::new("ser");
+    f.init(0.0);
+    let s = f.get_state();
+    let mut n = 0usize;
+    assert_eq!(unsafe { fmi2SerializedFMUstateSize(f.c, s, &mut n) }, OK);
+    assert_eq!(n, secure_caev::snapshot::serialized_len());
+    let mut small = vec![0 as c_char; n - 1];
+    assert_eq!(unsafe { fmi2SerializeFMUstate(f.c, s, small.as_mut_ptr(), small.len()) }, ERROR);
+    assert!(f.last_message().contains("too small"), "{}", f.last_message());
+    // FMU-state functions work in Terminated: free the state there.
+    f.free_state(s);
 }

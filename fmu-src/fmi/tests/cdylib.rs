@@ -9,10 +9,11 @@ use std::collections::BTreeSet;
 use std::ffi::{c_char, c_void, CString};
 use std::path::PathBuf;
 
-/// `target/<profile>/libsecure_caev.so`, next to this test's `deps/` folder.
+/// `target/<profile>/deps/libsecure_caev.so`, built with this test (cargo uplifts the cdylib
+/// to `target/<profile>/` only for `cargo build`, so that copy may be stale).
 fn cdylib() -> PathBuf {
     let exe = std::env::current_exe().unwrap();
-    let dir = exe.parent().and_then(|d| d.parent()).unwrap();
+    let dir = exe.parent().unwrap();
     let so = dir.join("libsecure_caev.so");
     assert!(so.exists(), "{} not built (cargo builds the cdylib with the tests)", so.display());
     so

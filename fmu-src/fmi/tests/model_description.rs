@@ -103,7 +103,7 @@ fn outputs_are_all_of_signals_except_time_and_all_classified() {
     for s in sig {
         assert!(feedthrough(s).is_some(), "signal `{s}` has no declared feedthrough");
     }
-    assert_eq!(TABLE.inputs().count(), 4);
+    assert_eq!(TABLE.inputs().count(), 5);
     assert!(TABLE.vars.iter().all(|v| v.causality != Causality::Output || v.start.is_none()));
 }
 
@@ -111,10 +111,11 @@ fn outputs_are_all_of_signals_except_time_and_all_classified() {
 fn declared_output_dependencies_are_exactly_the_observed_feedthrough() {
     use caev_core::leader::Profile;
     use caev_core::{Inputs, Model};
-    use secure_caev::variables::{IN_A_C, IN_DELTA_A, IN_DELTA_I, IN_W_C};
+    use secure_caev::variables::{IN_A_C, IN_DELTA_A, IN_DELTA_I, IN_U_RL, IN_W_C};
     let mut p = Params::default();
     p.leader.profile = Profile::External;
-    let base = Inputs { delta_a: 1.0, delta_i: -1.0, w_c: 10.0, a_c: 0.5 };
+    p.defender.mode = caev_core::DefenderMode::External;
+    let base = Inputs { delta_a: 1.0, delta_i: -1.0, w_c: 10.0, a_c: 0.5, u_rl: -2.0 };
     let mut m = Model::new(p).unwrap();
     m.set_inputs(base).unwrap();
     m.initialize();
@@ -126,6 +127,7 @@ fn declared_output_dependencies_are_exactly_the_observed_feedthrough() {
         delta_i: i.delta_i + 0.1,
         w_c: i.w_c + 0.1,
         a_c: i.a_c + 0.1,
+        u_rl: i.u_rl + 0.1,
     };
     let base = shift(base);
     let mut reference = m.clone();
@@ -142,11 +144,12 @@ fn declared_output_dependencies_are_exactly_the_observed_feedthrough() {
     };
     let before = read(&mut reference);
     type Perturb = (&'static str, fn(&mut Inputs));
-    let perturb: [Perturb; 4] = [
+    let perturb: [Perturb; 5] = [
         (IN_DELTA_A, |i| i.delta_a += 0.5),
         (IN_DELTA_I, |i| i.delta_i += 0.5),
         (IN_W_C, |i| i.w_c += 0.5),
         (IN_A_C, |i| i.a_c += 0.5),
+        (IN_U_RL, |i| i.u_rl += 0.5),
     ];
     for (name, f) in perturb {
         let mut m2 = m.clone();

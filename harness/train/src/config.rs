@@ -188,10 +188,16 @@ impl TrainConfig {
         TrainConfig { ppo, env }
     }
 
-    /// The recommended configuration (see the crate's report for the measurement that
-    /// justifies it); until measured better it equals [`TrainConfig::paper`].
+    /// The recommended configuration: the paper's budget and reward, plus learning-only
+    /// shaping `−100·e² − 1·u_RL²` (paper reward units). With the paper's reward alone PPO
+    /// learns a bang-bang controller on e (|e| ≤ 1 m earns the same +10 however it is held),
+    /// chattering at ±10 m/s² even without an attack; the shaping removes that and, measured
+    /// over seeds 1–3 on the fixed evaluation set, also raises the paper's own reward.
     pub fn recommended() -> TrainConfig {
-        TrainConfig::paper()
+        let mut c = TrainConfig::paper();
+        c.env.shaping_e2 = 100.0;
+        c.env.shaping_u2 = 1.0;
+        c
     }
 
     pub fn validate(&self) -> Result<(), ConfigError> {

@@ -44,7 +44,8 @@ fn same_seed_gives_identical_weights_caev() {
     let a = train_caev(&cfg, ProgressBar::hidden()).expect("trains");
     let b = train_caev(&cfg, ProgressBar::hidden()).expect("trains");
     assert_eq!(weights(&a.outcome.agent), weights(&b.outcome.agent));
-    let rewards = |r: &caev_train::cli::CaevResult| r.outcome.episodes.iter().map(|e| e.reward).collect::<Vec<_>>();
+    let rewards =
+        |r: &caev_train::cli::CaevResult| r.outcome.episodes.iter().map(|e| e.reward).collect::<Vec<_>>();
     assert_eq!(rewards(&a), rewards(&b));
     let mut other = cfg.clone();
     other.ppo.seed = 2;
@@ -62,7 +63,8 @@ fn same_seed_gives_identical_weights_caev() {
 fn same_seed_gives_identical_weights_pendulum_multi_env() {
     let cfg = PpoConfig { total_steps: 2048, n_envs: 2, n_steps: 256, n_epochs: 2, ..PpoConfig::pendulum() };
     let run = |seed: u64| {
-        let mut envs: Vec<Pendulum> = (0..2).map(|k| Pendulum::new(Stream::from_u64(seed * 10 + k))).collect();
+        let mut envs: Vec<Pendulum> =
+            (0..2).map(|k| Pendulum::new(Stream::from_u64(seed * 10 + k))).collect();
         train(&PpoConfig { seed, ..cfg.clone() }, &mut envs, |_, _| {}).agent
     };
     assert_eq!(weights(&run(5)), weights(&run(5)));

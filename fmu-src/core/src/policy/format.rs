@@ -34,14 +34,34 @@ pub const MAX_LAYERS: usize = 8;
 pub enum PolicyError {
     /// Not JSON at all.
     Json(String),
-    Missing { field: String },
-    WrongType { field: String, expected: &'static str },
-    Format { found: String },
-    Version { found: u64 },
-    Observation { found: String },
-    Shape { field: String, why: String },
-    NonFinite { field: String, value: String },
-    Range { field: String, why: String },
+    Missing {
+        field: String,
+    },
+    WrongType {
+        field: String,
+        expected: &'static str,
+    },
+    Format {
+        found: String,
+    },
+    Version {
+        found: u64,
+    },
+    Observation {
+        found: String,
+    },
+    Shape {
+        field: String,
+        why: String,
+    },
+    NonFinite {
+        field: String,
+        value: String,
+    },
+    Range {
+        field: String,
+        why: String,
+    },
 }
 
 impl fmt::Display for PolicyError {
@@ -115,8 +135,12 @@ fn get<'a>(v: &'a Value, field: &str) -> Result<&'a Value, PolicyError> {
 fn number(v: &Value, field: &str) -> Result<f64, PolicyError> {
     // Non-finite numbers cannot appear in strict JSON; writers emit them as strings or null.
     match v {
-        Value::Number(n) => n.as_f64().ok_or_else(|| PolicyError::WrongType { field: field.into(), expected: "a number" }),
-        Value::String(s) if ["nan", "inf", "-inf", "infinity", "-infinity"].contains(&s.to_ascii_lowercase().as_str()) => {
+        Value::Number(n) => {
+            n.as_f64().ok_or_else(|| PolicyError::WrongType { field: field.into(), expected: "a number" })
+        }
+        Value::String(s)
+            if ["nan", "inf", "-inf", "infinity", "-infinity"].contains(&s.to_ascii_lowercase().as_str()) =>
+        {
             Err(PolicyError::NonFinite { field: field.into(), value: s.clone() })
         }
         Value::Null => Err(PolicyError::NonFinite { field: field.into(), value: "null".into() }),
@@ -140,7 +164,10 @@ fn array<'a>(v: &'a Value, field: &str) -> Result<&'a Vec<Value>, PolicyError> {
 fn vector(v: &Value, field: &str, len: usize) -> Result<Vec<f64>, PolicyError> {
     let a = array(v, field)?;
     if a.len() != len {
-        return Err(PolicyError::Shape { field: field.into(), why: format!("{} entries, expected {len}", a.len()) });
+        return Err(PolicyError::Shape {
+            field: field.into(),
+            why: format!("{} entries, expected {len}", a.len()),
+        });
     }
     a.iter().enumerate().map(|(k, x)| finite(x, &format!("{field}[{k}]"))).collect()
 }
@@ -174,10 +201,15 @@ pub fn parse(text: &str) -> Result<PolicyData, PolicyError> {
     if names.as_deref() != Some(&OBSERVATION[..]) {
         return Err(PolicyError::Observation { found: obs.to_string() });
     }
-    for (field, want) in [("action", "u_rl"), ("hidden_activation", "tanh"), ("output_activation", "identity")] {
+    for (field, want) in
+        [("action", "u_rl"), ("hidden_activation", "tanh"), ("output_activation", "identity")]
+    {
         let v = get(&root, field)?;
         if v.as_str() != Some(want) {
-            return Err(PolicyError::Range { field: field.into(), why: format!("is {v}, expected {want:?}") });
+            return Err(PolicyError::Range {
+                field: field.into(),
+                why: format!("is {v}, expected {want:?}"),
+            });
         }
     }
 
@@ -193,9 +225,14 @@ pub fn parse(text: &str) -> Result<PolicyData, PolicyError> {
     let mut biases = Vec::new();
     for (l, layer) in layers.iter().enumerate() {
         let p = format!("layers[{l}]");
-        let n_in = count(get(layer, "inputs").map_err(|_| PolicyError::Missing { field: format!("{p}.inputs") })?, &format!("{p}.inputs"))?;
-        let n_out =
-            count(get(layer, "outputs").map_err(|_| PolicyError::Missing { field: format!("{p}.outputs") })?, &format!("{p}.outputs"))?;
+        let n_in = count(
+            get(layer, "inputs").map_err(|_| PolicyError::Missing { field: format!("{p}.inputs") })?,
+            &format!("{p}.inputs"),
+        )?;
+        let n_out = count(
+            get(layer, "outputs").map_err(|_| PolicyError::Missing { field: format!("{p}.outputs") })?,
+            &format!("{p}.outputs"),
+        )?;
         let prev = widths[l];
         if n_in != prev {
             return Err(PolicyError::Shape {
@@ -205,22 +242,36 @@ pub fn parse(text: &str) -> Result<PolicyData, PolicyError> {
         }
         let last = l + 1 == layers.len();
         if last && n_out != 1 {
-            return Err(PolicyError::Shape { field: format!("{p}.outputs"), why: format!("{n_out}, the output layer must have 1 (u_RL)") });
+            return Err(PolicyError::Shape {
+                field: format!("{p}.outputs"),
+                why: format!("{n_out}, the output layer must have 1 (u_RL)"),
+            });
         }
         if n_out == 0 || n_out > MAX_WIDTH {
-            return Err(PolicyError::Shape { field: format!("{p}.outputs"), why: format!("{n_out}, expected 1..={MAX_WIDTH}") });
+            return Err(PolicyError::Shape {
+                field: format!("{p}.outputs"),
+                why: format!("{n_out}, expected 1..={MAX_WIDTH}"),
+            });
         }
         let wf = format!("{p}.weights");
-        let rows = array(get(layer, "weights").map_err(|_| PolicyError::Missing { field: wf.clone() })?, &wf)?;
+        let rows =
+            array(get(layer, "weights").map_err(|_| PolicyError::Missing { field: wf.clone() })?, &wf)?;
         if rows.len() != n_out {
-            return Err(PolicyError::Shape { field: wf, why: format!("{} rows, expected {n_out} (outputs)", rows.len()) });
+            return Err(PolicyError::Shape {
+                field: wf,
+                why: format!("{} rows, expected {n_out} (outputs)", rows.len()),
+            });
         }
         let mut w = Vec::with_capacity(n_out * n_in);
         for (i, row) in rows.iter().enumerate() {
             w.extend(vector(row, &format!("{wf}[{i}]"), n_in)?);
         }
         let bf = format!("{p}.biases");
-        let b = vector(get(layer, "biases").map_err(|_| PolicyError::Missing { field: bf.clone() })?, &bf, n_out)?;
+        let b = vector(
+            get(layer, "biases").map_err(|_| PolicyError::Missing { field: bf.clone() })?,
+            &bf,
+            n_out,
+        )?;
         widths.push(n_out);
         weights.push(w);
         biases.push(b);
@@ -229,7 +280,10 @@ pub fn parse(text: &str) -> Result<PolicyData, PolicyError> {
     let obs_mean = vector(get(&root, "obs_mean")?, "obs_mean", 2)?;
     let obs_var = vector(get(&root, "obs_var")?, "obs_var", 2)?;
     if let Some(k) = obs_var.iter().position(|v| *v < 0.0) {
-        return Err(PolicyError::Range { field: format!("obs_var[{k}]"), why: "a variance must be ≥ 0".into() });
+        return Err(PolicyError::Range {
+            field: format!("obs_var[{k}]"),
+            why: "a variance must be ≥ 0".into(),
+        });
     }
     let obs_eps = finite(get(&root, "obs_eps")?, "obs_eps")?;
     if obs_eps < 0.0 || obs_var.iter().any(|v| v + obs_eps <= 0.0) {
@@ -246,7 +300,10 @@ pub fn parse(text: &str) -> Result<PolicyData, PolicyError> {
     let action_min = finite(get(&root, "action_min")?, "action_min")?;
     let action_max = finite(get(&root, "action_max")?, "action_max")?;
     if !(action_min <= 0.0 && 0.0 <= action_max) {
-        return Err(PolicyError::Range { field: "action_min/action_max".into(), why: "need action_min ≤ 0 ≤ action_max".into() });
+        return Err(PolicyError::Range {
+            field: "action_min/action_max".into(),
+            why: "need action_min ≤ 0 ≤ action_max".into(),
+        });
     }
     let provenance = root.get("provenance").map(|p| p.to_string()).unwrap_or_else(|| "{}".into());
     Ok(PolicyData {

@@ -14,21 +14,23 @@
 
 mod format;
 
-pub use format::{parse, PolicyData, PolicyError, FORMAT_TAG, FORMAT_VERSION, MAX_LAYERS, MAX_WIDTH, OBSERVATION};
+pub use format::{
+    parse, PolicyData, PolicyError, FORMAT_TAG, FORMAT_VERSION, MAX_LAYERS, MAX_WIDTH, OBSERVATION,
+};
 
 use crate::defender::{Defender, Observation};
 
-/// tanh(x) from a pure-Rust exp/expm1, accurate to ~1 ulp-level (≤ 4e-16 absolute), identical
-/// on every platform (only IEEE +, −, ×, ÷ and exact bit operations).
+/// tanh(x) from a pure-Rust exp (absolute error ≤ 4e-16 against libm), identical on every
+/// platform: only IEEE +, −, ×, ÷ and exact bit operations, no platform tanh/exp.
 #[inline]
 pub fn tanh(x: f64) -> f64 {
     let ax = x.abs();
-    let t = if ax < 0.5 {
-        // Small |x|: tanh = m/(m + 2) with m = expm1(2|x|), no cancellation.
-        let m = expm1_small(2.0 * ax);
-        m / (m + 2.0)
+    let t = if ax < 1e-9 {
+        // tanh x = x − x³/3 + …: x itself to the last bit.
+        return x;
     } else if ax < 20.0 {
-        1.0 - 2.0 / (exp(2.0 * ax) + 1.0)
+        let e = exp(2.0 * ax);
+        (e - 1.0) / (e + 1.0)
     } else if ax.is_nan() {
         return x;
     } else {
@@ -41,35 +43,38 @@ pub fn tanh(x: f64) -> f64 {
     }
 }
 
-/// e^x − 1 for |x| ≤ 1 by its Taylor series (terms to x¹⁸; truncation < 1e-17 relative).
-#[inline]
-fn expm1_small(x: f64) -> f64 {
-    // Horner form of x(1 + x/2(1 + x/3(1 + …))).
-    let mut s = 1.0;
-    let mut k = 18.0;
-    while k > 1.0 {
-        s = 1.0 + x * s / k;
-        k -= 1.0;
-    }
-    x * s
-}
+/// 1/k! for k = 0…13.
+const INV_FACT: [f64; 14] = [
+    1.0,
+    1.0,
+    0.5,
+    1.0 / 6.0,
+    1.0 / 24.0,
+    1.0 / 120.0,
+    1.0 / 720.0,
+    1.0 / 5040.0,
+    1.0 / 40320.0,
+    1.0 / 362880.0,
+    1.0 / 3628800.0,
+    1.0 / 39916800.0,
+    1.0 / 479001600.0,
+    1.0 / 6227020800.0,
+];
 
-/// e^x for |x| ≤ 40: x = k ln2 + r, |r| ≤ ln2/2, e^r by Taylor to r¹⁴, scaled by 2^k exactly.
+/// e^x for 0 ≤ x ≤ 40: x = k ln2 + r, |r| ≤ ln2/2, e^r by its Taylor polynomial to r¹³
+/// (truncation < 5e-17 relative), scaled by 2^k exactly.
 #[inline]
 fn exp(x: f64) -> f64 {
     const LN2_HI: f64 = 6.931_471_803_691_238_2e-1;
     const LN2_LO: f64 = 1.908_214_929_270_587_7e-10;
-    const INV_LN2: f64 = std::f64::consts::LOG2_E;
-    let k = (x * INV_LN2 + if x < 0.0 { -0.5 } else { 0.5 }) as i64;
+    let k = (x * std::f64::consts::LOG2_E + 0.5) as i64;
     let kf = k as f64;
     let r = (x - kf * LN2_HI) - kf * LN2_LO;
-    let mut s = 1.0;
-    let mut n = 14.0;
-    while n > 0.0 {
-        s = 1.0 + r * s / n;
-        n -= 1.0;
+    let mut p = INV_FACT[13];
+    for c in INV_FACT[..13].iter().rev() {
+        p = p * r + c;
     }
-    s * f64::from_bits(((k + 1023) as u64) << 52)
+    p * f64::from_bits(((k + 1023) as u64) << 52)
 }
 
 /// A borrowed view of a validated policy, in inference layout.
@@ -139,12 +144,18 @@ impl Policy {
     /// Parse and validate a `caev-ppo-policy` v1 document.
     pub fn from_json(text: &str) -> Result<Policy, PolicyError> {
         let data = parse(text)?;
-        Ok(Policy { widths: data.widths.clone(), weights_t: data.weights_transposed(), biases: data.biases_flat(), data })
+        Ok(Policy {
+            widths: data.widths.clone(),
+            weights_t: data.weights_transposed(),
+            biases: data.biases_flat(),
+            data,
+        })
     }
 
     /// Read a policy file; errors name the file.
     pub fn load(path: &std::path::Path) -> Result<Policy, String> {
-        let text = std::fs::read_to_string(path).map_err(|e| format!("{}: cannot read: {e}", path.display()))?;
+        let text =
+            std::fs::read_to_string(path).map_err(|e| format!("{}: cannot read: {e}", path.display()))?;
         Policy::from_json(&text).map_err(|e| format!("{}: {e}", path.display()))
     }
 
