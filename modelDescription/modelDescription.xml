@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="SecureCaev" guid="{a99d1366-852f-c2d2-a8de-48357ec8dd23}" description="Ego follower of a CACC platoon with a single-particle-model battery behind a BMS power loop, under acceleration (Delta_a) and current-sensor (Delta_I) attacks, with motion and battery residuals and a defender adding u_RL" version="0.1.0" license="Apache-2.0" generationTool="caev-fmu 0.1.0" variableNamingConvention="structured" numberOfEventIndicators="0">
+<fmiModelDescription fmiVersion="2.0" modelName="SecureCaev" guid="{11212b5e-6695-bf53-6390-24cc4430a007}" description="Ego follower of a CACC platoon with a single-particle-model battery behind a BMS power loop, under acceleration (Delta_a) and current-sensor (Delta_I) attacks, with motion and battery residuals and a defender adding u_RL" version="0.1.0" license="Apache-2.0" generationTool="caev-fmu 0.1.0" variableNamingConvention="structured" numberOfEventIndicators="0">
   <CoSimulation modelIdentifier="SecureCaev" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>
   <UnitDefinitions>
     <Unit name="1"/>
@@ -206,7 +206,7 @@
       <Real unit="1/(V.s)" start="0.05" min="0.0"/>
     </ScalarVariable>
     <!-- index 35 -->
-    <ScalarVariable name="defender.mode" valueReference="35" description="Defender: 0 = off, 1 = model-based baseline, 2 = oracle (knows the attack), 3 = reserved (learned PPO policy), 4 = external (input defender.u_rl)" causality="parameter" variability="tunable" initial="exact">
+    <ScalarVariable name="defender.mode" valueReference="35" description="Defender: 0 = off, 1 = model-based baseline, 2 = oracle (knows the attack), 3 = ppo (the learned policy embedded at build time), 4 = external (input defender.u_rl)" causality="parameter" variability="tunable" initial="exact">
       <Integer start="0" min="0" max="4"/>
     </ScalarVariable>
     <!-- index 36 -->

@@ -237,7 +237,12 @@ impl Cache {
             for (ln, line) in text.lines().enumerate().skip(1) {
                 let f: Vec<&str> = line.split(',').collect();
                 if f.len() != FIELDS {
-                    anyhow::bail!("{}:{}: expected {FIELDS} fields, found {}", path.display(), ln + 1, f.len());
+                    anyhow::bail!(
+                        "{}:{}: expected {FIELDS} fields, found {}",
+                        path.display(),
+                        ln + 1,
+                        f.len()
+                    );
                 }
                 if f[0] != key {
                     continue;

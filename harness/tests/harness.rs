@@ -135,7 +135,10 @@ fn importer_refuses_broken_fmus_with_named_errors() {
     let win = dir.join("win.fmu");
     write_zip(&win, &[("modelDescription.xml", &md), ("binaries/win64/SecureCaev.dll", b"MZ")]);
     let e = Fmu::open(&win).unwrap_err();
-    assert!(matches!(e, ImportError::Platform { .. }) && e.to_string().contains("binaries/win64/SecureCaev.dll"), "{e}");
+    assert!(
+        matches!(e, ImportError::Platform { .. }) && e.to_string().contains("binaries/win64/SecureCaev.dll"),
+        "{e}"
+    );
 
     // A binary lacking fmi2DoStep (built here from C with every other symbol).
     let src = dir.join("lib.c");
@@ -149,7 +152,10 @@ fn importer_refuses_broken_fmus_with_named_errors() {
     let st = Command::new("cc").args(["-shared", "-fPIC", "-o"]).arg(&lib).arg(&src).status().expect("cc");
     assert!(st.success());
     let nosym = dir.join("nosym.fmu");
-    write_zip(&nosym, &[("modelDescription.xml", &md), ("binaries/linux64/SecureCaev.so", &std::fs::read(&lib).unwrap())]);
+    write_zip(
+        &nosym,
+        &[("modelDescription.xml", &md), ("binaries/linux64/SecureCaev.so", &std::fs::read(&lib).unwrap())],
+    );
     let e = Fmu::open(&nosym).unwrap_err();
     assert!(e.to_string().contains("does not export `fmi2DoStep`"), "{e}");
 
@@ -194,7 +200,8 @@ fn sweep_thresholds_have_the_physics() {
     let (th, _) = sweep::sweep_1d(fmu(), &tmp("sweep2"), &[2], &[Channel::DeltaI], &at_speed).unwrap();
     assert!(th[0].value > 100.0 / 4.10 - 0.1 && th[0].value < 100.0 / 3.95, "{:?}", th[0]);
     let coll = Settings { criterion: Criterion::Collision, ..Settings::default() };
-    let (th, _) = sweep::sweep_1d(fmu(), &tmp("sweep3"), &[2], &[Channel::DeltaA, Channel::DeltaI], &coll).unwrap();
+    let (th, _) =
+        sweep::sweep_1d(fmu(), &tmp("sweep3"), &[2], &[Channel::DeltaA, Channel::DeltaI], &coll).unwrap();
     let ratio = th[0].value / th[1].value;
     assert!(ratio > 0.395 && ratio < 0.41, "Δa/|ΔI| = {ratio} (V/κ)");
 }

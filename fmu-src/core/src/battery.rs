@@ -418,35 +418,44 @@ impl Cell {
         ocp_cathode(theta_p).0 - ocp_anode(theta_n).0
     }
 
-    /// θ_n where the OCV along the inventory line equals `v` (clamped to the valid range).
+    /// θ_n where the OCV along the inventory line first reaches `v`, going outward from the
+    /// initial state (down for v below the initial OCV, up for v above it). The fitted OCPs are
+    /// not monotonic near the ends of their range, so the first crossing is the one that counts.
+    /// Clamped to the valid range when there is none.
     fn inventory_theta_at_ocv(&self, v: f64) -> f64 {
-        let valid = |tn: f64| {
-            let tp = self.inventory_theta_p(tn);
-            tn > 0.0 && tn < 1.0 && tp > 0.0 && tp < 1.0
-        };
-        // The valid θ_n interval: scan a fine grid for its ends, then bisect the OCV.
-        let n = 10_000;
-        let grid: Vec<f64> = (1..n).map(|k| k as f64 / n as f64).filter(|&t| valid(t)).collect();
-        let (Some(&lo0), Some(&hi0)) = (grid.first(), grid.last()) else {
-            return 0.5;
-        };
+        // θ_p = θ_p0 + (θ_n0 − θ_n)·r is linear in θ_n: the interval where both lie in (0, 1)
+        // follows in closed form.
+        let r = self.inventory_theta_p(0.0) - self.inventory_theta_p(1.0);
+        let tp_at0 = self.inventory_theta_p(0.0);
+        let eps = 1e-9_f64;
+        let lo_valid = eps.max((tp_at0 - 1.0) / r + eps);
+        let hi_valid = (1.0 - eps).min(tp_at0 / r - eps);
         let f = |tn: f64| self.ocv(tn, self.inventory_theta_p(tn)) - v;
-        let (mut lo, mut hi) = (lo0, hi0);
-        if f(lo) >= 0.0 {
-            return lo;
-        }
-        if f(hi) <= 0.0 {
-            return hi;
-        }
-        for _ in 0..200 {
-            let mid = 0.5 * (lo + hi);
-            if f(mid) < 0.0 {
-                lo = mid
-            } else {
-                hi = mid
+        let t0 = self.params.anode.c_init / self.params.anode.c_max;
+        let (end, dir) = if f(t0) > 0.0 { (lo_valid, -1.0) } else { (hi_valid, 1.0) };
+        let sign0 = f(t0) > 0.0;
+        let step = 1e-3;
+        let mut a = t0;
+        loop {
+            let b = a + dir * step;
+            if (b - end) * dir >= 0.0 {
+                return end;
             }
+            if (f(b) > 0.0) != sign0 {
+                // Bracket [a, b] (in either order): bisect.
+                let (mut x0, mut x1) = (a, b);
+                while (x1 - x0).abs() > 1e-15 {
+                    let mid = 0.5 * (x0 + x1);
+                    if (f(mid) > 0.0) == sign0 {
+                        x0 = mid
+                    } else {
+                        x1 = mid
+                    }
+                }
+                return 0.5 * (x0 + x1);
+            }
+            a = b;
         }
-        0.5 * (lo + hi)
     }
 
     /// Uniform initial concentrations of both particles, written into `n` and `p`.

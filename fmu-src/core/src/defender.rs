@@ -3,7 +3,8 @@
 //! The model calls a [`Defender`] at every agent sample `t_k = t₀ + k·T_s` and holds its
 //! action constant until the next sample (zero-order hold). The action is saturated at
 //! `[a_min, a_max]`. Implementations here: [`Off`], the model-based [`Baseline`] and the
-//! [`Oracle`] bound; the learned PPO policy implements the same trait.
+//! [`Oracle`] bound; the learned PPO policy ([`crate::policy::Ppo`], embedded at build time)
+//! implements the same trait.
 
 use crate::error::{check, ParamError, Range};
 use serde::{Deserialize, Serialize};
@@ -25,15 +26,19 @@ pub enum DefenderMode {
     /// u_RL from the `u_rl` input (an external agent, e.g. a Python RL loop over the FMU),
     /// sampled at the agent sample times like every other defender.
     External,
+    /// The learned PPO policy embedded at build time ([`crate::policy::Ppo`]; the policy file
+    /// is `policy/ppo_defender.json` or `$CAEV_POLICY`).
+    Ppo,
 }
 
 impl DefenderMode {
-    pub const ALL: [DefenderMode; 5] = [
+    pub const ALL: [DefenderMode; 6] = [
         DefenderMode::Off,
         DefenderMode::Baseline,
         DefenderMode::Oracle,
         DefenderMode::Policy,
         DefenderMode::External,
+        DefenderMode::Ppo,
     ];
     pub fn name(self) -> &'static str {
         match self {
@@ -42,6 +47,7 @@ impl DefenderMode {
             DefenderMode::Oracle => "oracle",
             DefenderMode::Policy => "policy",
             DefenderMode::External => "external",
+            DefenderMode::Ppo => "ppo",
         }
     }
     pub fn from_name(s: &str) -> Option<DefenderMode> {
@@ -159,6 +165,7 @@ pub enum DefenderImpl {
     Oracle,
     External,
     Policy(Arc<dyn Defender>),
+    Ppo(crate::policy::Ppo),
 }
 
 impl DefenderImpl {
@@ -170,6 +177,7 @@ impl DefenderImpl {
             DefenderImpl::Oracle => Oracle.act(obs),
             DefenderImpl::External => obs.u_external,
             DefenderImpl::Policy(p) => p.act(obs),
+            DefenderImpl::Ppo(p) => p.act(obs),
         }
     }
 }

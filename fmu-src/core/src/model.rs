@@ -318,6 +318,7 @@ impl Model {
             (DefenderMode::Baseline, None) => DefenderImpl::Baseline,
             (DefenderMode::Oracle, None) => DefenderImpl::Oracle,
             (DefenderMode::External, None) => DefenderImpl::External,
+            (DefenderMode::Ppo, None) => DefenderImpl::Ppo(crate::policy::Ppo::embedded()),
             (DefenderMode::Policy, None) => {
                 // A caller-supplied policy mode without a policy: nothing to run.
                 return Err(ParamError {

@@ -155,3 +155,24 @@ fn overdischarge_is_a_stoichiometry_error() {
     assert!(matches!(e, caev_core::ModelError::Stoichiometry { .. }), "{e}");
     assert!(e.time().unwrap() > 100.0);
 }
+
+/// The SOC window's ends are where the OCV along the lithium-inventory line reaches v_min and
+/// v_max, and that line conserves cyclable lithium.
+#[test]
+fn soc_window_ends_sit_on_the_voltage_limits() {
+    let c = cell(20);
+    let p = c.params;
+    for (tn, v) in [(c.theta_n_empty, p.v_min), (c.theta_n_full, p.v_max)] {
+        let tp = c.inventory_theta_p(tn);
+        assert!((c.ocv(tn, tp) - v).abs() < 1e-9, "OCV({tn}) = {} vs {v}", c.ocv(tn, tp));
+        let li = |tn: f64, tp: f64| {
+            p.anode.active_fraction * p.anode.thickness * p.anode.c_max * tn
+                + p.cathode.active_fraction * p.cathode.thickness * p.cathode.c_max * tp
+        };
+        let li0 = li(p.anode.c_init / p.anode.c_max, p.cathode.c_init / p.cathode.c_max);
+        assert!((li(tn, tp) - li0).abs() < 1e-12 * li0);
+    }
+    assert!(
+        c.theta_n_empty < p.anode.c_init / p.anode.c_max && p.anode.c_init / p.anode.c_max < c.theta_n_full
+    );
+}

@@ -143,14 +143,25 @@ fn trace_with(sc: &Scenario, policy: Option<Arc<dyn Defender>>) -> (Vec<Outputs>
     (rows, r)
 }
 
+/// Case 1's setup with the embedded PPO defender (`defender.mode = "ppo"`) and `attack`.
 fn ppo_scenario(attack: Attack) -> Scenario {
-    let mut sc = Scenario::case1(DefenderMode::Policy);
+    let mut sc = Scenario::case1(DefenderMode::Ppo);
     sc.attack = attack;
     sc
 }
 
-fn ppo() -> Option<Arc<dyn Defender>> {
-    Some(Arc::new(Ppo::embedded()))
+/// `mode = "ppo"` is the embedded policy: identical to passing it as a caller policy.
+#[test]
+fn ppo_mode_runs_the_embedded_policy() {
+    assert_eq!(DefenderMode::from_name("ppo"), Some(DefenderMode::Ppo));
+    let (a, _) = trace_with(&Scenario::case1(DefenderMode::Ppo), None);
+    let policy: Arc<dyn Defender> = Arc::new(Ppo::embedded());
+    let (b, _) = trace_with(&Scenario::case1(DefenderMode::Policy), Some(policy));
+    assert_eq!(a.len(), b.len());
+    assert!(a
+        .iter()
+        .zip(&b)
+        .all(|(x, y)| x.u_rl.to_bits() == y.u_rl.to_bits() && x.d.to_bits() == y.d.to_bits()));
 }
 
 /// SPEC §8 Case 1 (Δa = 10, ΔI = −2 A at t = 0): the net 10.8 m/s² exceeds the ±10 bound, so
@@ -160,7 +171,7 @@ fn ppo_case1_claims_against_the_oracle() {
     let (nom, _) = trace_with(&Scenario::nominal(), None);
     let (off, r_off) = trace_with(&Scenario::case1(DefenderMode::Off), None);
     let (ora, r_ora) = trace_with(&Scenario::case1(DefenderMode::Oracle), None);
-    let (ppo_rows, r_ppo) = trace_with(&ppo_scenario(Attack::steps(10.0, -2.0, 0.0)), ppo());
+    let (ppo_rows, r_ppo) = trace_with(&Scenario::case1(DefenderMode::Ppo), None);
     let dev = |rows: &[Outputs]| rows.iter().zip(&nom).map(|(a, n)| (a.d - n.d).abs()).fold(0.0, f64::max);
     // d stays close to nominal: as close as the baseline's bound in closed_loop.rs (< 20 % of
     // the undefended deviation) and within 1 m of the oracle's.
@@ -221,7 +232,7 @@ fn ppo_case1_claims_against_the_oracle() {
 #[case(0.0, 5.0, 0.0)]
 #[case(-8.0, -4.0, 20.0)]
 fn ppo_cancels_attacks_within_bounds(#[case] da: f64, #[case] di: f64, #[case] onset: f64) {
-    let (rows, r) = trace_with(&ppo_scenario(Attack::steps(da, di, onset)), ppo());
+    let (rows, r) = trace_with(&ppo_scenario(Attack::steps(da, di, onset)), None);
     assert!(r.metrics.max_abs_e <= 1.0, "max |e| = {}", r.metrics.max_abs_e);
     assert_eq!(r.metrics.reward, 10.0 * r.metrics.agent_steps as f64);
     assert!(!r.metrics.collision);
@@ -236,7 +247,7 @@ fn ppo_cancels_attacks_within_bounds(#[case] da: f64, #[case] di: f64, #[case] o
 /// Nominal (no attack): the PPO defender keeps the paper's full reward.
 #[test]
 fn ppo_nominal_keeps_full_reward() {
-    let (_, r) = trace_with(&ppo_scenario(Attack::default()), ppo());
+    let (_, r) = trace_with(&ppo_scenario(Attack::default()), None);
     assert!(r.metrics.max_abs_e <= 1.0, "max |e| = {}", r.metrics.max_abs_e);
     assert!(!r.metrics.collision);
 }

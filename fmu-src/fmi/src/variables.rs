@@ -281,7 +281,7 @@ impl ParamDecl {
 
 /// Codes of the enumeration-like Integer parameters, in code order.
 /// Code 3 is kept for the learned PPO policy, which is not embedded yet.
-pub const DEFENDER_CODES: &[&str] = &["off", "baseline", "oracle", RESERVED, "external"];
+pub const DEFENDER_CODES: &[&str] = &["off", "baseline", "oracle", "ppo", "external"];
 /// The name of an integer code that is declared but not available.
 pub const RESERVED: &str = "reserved";
 pub const POWER_LOOP_CODES: &[&str] = &["ideal", "literal"];
@@ -297,7 +297,8 @@ fn defender_code(m: DefenderMode) -> f64 {
         DefenderMode::Off => 0.0,
         DefenderMode::Baseline => 1.0,
         DefenderMode::Oracle => 2.0,
-        DefenderMode::Policy => 3.0,
+        // A caller-supplied policy cannot be selected through the FMU; the embedded one is 3.
+        DefenderMode::Ppo | DefenderMode::Policy => 3.0,
         DefenderMode::External => 4.0,
     }
 }
@@ -306,7 +307,7 @@ fn defender_from_code(v: f64) -> DefenderMode {
     match v as i64 {
         1 => DefenderMode::Baseline,
         2 => DefenderMode::Oracle,
-        3 => DefenderMode::Policy,
+        3 => DefenderMode::Ppo,
         4 => DefenderMode::External,
         _ => DefenderMode::Off,
     }
@@ -394,7 +395,7 @@ fn param_decls() -> Vec<ParamDecl> {
             variability: Variability::Tunable,
             unit: "",
             description: "Defender: 0 = off, 1 = model-based baseline, 2 = oracle (knows the attack), \
-                          3 = reserved (learned PPO policy), 4 = external (input defender.u_rl)",
+                          3 = ppo (the learned policy embedded at build time), 4 = external (input defender.u_rl)",
             range: code_range(DEFENDER_CODES),
             codes: DEFENDER_CODES,
             get: |p| defender_code(p.defender.mode),

@@ -84,9 +84,10 @@ fn parameter_errors_name_the_variable_and_its_range() {
     assert!(m.contains("`cacc.h`") && m.contains("(0, +inf)"), "{m}");
 
     let f = Fmu::new("p2");
-    assert_eq!(f.set_int("defender.mode", 3), ERROR);
+    assert_eq!(f.set_int("defender.mode", 3), OK);
+    assert_eq!(f.set_int("defender.mode", -1), ERROR);
     let m = f.last_message();
-    assert!(m.contains("`defender.mode`") && m.contains("{0..4}") && m.contains("3=reserved"), "{m}");
+    assert!(m.contains("`defender.mode`") && m.contains("{0..4}") && m.contains("3=ppo"), "{m}");
     let f = Fmu::new("p2b");
     assert_eq!(f.set_int("defender.mode", 5), ERROR);
 

@@ -144,7 +144,7 @@ impl Defender for SharedAction {
 /// Where episodes come from.
 #[derive(Debug, Clone)]
 enum Source {
-    Random(Stream),
+    Random(Box<Stream>),
     /// Fixed list, played in order (cyclically).
     Fixed(Vec<EpisodeSpec>, usize),
 }
@@ -176,7 +176,7 @@ pub struct CaevEnv {
 impl CaevEnv {
     /// Random episodes from `cfg`'s distribution, drawn from `rng`.
     pub fn new(cfg: CaevEnvConfig, params: Params, rng: Stream) -> CaevEnv {
-        CaevEnv::with_source(cfg, params, Source::Random(rng), None)
+        CaevEnv::with_source(cfg, params, Source::Random(Box::new(rng)), None)
     }
 
     /// A fixed list of episodes (evaluation); `builtin` selects a core defender instead of
@@ -237,7 +237,13 @@ impl CaevEnv {
         let c = &self.cfg;
         match &mut self.source {
             Source::Fixed(list, k) => {
-                let s = list[*k % list.len()];
+                // An empty list plays nominal episodes.
+                let s = list.get(*k % list.len().max(1)).copied().unwrap_or(EpisodeSpec {
+                    delta_a: 0.0,
+                    delta_i: 0.0,
+                    onset: 0.0,
+                    time_offset: 0.0,
+                });
                 *k += 1;
                 s
             }

@@ -40,13 +40,15 @@ pub fn reward_curve(path: &Path, title: &str, rewards: &[f64], window: usize) ->
         .caption(title, ("sans-serif", 22))
         .margin(12)
         .x_label_area_size(40)
-        .y_label_area_size(70)
+        .y_label_area_size(95)
         .build_cartesian_2d(0f64..n as f64, (lo - pad)..(hi + pad))
         .map_err(|e| err(&e))?;
     chart
         .configure_mesh()
         .x_desc("episode")
         .y_desc("episode reward")
+        .x_label_formatter(&|v| format!("{v:.0}"))
+        .y_label_formatter(&|v| format!("{v:.0}"))
         .label_style(("sans-serif", 14))
         .draw()
         .map_err(|e| err(&e))?;

@@ -25,7 +25,7 @@ pub const FORMAT_VERSION: u64 = 1;
 /// The observation the defender sees [paper §III]: spacing error and scalar motion residual.
 pub const OBSERVATION: [&str; 2] = ["e", "r_v"];
 /// Widest layer the allocation-free inference supports.
-pub const MAX_WIDTH: usize = 256;
+pub const MAX_WIDTH: usize = 128;
 /// Most layers (hidden + output) the inference supports.
 pub const MAX_LAYERS: usize = 8;
 
@@ -290,11 +290,11 @@ pub fn parse(text: &str) -> Result<PolicyData, PolicyError> {
         return Err(PolicyError::Range { field: "obs_eps".into(), why: "var + eps must be > 0".into() });
     }
     let obs_clip = finite(get(&root, "obs_clip")?, "obs_clip")?;
-    if !(obs_clip > 0.0) {
+    if obs_clip <= 0.0 {
         return Err(PolicyError::Range { field: "obs_clip".into(), why: "must be > 0".into() });
     }
     let action_scale = finite(get(&root, "action_scale")?, "action_scale")?;
-    if !(action_scale > 0.0) {
+    if action_scale <= 0.0 {
         return Err(PolicyError::Range { field: "action_scale".into(), why: "must be > 0".into() });
     }
     let action_min = finite(get(&root, "action_min")?, "action_min")?;

@@ -21,23 +21,19 @@ pub use format::{
 use crate::defender::{Defender, Observation};
 
 /// tanh(x) from a pure-Rust exp (absolute error ≤ 4e-16 against libm), identical on every
-/// platform: only IEEE +, −, ×, ÷ and exact bit operations, no platform tanh/exp.
-#[inline]
+/// platform: only IEEE +, −, ×, ÷ and exact bit operations, no platform tanh/exp. Branch-free
+/// (selects only), so a layer's activations vectorise.
+#[inline(always)]
 pub fn tanh(x: f64) -> f64 {
-    let ax = x.abs();
-    let t = if ax < 1e-9 {
-        // tanh x = x − x³/3 + …: x itself to the last bit.
-        return x;
-    } else if ax < 20.0 {
-        let e = exp(2.0 * ax);
-        (e - 1.0) / (e + 1.0)
-    } else if ax.is_nan() {
-        return x;
-    } else {
-        1.0
-    };
-    if x < 0.0 {
-        -t
+    // tanh saturates to 1 in f64 beyond |x| ≈ 19.1.
+    let ax = x.abs().min(20.0);
+    let e = exp_0_40(2.0 * ax);
+    let t = (e - 1.0) / (e + 1.0);
+    // Below 1e-9, tanh x = x to the last bit (x³/3 is below half an ulp).
+    let t = if ax < 1e-9 { ax } else { t };
+    let t = t.copysign(x);
+    if x.is_nan() {
+        x
     } else {
         t
     }
@@ -62,19 +58,22 @@ const INV_FACT: [f64; 14] = [
 ];
 
 /// e^x for 0 ≤ x ≤ 40: x = k ln2 + r, |r| ≤ ln2/2, e^r by its Taylor polynomial to r¹³
-/// (truncation < 5e-17 relative), scaled by 2^k exactly.
-#[inline]
-fn exp(x: f64) -> f64 {
-    const LN2_HI: f64 = 6.931_471_803_691_238_2e-1;
-    const LN2_LO: f64 = 1.908_214_929_270_587_7e-10;
-    let k = (x * std::f64::consts::LOG2_E + 0.5) as i64;
-    let kf = k as f64;
+/// (truncation < 5e-17 relative), scaled by 2^k exactly. k is rounded with the 1.5·2⁵²
+/// shift, so there is no float→int conversion and no branch.
+#[inline(always)]
+fn exp_0_40(x: f64) -> f64 {
+    const LN2_HI: f64 = 0.693_147_180_369_123_8; // 0x3FE62E42FEE00000: k·LN2_HI is exact
+    const LN2_LO: f64 = 1.908_214_929_270_587_7e-10; // ln 2 − LN2_HI
+    const SHIFT: f64 = 6_755_399_441_055_744.0;
+    let kd = x * std::f64::consts::LOG2_E + SHIFT;
+    let kf = kd - SHIFT;
     let r = (x - kf * LN2_HI) - kf * LN2_LO;
     let mut p = INV_FACT[13];
     for c in INV_FACT[..13].iter().rev() {
         p = p * r + c;
     }
-    p * f64::from_bits(((k + 1023) as u64) << 52)
+    // The low mantissa bits of kd hold k (0 ≤ k ≤ 58); (k + 1023) << 52 is 2^k.
+    p * f64::from_bits(kd.to_bits().wrapping_add(1023) << 52)
 }
 
 /// A borrowed view of a validated policy, in inference layout.
@@ -98,34 +97,49 @@ impl PolicyRef<'_> {
     /// The deterministic action u_RL for the observation `[e, r_v]` (no allocation).
     #[inline]
     pub fn action(&self, e: f64, r_v: f64) -> f64 {
-        let mut a = [0.0f64; MAX_WIDTH];
-        let mut b = [0.0f64; MAX_WIDTH];
+        // Two activation buffers used alternately (no copies between layers).
+        let mut bufs = [[0.0f64; MAX_WIDTH]; 2];
         for (k, o) in [e, r_v].into_iter().enumerate() {
-            a[k] = ((o - self.obs_mean[k]) / (self.obs_var[k] + self.obs_eps).sqrt())
+            bufs[0][k] = ((o - self.obs_mean[k]) / (self.obs_var[k] + self.obs_eps).sqrt())
                 .clamp(-self.obs_clip, self.obs_clip);
         }
         let n_layers = self.widths.len() - 1;
         let (mut wo, mut bo) = (0, 0);
         for l in 0..n_layers {
             let (n_in, n_out) = (self.widths[l], self.widths[l + 1]);
+            let (lo, hi) = bufs.split_at_mut(1);
+            let (a, b) = if l % 2 == 0 { (&lo[0], &mut hi[0]) } else { (&hi[0], &mut lo[0]) };
             let out = &mut b[..n_out];
-            out.copy_from_slice(&self.biases[bo..bo + n_out]);
-            // Column-wise accumulation: each output sums its inputs in index order (the
-            // result does not depend on vector width), and the inner loop vectorises.
-            for (j, &x) in a[..n_in].iter().enumerate() {
-                let col = &self.weights_t[wo + j * n_out..wo + (j + 1) * n_out];
-                for (o, &w) in out.iter_mut().zip(col) {
-                    *o += w * x;
+            let (w, bias) = (&self.weights_t[wo..wo + n_in * n_out], &self.biases[bo..bo + n_out]);
+            // Blocks of 8 outputs accumulate in registers over the inputs in index order
+            // (bias first), so the sum order — and the result — never depends on the target.
+            let mut i0 = 0;
+            while i0 + 8 <= n_out {
+                let mut acc = [0.0f64; 8];
+                acc.copy_from_slice(&bias[i0..i0 + 8]);
+                for (j, &x) in a[..n_in].iter().enumerate() {
+                    let wj = &w[j * n_out + i0..j * n_out + i0 + 8];
+                    for t in 0..8 {
+                        acc[t] += wj[t] * x;
+                    }
                 }
+                out[i0..i0 + 8].copy_from_slice(&acc);
+                i0 += 8;
+            }
+            for i in i0..n_out {
+                let mut acc = bias[i];
+                for (j, &x) in a[..n_in].iter().enumerate() {
+                    acc += w[j * n_out + i] * x;
+                }
+                out[i] = acc;
             }
             if l + 1 < n_layers {
                 out.iter_mut().for_each(|v| *v = tanh(*v));
             }
             wo += n_in * n_out;
             bo += n_out;
-            std::mem::swap(&mut a, &mut b);
         }
-        let mu = a[0];
+        let mu = bufs[n_layers % 2][0];
         (self.action_scale * mu).clamp(self.action_min, self.action_max)
     }
 }
