@@ -305,8 +305,8 @@ fn simulate(sc: &Scenario, out: Option<&PathBuf>, print: bool) -> Result<bool> {
 
 #[allow(clippy::too_many_arguments)]
 fn battery(
-    current: &PathBuf,
-    out: &PathBuf,
+    current: &std::path::Path,
+    out: &std::path::Path,
     cell: Option<PathBuf>,
     shells: Option<usize>,
     dt: f64,

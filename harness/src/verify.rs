@@ -245,10 +245,7 @@ pub fn case_dirs(root: &Path) -> Result<Vec<PathBuf>> {
 pub fn verify(fmu_path: &Path, root: &Path) -> Result<bool> {
     let fmu = Fmu::open(fmu_path)?;
     let mut all_ok = true;
-    println!(
-        "{:<18} {}",
-        "case", "signal comparison (strict: atol + rtol·|ref| from _ref.opt; band: FMPy's rule)"
-    );
+    println!("{:<18} signal comparison (strict: atol + rtol·|ref| from _ref.opt; band: FMPy's rule)", "case");
     for dir in case_dirs(root)? {
         let g = Golden::load(&dir)?;
         let case = dir.file_name().map(|n| n.to_string_lossy().to_string()).unwrap_or_default();

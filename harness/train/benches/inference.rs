@@ -27,6 +27,17 @@ fn inference(c: &mut Criterion) {
             black_box(p.action(black_box(x - 0.5), black_box(2.0 * x)))
         })
     });
+    g.bench_function("tanh_64", |b| {
+        let mut v = [0.0f64; 64];
+        for (i, x) in v.iter_mut().enumerate() {
+            *x = i as f64 * 0.05 - 1.6;
+        }
+        b.iter(|| {
+            let mut w = black_box(v);
+            w.iter_mut().for_each(|x| *x = caev_core::policy::tanh(*x));
+            black_box(w)
+        })
+    });
     g.finish();
 }
 
