@@ -101,7 +101,7 @@ enum Command {
         /// Output CSV (default: <scenario name>.csv in the current folder).
         #[arg(long)]
         out: Option<PathBuf>,
-        /// Override the scenario's defender mode (off, baseline, oracle).
+        /// Override the scenario's defender mode (off, baseline, oracle, ppo).
         #[arg(long)]
         defender: Option<String>,
     },
@@ -259,7 +259,9 @@ fn sweep(
 
 fn parse_mode(s: &str) -> Result<DefenderMode> {
     match DefenderMode::from_name(s) {
-        Some(DefenderMode::Policy) | None => bail!("unknown defender `{s}` (allowed: off, baseline, oracle)"),
+        Some(DefenderMode::Policy) | None => {
+            bail!("unknown defender `{s}` (allowed: off, baseline, oracle, ppo, external)")
+        }
         Some(m) => Ok(m),
     }
 }

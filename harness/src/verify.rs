@@ -56,7 +56,7 @@ fn inputs(rows: &[[f64; 3]]) -> Table {
     t
 }
 
-/// The golden cases. (The PPO case joins once the learned defender is embedded.)
+/// The golden cases.
 pub fn cases() -> Vec<Case> {
     let case1 = inputs(&[[0.0, 10.0, -2.0], [STOP, 10.0, -2.0]]);
     let none = inputs(&[[0.0, 0.0, 0.0], [STOP, 0.0, 0.0]]);
@@ -95,6 +95,14 @@ pub fn cases() -> Vec<Case> {
                      sampled dynamics, u_RL saturated at −10 m/s²). The net disturbance 10.8 m/s² exceeds the bound, so \
                      d − d_r ≈ −1.4 m remains at standstill (SPEC §8).",
             start: vec![("defender.mode", 1.0)],
+            inputs: case1.clone(),
+        },
+        Case {
+            name: "case1_ppo",
+            readme: "Paper Case 1 with the learned PPO defender embedded in the FMU (fmu-src/core/policy/ppo_defender.json, \
+                     observation [e, r_v]): like the baseline it needs one agent sample to see the step, then saturates \
+                     u_RL near −10 m/s²; the net disturbance beyond the bound leaves d − d_r ≈ −1.4 m at standstill.",
+            start: vec![("defender.mode", 3.0)],
             inputs: case1.clone(),
         },
         Case {

@@ -88,6 +88,11 @@ pub struct OperatingPoint {
     /// Battery current I [A] (> 0 discharge).
     pub current: f64,
     pub eval: VoltageEval,
+    /// The current of the last evaluation and the Newton step taken from it:
+    /// `current = evaluated_at + step`, and `eval` is the evaluation extrapolated by `step`
+    /// (exact to round-off: |step| ≤ 1e-7 A, so the neglected terms are O(step²)).
+    pub evaluated_at: f64,
+    pub step: f64,
     /// Newton/bisection evaluations used.
     pub evaluations: u32,
 }
@@ -143,7 +148,7 @@ pub fn solve_current_in(
         };
         best_f = best_f.max(f + p_req);
         if f == 0.0 || f.abs() <= 1e-15 * scale {
-            return Ok(OperatingPoint { current: i, eval: ev, evaluations: n });
+            return Ok(OperatingPoint { current: i, eval: ev, evaluated_at: i, step: 0.0, evaluations: n });
         }
         if f > 0.0 {
             hi = Some(i);
@@ -159,13 +164,13 @@ pub fn solve_current_in(
         // voltage there follows from the last evaluation to the same order.
         let step = newton - i;
         if newton > lo && newton < upper && step.abs() <= 1e-7 * (1.0 + i.abs()) {
-            // V itself is evaluated at the accepted current (not extrapolated), so a battery
-            // observer fed the same current reproduces it bitwise (r_b ≡ 0 without an attack).
+            // Extrapolating the last evaluation by the (tiny) Newton step is exact to round-off;
+            // a battery observer fed the same current repeats these operations bitwise.
             let mut done = ev;
+            done.v += ev.dv_di * step;
             done.cs_n += cell.anode.cs_per_amp * step;
             done.cs_p += cell.cathode.cs_per_amp * step;
-            done.v = cell.voltage_value(bases, newton).unwrap_or(ev.v + ev.dv_di * step);
-            return Ok(OperatingPoint { current: newton, eval: done, evaluations: n });
+            return Ok(OperatingPoint { current: newton, eval: done, evaluated_at: i, step, evaluations: n });
         }
         let next = if newton > lo && newton < upper {
             newton
@@ -176,7 +181,7 @@ pub fn solve_current_in(
             0.5 * (lo + right)
         };
         if (next - i).abs() <= 4.0 * f64::EPSILON * (1.0 + i.abs()) {
-            return Ok(OperatingPoint { current: i, eval: ev, evaluations: n });
+            return Ok(OperatingPoint { current: i, eval: ev, evaluated_at: i, step: 0.0, evaluations: n });
         }
         if hi.is_none() && (right - lo) <= 1e-12 * (1.0 + lo.abs()) {
             return Err(SolveFailure::NoRoot { p_max: best_f });
@@ -186,7 +191,7 @@ pub fn solve_current_in(
     match hi {
         Some(_) => {
             let ev = cell.voltage(bases, i).unwrap_or_default();
-            Ok(OperatingPoint { current: i, eval: ev, evaluations: MAX_EVALS })
+            Ok(OperatingPoint { current: i, eval: ev, evaluated_at: i, step: 0.0, evaluations: MAX_EVALS })
         }
         None => Err(SolveFailure::NoRoot { p_max: best_f }),
     }

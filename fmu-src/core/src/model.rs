@@ -131,6 +131,8 @@ pub struct Aux {
     pub power: f64,
     pub u: f64,
     pub v_hat: f64,
+    /// Observer output injection ℓ·(V − V̂), held over the following internal step.
+    pub injection: f64,
 }
 
 /// The complete, plain-data state of a model instance.
@@ -520,7 +522,7 @@ impl Model {
         if !self.s.aux_valid {
             let seg = self.segment(self.s.t);
             let (sys, s) = (&self.sys, &mut self.s);
-            let aux = rhs(sys, s.t, &s.x, &seg, &s.inputs, s.u_rl, &mut s.i_guess, &mut s.k1)?;
+            let aux = rhs(sys, s.t, &s.x, &seg, &s.inputs, s.u_rl, &mut s.i_guess, &mut s.k1, None)?;
             s.aux = aux;
             s.aux_valid = true;
         }
@@ -581,17 +583,18 @@ impl Model {
         // Predict each stage's current from the last step's dI/dt, so that one Newton
         // evaluation usually suffices.
         let i1 = s.aux.current;
+        let held = Some(s.aux.injection);
         let mut guess = i1 + s.i_rate * 0.5 * dt;
         let half = 0.5 * dt;
         let x = &s.x[..n];
         let k1 = &s.k1[..n];
         axpy(&mut w.xs[..n], x, half, k1);
-        rhs(sys, t + half, &w.xs, seg, &inp, u_rl, &mut guess, &mut w.k2)?;
+        rhs(sys, t + half, &w.xs, seg, &inp, u_rl, &mut guess, &mut w.k2, held)?;
         axpy(&mut w.xs[..n], x, half, &w.k2[..n]);
-        rhs(sys, t + half, &w.xs, seg, &inp, u_rl, &mut guess, &mut w.k3)?;
+        rhs(sys, t + half, &w.xs, seg, &inp, u_rl, &mut guess, &mut w.k3, held)?;
         axpy(&mut w.xs[..n], x, dt, &w.k3[..n]);
         guess = i1 + 2.0 * (guess - i1);
-        rhs(sys, t_next, &w.xs, seg, &inp, u_rl, &mut guess, &mut w.k4)?;
+        rhs(sys, t_next, &w.xs, seg, &inp, u_rl, &mut guess, &mut w.k4, held)?;
         let sixth = dt / 6.0;
         let (xs, k2, k3, k4) = (&mut w.xs[..n], &w.k2[..n], &w.k3[..n], &w.k4[..n]);
         for j in 0..n {
@@ -600,7 +603,7 @@ impl Model {
         // Algebraic values at the new point: outputs, metrics, and the next step's k1.
         let seg_next =
             if self_is_external(sys) { *seg } else { sys.leader.segment(t_next, (inp.w_c, inp.a_c)) };
-        let aux = rhs(sys, t_next, &w.xs, &seg_next, &inp, u_rl, &mut guess, &mut w.k2)?;
+        let aux = rhs(sys, t_next, &w.xs, &seg_next, &inp, u_rl, &mut guess, &mut w.k2, None)?;
         for (q, name) in
             [(aux.current, "battery current I"), (aux.cell.v, "terminal voltage V"), (w.xs[VEH], "gap d")]
         {
@@ -711,6 +714,7 @@ fn rhs(
     u_rl: f64,
     guess: &mut f64,
     dx: &mut [f64],
+    held_injection: Option<f64>,
 ) -> Result<Aux, ModelError> {
     let p = &sys.p;
     let cell = &sys.cell;
@@ -765,17 +769,26 @@ fn rhs(
     let dop = &mut drest[..m];
     cell.rates(cn, cp, current, dcn, dcp);
 
-    // Battery observer at the sensed current, with voltage injection.
+    // Battery observer: its SPM runs at the sensed current at every stage; its output injection
+    // ℓ·(V − V̂) is sampled once per internal step and held over it (a digital observer), so V̂
+    // is evaluated at the step's points only (`held_injection` is None there).
     let i_s = current + inp.delta_i;
     let obases = cell.surface_bases(on, op);
-    // The observer is clamped to the valid stoichiometry range instead of failing: a biased
-    // sensor (ΔI) can drive its estimate to the edge, which is what r_b then shows.
-    let v_hat = match cell.voltage_value(obases, i_s) {
-        Ok(v) => v,
-        Err(_) => cell.voltage_value_clamped(obases, i_s),
-    };
     cell.rates(on, op, i_s, don, dop);
-    let inj = p.residual.observer_gain * (ev.v - v_hat);
+    let (v_hat, inj) = match held_injection {
+        Some(inj) => (f64::NAN, inj),
+        None => {
+            // The same operations as the plant's solve (evaluate at its last iterate, extrapolate
+            // by its Newton step), so without a current attack V̂ equals V bitwise. An estimate
+            // driven to the edge of the range by a biased sensor is clamped, not an error.
+            let at = op_point.evaluated_at + inp.delta_i;
+            let v_hat = match cell.voltage(obases, at) {
+                Ok(e) => e.v + e.dv_di * op_point.step,
+                Err(_) => cell.voltage_value_clamped(obases, i_s),
+            };
+            (v_hat, p.residual.observer_gain * (ev.v - v_hat))
+        }
+    };
     if inj != 0.0 {
         let (gn, gp) = (inj * cell.params.anode.c_max, -inj * cell.params.cathode.c_max);
         don.iter_mut().for_each(|v| *v += gn);
@@ -796,6 +809,7 @@ fn rhs(
         power,
         u,
         v_hat,
+        injection: inj,
     })
 }
 

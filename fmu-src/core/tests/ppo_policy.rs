@@ -251,3 +251,19 @@ fn ppo_nominal_keeps_full_reward() {
     assert!(r.metrics.max_abs_e <= 1.0, "max |e| = {}", r.metrics.max_abs_e);
     assert!(!r.metrics.collision);
 }
+
+/// The AVX2 path (where the CPU has it) and the baseline-target path agree to the bit.
+#[test]
+fn vector_and_portable_inference_agree_bitwise() {
+    let p = Ppo::embedded().policy();
+    let mut k = 0u64;
+    for i in 0..200 {
+        for j in 0..200 {
+            let (e, r) = (-4.0 + 0.04 * i as f64, -12.0 + 0.12 * j as f64);
+            let (a, b) = (p.action(e, r), p.action_portable(e, r));
+            assert_eq!(a.to_bits(), b.to_bits(), "({e}, {r}): {a} vs {b}");
+            k += 1;
+        }
+    }
+    assert_eq!(k, 40_000);
+}

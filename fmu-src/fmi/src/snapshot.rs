@@ -24,7 +24,7 @@ use caev_core::model::{Aux, STATE_LEN};
 use caev_core::{Inputs, Metrics, Params, State};
 
 pub const TAG: &[u8; 8] = b"SCAEVST\0";
-pub const VERSION: u32 = 1;
+pub const VERSION: u32 = 2;
 pub const HEADER_LEN: usize = 8 + 4 + 8 + 8;
 
 /// Marks a live FMU state behind an `fmi2FMUstate` handle.
@@ -141,11 +141,25 @@ impl Writer {
         self.u64(*next_sample);
         self.f64s(&[*i_guess, *i_rate]);
         self.f64s(k1);
-        let Aux { w_c, a_c, e, e_dot, u_req, u_cmd, p_req, current, current_sensed, cell, power, u, v_hat } =
-            aux;
+        let Aux {
+            w_c,
+            a_c,
+            e,
+            e_dot,
+            u_req,
+            u_cmd,
+            p_req,
+            current,
+            current_sensed,
+            cell,
+            power,
+            u,
+            v_hat,
+            injection,
+        } = aux;
         self.f64s(&[*w_c, *a_c, *e, *e_dot, *u_req, *u_cmd, *p_req, *current, *current_sensed]);
         let VoltageEval { v, dv_di, cs_n, cs_p, ocv } = cell;
-        self.f64s(&[*v, *dv_di, *cs_n, *cs_p, *ocv, *power, *u, *v_hat]);
+        self.f64s(&[*v, *dv_di, *cs_n, *cs_p, *ocv, *power, *u, *v_hat, *injection]);
         self.bool(*aux_valid);
         self.u64(*window_violations);
         let Metrics {
@@ -352,6 +366,7 @@ impl<'a> Reader<'a> {
             &mut a.power,
             &mut a.u,
             &mut a.v_hat,
+            &mut a.injection,
         ] {
             *slot = self.f64()?;
         }

@@ -191,8 +191,14 @@ impl TrainConfig {
     /// The recommended configuration: the paper's budget and reward, plus learning-only
     /// shaping `−100·e² − 1·u_RL²` (paper reward units). With the paper's reward alone PPO
     /// learns a bang-bang controller on e (|e| ≤ 1 m earns the same +10 however it is held),
-    /// chattering at ±10 m/s² even without an attack; the shaping removes that and, measured
-    /// over seeds 1–3 on the fixed evaluation set, also raises the paper's own reward.
+    /// chattering at ±10 m/s² even without an attack; the shaping removes that and also
+    /// raises the paper's own reward. Measured (seeds 1–3, 48 fixed evaluation attacks, paper
+    /// reward per 300-step episode; baseline −19 262, oracle −18 463):
+    ///
+    /// | preset      | paper reward (mean)        | nominal mean abs u_RL | Case 1 max abs e |
+    /// |-------------|----------------------------|-----------------------|------------------|
+    /// | paper       | −19 935, −19 935, −18 799 (−19 556) | 7.0, 9.9, 6.0 m/s² | 1.84, 1.84, 1.27 m |
+    /// | recommended | −19 346, −18 968, −19 346 (−19 220) | 0.001, 0.18, 0.006 m/s² | 1.47, 1.26, 1.45 m |
     pub fn recommended() -> TrainConfig {
         let mut c = TrainConfig::paper();
         c.env.shaping_e2 = 100.0;
@@ -249,6 +255,15 @@ mod tests {
         TrainConfig::paper().validate().unwrap();
         assert_eq!(TrainConfig::paper().ppo.total_steps, 150_000);
         PpoConfig::pendulum().validate().unwrap();
+    }
+
+    /// The documented files `configs/{paper,recommended}.toml` are exactly the presets.
+    #[test]
+    fn shipped_config_files_equal_the_presets() {
+        for (name, preset) in [("paper", TrainConfig::paper()), ("recommended", TrainConfig::recommended())] {
+            let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("configs").join(format!("{name}.toml"));
+            assert_eq!(TrainConfig::load(&path).unwrap(), preset, "{}", path.display());
+        }
     }
 
     #[test]

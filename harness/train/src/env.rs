@@ -1,9 +1,9 @@
 //! The CAEV defender environment [paper §III, SPEC §7]: the core model driven one agent
 //! interval T_s at a time.
 //!
-//! - Observation: `[e, r_v]` at the agent sample (spacing error [m], scalar motion residual
-//!   [m/s²]) — exactly what [`caev_core::Observation`] gives a deployed defender.
-//! - Action: u_RL [m/s²] (the trainer sends `clip(a, −1, 1)·10`); the model holds it over the
+//! - Observation: `[e, r_v]` at the agent sample (spacing error (m), scalar motion residual
+//!   (m/s²)) — exactly what [`caev_core::Observation`] gives a deployed defender.
+//! - Action: u_RL (m/s²) (the trainer sends `clip(a, −1, 1)·10`); the model holds it over the
 //!   interval and saturates it at [a_min, a_max].
 //! - Reward: the paper's `+10 if |e| ≤ 1 m else −1000`, evaluated at the end of the interval
 //!   (the state the action produced). The trainer scales it by `ppo.reward_scale` for
@@ -32,19 +32,19 @@ pub struct CaevEnvConfig {
     pub episodes: usize,
     /// Agent steps per episode (300 in the paper).
     pub episode_steps: usize,
-    /// Agent sample time T_s [s].
+    /// Agent sample time T_s (s).
     pub sample_time: f64,
     /// Probability of an attack-free episode.
     pub p_nominal: f64,
     /// Probability (of the attacked episodes) that only one channel is attacked, chosen 50/50.
     pub p_single_channel: f64,
-    /// |Δa| ~ U(0, delta_a_max) [m/s²], sign ±1 with equal probability.
+    /// |Δa| ~ U(0, delta_a_max) (m/s²), sign ±1 with equal probability.
     pub delta_a_max: f64,
-    /// |ΔI| ~ U(0, delta_i_max) [A], sign ±1 with equal probability.
+    /// |ΔI| ~ U(0, delta_i_max) (A), sign ±1 with equal probability.
     pub delta_i_max: f64,
     /// Probability that the attack starts at t = 0 (as in the paper's Case 1).
     pub p_onset_zero: f64,
-    /// Otherwise the onset is uniform on the agent grid in (0, onset_max] [s].
+    /// Otherwise the onset is uniform on the agent grid in (0, onset_max] (s).
     pub onset_max: f64,
     /// Learning-only shaping `−shaping_e2·e²` [reward units per m²] added to the paper's
     /// reward (0: the paper's reward alone). Reported rewards are always the paper's.
@@ -54,7 +54,7 @@ pub struct CaevEnvConfig {
     pub shaping_u2: f64,
     /// Learning-only shaping `−shaping_du2·(u_k − u_{k−1})²` against chattering (0: none).
     pub shaping_du2: f64,
-    /// Episode start in the US06 cycle ~ U(0, time_offset_max) [s] on a 1-s grid (0: always
+    /// Episode start in the US06 cycle ~ U(0, time_offset_max) (s) on a 1-s grid (0: always
     /// from the cycle's start, the standstill of Case 1).
     pub time_offset_max: f64,
 }
@@ -166,9 +166,9 @@ pub struct CaevEnv {
     /// Errors of the model that ended episodes (reported in the summary).
     pub model_errors: usize,
     pub last_error: Option<String>,
-    /// Action held over the previous interval (saturated) [m/s²].
+    /// Action held over the previous interval (saturated) (m/s²).
     prev_action: f64,
-    /// This episode's Σ|u_k − u_{k−1}| and Σ|u_k| [m/s²] (smoothness and effort).
+    /// This episode's Σ|u_k − u_{k−1}| and Σ|u_k| (m/s²) (smoothness and effort).
     pub action_variation: f64,
     pub action_effort: f64,
 }

@@ -7,7 +7,7 @@
 //! configuration give bit-identical weights.
 //!
 //! - [`mlp`]: the networks; [`ppo`]: the algorithm (CleanRL / SB3 semantics);
-//! - [`env`]: the CAEV environment; [`pendulum`]: Pendulum-v1;
+//! - [`env`](mod@env): the CAEV environment; [`pendulum`]: Pendulum-v1;
 //! - [`config`]: hyperparameters (TOML/JSON, documented defaults, presets);
 //! - [`export`]: the `caev-ppo-policy` file the core embeds; [`cli`]: `caev train`.
 

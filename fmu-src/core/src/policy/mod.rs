@@ -95,8 +95,33 @@ pub struct PolicyRef<'a> {
 
 impl PolicyRef<'_> {
     /// The deterministic action u_RL for the observation `[e, r_v]` (no allocation).
+    ///
+    /// On x86-64 CPUs with AVX2 the same code runs in 4-wide vectors. The result is
+    /// bit-identical to the baseline SSE2 build: only IEEE +, −, ×, ÷, min and sign/bit
+    /// operations, each in the same order (Rust never fuses a multiply-add, and FMA is not
+    /// enabled).
     #[inline]
     pub fn action(&self, e: f64, r_v: f64) -> f64 {
+        #[cfg(target_arch = "x86_64")]
+        {
+            if std::arch::is_x86_feature_detected!("avx2") {
+                // SAFETY: the CPU supports AVX2 (checked just above), the only requirement
+                // of a `#[target_feature(enable = "avx2")]` function.
+                return unsafe { self.action_avx2(e, r_v) };
+            }
+        }
+        self.action_portable(e, r_v)
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    unsafe fn action_avx2(&self, e: f64, r_v: f64) -> f64 {
+        self.action_portable(e, r_v)
+    }
+
+    /// [`PolicyRef::action`] compiled for the build's baseline target.
+    #[inline(always)]
+    pub fn action_portable(&self, e: f64, r_v: f64) -> f64 {
         // Two activation buffers used alternately (no copies between layers).
         let mut bufs = [[0.0f64; MAX_WIDTH]; 2];
         for (k, o) in [e, r_v].into_iter().enumerate() {
