@@ -376,6 +376,7 @@ fn case1(out: Option<PathBuf>) -> Result<ExitCode> {
         ("nominal", Scenario::nominal()),
         ("attack, no defender", Scenario::case1(DefenderMode::Off)),
         ("attack + baseline", Scenario::case1(DefenderMode::Baseline)),
+        ("attack + ppo", Scenario::case1(DefenderMode::Ppo)),
         ("attack + oracle", Scenario::case1(DefenderMode::Oracle)),
     ];
     let mut table = Vec::new();

@@ -246,7 +246,8 @@ pub fn reproduce(fmu_path: &Path, out: &Path, map_grid: usize) -> Result<()> {
     md += "\nWhy we differ from the paper's 15 m/s² / 40 A: with u_RL bounded at ±10 m/s², a canceller can at most offset a net \
            disturbance of 10 m/s² (Δa = 10, or |ΔI| = 10κ/V ≈ 25 A). Started at standstill with d = d_r, any disturbance left \
            uncancelled — the one-sample delay of a residual-based defender, or the oracle's zero-order hold of V — puts d below \
-           d_r at once, which is why the paper's criterion gives 0 for residual-based defenders there. A start at speed lets \
+           d_r at once, which is why the paper's criterion gives 0 for residual-based defenders there (and \
+           \"unsafe at 0\" for the learned policy, whose action without an attack is small but not exactly 0). A start at speed lets \
            the oracle reach its bound; the no-collision criterion tolerates the overshoot beyond it.\n\n";
     md += "![Δa sweep](case2_delta_a.png)\n![ΔI sweep](case2_delta_i.png)\n\n";
     if !maps.is_empty() {
