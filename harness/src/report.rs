@@ -47,7 +47,8 @@ pub fn metrics(t: &Table, dr: f64) -> RunMetrics {
         max_abs_e: e.iter().fold(0.0, |m, x| m.max(x.abs())),
         frac_e_1m: e.iter().filter(|x| x.abs() <= 1.0).count() as f64 / e.len().max(1) as f64,
         reward: e.iter().skip(1).map(|&x| caev_core::defender::paper_reward(x)).sum(),
-        peak_current: i.iter().fold(0.0, |m, x| m.max(x.abs())),
+        // From the first interval on: the t₀ sample precedes the defender's first action.
+        peak_current: i.iter().skip(1).fold(0.0, |m, x| m.max(x.abs())),
     }
 }
 
@@ -219,7 +220,7 @@ pub fn reproduce(fmu_path: &Path, out: &Path, map_grid: usize) -> Result<()> {
     writeln!(
         md,
         "FMU: `{}`. Every run below went through the FMU file (Rust importer over the `fmi` crate).\n",
-        fmu_path.display()
+        fmu_path.canonicalize().unwrap_or_else(|_| fmu_path.to_path_buf()).display()
     )?;
     md += "## Case 1: Δa = +10 m/s², ΔI = −2 A from t = 0 (US06)\n\n";
     md += "| run | min(d − d_r) [m] | at t [s] | time d < d_r [s] | collision | max \\|e\\| [m] | \\|e\\| ≤ 1 m | paper reward | peak \\|I\\| [A] |\n|---|---|---|---|---|---|---|---|---|\n";
