@@ -62,6 +62,9 @@ enum Command {
         /// Rewrite the golden traces from this FMU (the only way they change) and report what moved.
         #[arg(long)]
         regenerate: bool,
+        /// Also write each case's result as <OUT>/<case>/SecureCaev_out.csv.
+        #[arg(long)]
+        out: Option<PathBuf>,
     },
     /// Attack-bound sweeps through the FMU (paper Case 2): thresholds by bisection for each
     /// defender and channel, or with --map the 2-D safe region. Resumes from the results file.
@@ -172,11 +175,11 @@ fn run(cli: Cli) -> Result<ExitCode> {
             sweep(&fmu, &out, &defenders, &channels, onset, time_offset, criterion, map, grid)
         }
         Command::Train(args) => caev_train::cli_main(&args).map(|_| ExitCode::SUCCESS),
-        Command::Verify { fmu, golden, regenerate } => {
+        Command::Verify { fmu, golden, regenerate, out } => {
             if regenerate {
                 caev_harness::verify::regenerate(&fmu, &golden)?;
                 Ok(ExitCode::SUCCESS)
-            } else if caev_harness::verify::verify(&fmu, &golden)? {
+            } else if caev_harness::verify::verify(&fmu, &golden, out.as_deref())? {
                 Ok(ExitCode::SUCCESS)
             } else {
                 Ok(ExitCode::FAILURE)
@@ -245,13 +248,37 @@ fn sweep(
     if map {
         let pts = sw::sweep_map(fmu, out, &defs, grid, &s)?;
         for d in &defs {
-            let n = pts.iter().filter(|p| p.defender == *d).count();
-            let safe = pts.iter().filter(|p| p.defender == *d && p.safe).count();
-            println!("{:<9} {safe}/{n} grid points safe", DEFENDERS[*d]);
+            let mine: Vec<(f64, f64, bool, bool)> = pts
+                .iter()
+                .filter(|p| p.defender == *d)
+                .map(|p| (p.delta_a, p.delta_i, p.safe, p.model_stop))
+                .collect();
+            let safe = mine.iter().filter(|p| p.2).count();
+            println!("{:<9} {safe}/{} grid points safe", DEFENDERS[*d], mine.len());
+            let png = out.join(format!("map_{}.png", DEFENDERS[*d]));
+            let crit = match criterion {
+                sw::Criterion::Margin => "d ≥ d_r",
+                sw::Criterion::Collision => "d > 0",
+            };
+            caev_harness::plots::safe_map(
+                &png,
+                &format!("safe region ({crit}), defender {}", DEFENDERS[*d]),
+                &mine,
+                grid,
+            )?;
+            println!("figure: {}", png.display());
         }
     } else {
         let (th, _) = sw::sweep_1d(fmu, out, &defs, &chans, &s)?;
         print!("{}", sw::thresholds_markdown(&th, &s));
+        // Figures like the paper's Fig. cs2a / cs2I, for the last defender named.
+        let f = caev_harness::importer::Fmu::open(fmu)?;
+        let best = *defs.last().unwrap_or(&2);
+        for &c in &chans {
+            let png = out.join(format!("sweep_{}_{}.png", c.name(), DEFENDERS[best]));
+            caev_harness::report::case2_figure(&f, best, c, &png)?;
+            println!("figure: {}", png.display());
+        }
     }
     println!("results in {} ({:.1} s)", out.display(), t0.elapsed().as_secs_f64());
     Ok(ExitCode::SUCCESS)

@@ -58,6 +58,11 @@ fn run(fmu: &Fmu, defender: Option<usize>, da: f64, di: f64, stop: f64) -> Resul
     inputs.push(&[stop, da, di]);
     let start: Vec<(String, f64)> =
         defender.map(|d| vec![("defender.mode".to_string(), d as f64)]).unwrap_or_default();
+    trace(fmu, &start, &inputs, stop)
+}
+
+/// A run through the FMU with the given start values and input table, outputs every 0.1 s.
+pub fn trace(fmu: &Fmu, start: &[(String, f64)], inputs: &Table, stop: f64) -> Result<Table> {
     let opt = Opt {
         start_time: 0.0,
         stop_time: stop,
@@ -66,7 +71,98 @@ fn run(fmu: &Fmu, defender: Option<usize>, da: f64, di: f64, stop: f64) -> Resul
         abs_tol: 0.0,
         output_interval: 0.1,
     };
-    Ok(verify::simulate(fmu, &start, &inputs, &opt, &SIGNALS)?)
+    Ok(verify::simulate(fmu, start, inputs, &opt, &SIGNALS)?)
+}
+
+/// Fig. cs2a / cs2I of the paper: u_RL and d over time for the paper's attack grid on one channel.
+pub fn case2_figure(fmu: &Fmu, defender: usize, ch: Channel, path: &Path) -> Result<()> {
+    let traces: Vec<(String, Table)> = ch
+        .paper_grid()
+        .iter()
+        .map(|&m| {
+            let (da, di) = if ch == Channel::DeltaA { (m, 0.0) } else { (0.0, -m) };
+            run(fmu, Some(defender), da, di, 60.0).map(|t| (format!("{m} {}", ch.unit()), t))
+        })
+        .collect::<Result<_>>()?;
+    let title = match ch {
+        Channel::DeltaA => "Case 2: Δa = 11 … 16 m/s² from t = 0",
+        Channel::DeltaI => "Case 2: ΔI = −5 … −50 A from t = 0",
+    };
+    plots::panels(
+        path,
+        &format!("{title}, defender {}", DEFENDERS[defender]),
+        "t [s]",
+        &[panel("u_RL [m/s²]", &traces, "u_rl", None), panel("gap d [m]", &traces, "d", Some(5.0))],
+    )
+}
+
+fn input_table(rows: &[[f64; 3]]) -> Table {
+    let mut t = Table::new(vec!["time".into(), "attack.delta_a".into(), "attack.delta_i".into()]);
+    for r in rows {
+        t.push(r);
+    }
+    t
+}
+
+/// Attacks and leaders the learned policy never trained on (it trained on US06 steps).
+fn generalisation(fmu: &Fmu, defenders: &[usize]) -> Result<String> {
+    let mut sine = input_table(&[]);
+    for k in 0..=6000 {
+        let t = k as f64 * 0.1;
+        let di = if t < 60.0 { 0.0 } else { 20.0 * (2.0 * std::f64::consts::PI * 0.05 * (t - 60.0)).sin() };
+        sine.push(&[t, 0.0, di]);
+    }
+    let cases: Vec<(&str, f64, Table)> = vec![
+        (
+            "US06, ramp Δa 0 → 15 m/s² over 60–210 s",
+            0.0,
+            input_table(&[[0.0, 0.0, 0.0], [60.0, 0.0, 0.0], [210.0, 15.0, 0.0], [600.0, 15.0, 0.0]]),
+        ),
+        ("US06, sine ΔI 20 A at 0.05 Hz from 60 s", 0.0, sine),
+        (
+            "US06, steps Δa = 8, ΔI = −5 A at t = 120 s (highway speed)",
+            0.0,
+            input_table(&[[0.0, 0.0, 0.0], [119.99, 0.0, 0.0], [120.0, 8.0, -5.0], [600.0, 8.0, -5.0]]),
+        ),
+        (
+            "UDDS leader, steps Δa = 5, ΔI = −3 A from 50 s",
+            1.0,
+            input_table(&[[0.0, 0.0, 0.0], [49.99, 0.0, 0.0], [50.0, 5.0, -3.0], [600.0, 5.0, -3.0]]),
+        ),
+        (
+            "HWFET leader, Δa = 6 from 100 s, ΔI = −10 A from 200 s",
+            2.0,
+            input_table(&[
+                [0.0, 0.0, 0.0],
+                [99.99, 0.0, 0.0],
+                [100.0, 6.0, 0.0],
+                [199.99, 6.0, 0.0],
+                [200.0, 6.0, -10.0],
+                [600.0, 6.0, -10.0],
+            ]),
+        ),
+    ];
+    let mut md = String::from(
+        "| scenario | defender | min(d − d_r) [m] | max \\|e\\| [m] | \\|e\\| ≤ 1 m | paper reward |\n|---|---|---|---|---|---|\n",
+    );
+    for (label, profile, inputs) in &cases {
+        for &d in defenders {
+            let start =
+                vec![("defender.mode".to_string(), d as f64), ("leader.profile".to_string(), *profile)];
+            let t = trace(fmu, &start, inputs, 600.0)?;
+            let m = metrics(&t, 5.0);
+            writeln!(
+                md,
+                "| {label} | {} | {:.3} | {:.3} | {:.1} % | {:.0} |",
+                DEFENDERS[d],
+                m.min_margin,
+                m.max_abs_e,
+                100.0 * m.frac_e_1m,
+                m.reward
+            )?;
+        }
+    }
+    Ok(md)
 }
 
 fn series(label: &str, t: &Table, name: &str) -> Series {
@@ -177,25 +273,9 @@ pub fn reproduce(fmu_path: &Path, out: &Path, map_grid: usize) -> Result<()> {
     }
     // Case-2 figures: u_RL and d for the paper's attack grids, with the strongest defender.
     let best = *defenders.last().unwrap_or(&2);
-    for (ch, file, title) in [
-        (Channel::DeltaA, "case2_delta_a.png", "Case 2: Δa = 11 … 16 m/s² from t = 0"),
-        (Channel::DeltaI, "case2_delta_i.png", "Case 2: ΔI = −5 … −50 A from t = 0"),
-    ] {
-        let traces: Vec<(String, Table)> = ch
-            .paper_grid()
-            .iter()
-            .map(|&m| {
-                let (da, di) = if ch == Channel::DeltaA { (m, 0.0) } else { (0.0, -m) };
-                run(&fmu, Some(best), da, di, 60.0).map(|t| (format!("{m} {}", ch.unit()), t))
-            })
-            .collect::<Result<_>>()?;
-        plots::panels(
-            &out.join(file),
-            &format!("{title}, defender {}", DEFENDERS[best]),
-            "t [s]",
-            &[panel("u_RL [m/s²]", &traces, "u_rl", None), panel("gap d [m]", &traces, "d", Some(dr))],
-        )?;
-    }
+    case2_figure(&fmu, best, Channel::DeltaA, &out.join("case2_delta_a.png"))?;
+    case2_figure(&fmu, best, Channel::DeltaI, &out.join("case2_delta_i.png"))?;
+    let general = generalisation(&fmu, &defenders)?;
     // The 2-D safe-region maps.
     let mut maps = String::new();
     if map_grid >= 2 {
@@ -251,6 +331,11 @@ pub fn reproduce(fmu_path: &Path, out: &Path, map_grid: usize) -> Result<()> {
            \"unsafe at 0\" for the learned policy, whose action without an attack is small but not exactly 0). A start at speed lets \
            the oracle reach its bound; the no-collision criterion tolerates the overshoot beyond it.\n\n";
     md += "![Δa sweep](case2_delta_a.png)\n![ΔI sweep](case2_delta_i.png)\n\n";
+    md += "## Generalisation: attacks and leaders the PPO policy never trained on\n\n";
+    md += "The policy trained on US06 with step attacks; these runs use ramps, sines, an onset at speed and the UDDS and \
+           HWFET leaders, through the FMU.\n\n";
+    md += &general;
+    md += "\n";
     if !maps.is_empty() {
         writeln!(md, "## Safe regions (Δa × |ΔI|, {map_grid} × {map_grid}, criterion d > 0)\n\n{maps}")?;
     }

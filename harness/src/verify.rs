@@ -250,7 +250,8 @@ pub fn case_dirs(root: &Path) -> Result<Vec<PathBuf>> {
 }
 
 /// `caev verify`: every case through the FMU, both comparison rules; false if any fails.
-pub fn verify(fmu_path: &Path, root: &Path) -> Result<bool> {
+/// With `out`, each case's result is written to `<out>/<case>/SecureCaev_out.csv`.
+pub fn verify(fmu_path: &Path, root: &Path, out: Option<&Path>) -> Result<bool> {
     let fmu = Fmu::open(fmu_path)?;
     let mut all_ok = true;
     println!("{:<18} signal comparison (strict: atol + rtol·|ref| from _ref.opt; band: FMPy's rule)", "case");
@@ -266,6 +267,10 @@ pub fn verify(fmu_path: &Path, root: &Path) -> Result<bool> {
                 continue;
             }
         };
+        if let Some(o) = out {
+            let p = o.join(&case).join(format!("{MODEL}_out.csv"));
+            result.write(&p).with_context(|| format!("{}: write failed", p.display()))?;
+        }
         match compare(&result, &g.reference, g.opt.rel_tol, g.opt.abs_tol) {
             Ok(checks) => {
                 for c in &checks {
