@@ -1,4 +1,5 @@
-//! The step loop allocates nothing: a counting global allocator around 10⁴ steps.
+//! The step loop and the PPO inference allocate nothing: a counting global allocator around
+//! 10⁴ model steps (every built-in defender, PPO included) and 10⁵ policy evaluations.
 
 use caev_core::scenario::Scenario;
 use caev_core::{DefenderMode, Inputs, Model};
@@ -26,8 +27,8 @@ unsafe impl GlobalAlloc for Counting {
 static GLOBAL: Counting = Counting;
 
 #[test]
-fn step_loop_allocates_nothing() {
-    for mode in [DefenderMode::Off, DefenderMode::Baseline, DefenderMode::Oracle] {
+fn step_loop_and_policy_allocate_nothing() {
+    for mode in [DefenderMode::Off, DefenderMode::Baseline, DefenderMode::Oracle, DefenderMode::Ppo] {
         let mut m = Model::new(Scenario::case1(mode).params()).unwrap();
         m.step(0.01, Inputs::attack(10.0, -2.0)).unwrap();
         let before = ALLOCS.load(Ordering::SeqCst);
@@ -41,4 +42,15 @@ fn step_loop_allocates_nothing() {
         assert!(acc.is_finite());
         assert_eq!(ALLOCS.load(Ordering::SeqCst) - before, 0, "allocations in the step loop ({mode:?})");
     }
+    // The policy alone (in the same test: the counter is global, tests run in parallel threads).
+    let ppo = caev_core::policy::Ppo::embedded();
+    let before = ALLOCS.load(Ordering::SeqCst);
+    let mut acc = 0.0;
+    for k in 0..100_000 {
+        let x = k as f64 * 1e-4;
+        acc += ppo.action(x.sin() * 2.0, x.cos() * 5.0);
+    }
+    assert!(acc.is_finite());
+    assert_eq!(ALLOCS.load(Ordering::SeqCst) - before, 0, "allocations in PPO inference");
 }
+
