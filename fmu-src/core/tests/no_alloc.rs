@@ -53,4 +53,3 @@ fn step_loop_and_policy_allocate_nothing() {
     assert!(acc.is_finite());
     assert_eq!(ALLOCS.load(Ordering::SeqCst) - before, 0, "allocations in PPO inference");
 }
-
