@@ -164,6 +164,29 @@ pub struct State {
     pub metrics: Metrics,
 }
 
+impl State {
+    /// An all-zero state at time `t` (the model fills it in `initialize`; a deserializer
+    /// overwrites every field).
+    pub fn zeroed(t: f64) -> State {
+        State {
+            t,
+            x: [0.0; STATE_LEN],
+            inputs: Inputs::default(),
+            t_inputs: t,
+            u_rl: 0.0,
+            r_v_prev: 0.0,
+            next_sample: 0,
+            i_guess: 0.0,
+            i_rate: 0.0,
+            k1: [0.0; STATE_LEN],
+            aux: Aux::default(),
+            aux_valid: false,
+            window_violations: 0,
+            metrics: Metrics::default(),
+        }
+    }
+}
+
 /// Everything a caller reads after a step. Names match the CSV columns and FMU outputs.
 #[derive(Debug, Clone, Copy, PartialEq, Default, Serialize)]
 pub struct Outputs {
@@ -346,22 +369,7 @@ impl Model {
             residual_decay: (-lambda * params.defender.sample_time).exp(),
             residual_gain: 1.0 / (lambda * tau),
         };
-        let s = State {
-            t: t_start,
-            x: [0.0; STATE_LEN],
-            inputs: Inputs::default(),
-            t_inputs: t_start,
-            u_rl: 0.0,
-            r_v_prev: 0.0,
-            next_sample: 0,
-            i_guess: 0.0,
-            i_rate: 0.0,
-            k1: [0.0; STATE_LEN],
-            aux: Aux::default(),
-            aux_valid: false,
-            window_violations: 0,
-            metrics: Metrics::default(),
-        };
+        let s = State::zeroed(t_start);
         let work = Box::new(Work {
             k2: [0.0; STATE_LEN],
             k3: [0.0; STATE_LEN],

@@ -20,7 +20,7 @@
 use crate::instance::{time_tolerance, Clock, Phase};
 use crate::variables::{Access, Type, TABLE};
 use caev_core::battery::VoltageEval;
-use caev_core::model::{Aux, STATE_LEN};
+use caev_core::model::Aux;
 use caev_core::{Inputs, Metrics, Params, State};
 
 pub const TAG: &[u8; 8] = b"SCAEVST\0";
@@ -234,22 +234,7 @@ pub fn serialized_len() -> usize {
 }
 
 fn zero_state() -> State {
-    State {
-        t: 0.0,
-        x: [0.0; STATE_LEN],
-        inputs: Inputs::default(),
-        t_inputs: 0.0,
-        u_rl: 0.0,
-        r_v_prev: 0.0,
-        next_sample: 0,
-        i_guess: 0.0,
-        i_rate: 0.0,
-        k1: [0.0; STATE_LEN],
-        aux: Aux::default(),
-        aux_valid: false,
-        window_violations: 0,
-        metrics: Metrics::default(),
-    }
+    State::zeroed(0.0)
 }
 
 struct Reader<'a> {
