@@ -304,6 +304,231 @@ impl Particle {
     }
 }
 
+/// Half-bandwidth of the one-step RK4 map of a particle (z⁴ of a tridiagonal z).
+const BAND: usize = 4;
+/// Number of diagonals of that map.
+const DIAGS: usize = 2 * BAND + 1;
+/// Outer shells that the surface reconstruction of an RK4 stage state depends on.
+const TAIL: usize = 5;
+
+/// One classical RK4 step of length `dt` of a particle's linear ODE `dc/dt = A c + b u(t)`
+/// (A: the finite-volume diffusion operator, b: the boundary-flux gain per unit input, u: the
+/// cell current at each stage), in closed form. With z = dt·A and the inputs u₁…u₄ at the four
+/// stages, classical RK4 gives exactly
+///
+/// ```text
+/// c_new = R(z) c + dt (P₁ b u₁ + P₂ b u₂ + P₃ b u₃ + P₄ b u₄)
+/// R  = I + z + z²/2 + z³/6 + z⁴/24        P₁ = (I + z + z²/2 + z³/4)/6
+/// P₂ = (2I + z + z²/2)/6   P₃ = (2I + z)/6   P₄ = I/6
+/// ```
+///
+/// and the stage states `X₂ = (I + z/2) c + (dt/2) b u₁`,
+/// `X₃ = (I + z/2 + z²/4) c + (dt/4) z b u₁ + (dt/2) b u₂`,
+/// `X₄ = (I + z + z²/2 + z³/4) c + (dt/4) z² b u₁ + (dt/2) z b u₂ + dt b u₃`.
+/// The algebraic power loop needs only each stage's surface concentration, a functional of the
+/// outer five shells, so a step costs one banded (9-diagonal) product per particle instead of
+/// four stencil passes and the stage vectors. The result is the same RK4 step (to round-off:
+/// the operations are grouped differently), with the same stability limit. The map is stored
+/// and applied as the increment `R − I` (and the stage functionals as increments on the
+/// surface reconstruction), so round-off scales with the change over the step, as in the stage
+/// form, and lithium stays conserved to round-off.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Rk4Map {
+    /// Step length [s].
+    pub dt: f64,
+    m: usize,
+    /// The increment R(z) − I by diagonals: `r[k][i] = (R − I)(i, i + k − 4)`, zero outside
+    /// the matrix.
+    r: [[f64; MAX_SHELLS]; DIAGS],
+    /// dt·P_j(z)·b for the stages j = 1…4 (nonzero on the outer four shells only).
+    g: [[f64; MAX_SHELLS]; 4],
+    /// Surface-base functionals of stages 2…4, as increments on the reconstruction s of the
+    /// initial shells: base(X_k) = s·c + σ_k·c + Σ_{j<k} β_kj u_j.
+    sigma: [[f64; MAX_SHELLS]; 3],
+    beta: [[f64; 3]; 3],
+    /// First shell where `g` or `sigma` can be nonzero.
+    tail: usize,
+}
+
+impl Rk4Map {
+    /// The map for step `dt` of `particle` with input gain `b_gain` on the outer shell
+    /// (dc_{M−1}/dt gets `b_gain·u`).
+    pub fn new(particle: &Particle, dt: f64, b_gain: f64) -> Rk4Map {
+        let m = particle.m;
+        // z = dt·A, tridiagonal: z(i, i−1) = lo[i], z(i, i) = di[i], z(i, i+1) = hi[i].
+        let (mut lo, mut di, mut hi) = ([0.0; MAX_SHELLS], [0.0; MAX_SHELLS], [0.0; MAX_SHELLS]);
+        for i in 0..m {
+            lo[i] = dt * particle.down[i];
+            hi[i] = dt * particle.up[i];
+            di[i] = -(lo[i] + hi[i]);
+        }
+        let z_vec = |v: &[f64; MAX_SHELLS]| -> [f64; MAX_SHELLS] {
+            let mut out = [0.0; MAX_SHELLS];
+            for i in 0..m {
+                let mut s = di[i] * v[i];
+                if i > 0 {
+                    s += lo[i] * v[i - 1];
+                }
+                if i + 1 < m {
+                    s += hi[i] * v[i + 1];
+                }
+                out[i] = s;
+            }
+            out
+        };
+        // Row vector times z: (v z)[j] = Σ_i v[i] z(i, j).
+        let vec_z = |v: &[f64; MAX_SHELLS]| -> [f64; MAX_SHELLS] {
+            let mut out = [0.0; MAX_SHELLS];
+            for j in 0..m {
+                let mut s = v[j] * di[j];
+                if j > 0 {
+                    s += v[j - 1] * hi[j - 1];
+                }
+                if j + 1 < m {
+                    s += v[j + 1] * lo[j + 1];
+                }
+                out[j] = s;
+            }
+            out
+        };
+        // R − I by Horner, B ← I + (z/q)·B for q = 4, 3, 2, then z·B, on rows of diagonals
+        // (b[i][k] = B(i, i + k − BAND)).
+        let mut b = [[0.0; DIAGS]; MAX_SHELLS];
+        for row in b[..m].iter_mut() {
+            row[BAND] = 1.0;
+        }
+        for q in [4.0, 3.0, 2.0, 1.0] {
+            let mut next = [[0.0; DIAGS]; MAX_SHELLS];
+            for (i, row) in next[..m].iter_mut().enumerate() {
+                for (k, slot) in row.iter_mut().enumerate() {
+                    let j = i as isize + k as isize - BAND as isize;
+                    if j < 0 || j >= m as isize {
+                        continue;
+                    }
+                    // (zB)(i, j) = Σ_{l = i−1..i+1} z(i, l) B(l, j)
+                    let mut s = 0.0;
+                    for (l, zil) in [(i as isize - 1, lo[i]), (i as isize, di[i]), (i as isize + 1, hi[i])] {
+                        if l < 0 || l >= m as isize {
+                            continue;
+                        }
+                        let kk = j - l + BAND as isize;
+                        if (0..DIAGS as isize).contains(&kk) {
+                            s += zil * b[l as usize][kk as usize];
+                        }
+                    }
+                    *slot = s / q + if k == BAND && q > 1.0 { 1.0 } else { 0.0 };
+                }
+            }
+            b = next;
+        }
+        let mut r = [[0.0; MAX_SHELLS]; DIAGS];
+        for (i, row) in b[..m].iter().enumerate() {
+            for k in 0..DIAGS {
+                r[k][i] = row[k];
+            }
+        }
+        // Input vectors.
+        let mut bv = [0.0; MAX_SHELLS];
+        bv[m - 1] = b_gain;
+        let zb = z_vec(&bv);
+        let z2b = z_vec(&zb);
+        let z3b = z_vec(&z2b);
+        let mut g = [[0.0; MAX_SHELLS]; 4];
+        for i in 0..m {
+            g[0][i] = dt * (bv[i] + zb[i] + 0.5 * z2b[i] + 0.25 * z3b[i]) / 6.0;
+            g[1][i] = dt * (2.0 * bv[i] + zb[i] + 0.5 * z2b[i]) / 6.0;
+            g[2][i] = dt * (2.0 * bv[i] + zb[i]) / 6.0;
+            g[3][i] = dt * bv[i] / 6.0;
+        }
+        // Stage functionals from the surface reconstruction s·c = (9/8)c_{M−1} − (1/8)c_{M−2}.
+        let mut s = [0.0; MAX_SHELLS];
+        s[m - 1] = 9.0 / 8.0;
+        s[m - 2] = -1.0 / 8.0;
+        let sz = vec_z(&s);
+        let sz2 = vec_z(&sz);
+        let sz3 = vec_z(&sz2);
+        let mut sigma = [[0.0; MAX_SHELLS]; 3];
+        for j in 0..m {
+            sigma[0][j] = 0.5 * sz[j];
+            sigma[1][j] = 0.5 * sz[j] + 0.25 * sz2[j];
+            sigma[2][j] = sz[j] + 0.5 * sz2[j] + 0.25 * sz3[j];
+        }
+        let dot = |a: &[f64; MAX_SHELLS], b: &[f64; MAX_SHELLS]| -> f64 { (0..m).map(|i| a[i] * b[i]).sum() };
+        let (sb, szb, sz2b) = (dot(&s, &bv), dot(&s, &zb), dot(&s, &z2b));
+        let beta = [
+            [0.5 * dt * sb, 0.0, 0.0],
+            [0.25 * dt * szb, 0.5 * dt * sb, 0.0],
+            [0.25 * dt * sz2b, 0.5 * dt * szb, dt * sb],
+        ];
+        Rk4Map { dt, m, r, g, sigma, beta, tail: m.saturating_sub(TAIL) }
+    }
+
+    /// Surface base (see [`Particle::surface_base`]) of RK4 stage `k` ∈ {2, 3, 4} from the
+    /// step's initial shells `c` and the inputs of the earlier stages.
+    #[inline]
+    pub fn stage_base(&self, k: usize, c: &[f64], u: &[f64; 3]) -> f64 {
+        let (sig, beta) = (&self.sigma[k - 2], &self.beta[k - 2]);
+        let (t, m) = (self.tail, self.m);
+        let ds: f64 = sig[t..m].iter().zip(&c[t..m]).map(|(a, b)| a * b).sum();
+        let base = c[m - 1] + (c[m - 1] - c[m - 2]) / 8.0;
+        base + (ds + beta[0] * u[0] + beta[1] * u[1] + beta[2] * u[2])
+    }
+
+    /// c_new = R c + dt Σ_j P_j b u_j, plus `shift` on every shell (a uniform source held over
+    /// the step: A·1 = 0, so it adds dt·source exactly), written into `out`.
+    #[inline]
+    pub fn advance(&self, c: &[f64], u: &[f64; 4], shift: f64, out: &mut [f64]) {
+        #[cfg(target_arch = "x86_64")]
+        if std::arch::is_x86_feature_detected!("avx2") {
+            // SAFETY: the CPU has AVX2 (checked just above). Same operations in the same order
+            // (no FMA): the result is bitwise that of the baseline path.
+            return unsafe { self.advance_avx2(c, u, shift, out) };
+        }
+        self.advance_in(c, u, shift, out)
+    }
+
+    /// [`Rk4Map::advance`] compiled for AVX2 (wider vectors, the same arithmetic).
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    unsafe fn advance_avx2(&self, c: &[f64], u: &[f64; 4], shift: f64, out: &mut [f64]) {
+        self.advance_in(c, u, shift, out)
+    }
+
+    #[inline(always)]
+    fn advance_in(&self, c: &[f64], u: &[f64; 4], shift: f64, out: &mut [f64]) {
+        let m = self.m;
+        let (c, out) = (&c[..m], &mut out[..m]);
+        // The shells with BAND zeros on either side, so every row reads all nine diagonals
+        // (the map's entries outside the matrix are zero).
+        let mut xp = [0.0; MAX_SHELLS + 2 * BAND];
+        xp[BAND..BAND + m].copy_from_slice(c);
+        // The increments (R − I)c in blocks of W rows, their sums held in registers.
+        const W: usize = 4;
+        let mut i = 0;
+        while i + W <= m {
+            let mut acc = [0.0; W];
+            for (k, r) in self.r.iter().enumerate() {
+                let (r, x) = (&r[i..i + W], &xp[i + k..i + k + W]);
+                for l in 0..W {
+                    acc[l] += r[l] * x[l];
+                }
+            }
+            out[i..i + W].copy_from_slice(&acc);
+            i += W;
+        }
+        for (j, o) in out.iter_mut().enumerate().skip(i) {
+            *o = self.r.iter().enumerate().fold(0.0, |acc, (k, r)| acc + r[j] * xp[j + k]);
+        }
+        let (t, g) = (self.tail, &self.g);
+        for i in t..m {
+            out[i] += g[0][i] * u[0] + g[1][i] * u[1] + g[2][i] * u[2] + g[3][i] * u[3];
+        }
+        for (o, c) in out.iter_mut().zip(c) {
+            *o = c + (*o + shift);
+        }
+    }
+}
+
 /// One electrode: the particle plus the layer constants that turn the cell current into flux.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct ElectrodeModel {
@@ -317,8 +542,12 @@ pub struct ElectrodeModel {
     pub amps_per_cs: f64,
     /// Active-material volume ε_s A L [m³] (stored lithium = volume · c̄).
     pub active_volume: f64,
-    /// 1/(2 m_ref √c_e): x = j/(2 i₀) = j·x_coef/√(c_s (c_max − c_s)).
-    x_coef: f64,
+    /// j_per_amp/(2 m_ref √c_e): x = j/(2 i₀) = I·x_per_amp/√(c_s (c_max − c_s)).
+    x_per_amp: f64,
+    /// 1/c_max (θ = c·inv_c_max).
+    inv_c_max: f64,
+    /// dθ/dI = cs_per_amp/c_max.
+    theta_per_amp: f64,
 }
 
 impl ElectrodeModel {
@@ -333,7 +562,9 @@ impl ElectrodeModel {
             cs_per_amp,
             amps_per_cs: 1.0 / cs_per_amp,
             active_volume: params.active_fraction * area * params.thickness,
-            x_coef: 1.0 / (2.0 * params.m_ref * c_e.sqrt()),
+            x_per_amp: j_per_amp / (2.0 * params.m_ref * c_e.sqrt()),
+            inv_c_max: 1.0 / params.c_max,
+            theta_per_amp: cs_per_amp / params.c_max,
         }
     }
 
@@ -346,6 +577,45 @@ impl ElectrodeModel {
     /// Stored lithium [mol] of a concentration profile.
     pub fn lithium(&self, c: &[f64]) -> f64 {
         self.active_volume * self.particle.mean(c)
+    }
+
+    /// The RK4 step map of this electrode's particle for step `dt`, with the cell current [A]
+    /// as its input (the outer shell's rate gets −(boundary gain)·j/F).
+    pub fn step_map(&self, dt: f64) -> Rk4Map {
+        Rk4Map::new(&self.particle, dt, -self.particle.boundary * self.j_per_amp / FARADAY)
+    }
+}
+
+/// The RK4 step maps of both electrodes for one step length.
+#[derive(Debug, Clone, PartialEq)]
+pub struct CellStep {
+    pub anode: Rk4Map,
+    pub cathode: Rk4Map,
+}
+
+impl CellStep {
+    pub fn dt(&self) -> f64 {
+        self.anode.dt
+    }
+
+    /// Surface bases of both electrodes at RK4 stage `k` ∈ {2, 3, 4} (see [`Rk4Map::stage_base`]).
+    #[inline]
+    pub fn stage_bases(&self, k: usize, n: &[f64], p: &[f64], currents: &[f64; 3]) -> (f64, f64) {
+        (self.anode.stage_base(k, n, currents), self.cathode.stage_base(k, p, currents))
+    }
+
+    /// Advance both particles over the step with the stage currents `currents` and uniform
+    /// shifts `(shift_n, shift_p)` (see [`Rk4Map::advance`]).
+    #[inline]
+    pub fn advance(
+        &self,
+        (n, p): (&[f64], &[f64]),
+        currents: &[f64; 4],
+        (shift_n, shift_p): (f64, f64),
+        (out_n, out_p): (&mut [f64], &mut [f64]),
+    ) {
+        self.anode.advance(n, currents, shift_n, out_n);
+        self.cathode.advance(p, currents, shift_p, out_p);
     }
 }
 
@@ -397,6 +667,11 @@ impl Cell {
         cell.theta_n_empty = cell.inventory_theta_at_ocv(params.v_min);
         cell.theta_n_full = cell.inventory_theta_at_ocv(params.v_max);
         Ok(cell)
+    }
+
+    /// The RK4 step maps of both particles for step `dt`.
+    pub fn step_map(&self, dt: f64) -> CellStep {
+        CellStep { anode: self.anode.step_map(dt), cathode: self.cathode.step_map(dt) }
     }
 
     /// The largest internal step [s] explicit RK4 takes stably for this cell's particles
@@ -507,9 +782,8 @@ impl Cell {
         let (a, c) = (&self.anode, &self.cathode);
         let cs_n = bases.0 + a.cs_per_amp * i;
         let cs_p = bases.1 + c.cs_per_amp * i;
-        let (cmax_n, cmax_p) = (a.params.c_max, c.params.c_max);
-        let th_n = cs_n / cmax_n;
-        let th_p = cs_p / cmax_p;
+        let th_n = cs_n * a.inv_c_max;
+        let th_p = cs_p * c.inv_c_max;
         if !(th_n > 0.0 && th_n < 1.0) {
             return Err((Electrode::Anode, th_n));
         }
@@ -522,7 +796,7 @@ impl Cell {
         let (eta_p, deta_p) = self.overpotential(c, cs_p, i);
         let rf = self.params.contact_resistance;
         let v = up - un + eta_p - eta_n - rf * i;
-        let dv_di = dup * c.cs_per_amp / cmax_p - dun * a.cs_per_amp / cmax_n + deta_p - deta_n - rf;
+        let dv_di = dup * c.theta_per_amp - dun * a.theta_per_amp + deta_p - deta_n - rf;
         Ok(VoltageEval { v, dv_di, cs_n, cs_p, ocv: up - un })
     }
 
@@ -531,36 +805,29 @@ impl Cell {
     fn overpotential(&self, e: &ElectrodeModel, cs: f64, i: f64) -> (f64, f64) {
         let cmax = e.params.c_max;
         let prod = cs * (cmax - cs);
-        let inv_sq = 1.0 / prod.sqrt();
-        // x = j/(2 i₀), i₀ = m_ref √c_e √(cs (cmax − cs))
-        let dx_dj = e.x_coef * inv_sq;
-        let x = e.j_per_amp * i * dx_dj;
-        let (ash, slope) = asinh_with_slope(x);
-        let eta = self.thermal * ash;
-        // dx/dI = x/I − x·(di₀/dI)/i₀ with di₀/dcs = i₀ (cmax − 2cs)/(2 prod); written so
-        // that I = 0 needs no division by I.
-        let dx = e.j_per_amp * dx_dj - x * (cmax - 2.0 * cs) * 0.5 * inv_sq * inv_sq * e.cs_per_amp;
-        (eta, self.thermal * dx * slope)
-    }
-
-    /// η alone (no derivative), for the observer.
-    #[inline]
-    fn overpotential_value(&self, e: &ElectrodeModel, cs: f64, i: f64) -> f64 {
-        // The same operations as in `overpotential`, so the observer reproduces the plant bitwise.
-        let prod = cs * (e.params.c_max - cs);
-        let inv_sq = 1.0 / prod.sqrt();
-        let x = e.j_per_amp * i * (e.x_coef * inv_sq);
+        // x = j/(2 i₀) = k/√prod with i₀ = m_ref √c_e √(cs (cmax − cs)); √(1 + x²) is
+        // √(prod + k²)/√prod, so both square roots start from prod at once.
+        let k = e.x_per_amp * i;
+        let sq = prod.sqrt();
+        let q = (prod + k * k).sqrt();
+        let inv_sq = 1.0 / sq;
+        let x = k * inv_sq;
         let a = x.abs();
-        let v = if a < 1e-3 {
+        let ash = if a < 1e-3 {
+            // Series: the logarithm would lose relative accuracy.
             let a2 = a * a;
             a * (1.0 - a2 * (1.0 / 6.0 - a2 * (3.0 / 40.0)))
         } else {
-            (a + (a * a + 1.0).sqrt()).ln()
+            (a + q * inv_sq).ln()
         };
-        self.thermal * v.copysign(x)
+        let eta = self.thermal * ash.copysign(x);
+        // d asinh/dx = 1/√(1 + x²) = √prod/q. dx/dI = x/I − x·(di₀/dI)/i₀ with
+        // di₀/dcs = i₀ (cmax − 2cs)/(2 prod); written so that I = 0 needs no division by I.
+        let dx = e.x_per_amp * inv_sq - x * (cmax - 2.0 * cs) * 0.5 * inv_sq * inv_sq * e.cs_per_amp;
+        (eta, self.thermal * dx * (sq / q))
     }
 
-    /// [`Cell::voltage_value`] with both surface stoichiometries clamped into
+    /// [`Cell::voltage`]'s value with both surface stoichiometries clamped into
     /// [θ_clamp, 1 − θ_clamp]: for an observer, whose estimate may be driven to the edge of the
     /// range by a biased sensor (a real BMS clamps its estimates the same way).
     #[inline]
@@ -572,8 +839,8 @@ impl Cell {
         let cs_p = clamp(bases.1 + c.cs_per_amp * i, c.params.c_max);
         let un = ocp_anode(cs_n / a.params.c_max).0;
         let up = ocp_cathode(cs_p / c.params.c_max).0;
-        let eta_n = self.overpotential_value(a, cs_n, i);
-        let eta_p = self.overpotential_value(c, cs_p, i);
+        let eta_n = self.overpotential(a, cs_n, i).0;
+        let eta_p = self.overpotential(c, cs_p, i).0;
         up - un + eta_p - eta_n - self.params.contact_resistance * i
     }
 
@@ -585,27 +852,6 @@ impl Cell {
                 *v = v.clamp(OBSERVER_THETA_CLAMP * cmax, (1.0 - OBSERVER_THETA_CLAMP) * cmax);
             }
         }
-    }
-
-    /// Terminal voltage alone at current `i` (same value as [`Cell::voltage`], no derivative).
-    #[inline]
-    pub fn voltage_value(&self, bases: (f64, f64), i: f64) -> Result<f64, (Electrode, f64)> {
-        let (a, c) = (&self.anode, &self.cathode);
-        let cs_n = bases.0 + a.cs_per_amp * i;
-        let cs_p = bases.1 + c.cs_per_amp * i;
-        let th_n = cs_n / a.params.c_max;
-        let th_p = cs_p / c.params.c_max;
-        if !(th_n > 0.0 && th_n < 1.0) {
-            return Err((Electrode::Anode, th_n));
-        }
-        if !(th_p > 0.0 && th_p < 1.0) {
-            return Err((Electrode::Cathode, th_p));
-        }
-        let un = ocp_anode(th_n).0;
-        let up = ocp_cathode(th_p).0;
-        let eta_n = self.overpotential_value(a, cs_n, i);
-        let eta_p = self.overpotential_value(c, cs_p, i);
-        Ok(up - un + eta_p - eta_n - self.params.contact_resistance * i)
     }
 
     /// State of charge from the anode's mean stoichiometry on the [θ_n,0%, θ_n,100%] window.

@@ -6,8 +6,8 @@
 //! [`Model::advance_to`] splits its interval at the internal step, at every leader breakpoint
 //! (so RK4 never integrates across a kink of w_c) and at every agent sample time.
 
-use crate::battery::{Cell, CellParams, VoltageEval, MAX_SHELLS};
-use crate::bms::{solve_current_in, BmsParams, SolveFailure};
+use crate::battery::{Cell, CellParams, CellStep, VoltageEval, MAX_SHELLS};
+use crate::bms::{solve_current_in, BmsParams, OperatingPoint, SolveFailure};
 use crate::cacc::CaccParams;
 use crate::defender::{paper_reward, DefenderImpl, DefenderMode, DefenderParams, Observation};
 use crate::error::{check, Electrode, ModelError, ParamError, Range};
@@ -112,6 +112,9 @@ const VEH: usize = 0; // d, w, a
 const EST: usize = 3; // d̂, ŵ, â
 const CHARGE: usize = 6; // ∫ I dt [C]
 const CELLS: usize = 7; // anode, cathode, observer anode, observer cathode
+/// The states RK4 integrates stage by stage (vehicle, estimator, charge); the particles, which
+/// are linear in their shells, advance by their closed-form RK4 map ([`CellStep`]).
+pub const FAST: usize = CELLS;
 /// Length of the integrated state vector for the largest radial resolution.
 pub const STATE_LEN: usize = CELLS + 4 * MAX_SHELLS;
 
@@ -155,8 +158,9 @@ pub struct State {
     pub i_guess: f64,
     /// dI/dt over the last internal step: predicts the current at the next RK4 stages.
     pub i_rate: f64,
-    /// Derivative and algebraic values at (t, x) for the current inputs and u_RL.
-    pub k1: [f64; STATE_LEN],
+    /// Derivative of the fast states and algebraic values at (t, x) for the current inputs
+    /// and u_RL.
+    pub k1: [f64; FAST],
     pub aux: Aux,
     pub aux_valid: bool,
     /// Count of internal steps where V left its window (policy `warn`).
@@ -178,7 +182,7 @@ impl State {
             next_sample: 0,
             i_guess: 0.0,
             i_rate: 0.0,
-            k1: [0.0; STATE_LEN],
+            k1: [0.0; FAST],
             aux: Aux::default(),
             aux_valid: false,
             window_violations: 0,
@@ -292,15 +296,17 @@ struct System {
     defender: DefenderImpl,
     residual_decay: f64,
     residual_gain: f64,
+    /// The particles' RK4 map for the internal step.
+    step_map: CellStep,
 }
 
-/// Scratch buffers of the integrator (not part of the state).
+/// Scratch of the integrator (not part of the state).
 #[derive(Debug, Clone)]
 struct Work {
-    k2: [f64; STATE_LEN],
-    k3: [f64; STATE_LEN],
-    k4: [f64; STATE_LEN],
+    /// The state after the step, before it is committed.
     xs: [f64; STATE_LEN],
+    /// The particles' RK4 map for the most recent step shorter than the internal step.
+    short: Option<CellStep>,
 }
 
 /// A model instance.
@@ -368,14 +374,10 @@ impl Model {
             defender,
             residual_decay: (-lambda * params.defender.sample_time).exp(),
             residual_gain: 1.0 / (lambda * tau),
+            step_map: cell.step_map(params.solver.internal_step),
         };
         let s = State::zeroed(t_start);
-        let work = Box::new(Work {
-            k2: [0.0; STATE_LEN],
-            k3: [0.0; STATE_LEN],
-            k4: [0.0; STATE_LEN],
-            xs: [0.0; STATE_LEN],
-        });
+        let work = Box::new(Work { xs: [0.0; STATE_LEN], short: None });
         let mut model = Model { sys, s, work };
         model.initialize();
         Ok(model)
@@ -530,7 +532,7 @@ impl Model {
         if !self.s.aux_valid {
             let seg = self.segment(self.s.t);
             let (sys, s) = (&self.sys, &mut self.s);
-            let aux = rhs(sys, s.t, &s.x, &seg, &s.inputs, s.u_rl, &mut s.i_guess, &mut s.k1, None)?;
+            let aux = point(sys, s.t, &s.x, &seg, &s.inputs, s.u_rl, &mut s.i_guess, &mut s.k1)?;
             s.aux = aux;
             s.aux_valid = true;
         }
@@ -584,36 +586,68 @@ impl Model {
 
     fn rk4_step(&mut self, t: f64, t_next: f64, seg: &Segment) -> Result<(), ModelError> {
         self.ensure_aux()?;
-        let dt = t_next - t;
         let (sys, s, w) = (&self.sys, &mut self.s, &mut *self.work);
-        let n = sys.n;
+        let h = sys.p.solver.internal_step;
+        // A full internal step (its length off h only by the rounding of the time grid) uses the
+        // precomputed particle map; a shorter one (at a breakpoint, a sample time or the caller's
+        // end time) a map built for it, kept for the next such step.
+        let (dt, map) = if (t_next - t - h).abs() <= 1e-12 * (1.0 + t_next.abs()) {
+            (h, &sys.step_map)
+        } else {
+            let dt = t_next - t;
+            if w.short.as_ref().is_none_or(|m| m.dt() != dt) {
+                w.short = Some(sys.cell.step_map(dt));
+            }
+            (dt, w.short.as_ref().expect("built above"))
+        };
+        let m = sys.m;
         let (inp, u_rl) = (s.inputs, s.u_rl);
+        let x = &s.x;
+        let (cn, cp) = (&x[CELLS..CELLS + m], &x[CELLS + m..CELLS + 2 * m]);
+        let k1 = &s.k1;
         // Predict each stage's current from the last step's dI/dt, so that one Newton
         // evaluation usually suffices.
         let i1 = s.aux.current;
-        let held = Some(s.aux.injection);
         let mut guess = i1 + s.i_rate * 0.5 * dt;
         let half = 0.5 * dt;
-        let x = &s.x[..n];
-        let k1 = &s.k1[..n];
-        axpy(&mut w.xs[..n], x, half, k1);
-        rhs(sys, t + half, &w.xs, seg, &inp, u_rl, &mut guess, &mut w.k2, held)?;
-        axpy(&mut w.xs[..n], x, half, &w.k2[..n]);
-        rhs(sys, t + half, &w.xs, seg, &inp, u_rl, &mut guess, &mut w.k3, held)?;
-        axpy(&mut w.xs[..n], x, dt, &w.k3[..n]);
+        let mut xf = [0.0; FAST];
+        let (mut k2, mut k3, mut k4) = ([0.0; FAST], [0.0; FAST], [0.0; FAST]);
+        axpy(&mut xf, &x[..FAST], half, k1);
+        let bases = map.stage_bases(2, cn, cp, &[i1, 0.0, 0.0]);
+        let i2 = stage(sys, t + half, &xf, bases, seg, &inp, u_rl, &mut guess, &mut k2)?;
+        axpy(&mut xf, &x[..FAST], half, &k2);
+        let bases = map.stage_bases(3, cn, cp, &[i1, i2, 0.0]);
+        let i3 = stage(sys, t + half, &xf, bases, seg, &inp, u_rl, &mut guess, &mut k3)?;
+        axpy(&mut xf, &x[..FAST], dt, &k3);
+        let bases = map.stage_bases(4, cn, cp, &[i1, i2, i3]);
         guess = i1 + 2.0 * (guess - i1);
-        rhs(sys, t_next, &w.xs, seg, &inp, u_rl, &mut guess, &mut w.k4, held)?;
+        let i4 = stage(sys, t_next, &xf, bases, seg, &inp, u_rl, &mut guess, &mut k4)?;
         let sixth = dt / 6.0;
-        let (xs, k2, k3, k4) = (&mut w.xs[..n], &w.k2[..n], &w.k3[..n], &w.k4[..n]);
-        for j in 0..n {
+        let xs = &mut w.xs;
+        for j in 0..FAST {
             xs[j] = x[j] + sixth * (k1[j] + 2.0 * (k2[j] + k3[j]) + k4[j]);
         }
+        // Particles: the plant at the stage currents; the observer at the sensed currents, with
+        // its output injection ℓ·(V − V̂) held over the step (a uniform source on its shells).
+        let (new_plant, new_obs) = xs[CELLS..CELLS + 4 * m].split_at_mut(2 * m);
+        let currents = [i1, i2, i3, i4];
+        map.advance((cn, cp), &currents, (0.0, 0.0), new_plant.split_at_mut(m));
+        let di = inp.delta_i;
+        let sensed = [i1 + di, i2 + di, i3 + di, i4 + di];
+        let inj = dt * s.aux.injection;
+        let shifts = (inj * sys.cell.params.anode.c_max, -inj * sys.cell.params.cathode.c_max);
+        let (on, op) = (&x[CELLS + 2 * m..CELLS + 3 * m], &x[CELLS + 3 * m..CELLS + 4 * m]);
+        map.advance((on, op), &sensed, shifts, new_obs.split_at_mut(m));
+        // The observer's shells stay inside the valid range.
+        let (on, op) = new_obs.split_at_mut(m);
+        sys.cell.clamp_observer(on, op);
         // Algebraic values at the new point: outputs, metrics, and the next step's k1.
         let seg_next =
             if self_is_external(sys) { *seg } else { sys.leader.segment(t_next, (inp.w_c, inp.a_c)) };
-        let aux = rhs(sys, t_next, &w.xs, &seg_next, &inp, u_rl, &mut guess, &mut w.k2, None)?;
+        let mut k1_next = [0.0; FAST];
+        let aux = point(sys, t_next, xs, &seg_next, &inp, u_rl, &mut guess, &mut k1_next)?;
         for (q, name) in
-            [(aux.current, "battery current I"), (aux.cell.v, "terminal voltage V"), (w.xs[VEH], "gap d")]
+            [(aux.current, "battery current I"), (aux.cell.v, "terminal voltage V"), (xs[VEH], "gap d")]
         {
             if !q.is_finite() {
                 return Err(ModelError::NonFinite { time: t_next, quantity: name, value: q });
@@ -626,19 +660,17 @@ impl Model {
                 WindowPolicy::Warn => s.window_violations += 1,
             }
         }
-        // Commit (the observer's shells stay inside the valid range).
-        s.x[..n].copy_from_slice(&w.xs[..n]);
-        let m = sys.m;
-        let (on, op) = s.x[CELLS + 2 * m..CELLS + 4 * m].split_at_mut(m);
-        sys.cell.clamp_observer(on, op);
-        s.k1[..n].copy_from_slice(&w.k2[..n]);
+        // Commit.
+        let n = sys.n;
+        s.x[..n].copy_from_slice(&xs[..n]);
+        s.k1 = k1_next;
         s.aux = aux;
         s.aux_valid = true;
         s.i_guess = aux.current;
         s.i_rate = (aux.current - i1) / dt;
         s.t = t_next;
         let d = s.x[VEH];
-        s.metrics.record(t_next, dt, d - sys.p.cacc.dr, d, aux.e, aux.current);
+        s.metrics.record(t_next, t_next - t, d - sys.p.cacc.dr, d, aux.e, aux.current);
         Ok(())
     }
 
@@ -709,25 +741,24 @@ fn residual_vec(x: &[f64]) -> [f64; 3] {
     [x[VEH] - x[EST], x[VEH + 1] - x[EST + 1], x[VEH + 2] - x[EST + 2]]
 }
 
-/// Right-hand side of the closed loop at (t, x); writes ẋ into `dx` and returns the
-/// algebraic values. `guess` carries the power-loop solution from stage to stage.
+/// The closed loop at one point: CACC, u/P, the power loop solved for the plant's surface
+/// `bases`, the vehicle and the estimator. Writes the fast states' derivative into `dx`.
 #[allow(clippy::too_many_arguments)]
-#[inline]
-fn rhs(
+#[inline(always)]
+fn closed_loop(
     sys: &System,
     t: f64,
-    x: &[f64],
+    xf: &[f64],
+    bases: (f64, f64),
     seg: &Segment,
     inp: &Inputs,
     u_rl: f64,
     guess: &mut f64,
-    dx: &mut [f64],
-    held_injection: Option<f64>,
-) -> Result<Aux, ModelError> {
+    dx: &mut [f64; FAST],
+) -> Result<(Aux, OperatingPoint), ModelError> {
     let p = &sys.p;
     let cell = &sys.cell;
-    let m = sys.m;
-    let veh = VehicleState::from_slice(&x[VEH..VEH + 3]);
+    let veh = VehicleState::from_slice(&xf[VEH..VEH + 3]);
     let (w_c, a_c) = seg.eval(t);
 
     // CACC and the u/P converter.
@@ -738,11 +769,6 @@ fn rhs(
     let p_req = p.bms.kappa * u_cmd;
 
     // BMS ⇄ battery: the algebraic power loop.
-    let (cn, rest) = x[CELLS..].split_at(m);
-    let (cp, rest) = rest.split_at(m);
-    let (on, rest) = rest.split_at(m);
-    let op = &rest[..m];
-    let bases = cell.surface_bases(cn, cp);
     let domain = cell.current_domain(bases);
     if !(domain.0 < domain.1) {
         return Err(stoichiometry_error(cell, bases, t));
@@ -758,7 +784,7 @@ fn rhs(
     *guess = current;
     let ev = op_point.eval;
     let power = ev.v * current;
-    let u = power / p.bms.kappa;
+    let u = power * (1.0 / p.bms.kappa);
 
     // Vehicle.
     let dv = vehicle::rate(&p.vehicle, &veh, w_c, u);
@@ -766,44 +792,11 @@ fn rhs(
 
     // Motion estimator, driven by the attack-free leader prediction (û = [w_c, a_c, d_r]).
     let xv = [veh.d, veh.w, veh.a];
-    let xh = [x[EST], x[EST + 1], x[EST + 2]];
+    let xh = [xf[EST], xf[EST + 1], xf[EST + 2]];
     dx[EST..EST + 3].copy_from_slice(&sys.est.rate(&xv, &xh, w_c, a_c));
     dx[CHARGE] = current;
 
-    // Plant particles.
-    let (dcn, drest) = dx[CELLS..].split_at_mut(m);
-    let (dcp, drest) = drest.split_at_mut(m);
-    let (don, drest) = drest.split_at_mut(m);
-    let dop = &mut drest[..m];
-    cell.rates(cn, cp, current, dcn, dcp);
-
-    // Battery observer: its SPM runs at the sensed current at every stage; its output injection
-    // ℓ·(V − V̂) is sampled once per internal step and held over it (a digital observer), so V̂
-    // is evaluated at the step's points only (`held_injection` is None there).
-    let i_s = current + inp.delta_i;
-    let obases = cell.surface_bases(on, op);
-    cell.rates(on, op, i_s, don, dop);
-    let (v_hat, inj) = match held_injection {
-        Some(inj) => (f64::NAN, inj),
-        None => {
-            // The same operations as the plant's solve (evaluate at its last iterate, extrapolate
-            // by its Newton step), so without a current attack V̂ equals V bitwise. An estimate
-            // driven to the edge of the range by a biased sensor is clamped, not an error.
-            let at = op_point.evaluated_at + inp.delta_i;
-            let v_hat = match cell.voltage(obases, at) {
-                Ok(e) => e.v + e.dv_di * op_point.step,
-                Err(_) => cell.voltage_value_clamped(obases, i_s),
-            };
-            (v_hat, p.residual.observer_gain * (ev.v - v_hat))
-        }
-    };
-    if inj != 0.0 {
-        let (gn, gp) = (inj * cell.params.anode.c_max, -inj * cell.params.cathode.c_max);
-        don.iter_mut().for_each(|v| *v += gn);
-        dop.iter_mut().for_each(|v| *v += gp);
-    }
-
-    Ok(Aux {
+    let aux = Aux {
         w_c,
         a_c,
         e,
@@ -812,13 +805,69 @@ fn rhs(
         u_cmd,
         p_req,
         current,
-        current_sensed: i_s,
+        current_sensed: current + inp.delta_i,
         cell: ev,
         power,
         u,
-        v_hat,
-        injection: inj,
-    })
+        v_hat: f64::NAN,
+        injection: 0.0,
+    };
+    Ok((aux, op_point))
+}
+
+/// An RK4 stage: the fast states' derivative at (t, xf) for the stage's surface bases; returns
+/// the battery current there.
+#[allow(clippy::too_many_arguments)]
+#[inline]
+fn stage(
+    sys: &System,
+    t: f64,
+    xf: &[f64; FAST],
+    bases: (f64, f64),
+    seg: &Segment,
+    inp: &Inputs,
+    u_rl: f64,
+    guess: &mut f64,
+    dx: &mut [f64; FAST],
+) -> Result<f64, ModelError> {
+    Ok(closed_loop(sys, t, xf, bases, seg, inp, u_rl, guess, dx)?.0.current)
+}
+
+/// The closed loop at a step point (t, x), with the battery observer's voltage V̂ and its
+/// output injection ℓ·(V − V̂) (sampled here and held over the following step: a digital
+/// observer). Writes the fast states' derivative into `dx`.
+#[allow(clippy::too_many_arguments)]
+#[inline]
+fn point(
+    sys: &System,
+    t: f64,
+    x: &[f64],
+    seg: &Segment,
+    inp: &Inputs,
+    u_rl: f64,
+    guess: &mut f64,
+    dx: &mut [f64; FAST],
+) -> Result<Aux, ModelError> {
+    let cell = &sys.cell;
+    let m = sys.m;
+    let (cn, rest) = x[CELLS..].split_at(m);
+    let (cp, rest) = rest.split_at(m);
+    let (on, rest) = rest.split_at(m);
+    let op = &rest[..m];
+    let bases = cell.surface_bases(cn, cp);
+    let (mut aux, op_point) = closed_loop(sys, t, &x[..FAST], bases, seg, inp, u_rl, guess, dx)?;
+    // The same operations as the plant's solve (evaluate at its last iterate, extrapolate by its
+    // Newton step), so without a current attack V̂ equals V bitwise. An estimate driven to the
+    // edge of the range by a biased sensor is clamped, not an error.
+    let obases = cell.surface_bases(on, op);
+    let at = op_point.evaluated_at + inp.delta_i;
+    let v_hat = match cell.voltage(obases, at) {
+        Ok(e) => e.v + e.dv_di * op_point.step,
+        Err(_) => cell.voltage_value_clamped(obases, aux.current_sensed),
+    };
+    aux.v_hat = v_hat;
+    aux.injection = sys.p.residual.observer_gain * (aux.cell.v - v_hat);
+    Ok(aux)
 }
 
 fn stoichiometry_error(cell: &Cell, bases: (f64, f64), t: f64) -> ModelError {

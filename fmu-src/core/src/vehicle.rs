@@ -50,5 +50,6 @@ impl VehicleState {
 /// ẋ_v for predecessor speed `w_c` and powertrain input `u` (the actual, battery-delivered one).
 #[inline]
 pub fn rate(p: &VehicleParams, x: &VehicleState, w_c: f64, u: f64) -> [f64; 3] {
-    [w_c - x.w, x.a, (u - x.a) / p.tau]
+    // 1/τ is independent of u: it is computed off the critical path of the power-loop solve.
+    [w_c - x.w, x.a, (u - x.a) * (1.0 / p.tau)]
 }

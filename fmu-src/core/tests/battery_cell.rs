@@ -176,3 +176,56 @@ fn soc_window_ends_sit_on_the_voltage_limits() {
         c.theta_n_empty < p.anode.c_init / p.anode.c_max && p.anode.c_init / p.anode.c_max < c.theta_n_full
     );
 }
+
+/// The closed-form RK4 map of a particle (R(z)c + dt Σ P_j b u_j, stage surfaces from the
+/// initial shells) is classical RK4 on the stencil, stage by stage, to round-off: for every
+/// radial resolution, for steps up to the stability limit, with different inputs at each stage.
+#[rstest]
+fn rk4_map_is_classical_rk4(#[values(3, 4, 5, 9, 20, 64)] m: usize, #[values(0.01, 0.5, 1.0)] frac: f64) {
+    let c = cell(m);
+    for e in [&c.anode, &c.cathode] {
+        let dt = frac * c.max_stable_step();
+        let map = e.step_map(dt);
+        // A non-uniform profile and four different stage currents.
+        let x: Vec<f64> =
+            (0..m).map(|i| e.params.c_init * (1.0 + 0.3 * ((i * 7 % 11) as f64 / 11.0 - 0.5))).collect();
+        let u = [3.0, -1.5, 12.0, 0.7];
+        let p = &e.particle;
+        let rate = |c: &[f64], i: f64| {
+            let mut d = vec![0.0; m];
+            p.rate(c, e.flux(i), &mut d);
+            d
+        };
+        let add = |c: &[f64], h: f64, k: &[f64]| c.iter().zip(k).map(|(c, k)| c + h * k).collect::<Vec<_>>();
+        let k1 = rate(&x, u[0]);
+        let x2 = add(&x, 0.5 * dt, &k1);
+        let k2 = rate(&x2, u[1]);
+        let x3 = add(&x, 0.5 * dt, &k2);
+        let k3 = rate(&x3, u[2]);
+        let x4 = add(&x, dt, &k3);
+        let k4 = rate(&x4, u[3]);
+        let classical: Vec<f64> =
+            (0..m).map(|j| x[j] + dt / 6.0 * (k1[j] + 2.0 * (k2[j] + k3[j]) + k4[j])).collect();
+        let mut mapped = vec![0.0; m];
+        map.advance(&x, &u, 0.0, &mut mapped);
+        let scale = e.params.c_init;
+        for j in 0..m {
+            assert!(
+                (mapped[j] - classical[j]).abs() <= 1e-13 * scale,
+                "m={m} shell {j}: {} vs {}",
+                mapped[j],
+                classical[j]
+            );
+        }
+        for (k, xs) in [(2, &x2), (3, &x3), (4, &x4)] {
+            let b = map.stage_base(k, &x, &[u[0], u[1], u[2]]);
+            assert!((b - p.surface_base(xs)).abs() <= 1e-13 * scale, "m={m} stage {k}");
+        }
+        // A uniform source held over the step adds dt·source to every shell.
+        let mut shifted = vec![0.0; m];
+        map.advance(&x, &u, 2.5, &mut shifted);
+        for j in 0..m {
+            assert!((shifted[j] - mapped[j] - 2.5).abs() <= 1e-12 * scale);
+        }
+    }
+}

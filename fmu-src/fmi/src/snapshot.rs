@@ -24,7 +24,7 @@ use caev_core::model::Aux;
 use caev_core::{Inputs, Metrics, Params, State};
 
 pub const TAG: &[u8; 8] = b"SCAEVST\0";
-pub const VERSION: u32 = 2;
+pub const VERSION: u32 = 3;
 pub const HEADER_LEN: usize = 8 + 4 + 8 + 8;
 
 /// Marks a live FMU state behind an `fmi2FMUstate` handle.
