@@ -306,6 +306,9 @@ impl Particle {
 
 /// Half-bandwidth of the one-step RK4 map of a particle (z⁴ of a tridiagonal z).
 const BAND: usize = 4;
+/// Zeros [`Rk4Map::advance`] needs on either side of a particle's shells (so that every row
+/// reads the whole band without a copy or a clipped loop).
+pub const SHELL_PAD: usize = BAND;
 /// Number of diagonals of that map.
 const DIAGS: usize = 2 * BAND + 1;
 /// Outer shells that the surface reconstruction of an RK4 stage state depends on.
@@ -475,34 +478,33 @@ impl Rk4Map {
     }
 
     /// c_new = R c + dt Σ_j P_j b u_j, plus `shift` on every shell (a uniform source held over
-    /// the step: A·1 = 0, so it adds dt·source exactly), written into `out`.
+    /// the step: A·1 = 0, so it adds dt·source exactly), written into `out` (M values).
+    /// `padded` holds the shells with [`SHELL_PAD`] zeros on either side.
     #[inline]
-    pub fn advance(&self, c: &[f64], u: &[f64; 4], shift: f64, out: &mut [f64]) {
+    pub fn advance(&self, padded: &[f64], u: &[f64; 4], shift: f64, out: &mut [f64]) {
         #[cfg(target_arch = "x86_64")]
         if std::arch::is_x86_feature_detected!("avx2") {
             // SAFETY: the CPU has AVX2 (checked just above). Same operations in the same order
             // (no FMA): the result is bitwise that of the baseline path.
-            return unsafe { self.advance_avx2(c, u, shift, out) };
+            return unsafe { self.advance_avx2(padded, u, shift, out) };
         }
-        self.advance_in(c, u, shift, out)
+        self.advance_in(padded, u, shift, out)
     }
 
     /// [`Rk4Map::advance`] compiled for AVX2 (wider vectors, the same arithmetic).
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx2")]
-    unsafe fn advance_avx2(&self, c: &[f64], u: &[f64; 4], shift: f64, out: &mut [f64]) {
-        self.advance_in(c, u, shift, out)
+    unsafe fn advance_avx2(&self, padded: &[f64], u: &[f64; 4], shift: f64, out: &mut [f64]) {
+        self.advance_in(padded, u, shift, out)
     }
 
     #[inline(always)]
-    fn advance_in(&self, c: &[f64], u: &[f64; 4], shift: f64, out: &mut [f64]) {
+    fn advance_in(&self, padded: &[f64], u: &[f64; 4], shift: f64, out: &mut [f64]) {
         let m = self.m;
-        let (c, out) = (&c[..m], &mut out[..m]);
-        // The shells with BAND zeros on either side, so every row reads all nine diagonals
-        // (the map's entries outside the matrix are zero).
-        let mut xp = [0.0; MAX_SHELLS + 2 * BAND];
-        xp[BAND..BAND + m].copy_from_slice(c);
-        // The increments (R − I)c in blocks of W rows, their sums held in registers.
+        let (xp, out) = (&padded[..m + 2 * BAND], &mut out[..m]);
+        debug_assert!(xp[..BAND].iter().chain(&xp[m + BAND..]).all(|&v| v == 0.0), "padding must be zero");
+        // The increments (R − I)c in blocks of W rows, their sums held in registers (the map's
+        // entries outside the matrix are zero, so the padding contributes nothing).
         const W: usize = 4;
         let mut i = 0;
         while i + W <= m {
@@ -523,7 +525,7 @@ impl Rk4Map {
         for i in t..m {
             out[i] += g[0][i] * u[0] + g[1][i] * u[1] + g[2][i] * u[2] + g[3][i] * u[3];
         }
-        for (o, c) in out.iter_mut().zip(c) {
+        for (o, c) in out.iter_mut().zip(&xp[BAND..BAND + m]) {
             *o = c + (*o + shift);
         }
     }
@@ -604,8 +606,9 @@ impl CellStep {
         (self.anode.stage_base(k, n, currents), self.cathode.stage_base(k, p, currents))
     }
 
-    /// Advance both particles over the step with the stage currents `currents` and uniform
-    /// shifts `(shift_n, shift_p)` (see [`Rk4Map::advance`]).
+    /// Advance both particles (shells padded by [`SHELL_PAD`] zeros) over the step with the
+    /// stage currents `currents` and uniform shifts `(shift_n, shift_p)` (see
+    /// [`Rk4Map::advance`]).
     #[inline]
     pub fn advance(
         &self,

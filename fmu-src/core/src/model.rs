@@ -6,7 +6,7 @@
 //! [`Model::advance_to`] splits its interval at the internal step, at every leader breakpoint
 //! (so RK4 never integrates across a kink of w_c) and at every agent sample time.
 
-use crate::battery::{Cell, CellParams, CellStep, VoltageEval, MAX_SHELLS};
+use crate::battery::{Cell, CellParams, CellStep, VoltageEval, MAX_SHELLS, SHELL_PAD};
 use crate::bms::{solve_current_in, BmsParams, OperatingPoint, SolveFailure};
 use crate::cacc::CaccParams;
 use crate::defender::{paper_reward, DefenderImpl, DefenderMode, DefenderParams, Observation};
@@ -111,12 +111,48 @@ impl Inputs {
 const VEH: usize = 0; // d, w, a
 const EST: usize = 3; // d̂, ŵ, â
 const CHARGE: usize = 6; // ∫ I dt [C]
-const CELLS: usize = 7; // anode, cathode, observer anode, observer cathode
 /// The states RK4 integrates stage by stage (vehicle, estimator, charge); the particles, which
 /// are linear in their shells, advance by their closed-form RK4 map ([`CellStep`]).
-pub const FAST: usize = CELLS;
+pub const FAST: usize = 7;
+/// Then the particles' shells: plant anode, plant cathode, observer anode, observer cathode,
+/// each with [`SHELL_PAD`] zeros on either side (shared between neighbours).
+const PAD: usize = SHELL_PAD;
+const PLANT_N: usize = 0;
+const PLANT_P: usize = 1;
+const OBS_N: usize = 2;
+const OBS_P: usize = 3;
 /// Length of the integrated state vector for the largest radial resolution.
-pub const STATE_LEN: usize = CELLS + 4 * MAX_SHELLS;
+pub const STATE_LEN: usize = FAST + PAD + 4 * (MAX_SHELLS + PAD);
+
+/// Where particle `k`'s `m` shells start in the state vector.
+#[inline]
+const fn shell_start(m: usize, k: usize) -> usize {
+    FAST + PAD + k * (m + PAD)
+}
+
+/// Particle `k`'s shells.
+#[inline]
+fn shells(x: &[f64], m: usize, k: usize) -> &[f64] {
+    let s = shell_start(m, k);
+    &x[s..s + m]
+}
+
+/// Particle `k`'s shells with their padding.
+#[inline]
+fn padded(x: &[f64], m: usize, k: usize) -> &[f64] {
+    let s = shell_start(m, k);
+    &x[s - PAD..s + m + PAD]
+}
+
+/// All four particles' shells, mutably.
+fn shells_mut(x: &mut [f64], m: usize) -> [&mut [f64]; 4] {
+    let (_, rest) = x.split_at_mut(FAST + PAD);
+    let (a, rest) = rest.split_at_mut(m);
+    let (b, rest) = rest[PAD..].split_at_mut(m);
+    let (c, rest) = rest[PAD..].split_at_mut(m);
+    let d = &mut rest[PAD..PAD + m];
+    [a, b, c, d]
+}
 
 /// Algebraic quantities at one point of the trajectory.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
@@ -143,7 +179,8 @@ pub struct Aux {
 pub struct State {
     /// Time [s].
     pub t: f64,
-    /// Integrated states (see the layout constants); only the first `7 + 4M` are used.
+    /// Integrated states (see the layout constants); only the first `7 + 4(M + 4) + 4` are used,
+    /// and the padding around the shells is zero.
     pub x: [f64; STATE_LEN],
     pub inputs: Inputs,
     /// Start of the current input interval (the external leader extrapolates from it).
@@ -369,7 +406,7 @@ impl Model {
             est: MotionEstimator::new(&params.cacc, tau, lambda),
             alpha: params.bms.alpha(),
             m,
-            n: CELLS + 4 * m,
+            n: shell_start(m, 4),
             t_start,
             defender,
             residual_decay: (-lambda * params.defender.sample_time).exp(),
@@ -394,11 +431,8 @@ impl Model {
         s.x = [0.0; STATE_LEN];
         s.x[VEH..VEH + 3].copy_from_slice(&v);
         s.x[EST..EST + 3].copy_from_slice(&v);
-        let m = sys.m;
-        let (plant, obs) = s.x[CELLS..].split_at_mut(2 * m);
-        let (pn, pp) = plant.split_at_mut(m);
+        let [pn, pp, on, op] = shells_mut(&mut s.x, sys.m);
         sys.cell.initial_state(pn, pp);
-        let (on, op) = obs.split_at_mut(m);
         sys.cell.initial_state(on, op);
         s.t = sys.t_start;
         s.t_inputs = sys.t_start;
@@ -438,6 +472,13 @@ impl Model {
     /// Restore a state taken from a model with the same parameters.
     pub fn restore(&mut self, s: &State) {
         self.s = *s;
+        // The padding around the shells carries nothing: keep it zero whatever was restored.
+        let m = self.sys.m;
+        for k in 0..=4 {
+            let end = shell_start(m, k);
+            self.s.x[end - PAD..end].fill(0.0);
+        }
+        self.s.x[shell_start(m, 4)..].fill(0.0);
     }
 
     /// Vehicle state [d, w, a].
@@ -447,7 +488,7 @@ impl Model {
     /// Plant anode and cathode shell concentrations.
     pub fn concentrations(&self) -> (&[f64], &[f64]) {
         let m = self.sys.m;
-        (&self.s.x[CELLS..CELLS + m], &self.s.x[CELLS + m..CELLS + 2 * m])
+        (shells(&self.s.x, m, PLANT_N), shells(&self.s.x, m, PLANT_P))
     }
     /// Lithium stored in the anode and the cathode [mol].
     pub fn lithium(&self) -> (f64, f64) {
@@ -603,7 +644,7 @@ impl Model {
         let m = sys.m;
         let (inp, u_rl) = (s.inputs, s.u_rl);
         let x = &s.x;
-        let (cn, cp) = (&x[CELLS..CELLS + m], &x[CELLS + m..CELLS + 2 * m]);
+        let (cn, cp) = (shells(x, m, PLANT_N), shells(x, m, PLANT_P));
         let k1 = &s.k1;
         // Predict each stage's current from the last step's dI/dt, so that one Newton
         // evaluation usually suffices.
@@ -629,18 +670,18 @@ impl Model {
         }
         // Particles: the plant at the stage currents; the observer at the sensed currents, with
         // its output injection ℓ·(V − V̂) held over the step (a uniform source on its shells).
-        let (new_plant, new_obs) = xs[CELLS..CELLS + 4 * m].split_at_mut(2 * m);
+        let [new_pn, new_pp, new_on, new_op] = shells_mut(xs, m);
         let currents = [i1, i2, i3, i4];
-        map.advance((cn, cp), &currents, (0.0, 0.0), new_plant.split_at_mut(m));
+        let (pn, pp) = (padded(x, m, PLANT_N), padded(x, m, PLANT_P));
+        map.advance((pn, pp), &currents, (0.0, 0.0), (new_pn, new_pp));
         let di = inp.delta_i;
         let sensed = [i1 + di, i2 + di, i3 + di, i4 + di];
         let inj = dt * s.aux.injection;
         let shifts = (inj * sys.cell.params.anode.c_max, -inj * sys.cell.params.cathode.c_max);
-        let (on, op) = (&x[CELLS + 2 * m..CELLS + 3 * m], &x[CELLS + 3 * m..CELLS + 4 * m]);
-        map.advance((on, op), &sensed, shifts, new_obs.split_at_mut(m));
+        let (on, op) = (padded(x, m, OBS_N), padded(x, m, OBS_P));
+        map.advance((on, op), &sensed, shifts, (&mut *new_on, &mut *new_op));
         // The observer's shells stay inside the valid range.
-        let (on, op) = new_obs.split_at_mut(m);
-        sys.cell.clamp_observer(on, op);
+        sys.cell.clamp_observer(new_on, new_op);
         // Algebraic values at the new point: outputs, metrics, and the next step's k1.
         let seg_next =
             if self_is_external(sys) { *seg } else { sys.leader.segment(t_next, (inp.w_c, inp.a_c)) };
@@ -704,7 +745,7 @@ impl Model {
             u: a.u,
             cs_anode: a.cell.cs_n,
             cs_cathode: a.cell.cs_p,
-            soc: sys.cell.soc(&s.x[CELLS..CELLS + m]),
+            soc: sys.cell.soc(shells(&s.x, m, PLANT_N)),
             r_v_d: r[0],
             r_v_w: r[1],
             r_v: r[2],
@@ -850,10 +891,8 @@ fn point(
 ) -> Result<Aux, ModelError> {
     let cell = &sys.cell;
     let m = sys.m;
-    let (cn, rest) = x[CELLS..].split_at(m);
-    let (cp, rest) = rest.split_at(m);
-    let (on, rest) = rest.split_at(m);
-    let op = &rest[..m];
+    let (cn, cp) = (shells(x, m, PLANT_N), shells(x, m, PLANT_P));
+    let (on, op) = (shells(x, m, OBS_N), shells(x, m, OBS_P));
     let bases = cell.surface_bases(cn, cp);
     let (mut aux, op_point) = closed_loop(sys, t, &x[..FAST], bases, seg, inp, u_rl, guess, dx)?;
     // The same operations as the plant's solve (evaluate at its last iterate, extrapolate by its

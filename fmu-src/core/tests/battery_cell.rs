@@ -2,7 +2,7 @@
 
 use approx::assert_relative_eq;
 use caev_core::battery::{
-    ocp_anode, ocp_cathode, Cell, CellParams, CellRun, CellRunEnd, CurrentProfile, FARADAY,
+    ocp_anode, ocp_cathode, Cell, CellParams, CellRun, CellRunEnd, CurrentProfile, FARADAY, SHELL_PAD,
 };
 use caev_core::scenario::Scenario;
 use caev_core::{DefenderMode, Inputs, Model};
@@ -206,8 +206,11 @@ fn rk4_map_is_classical_rk4(#[values(3, 4, 5, 9, 20, 64)] m: usize, #[values(0.0
         let k4 = rate(&x4, u[3]);
         let classical: Vec<f64> =
             (0..m).map(|j| x[j] + dt / 6.0 * (k1[j] + 2.0 * (k2[j] + k3[j]) + k4[j])).collect();
+        let mut padded = vec![0.0; SHELL_PAD];
+        padded.extend_from_slice(&x);
+        padded.extend_from_slice(&[0.0; SHELL_PAD]);
         let mut mapped = vec![0.0; m];
-        map.advance(&x, &u, 0.0, &mut mapped);
+        map.advance(&padded, &u, 0.0, &mut mapped);
         let scale = e.params.c_init;
         for j in 0..m {
             assert!(
@@ -223,7 +226,7 @@ fn rk4_map_is_classical_rk4(#[values(3, 4, 5, 9, 20, 64)] m: usize, #[values(0.0
         }
         // A uniform source held over the step adds dt·source to every shell.
         let mut shifted = vec![0.0; m];
-        map.advance(&x, &u, 2.5, &mut shifted);
+        map.advance(&padded, &u, 2.5, &mut shifted);
         for j in 0..m {
             assert!((shifted[j] - mapped[j] - 2.5).abs() <= 1e-12 * scale);
         }

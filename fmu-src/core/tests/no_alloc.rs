@@ -4,21 +4,33 @@
 use caev_core::scenario::Scenario;
 use caev_core::{DefenderMode, Inputs, Model};
 use std::alloc::{GlobalAlloc, Layout, System};
+use std::cell::Cell;
 use std::sync::atomic::{AtomicUsize, Ordering};
 
+/// Counts the allocations of the thread under test only (the test harness's own threads may
+/// allocate at any time).
 struct Counting;
 static ALLOCS: AtomicUsize = AtomicUsize::new(0);
+thread_local! {
+    static COUNTED: Cell<bool> = const { Cell::new(false) };
+}
+
+fn count() {
+    if COUNTED.with(Cell::get) {
+        ALLOCS.fetch_add(1, Ordering::SeqCst);
+    }
+}
 
 unsafe impl GlobalAlloc for Counting {
     unsafe fn alloc(&self, l: Layout) -> *mut u8 {
-        ALLOCS.fetch_add(1, Ordering::SeqCst);
+        count();
         unsafe { System.alloc(l) }
     }
     unsafe fn dealloc(&self, p: *mut u8, l: Layout) {
         unsafe { System.dealloc(p, l) }
     }
     unsafe fn realloc(&self, p: *mut u8, l: Layout, n: usize) -> *mut u8 {
-        ALLOCS.fetch_add(1, Ordering::SeqCst);
+        count();
         unsafe { System.realloc(p, l, n) }
     }
 }
@@ -28,6 +40,7 @@ static GLOBAL: Counting = Counting;
 
 #[test]
 fn step_loop_and_policy_allocate_nothing() {
+    COUNTED.with(|c| c.set(true));
     for mode in [DefenderMode::Off, DefenderMode::Baseline, DefenderMode::Oracle, DefenderMode::Ppo] {
         let mut m = Model::new(Scenario::case1(mode).params()).unwrap();
         m.step(0.01, Inputs::attack(10.0, -2.0)).unwrap();
@@ -42,7 +55,7 @@ fn step_loop_and_policy_allocate_nothing() {
         assert!(acc.is_finite());
         assert_eq!(ALLOCS.load(Ordering::SeqCst) - before, 0, "allocations in the step loop ({mode:?})");
     }
-    // The policy alone (in the same test: the counter is global, tests run in parallel threads).
+    // The policy alone.
     let ppo = caev_core::policy::Ppo::embedded();
     let before = ALLOCS.load(Ordering::SeqCst);
     let mut acc = 0.0;
