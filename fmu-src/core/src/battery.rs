@@ -521,9 +521,18 @@ impl Rk4Map {
         for (j, o) in out.iter_mut().enumerate().skip(i) {
             *o = self.r.iter().enumerate().fold(0.0, |acc, (k, r)| acc + r[j] * xp[j + k]);
         }
-        let (t, g) = (self.tail, &self.g);
-        for i in t..m {
-            out[i] += g[0][i] * u[0] + g[1][i] * u[1] + g[2][i] * u[2] + g[3][i] * u[3];
+        // The inputs reach the outer four shells (z³b).
+        let g = &self.g;
+        let lo = m.saturating_sub(4);
+        if let Ok(o) = <&mut [f64; 4]>::try_from(&mut out[lo..]) {
+            let gs: [&[f64; 4]; 4] = std::array::from_fn(|j| g[j][lo..lo + 4].try_into().expect("4 rows"));
+            for l in 0..4 {
+                o[l] += gs[0][l] * u[0] + gs[1][l] * u[1] + gs[2][l] * u[2] + gs[3][l] * u[3];
+            }
+        } else {
+            for (i, o) in out.iter_mut().enumerate() {
+                *o += g[0][i] * u[0] + g[1][i] * u[1] + g[2][i] * u[2] + g[3][i] * u[3];
+            }
         }
         for (o, c) in out.iter_mut().zip(&xp[BAND..BAND + m]) {
             *o = c + (*o + shift);
@@ -645,6 +654,11 @@ pub struct Cell {
     pub cathode: ElectrodeModel,
     /// 2RT/F [V].
     thermal: f64,
+    /// Per electrode (anode, cathode), side by side for the overpotentials: c_max, I·x_per_amp
+    /// = j·/(2 m_ref √c_e), dc_s/dI.
+    c_max: [f64; 2],
+    x_per_amp: [f64; 2],
+    cs_per_amp: [f64; 2],
     sqrt_ce: f64,
     /// Anode stoichiometries at 0 % and 100 % state of charge (OCV = v_min, v_max along the
     /// cell's lithium-inventory line through the initial state).
@@ -663,6 +677,9 @@ impl Cell {
             anode,
             cathode,
             thermal: 2.0 * GAS_CONSTANT * params.temperature / FARADAY,
+            c_max: [anode.params.c_max, cathode.params.c_max],
+            x_per_amp: [anode.x_per_amp, cathode.x_per_amp],
+            cs_per_amp: [anode.cs_per_amp, cathode.cs_per_amp],
             sqrt_ce: params.c_electrolyte.sqrt(),
             theta_n_empty: 0.0,
             theta_n_full: 1.0,
@@ -795,39 +812,47 @@ impl Cell {
         }
         let (un, dun) = ocp_anode(th_n);
         let (up, dup) = ocp_cathode(th_p);
-        let (eta_n, deta_n) = self.overpotential(a, cs_n, i);
-        let (eta_p, deta_p) = self.overpotential(c, cs_p, i);
+        let ([eta_n, eta_p], [deta_n, deta_p]) = self.overpotentials([cs_n, cs_p], i);
         let rf = self.params.contact_resistance;
         let v = up - un + eta_p - eta_n - rf * i;
         let dv_di = dup * c.theta_per_amp - dun * a.theta_per_amp + deta_p - deta_n - rf;
         Ok(VoltageEval { v, dv_di, cs_n, cs_p, ocv: up - un })
     }
 
-    /// Butler–Volmer overpotential η = (2RT/F) asinh(j/(2 i₀)) and dη/dI.
+    /// Butler–Volmer overpotentials η = (2RT/F) asinh(j/(2 i₀)) of both electrodes (anode,
+    /// cathode) at surface concentrations `cs` and their derivatives dη/dI. The two electrodes
+    /// go through the same operations side by side (two-lane vector arithmetic).
     #[inline]
-    fn overpotential(&self, e: &ElectrodeModel, cs: f64, i: f64) -> (f64, f64) {
-        let cmax = e.params.c_max;
-        let prod = cs * (cmax - cs);
+    fn overpotentials(&self, cs: [f64; 2], i: f64) -> ([f64; 2], [f64; 2]) {
+        let (cmax, xpa, cpa) = (self.c_max, self.x_per_amp, self.cs_per_amp);
+        let lanes = |f: &dyn Fn(usize) -> f64| [f(0), f(1)];
+        let prod = lanes(&|l| cs[l] * (cmax[l] - cs[l]));
         // x = j/(2 i₀) = k/√prod with i₀ = m_ref √c_e √(cs (cmax − cs)); √(1 + x²) is
         // √(prod + k²)/√prod, so both square roots start from prod at once.
-        let k = e.x_per_amp * i;
-        let sq = prod.sqrt();
-        let q = (prod + k * k).sqrt();
-        let inv_sq = 1.0 / sq;
-        let x = k * inv_sq;
-        let a = x.abs();
-        let ash = if a < 1e-3 {
-            // Series: the logarithm would lose relative accuracy.
-            let a2 = a * a;
-            a * (1.0 - a2 * (1.0 / 6.0 - a2 * (3.0 / 40.0)))
-        } else {
-            (a + q * inv_sq).ln()
-        };
-        let eta = self.thermal * ash.copysign(x);
+        let k = lanes(&|l| xpa[l] * i);
+        let sq = lanes(&|l| prod[l].sqrt());
+        let q = lanes(&|l| (prod[l] + k[l] * k[l]).sqrt());
+        let inv_sq = lanes(&|l| 1.0 / sq[l]);
+        let x = lanes(&|l| k[l] * inv_sq[l]);
+        let r = lanes(&|l| q[l] * inv_sq[l]);
+        let eta = lanes(&|l| {
+            let a = x[l].abs();
+            let ash = if a < 1e-3 {
+                // Series: the logarithm would lose relative accuracy.
+                let a2 = a * a;
+                a * (1.0 - a2 * (1.0 / 6.0 - a2 * (3.0 / 40.0)))
+            } else {
+                (a + r[l]).ln()
+            };
+            self.thermal * ash.copysign(x[l])
+        });
         // d asinh/dx = 1/√(1 + x²) = √prod/q. dx/dI = x/I − x·(di₀/dI)/i₀ with
         // di₀/dcs = i₀ (cmax − 2cs)/(2 prod); written so that I = 0 needs no division by I.
-        let dx = e.x_per_amp * inv_sq - x * (cmax - 2.0 * cs) * 0.5 * inv_sq * inv_sq * e.cs_per_amp;
-        (eta, self.thermal * dx * (sq / q))
+        let dx = lanes(&|l| {
+            xpa[l] * inv_sq[l] - x[l] * (cmax[l] - 2.0 * cs[l]) * 0.5 * inv_sq[l] * inv_sq[l] * cpa[l]
+        });
+        let slope = lanes(&|l| sq[l] / q[l]);
+        (eta, lanes(&|l| self.thermal * dx[l] * slope[l]))
     }
 
     /// [`Cell::voltage`]'s value with both surface stoichiometries clamped into
@@ -842,8 +867,7 @@ impl Cell {
         let cs_p = clamp(bases.1 + c.cs_per_amp * i, c.params.c_max);
         let un = ocp_anode(cs_n / a.params.c_max).0;
         let up = ocp_cathode(cs_p / c.params.c_max).0;
-        let eta_n = self.overpotential(a, cs_n, i).0;
-        let eta_p = self.overpotential(c, cs_p, i).0;
+        let [eta_n, eta_p] = self.overpotentials([cs_n, cs_p], i).0;
         up - un + eta_p - eta_n - self.params.contact_resistance * i
     }
 
