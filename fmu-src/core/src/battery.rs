@@ -466,15 +466,26 @@ impl Rk4Map {
         Rk4Map { dt, m, r, g, sigma, beta, tail: m.saturating_sub(TAIL) }
     }
 
-    /// Surface base (see [`Particle::surface_base`]) of RK4 stage `k` ∈ {2, 3, 4} from the
-    /// step's initial shells `c` and the inputs of the earlier stages.
+    /// The parts of the surface bases of RK4 stages 2…4 that the step's initial shells `c`
+    /// fix (one pass over the outer shells).
     #[inline]
-    pub fn stage_base(&self, k: usize, c: &[f64], u: &[f64; 3]) -> f64 {
-        let (sig, beta) = (&self.sigma[k - 2], &self.beta[k - 2]);
+    pub fn stage_surfaces(&self, c: &[f64]) -> StageSurfaces {
         let (t, m) = (self.tail, self.m);
-        let ds: f64 = sig[t..m].iter().zip(&c[t..m]).map(|(a, b)| a * b).sum();
-        let base = c[m - 1] + (c[m - 1] - c[m - 2]) / 8.0;
-        base + (ds + beta[0] * u[0] + beta[1] * u[1] + beta[2] * u[2])
+        let mut ds = [0.0; 3];
+        for j in t..m {
+            for (d, sig) in ds.iter_mut().zip(&self.sigma) {
+                *d += sig[j] * c[j];
+            }
+        }
+        StageSurfaces { base: c[m - 1] + (c[m - 1] - c[m - 2]) / 8.0, ds }
+    }
+
+    /// Surface base (see [`Particle::surface_base`]) of RK4 stage `k` ∈ {2, 3, 4} from the
+    /// step's [`StageSurfaces`] and the inputs of the earlier stages.
+    #[inline]
+    pub fn stage_base(&self, k: usize, s: &StageSurfaces, u: &[f64; 3]) -> f64 {
+        let beta = &self.beta[k - 2];
+        s.base + (s.ds[k - 2] + beta[0] * u[0] + beta[1] * u[1] + beta[2] * u[2])
     }
 
     /// c_new = R c + dt Σ_j P_j b u_j, plus `shift` on every shell (a uniform source held over
@@ -597,6 +608,14 @@ impl ElectrodeModel {
     }
 }
 
+/// What a step's initial shells contribute to the surface bases of its RK4 stages 2…4: the
+/// reconstruction `s·c` and the increments `σ_k·c`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct StageSurfaces {
+    base: f64,
+    ds: [f64; 3],
+}
+
 /// The RK4 step maps of both electrodes for one step length.
 #[derive(Debug, Clone, PartialEq)]
 pub struct CellStep {
@@ -609,10 +628,16 @@ impl CellStep {
         self.anode.dt
     }
 
+    /// [`Rk4Map::stage_surfaces`] of both electrodes.
+    #[inline]
+    pub fn stage_surfaces(&self, n: &[f64], p: &[f64]) -> [StageSurfaces; 2] {
+        [self.anode.stage_surfaces(n), self.cathode.stage_surfaces(p)]
+    }
+
     /// Surface bases of both electrodes at RK4 stage `k` ∈ {2, 3, 4} (see [`Rk4Map::stage_base`]).
     #[inline]
-    pub fn stage_bases(&self, k: usize, n: &[f64], p: &[f64], currents: &[f64; 3]) -> (f64, f64) {
-        (self.anode.stage_base(k, n, currents), self.cathode.stage_base(k, p, currents))
+    pub fn stage_bases(&self, k: usize, s: &[StageSurfaces; 2], currents: &[f64; 3]) -> (f64, f64) {
+        (self.anode.stage_base(k, &s[0], currents), self.cathode.stage_base(k, &s[1], currents))
     }
 
     /// Advance both particles (shells padded by [`SHELL_PAD`] zeros) over the step with the

@@ -154,7 +154,8 @@ impl Leader {
                 let last = tab.len() - 1;
                 // The 1e-9 s guard puts a step that starts on a breakpoint (up to round-off)
                 // on the piece after it.
-                let k = (tau + 1e-9).floor();
+                // τ ≥ 0 after the start (time_offset ≥ 0): truncation is the floor there.
+                let k = if tau >= 0.0 { ((tau + 1e-9) as u64) as f64 } else { (tau + 1e-9).floor() };
                 if k >= last as f64 {
                     let te = self.t_start - self.params.time_offset + last as f64;
                     return Segment { t0: te, w0: v0 + tab[last], slope: 0.0, end: f64::INFINITY };

@@ -654,13 +654,14 @@ impl Model {
         let mut xf = [0.0; FAST];
         let (mut k2, mut k3, mut k4) = ([0.0; FAST], [0.0; FAST], [0.0; FAST]);
         axpy(&mut xf, &x[..FAST], half, k1);
-        let bases = map.stage_bases(2, cn, cp, &[i1, 0.0, 0.0]);
+        let surf = map.stage_surfaces(cn, cp);
+        let bases = map.stage_bases(2, &surf, &[i1, 0.0, 0.0]);
         let i2 = stage(sys, t + half, &xf, bases, seg, &inp, u_rl, &mut guess, &mut k2)?;
         axpy(&mut xf, &x[..FAST], half, &k2);
-        let bases = map.stage_bases(3, cn, cp, &[i1, i2, 0.0]);
+        let bases = map.stage_bases(3, &surf, &[i1, i2, 0.0]);
         let i3 = stage(sys, t + half, &xf, bases, seg, &inp, u_rl, &mut guess, &mut k3)?;
         axpy(&mut xf, &x[..FAST], dt, &k3);
-        let bases = map.stage_bases(4, cn, cp, &[i1, i2, i3]);
+        let bases = map.stage_bases(4, &surf, &[i1, i2, i3]);
         guess = i1 + 2.0 * (guess - i1);
         let i4 = stage(sys, t_next, &xf, bases, seg, &inp, u_rl, &mut guess, &mut k4)?;
         let sixth = dt / 6.0;

@@ -220,8 +220,9 @@ fn rk4_map_is_classical_rk4(#[values(3, 4, 5, 9, 20, 64)] m: usize, #[values(0.0
                 classical[j]
             );
         }
+        let surf = map.stage_surfaces(&x);
         for (k, xs) in [(2, &x2), (3, &x3), (4, &x4)] {
-            let b = map.stage_base(k, &x, &[u[0], u[1], u[2]]);
+            let b = map.stage_base(k, &surf, &[u[0], u[1], u[2]]);
             assert!((b - p.surface_base(xs)).abs() <= 1e-13 * scale, "m={m} stage {k}");
         }
         // A uniform source held over the step adds dt·source to every shell.
