@@ -409,37 +409,37 @@
       <Unknown index="76" dependencies=""/>
     </Outputs>
     <InitialUnknowns>
-      <Unknown index="46"/>
-      <Unknown index="47"/>
-      <Unknown index="48"/>
-      <Unknown index="49"/>
-      <Unknown index="50"/>
-      <Unknown index="51"/>
-      <Unknown index="52"/>
-      <Unknown index="53"/>
-      <Unknown index="54"/>
-      <Unknown index="55"/>
-      <Unknown index="56"/>
-      <Unknown index="57"/>
-      <Unknown index="58"/>
-      <Unknown index="59"/>
-      <Unknown index="60"/>
-      <Unknown index="61"/>
-      <Unknown index="62"/>
-      <Unknown index="63"/>
-      <Unknown index="64"/>
-      <Unknown index="65"/>
-      <Unknown index="66"/>
-      <Unknown index="67"/>
-      <Unknown index="68"/>
-      <Unknown index="69"/>
-      <Unknown index="70"/>
-      <Unknown index="71"/>
-      <Unknown index="72"/>
-      <Unknown index="73"/>
-      <Unknown index="74"/>
-      <Unknown index="75"/>
-      <Unknown index="76"/>
+      <Unknown index="46" dependencies="1 4 30 31 32 43"/>
+      <Unknown index="47" dependencies="30 31 32 43"/>
+      <Unknown index="48" dependencies=""/>
+      <Unknown index="49" dependencies=""/>
+      <Unknown index="50" dependencies=""/>
+      <Unknown index="51" dependencies="30 31 32 43"/>
+      <Unknown index="52" dependencies="30 31 44"/>
+      <Unknown index="53" dependencies="41"/>
+      <Unknown index="54" dependencies="42"/>
+      <Unknown index="55" dependencies="30 31 41 44"/>
+      <Unknown index="56" dependencies=""/>
+      <Unknown index="57" dependencies="30 31 41 44"/>
+      <Unknown index="58" dependencies="28 30 31 41 44"/>
+      <Unknown index="59" dependencies="6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 26 27 28 29 30 31 41 42 44"/>
+      <Unknown index="60" dependencies="6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 26 27 28 29 30 31 41 42 44"/>
+      <Unknown index="61" dependencies="6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 26 27 28 29 30 31 41 42 44"/>
+      <Unknown index="62" dependencies="6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 26 27 28 29 30 31 41 42 44"/>
+      <Unknown index="63" dependencies="6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 26 27 28 29 30 31 41 42 44"/>
+      <Unknown index="64" dependencies="6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 26 27 28 29 30 31 41 42 44"/>
+      <Unknown index="65" dependencies="6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 26 27 28 29 30 31 41 42 44"/>
+      <Unknown index="66" dependencies="6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 26 27 28 29 30 31 41 42 44"/>
+      <Unknown index="67" dependencies="8 9 10 11 15 16 17 18 24 25"/>
+      <Unknown index="68" dependencies=""/>
+      <Unknown index="69" dependencies=""/>
+      <Unknown index="70" dependencies=""/>
+      <Unknown index="71" dependencies="6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 26 27 28 29 30 31 41 42 44"/>
+      <Unknown index="72" dependencies="6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 26 27 28 29 30 31 41 42 44"/>
+      <Unknown index="73" dependencies=""/>
+      <Unknown index="74" dependencies="30 43"/>
+      <Unknown index="75" dependencies=""/>
+      <Unknown index="76" dependencies="1 30 31 32 43"/>
     </InitialUnknowns>
   </ModelStructure>
 </fmiModelDescription>

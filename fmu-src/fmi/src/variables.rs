@@ -442,6 +442,89 @@ pub fn feedthrough(signal: &str) -> Option<&'static [&'static str]> {
     })
 }
 
+/// Dependencies of each output's initial value (after initialization, before the first step)
+/// on the knowns: parameters and inputs, by name. Exact: the initial state puts the follower at
+/// e = ė = 0 behind the leader with the estimator and the observer equal to the plant, so many
+/// outputs are identically zero there and depend on nothing. `None` for a signal this table
+/// does not know (a test fails until it is classified).
+pub fn initial_dependencies(signal: &str) -> Option<&'static [&'static str]> {
+    // The leader's initial speed w₀ and slope a_c(t₀).
+    const W0: &[&str] = &["leader.profile", "leader.time_offset", "leader.initial_speed", IN_W_C];
+    const A0: &[&str] = &["leader.profile", "leader.time_offset", IN_A_C];
+    const GAP: &[&str] =
+        &["cacc.h", "cacc.dr", "leader.profile", "leader.time_offset", "leader.initial_speed", IN_W_C];
+    const MARGIN: &[&str] =
+        &["cacc.h", "leader.profile", "leader.time_offset", "leader.initial_speed", IN_W_C];
+    // u_req = k_p·0 + k_d·0 + a_c + Δa.
+    const REQUEST: &[&str] = &["leader.profile", "leader.time_offset", IN_A_C, IN_DELTA_A];
+    const POWER: &[&str] = &["leader.profile", "leader.time_offset", IN_A_C, IN_DELTA_A, "bms.kappa"];
+    // The power loop at the uniform initial concentrations: every cell parameter that shapes
+    // V(I) (the surface concentration's response to I goes through R_p/M, D, L, ε_s, A).
+    const LOOP: &[&str] = &[
+        "leader.profile",
+        "leader.time_offset",
+        IN_A_C,
+        IN_DELTA_A,
+        "bms.kappa",
+        "bms.mode",
+        "bms.kb",
+        IN_DELTA_I,
+        "battery.anode.radius",
+        "battery.anode.diffusivity",
+        "battery.anode.c_max",
+        "battery.anode.thickness",
+        "battery.anode.active_fraction",
+        "battery.anode.c_init",
+        "battery.anode.m_ref",
+        "battery.cathode.radius",
+        "battery.cathode.diffusivity",
+        "battery.cathode.c_max",
+        "battery.cathode.thickness",
+        "battery.cathode.active_fraction",
+        "battery.cathode.c_init",
+        "battery.cathode.m_ref",
+        "battery.area",
+        "battery.c_electrolyte",
+        "battery.temperature",
+        "battery.contact_resistance",
+        "battery.shells",
+    ];
+    // SOC = (θ̄_n − θ_n,0%)/(θ_n,100% − θ_n,0%): the window ends lie on the lithium-inventory
+    // line (capacities ε_s·L·c_max) where the OCV reaches v_min and v_max.
+    const SOC: &[&str] = &[
+        "battery.anode.c_max",
+        "battery.anode.thickness",
+        "battery.anode.active_fraction",
+        "battery.anode.c_init",
+        "battery.cathode.c_max",
+        "battery.cathode.thickness",
+        "battery.cathode.active_fraction",
+        "battery.cathode.c_init",
+        "battery.v_min",
+        "battery.v_max",
+    ];
+    const NONE: &[&str] = &[];
+    Some(match signal {
+        // Identically zero at the start: a, e, ė, u_RL (no agent sample yet), the residuals
+        // (estimator = plant), ∫I dt, the collision flag (set by the first recorded step).
+        "a" | "e" | "e_dot" | "u_rl" | "r_v_d" | "r_v_w" | "r_v" | "charge" | "collision" => NONE,
+        "d" => GAP,
+        "w" | "w_c" => W0,
+        // 1 iff d < d_r, i.e. w₀ < 0: only an external leader can start backwards.
+        "unsafe_gap" => &["leader.profile", IN_W_C],
+        "min_margin" => MARGIN,
+        "a_c" => A0,
+        "delta_a" => &[IN_DELTA_A],
+        "delta_i" => &[IN_DELTA_I],
+        "u_req" | "u_cmd" => REQUEST,
+        "p_req" => POWER,
+        "current" | "current_sensed" | "voltage" | "ocv" | "power" | "u" | "cs_anode" | "cs_cathode"
+        | "r_b" | "v_hat" => LOOP,
+        "soc" => SOC,
+        _ => return None,
+    })
+}
+
 /// Output signals that only change at discrete instants.
 fn is_discrete_signal(signal: &str) -> bool {
     matches!(signal, "u_rl" | "unsafe_gap" | "collision")

@@ -2,7 +2,7 @@
 //! derived from the table's content so that any change of the interface changes it.
 
 use crate::logging::CATEGORIES;
-use crate::variables::{Access, Causality, Initial, Type, Variable, TABLE, UNITS};
+use crate::variables::{initial_dependencies, Access, Causality, Initial, Type, Variable, TABLE, UNITS};
 use quick_xml::events::{BytesDecl, BytesEnd, BytesStart, Event};
 use quick_xml::Writer;
 use std::sync::LazyLock;
@@ -216,12 +216,12 @@ pub fn model_description() -> String {
     x.start("ModelStructure", &[]);
     x.start("Outputs", &[]);
     for v in t.outputs() {
-        x.empty("Unknown", &unknown_attrs(v, true));
+        x.empty("Unknown", &unknown_attrs(v, false));
     }
     x.end("Outputs");
     x.start("InitialUnknowns", &[]);
     for v in t.outputs().filter(|v| v.initial == Initial::Calculated) {
-        x.empty("Unknown", &unknown_attrs(v, false));
+        x.empty("Unknown", &unknown_attrs(v, true));
     }
     x.end("InitialUnknowns");
     x.end("ModelStructure");
@@ -231,24 +231,31 @@ pub fn model_description() -> String {
     s
 }
 
-/// `<Unknown>` of an output: its index and, for `<Outputs>`, the inputs it depends on
-/// directly. Initial unknowns depend on the parameters as well, so they keep the default
-/// (all knowns).
-fn unknown_attrs(v: &Variable, with_deps: bool) -> Vec<(&'static str, String)> {
+/// `<Unknown>` of an output: its index and its dependencies — for `<Outputs>` the inputs it
+/// depends on directly (given the state), for `<InitialUnknowns>` the parameters and inputs its
+/// initial value depends on ([`initial_dependencies`]).
+fn unknown_attrs(v: &Variable, initial: bool) -> Vec<(&'static str, String)> {
     let t = &*TABLE;
     let mut a = vec![("index", t.position(v.vr).unwrap_or(0).to_string())];
-    if with_deps {
-        if let Access::Output { depends_on, .. } = v.access {
-            let deps: Vec<String> = depends_on
-                .iter()
-                .filter_map(|n| t.by_name(n))
-                .filter(|d| d.causality == Causality::Input)
-                .filter_map(|d| t.position(d.vr))
-                .map(|p| p.to_string())
-                .collect();
-            a.push(("dependencies", deps.join(" ")));
+    let Access::Output { depends_on, .. } = v.access else { return a };
+    let names = if initial {
+        match initial_dependencies(v.name) {
+            Some(n) => n,
+            // Unclassified (a test forbids it): omit the attribute, "depends on every known".
+            None => return a,
         }
-    }
+    } else {
+        depends_on
+    };
+    let mut deps: Vec<usize> = names
+        .iter()
+        .filter_map(|n| t.by_name(n))
+        .filter(|d| initial || d.causality == Causality::Input)
+        .filter_map(|d| t.position(d.vr))
+        .collect();
+    deps.sort_unstable();
+    let deps: Vec<String> = deps.iter().map(|p| p.to_string()).collect();
+    a.push(("dependencies", deps.join(" ")));
     a
 }
 

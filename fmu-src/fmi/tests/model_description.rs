@@ -1,7 +1,7 @@
 //! The variable table, the checked-in `modelDescription.xml` and the core agree.
 
 use caev_core::{Params, SIGNALS};
-use secure_caev::variables::{feedthrough, Access, Causality, Type, TABLE, UNITS};
+use secure_caev::variables::{feedthrough, initial_dependencies, Access, Causality, Type, TABLE, UNITS};
 use std::collections::BTreeSet;
 
 #[test]
@@ -102,6 +102,7 @@ fn outputs_are_all_of_signals_except_time_and_all_classified() {
     assert_eq!(outs, sig);
     for s in sig {
         assert!(feedthrough(s).is_some(), "signal `{s}` has no declared feedthrough");
+        assert!(initial_dependencies(s).is_some(), "signal `{s}` has no declared initial dependencies");
     }
     assert_eq!(TABLE.inputs().count(), 5);
     assert!(TABLE.vars.iter().all(|v| v.causality != Causality::Output || v.start.is_none()));
@@ -168,5 +169,86 @@ fn declared_output_dependencies_are_exactly_the_observed_feedthrough() {
                 depends_on.contains(&name)
             );
         }
+    }
+}
+
+/// `<InitialUnknowns>` are exact: perturbing each known (every parameter, every input) at several
+/// operating points changes an output's initial value iff the output declares it. The union over
+/// the operating points must show every declared dependency (none is spurious) and only those
+/// (none is missing).
+#[test]
+fn declared_initial_dependencies_are_exactly_the_observed_ones() {
+    use caev_core::bms::PowerLoop;
+    use caev_core::leader::Profile;
+    use caev_core::{Inputs, Model};
+    use std::collections::BTreeMap;
+    let initial = |p: &Params, i: Inputs| -> Vec<f64> {
+        let mut m = Model::new(*p).unwrap_or_else(|e| panic!("perturbed parameters rejected: {e}"));
+        m.set_inputs(i).unwrap();
+        m.initialize();
+        let o = m.outputs().unwrap();
+        TABLE
+            .outputs()
+            .map(|v| match v.access {
+                Access::Output { get, .. } => get(&o),
+                _ => unreachable!(),
+            })
+            .collect()
+    };
+    let configs: Vec<(Params, Inputs)> = {
+        let mut us06 = Params::default();
+        us06.leader.time_offset = 100.5;
+        us06.leader.initial_speed = 1.0;
+        let attack = Inputs { delta_a: 1.5, delta_i: -2.0, ..Default::default() };
+        let mut literal = us06;
+        literal.bms.mode = PowerLoop::Literal;
+        let mut external = Params::default();
+        external.leader.profile = Profile::External;
+        let mut constant = Params::default();
+        constant.leader.profile = Profile::Constant;
+        constant.leader.initial_speed = 8.0;
+        vec![
+            (us06, attack),
+            (literal, attack),
+            (external, Inputs { delta_a: 0.5, delta_i: 1.0, w_c: 12.0, a_c: 0.7, u_rl: 0.3 }),
+            (external, Inputs { delta_a: 0.2, delta_i: 0.5, w_c: -0.1, a_c: 0.0, u_rl: 0.0 }),
+            (constant, Inputs { delta_a: -1.0, delta_i: 0.5, ..Default::default() }),
+        ]
+    };
+    let mut observed: BTreeMap<&str, BTreeSet<&str>> = BTreeMap::new();
+    for (params, inputs) in &configs {
+        let before = initial(params, *inputs);
+        let mut record = |known: &'static str, after: Vec<f64>| {
+            for (k, v) in TABLE.outputs().enumerate() {
+                let (a, b) = (before[k], after[k]);
+                if (a - b).abs() > 1e-12 * (1.0 + a.abs() + b.abs()) {
+                    observed.entry(v.name).or_default().insert(known);
+                }
+            }
+        };
+        for v in TABLE.params() {
+            let Access::Param { get, set } = v.access else { unreachable!() };
+            let x = get(params);
+            let y = match (v.ty, v.codes.len()) {
+                (Type::Integer, 0) => x + 1.0,
+                (Type::Integer, n) => (x + 1.0) % n as f64,
+                _ if x == 0.0 => 0.01,
+                _ => x * 1.02,
+            };
+            let mut p = *params;
+            set(&mut p, y);
+            record(v.name, initial(&p, *inputs));
+        }
+        for v in TABLE.inputs() {
+            let Access::Input { get, set } = v.access else { unreachable!() };
+            let mut i = *inputs;
+            set(&mut i, get(inputs) + 0.3);
+            record(v.name, initial(params, i));
+        }
+    }
+    for v in TABLE.outputs() {
+        let declared: BTreeSet<&str> = initial_dependencies(v.name).unwrap().iter().copied().collect();
+        let seen = observed.remove(v.name).unwrap_or_default();
+        assert_eq!(declared, seen, "initial dependencies of `{}`: declared vs observed", v.name);
     }
 }
