@@ -154,13 +154,13 @@ impl Leader {
                 let last = tab.len() - 1;
                 // The 1e-9 s guard puts a step that starts on a breakpoint (up to round-off)
                 // on the piece after it.
-                // τ ≥ 0 after the start (time_offset ≥ 0): truncation is the floor there.
-                let k = if tau >= 0.0 { ((tau + 1e-9) as u64) as f64 } else { (tau + 1e-9).floor() };
-                if k >= last as f64 {
+                let x = tau + 1e-9;
+                if !(x < last as f64) {
                     let te = self.t_start - self.params.time_offset + last as f64;
                     return Segment { t0: te, w0: v0 + tab[last], slope: 0.0, end: f64::INFINITY };
                 }
-                let k = k.max(0.0) as usize;
+                // k = ⌊x⌋ clamped to 0 (before the start): truncation is the floor for x ≥ 0.
+                let k = if x > 0.0 { x as i64 as usize } else { 0 };
                 let t0 = self.t_start - self.params.time_offset + k as f64;
                 Segment { t0, w0: v0 + tab[k], slope: tab[k + 1] - tab[k], end: t0 + 1.0 }
             }
