@@ -77,8 +77,8 @@ impl Default for DefenderParams {
 impl DefenderParams {
     pub fn validate(&self) -> Result<(), ParamError> {
         check("defender.sample_time", self.sample_time, Range::positive())?;
-        check("defender.a_min", self.a_min, Range::closed(f64::MIN, 0.0))?;
-        check("defender.a_max", self.a_max, Range::closed(0.0, f64::MAX))?;
+        check("defender.a_min", self.a_min, Range::non_positive())?;
+        check("defender.a_max", self.a_max, Range::non_negative())?;
         Ok(())
     }
 }

@@ -37,6 +37,10 @@ impl Range {
     pub const fn non_negative() -> Self {
         Range { min: 0.0, max: f64::INFINITY, min_open: false, max_open: true }
     }
+    /// (−inf, 0]
+    pub const fn non_positive() -> Self {
+        Range { min: f64::NEG_INFINITY, max: 0.0, min_open: true, max_open: false }
+    }
     /// Any finite value.
     pub const fn finite() -> Self {
         Range::open(f64::NEG_INFINITY, f64::INFINITY)

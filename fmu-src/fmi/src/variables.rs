@@ -402,8 +402,8 @@ fn param_decls() -> Vec<ParamDecl> {
             set: |p, v| p.defender.mode = defender_from_code(v),
         },
         real!(defender.sample_time, "s", POSITIVE, "Agent sample time T_s"),
-        real!(defender.a_min, "m/s2", Some(Range::closed(f64::MIN, 0.0)), "Lower action bound a_min of u_RL").tunable(),
-        real!(defender.a_max, "m/s2", Some(Range::closed(0.0, f64::MAX)), "Upper action bound a_max of u_RL").tunable(),
+        real!(defender.a_min, "m/s2", Some(Range::non_positive()), "Lower action bound a_min of u_RL").tunable(),
+        real!(defender.a_max, "m/s2", NON_NEGATIVE, "Upper action bound a_max of u_RL").tunable(),
         real!(solver.internal_step, "s", Some(Range::left_open(0.0, 1.0)), "Internal RK4 step (independent of the communication step)"),
         ParamDecl {
             name: "solver.voltage_window",

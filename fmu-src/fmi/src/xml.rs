@@ -202,10 +202,10 @@ pub fn model_description() -> String {
             ty.push(("start", attr_value(v, s)));
         }
         if let Some(r) = v.range {
-            if r.min.is_finite() && r.min > f64::MIN {
+            if r.min.is_finite() {
                 ty.push(("min", attr_value(v, r.min)));
             }
-            if r.max.is_finite() && r.max < f64::MAX {
+            if r.max.is_finite() {
                 ty.push(("max", attr_value(v, r.max)));
             }
         }
