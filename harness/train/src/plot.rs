@@ -1,11 +1,9 @@
 //! The episode-reward curve as a PNG (like the paper's training figure): every episode's
-//! reward and a moving average. Text uses the embedded DejaVu Sans Mono (no system fonts).
+//! reward and a moving average. Text uses DejaVu Sans Mono from the `dejavu` crate (no system fonts).
 
 use plotters::prelude::*;
 use plotters::style::{register_font, FontStyle};
 use std::path::Path;
-
-static FONT: &[u8] = include_bytes!("../assets/DejaVuSansMono.ttf");
 
 /// Moving average over the last `window` values.
 pub fn moving_average(v: &[f64], window: usize) -> Vec<f64> {
@@ -24,7 +22,7 @@ pub fn moving_average(v: &[f64], window: usize) -> Vec<f64> {
 /// Draw `rewards` (one per episode) with their moving average into `path`.
 pub fn reward_curve(path: &Path, title: &str, rewards: &[f64], window: usize) -> Result<(), String> {
     // Registering twice is harmless (the second registration replaces the first).
-    register_font("sans-serif", FontStyle::Normal, FONT)
+    register_font("sans-serif", FontStyle::Normal, dejavu::sans_mono::regular())
         .map_err(|_| "cannot load the embedded font".to_string())?;
     let err = |e: &dyn std::fmt::Display| format!("{}: {e}", path.display());
     let root = BitMapBackend::new(path, (960, 540)).into_drawing_area();
