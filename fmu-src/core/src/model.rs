@@ -573,7 +573,8 @@ impl Model {
         if !self.s.aux_valid {
             let seg = self.segment(self.s.t);
             let (sys, s) = (&self.sys, &mut self.s);
-            let aux = point(sys, s.t, &s.x, &seg, &s.inputs, s.u_rl, &mut s.i_guess, &mut s.k1)?;
+            let at = Loop { sys, seg, inp: s.inputs, u_rl: s.u_rl };
+            let aux = at.point(s.t, &s.x, &mut s.i_guess, &mut s.k1)?;
             s.aux = aux;
             s.aux_valid = true;
         }
@@ -656,14 +657,15 @@ impl Model {
         axpy(&mut xf, &x[..FAST], half, k1);
         let surf = map.stage_surfaces(cn, cp);
         let bases = map.stage_bases(2, &surf, &[i1, 0.0, 0.0]);
-        let i2 = stage(sys, t + half, &xf, bases, seg, &inp, u_rl, &mut guess, &mut k2)?;
+        let lp = Loop { sys, seg: *seg, inp, u_rl };
+        let i2 = lp.stage(t + half, &xf, bases, &mut guess, &mut k2)?;
         axpy(&mut xf, &x[..FAST], half, &k2);
         let bases = map.stage_bases(3, &surf, &[i1, i2, 0.0]);
-        let i3 = stage(sys, t + half, &xf, bases, seg, &inp, u_rl, &mut guess, &mut k3)?;
+        let i3 = lp.stage(t + half, &xf, bases, &mut guess, &mut k3)?;
         axpy(&mut xf, &x[..FAST], dt, &k3);
         let bases = map.stage_bases(4, &surf, &[i1, i2, i3]);
         guess = i1 + 2.0 * (guess - i1);
-        let i4 = stage(sys, t_next, &xf, bases, seg, &inp, u_rl, &mut guess, &mut k4)?;
+        let i4 = lp.stage(t_next, &xf, bases, &mut guess, &mut k4)?;
         let sixth = dt / 6.0;
         let xs = &mut w.xs;
         for j in 0..FAST {
@@ -687,7 +689,8 @@ impl Model {
         let seg_next =
             if self_is_external(sys) { *seg } else { sys.leader.segment(t_next, (inp.w_c, inp.a_c)) };
         let mut k1_next = [0.0; FAST];
-        let aux = point(sys, t_next, xs, &seg_next, &inp, u_rl, &mut guess, &mut k1_next)?;
+        let at = Loop { seg: seg_next, ..lp };
+        let aux = at.point(t_next, xs, &mut guess, &mut k1_next)?;
         for (q, name) in
             [(aux.current, "battery current I"), (aux.cell.v, "terminal voltage V"), (xs[VEH], "gap d")]
         {
@@ -783,131 +786,127 @@ fn residual_vec(x: &[f64]) -> [f64; 3] {
     [x[VEH] - x[EST], x[VEH + 1] - x[EST + 1], x[VEH + 2] - x[EST + 2]]
 }
 
-/// The closed loop at one point: CACC, u/P, the power loop solved for the plant's surface
-/// `bases`, the vehicle and the estimator. Writes the fast states' derivative into `dx`.
-#[allow(clippy::too_many_arguments)]
-#[inline(always)]
-fn closed_loop(
-    sys: &System,
-    t: f64,
-    xf: &[f64],
-    bases: (f64, f64),
-    seg: &Segment,
-    inp: &Inputs,
+/// What the closed loop is evaluated with over one step: the instance's constants, the leader's
+/// piece, the inputs and the held defender action.
+#[derive(Clone, Copy)]
+struct Loop<'a> {
+    sys: &'a System,
+    seg: Segment,
+    inp: Inputs,
     u_rl: f64,
-    guess: &mut f64,
-    dx: &mut [f64; FAST],
-) -> Result<(Aux, OperatingPoint), ModelError> {
-    let p = &sys.p;
-    let cell = &sys.cell;
-    let veh = VehicleState::from_slice(&xf[VEH..VEH + 3]);
-    let (w_c, a_c) = seg.eval(t);
+}
 
-    // CACC and the u/P converter.
-    let e = p.cacc.spacing_error(&veh);
-    let e_dot = p.cacc.spacing_error_rate(&veh, w_c);
-    let u_req = p.cacc.control(e, e_dot, a_c, inp.delta_a);
-    let u_cmd = u_req + u_rl;
-    let p_req = p.bms.kappa * u_cmd;
+impl Loop<'_> {
+    /// The closed loop at one point: CACC, u/P, the power loop solved for the plant's surface
+    /// `bases`, the vehicle and the estimator. Writes the fast states' derivative into `dx`.
+    #[inline(always)]
+    fn closed_loop(
+        &self,
+        t: f64,
+        xf: &[f64],
+        bases: (f64, f64),
+        guess: &mut f64,
+        dx: &mut [f64; FAST],
+    ) -> Result<(Aux, OperatingPoint), ModelError> {
+        let (sys, inp, u_rl) = (self.sys, &self.inp, self.u_rl);
+        let p = &sys.p;
+        let cell = &sys.cell;
+        let veh = VehicleState::from_slice(&xf[VEH..VEH + 3]);
+        let (w_c, a_c) = self.seg.eval(t);
 
-    // BMS ⇄ battery: the algebraic power loop.
-    let domain = cell.current_domain(bases);
-    if !(domain.0 < domain.1) {
-        return Err(stoichiometry_error(cell, bases, t));
+        // CACC and the u/P converter.
+        let e = p.cacc.spacing_error(&veh);
+        let e_dot = p.cacc.spacing_error_rate(&veh, w_c);
+        let u_req = p.cacc.control(e, e_dot, a_c, inp.delta_a);
+        let u_cmd = u_req + u_rl;
+        let p_req = p.bms.kappa * u_cmd;
+
+        // BMS ⇄ battery: the algebraic power loop.
+        let domain = cell.current_domain(bases);
+        if !(domain.0 < domain.1) {
+            return Err(stoichiometry_error(cell, bases, t));
+        }
+        let op_point = solve_current_in(cell, bases, domain, p_req, inp.delta_i, sys.alpha, *guess).map_err(
+            |f| match f {
+                SolveFailure::NoRoot { p_max } => {
+                    ModelError::NoPowerSolution { time: t, p_req, p_max, mode: p.bms.mode.name() }
+                }
+            },
+        )?;
+        let current = op_point.current;
+        *guess = current;
+        let ev = op_point.eval;
+        let power = ev.v * current;
+        let u = power * (1.0 / p.bms.kappa);
+
+        // Vehicle.
+        let dv = vehicle::rate(&p.vehicle, &veh, w_c, u);
+        dx[VEH..VEH + 3].copy_from_slice(&dv);
+
+        // Motion estimator, driven by the attack-free leader prediction (û = [w_c, a_c, d_r]).
+        let xv = [veh.d, veh.w, veh.a];
+        let xh = [xf[EST], xf[EST + 1], xf[EST + 2]];
+        dx[EST..EST + 3].copy_from_slice(&sys.est.rate(&xv, &xh, w_c, a_c));
+        dx[CHARGE] = current;
+
+        let aux = Aux {
+            w_c,
+            a_c,
+            e,
+            e_dot,
+            u_req,
+            u_cmd,
+            p_req,
+            current,
+            current_sensed: current + inp.delta_i,
+            cell: ev,
+            power,
+            u,
+            v_hat: f64::NAN,
+            injection: 0.0,
+        };
+        Ok((aux, op_point))
     }
-    let op_point = solve_current_in(cell, bases, domain, p_req, inp.delta_i, sys.alpha, *guess).map_err(
-        |f| match f {
-            SolveFailure::NoRoot { p_max } => {
-                ModelError::NoPowerSolution { time: t, p_req, p_max, mode: p.bms.mode.name() }
-            }
-        },
-    )?;
-    let current = op_point.current;
-    *guess = current;
-    let ev = op_point.eval;
-    let power = ev.v * current;
-    let u = power * (1.0 / p.bms.kappa);
 
-    // Vehicle.
-    let dv = vehicle::rate(&p.vehicle, &veh, w_c, u);
-    dx[VEH..VEH + 3].copy_from_slice(&dv);
+    /// An RK4 stage: the fast states' derivative at (t, xf) for the stage's surface bases; returns
+    /// the battery current there.
+    #[inline]
+    fn stage(
+        &self,
+        t: f64,
+        xf: &[f64; FAST],
+        bases: (f64, f64),
+        guess: &mut f64,
+        dx: &mut [f64; FAST],
+    ) -> Result<f64, ModelError> {
+        Ok(self.closed_loop(t, xf, bases, guess, dx)?.0.current)
+    }
 
-    // Motion estimator, driven by the attack-free leader prediction (û = [w_c, a_c, d_r]).
-    let xv = [veh.d, veh.w, veh.a];
-    let xh = [xf[EST], xf[EST + 1], xf[EST + 2]];
-    dx[EST..EST + 3].copy_from_slice(&sys.est.rate(&xv, &xh, w_c, a_c));
-    dx[CHARGE] = current;
-
-    let aux = Aux {
-        w_c,
-        a_c,
-        e,
-        e_dot,
-        u_req,
-        u_cmd,
-        p_req,
-        current,
-        current_sensed: current + inp.delta_i,
-        cell: ev,
-        power,
-        u,
-        v_hat: f64::NAN,
-        injection: 0.0,
-    };
-    Ok((aux, op_point))
-}
-
-/// An RK4 stage: the fast states' derivative at (t, xf) for the stage's surface bases; returns
-/// the battery current there.
-#[allow(clippy::too_many_arguments)]
-#[inline]
-fn stage(
-    sys: &System,
-    t: f64,
-    xf: &[f64; FAST],
-    bases: (f64, f64),
-    seg: &Segment,
-    inp: &Inputs,
-    u_rl: f64,
-    guess: &mut f64,
-    dx: &mut [f64; FAST],
-) -> Result<f64, ModelError> {
-    Ok(closed_loop(sys, t, xf, bases, seg, inp, u_rl, guess, dx)?.0.current)
-}
-
-/// The closed loop at a step point (t, x), with the battery observer's voltage V̂ and its
-/// output injection ℓ·(V − V̂) (sampled here and held over the following step: a digital
-/// observer). Writes the fast states' derivative into `dx`.
-#[allow(clippy::too_many_arguments)]
-#[inline]
-fn point(
-    sys: &System,
-    t: f64,
-    x: &[f64],
-    seg: &Segment,
-    inp: &Inputs,
-    u_rl: f64,
-    guess: &mut f64,
-    dx: &mut [f64; FAST],
-) -> Result<Aux, ModelError> {
-    let cell = &sys.cell;
-    let m = sys.m;
-    let (cn, cp) = (shells(x, m, PLANT_N), shells(x, m, PLANT_P));
-    let (on, op) = (shells(x, m, OBS_N), shells(x, m, OBS_P));
-    let bases = cell.surface_bases(cn, cp);
-    let (mut aux, op_point) = closed_loop(sys, t, &x[..FAST], bases, seg, inp, u_rl, guess, dx)?;
-    // The same operations as the plant's solve (evaluate at its last iterate, extrapolate by its
-    // Newton step), so without a current attack V̂ equals V bitwise. An estimate driven to the
-    // edge of the range by a biased sensor is clamped, not an error.
-    let obases = cell.surface_bases(on, op);
-    let at = op_point.evaluated_at + inp.delta_i;
-    let v_hat = match cell.voltage(obases, at) {
-        Ok(e) => e.v + e.dv_di * op_point.step,
-        Err(_) => cell.voltage_value_clamped(obases, aux.current_sensed),
-    };
-    aux.v_hat = v_hat;
-    aux.injection = sys.p.residual.observer_gain * (aux.cell.v - v_hat);
-    Ok(aux)
+    /// The closed loop at a step point (t, x), with the battery observer's voltage V̂ and its
+    /// output injection ℓ·(V − V̂) (sampled here and held over the following step: a digital
+    /// observer). Writes the fast states' derivative into `dx`.
+    #[inline]
+    fn point(&self, t: f64, x: &[f64], guess: &mut f64, dx: &mut [f64; FAST]) -> Result<Aux, ModelError> {
+        let (sys, inp) = (self.sys, &self.inp);
+        let cell = &sys.cell;
+        let m = sys.m;
+        let (cn, cp) = (shells(x, m, PLANT_N), shells(x, m, PLANT_P));
+        let (on, op) = (shells(x, m, OBS_N), shells(x, m, OBS_P));
+        let bases = cell.surface_bases(cn, cp);
+        let (mut aux, op_point) = self.closed_loop(t, &x[..FAST], bases, guess, dx)?;
+        // The same operations as the plant's solve (evaluate at its last iterate, extrapolate by its
+        // Newton step), so without a current attack V̂ equals V bitwise. An estimate driven to the
+        // edge of the range by a biased sensor is clamped, not an error.
+        let obases = cell.surface_bases(on, op);
+        let at = op_point.evaluated_at + inp.delta_i;
+        let v_hat = match cell.voltage(obases, at) {
+            Ok(e) => e.v + e.dv_di * op_point.step,
+            Err(_) => cell.voltage_value_clamped(obases, aux.current_sensed),
+        };
+        aux.v_hat = v_hat;
+        aux.injection = sys.p.residual.observer_gain * (aux.cell.v - v_hat);
+        Ok(aux)
+    }
 }
 
 fn stoichiometry_error(cell: &Cell, bases: (f64, f64), t: f64) -> ModelError {
