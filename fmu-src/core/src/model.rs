@@ -633,14 +633,17 @@ impl Model {
         // A full internal step (its length off h only by the rounding of the time grid) uses the
         // precomputed particle map; a shorter one (at a breakpoint, a sample time or the caller's
         // end time) a map built for it, kept for the next such step.
-        let (dt, map) = if (t_next - t - h).abs() <= 1e-12 * (1.0 + t_next.abs()) {
+        // "Up to rounding": a few ulps of the time, the resolution of the time grid itself.
+        let grid = 8.0 * f64::EPSILON * t.abs().max(t_next.abs());
+        let len = t_next - t;
+        let (dt, map) = if (len - h).abs() <= grid {
             (h, &sys.step_map)
         } else {
-            let dt = t_next - t;
-            if w.short.as_ref().is_none_or(|m| m.dt() != dt) {
-                w.short = Some(sys.cell.step_map(dt));
+            if w.short.as_ref().is_none_or(|m| (m.dt() - len).abs() > grid) {
+                w.short = Some(sys.cell.step_map(len));
             }
-            (dt, w.short.as_ref().expect("built above"))
+            let map = w.short.as_ref().expect("built above");
+            (map.dt(), map)
         };
         let m = sys.m;
         let (inp, u_rl) = (s.inputs, s.u_rl);
