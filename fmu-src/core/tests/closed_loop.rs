@@ -237,6 +237,32 @@ fn communication_step_is_independent_of_internal_step() {
     assert_relative_eq!(oa.cs_anode, ob.cs_anode, max_relative = 1e-12);
 }
 
+/// A caller step that is not a multiple of the internal step (0.015 s on 0.01 s: internal steps
+/// of 0.01 and 0.005 s, the shorter ones through their own RK4 map) agrees with a run whose
+/// internal step divides it (0.005 s), to RK4's truncation error.
+#[test]
+fn steps_shorter_than_the_internal_step_are_integrated_exactly_as_long() {
+    let run = |internal: f64, comm: f64| {
+        let mut p = Scenario::case1(DefenderMode::Oracle).params();
+        p.solver.internal_step = internal;
+        let mut m = Model::new(p).unwrap();
+        for k in 1..=2000 {
+            m.set_inputs(Inputs::attack(10.0, -2.0)).unwrap();
+            m.advance_to(k as f64 * comm).unwrap();
+        }
+        m.outputs().unwrap()
+    };
+    let mixed = run(0.01, 0.015);
+    let fine = run(0.005, 0.015);
+    assert_eq!(mixed.time, fine.time);
+    for (a, b) in [(mixed.d, fine.d), (mixed.cs_anode, fine.cs_anode), (mixed.charge, fine.charge)] {
+        assert_relative_eq!(a, b, max_relative = 1e-9);
+    }
+    // The observer samples its output injection once per internal step (a digital observer),
+    // so its voltage differs between the two grids at O(h), not at RK4's O(h⁴).
+    assert_relative_eq!(mixed.v_hat, fine.v_hat, max_relative = 1e-6);
+}
+
 /// RK4 converges at fourth order in the internal step (vehicle + battery together), once
 /// h·|λ|max of the particle diffusion is well inside the stability region.
 #[test]
