@@ -1201,3 +1201,28 @@ impl CellRun {
         Ok(CellRunEnd::Completed { time: self.t })
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The dispatched kernel (AVX2 where the CPU has it) and the baseline build give the same
+    /// bits, so results do not depend on the machine the FMU runs on.
+    #[test]
+    fn rk4_map_paths_agree_bitwise() {
+        for m in [3, 4, 7, 20, 33, 64] {
+            let cell = Cell::new(CellParams { shells: m, ..Default::default() }).unwrap();
+            let map = cell.anode.step_map(0.7 * cell.max_stable_step());
+            let mut padded = vec![0.0; m + 2 * SHELL_PAD];
+            for (i, v) in padded[SHELL_PAD..SHELL_PAD + m].iter_mut().enumerate() {
+                *v = 1.0e4 + 37.0 * ((i * 13 % 7) as f64) - 0.5 * i as f64;
+            }
+            let u = [2.0, -3.5, 7.25, 0.125];
+            let (mut a, mut b) = (vec![0.0; m], vec![0.0; m]);
+            map.advance(&padded, &u, 0.3, &mut a);
+            map.advance_in(&padded, &u, 0.3, &mut b);
+            let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+            assert_eq!(bits(&a), bits(&b), "M = {m}");
+        }
+    }
+}
