@@ -184,13 +184,26 @@ pub fn ocp_cathode(theta: f64) -> (f64, f64) {
 pub fn asinh_with_slope(x: f64) -> (f64, f64) {
     let a = x.abs();
     let r = (a * a + 1.0).sqrt();
-    let v = if a < 1e-3 {
+    (asinh_of_abs(a, r).copysign(x), 1.0 / r)
+}
+
+/// asinh(a) for a = |x| ≥ 0 given r = √(1 + a²): ln(a + r), or its series below 10⁻³ where the
+/// logarithm would lose relative accuracy.
+#[inline(always)]
+fn asinh_of_abs(a: f64, r: f64) -> f64 {
+    if a < 1e-3 {
         let a2 = a * a;
         a * (1.0 - a2 * (1.0 / 6.0 - a2 * (3.0 / 40.0)))
     } else {
         (a + r).ln()
-    };
-    (v.copysign(x), 1.0 / r)
+    }
+}
+
+/// The flux-independent part of the surface concentration from the two outer shells (the
+/// quadratic through them and ∂c/∂r(R)): c_{M−1} + (c_{M−1} − c_{M−2})/8.
+#[inline(always)]
+fn surface_reconstruction(c: &[f64], m: usize) -> f64 {
+    c[m - 1] + (c[m - 1] - c[m - 2]) / 8.0
 }
 
 /// asinh(x) (see [`asinh_with_slope`]).
@@ -262,8 +275,7 @@ impl Particle {
     /// c_s = base + (3/8)·Δ·(−flux/D) (quadratic through the two outer shells and ∂c/∂r(R)).
     #[inline]
     pub fn surface_base(&self, c: &[f64]) -> f64 {
-        let m = self.m;
-        c[m - 1] + (c[m - 1] - c[m - 2]) / 8.0
+        surface_reconstruction(c, self.m)
     }
 
     /// dc_s/d(flux) [m·s]: the surface concentration's sensitivity to the boundary flux j/F.
@@ -443,7 +455,8 @@ impl Rk4Map {
             g[2][i] = dt * (2.0 * bv[i] + zb[i]) / 6.0;
             g[3][i] = dt * bv[i] / 6.0;
         }
-        // Stage functionals from the surface reconstruction s·c = (9/8)c_{M−1} − (1/8)c_{M−2}.
+        // Stage functionals from the surface reconstruction as a row vector,
+        // s·c = (9/8)c_{M−1} − (1/8)c_{M−2} (see `surface_reconstruction`).
         let mut s = [0.0; MAX_SHELLS];
         s[m - 1] = 9.0 / 8.0;
         s[m - 2] = -1.0 / 8.0;
@@ -477,7 +490,7 @@ impl Rk4Map {
                 *d += sig[j] * c[j];
             }
         }
-        StageSurfaces { base: c[m - 1] + (c[m - 1] - c[m - 2]) / 8.0, ds }
+        StageSurfaces { base: surface_reconstruction(c, m), ds }
     }
 
     /// Surface base (see [`Particle::surface_base`]) of RK4 stage `k` ∈ {2, 3, 4} from the
@@ -679,8 +692,8 @@ pub struct Cell {
     pub cathode: ElectrodeModel,
     /// 2RT/F [V].
     thermal: f64,
-    /// Per electrode (anode, cathode), side by side for the overpotentials: c_max, I·x_per_amp
-    /// = j·/(2 m_ref √c_e), dc_s/dI.
+    /// Per electrode (anode, cathode), side by side for the overpotentials: c_max,
+    /// x_per_amp = j_per_amp/(2 m_ref √c_e) and dc_s/dI.
     c_max: [f64; 2],
     x_per_amp: [f64; 2],
     cs_per_amp: [f64; 2],
@@ -860,17 +873,7 @@ impl Cell {
         let inv_sq = lanes(&|l| 1.0 / sq[l]);
         let x = lanes(&|l| k[l] * inv_sq[l]);
         let r = lanes(&|l| q[l] * inv_sq[l]);
-        let eta = lanes(&|l| {
-            let a = x[l].abs();
-            let ash = if a < 1e-3 {
-                // Series: the logarithm would lose relative accuracy.
-                let a2 = a * a;
-                a * (1.0 - a2 * (1.0 / 6.0 - a2 * (3.0 / 40.0)))
-            } else {
-                (a + r[l]).ln()
-            };
-            self.thermal * ash.copysign(x[l])
-        });
+        let eta = lanes(&|l| self.thermal * asinh_of_abs(x[l].abs(), r[l]).copysign(x[l]));
         // d asinh/dx = 1/√(1 + x²) = √prod/q. dx/dI = x/I − x·(di₀/dI)/i₀ with
         // di₀/dcs = i₀ (cmax − 2cs)/(2 prod); written so that I = 0 needs no division by I.
         let dx = lanes(&|l| {
