@@ -5,6 +5,7 @@
 #![allow(clippy::neg_cmp_op_on_partial_ord)]
 
 pub mod crosscheck;
+pub mod fmi2;
 pub mod importer;
 pub mod plots;
 pub mod report;
