@@ -47,8 +47,9 @@ impl Table {
         }
     }
 
-    /// Read a cross-check CSV: a header of double-quoted names with `"time"` first, then rows
-    /// of numbers; time non-decreasing (repeated rows mark events). Every number must be finite.
+    /// Read a cross-check CSV: a header of names with `time` first (double-quoted, the
+    /// cross-check convention, or plain), then rows of numbers in any decimal or exponent form;
+    /// time non-decreasing (repeated rows mark events). Every number must be finite.
     pub fn read(path: &Path) -> Result<Table, FileError> {
         let p = path.display().to_string();
         let text = std::fs::read_to_string(path).map_err(|e| FileError {
@@ -66,15 +67,15 @@ impl Table {
         let mut names = Vec::new();
         for field in split_csv(header) {
             let f = field.trim();
-            if f.len() < 2 || !f.starts_with('"') || !f.ends_with('"') {
+            let quoted = f.len() >= 2 && f.starts_with('"') && f.ends_with('"');
+            let name = if quoted { &f[1..f.len() - 1] } else { f };
+            if name.is_empty() || name.contains('"') {
                 return Err(err(
                     hl + 1,
-                    format!(
-                        "header field `{f}` must be a double-quoted variable name (cross-check convention)"
-                    ),
+                    format!("header field `{f}` must be a variable name, double-quoted (cross-check convention) or plain"),
                 ));
             }
-            names.push(f[1..f.len() - 1].to_string());
+            names.push(name.to_string());
         }
         if names.first().map(String::as_str) != Some("time") {
             return Err(err(hl + 1, format!("the first column must be \"time\", found {:?}", names.first())));
@@ -399,8 +400,12 @@ mod tests {
 
     #[test]
     fn csv_errors_name_line_and_column() {
-        let e = Table::parse("time,x\n0,1\n", "a.csv").unwrap_err();
-        assert!(e.line == 1 && e.to_string().contains("double-quoted"), "{e}");
+        let e = Table::parse("time,\"\"\n0,1\n", "a.csv").unwrap_err();
+        assert!(e.line == 1 && e.to_string().contains("variable name"), "{e}");
+        // Plain and quoted headers, decimal and exponent numbers read the same.
+        let plain = Table::parse("time,x\n0,27.715659388807616\n0.1,0.0000001\n", "a.csv").unwrap();
+        let quoted = Table::parse("\"time\",\"x\"\n0e0,2.7715659388807616e1\n1e-1,1e-7\n", "b.csv").unwrap();
+        assert_eq!(plain, quoted);
         let e = Table::parse("\"time\",\"x\"\n0,1\n1,nan\n", "a.csv").unwrap_err();
         assert!(
             e.line == 3 && e.to_string().contains("\"x\"") && e.to_string().contains("not finite"),

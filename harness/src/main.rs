@@ -361,8 +361,11 @@ fn battery(
     let mut w = csvout::Writer::create(out, ["time", "current", "voltage", "cs_anode", "cs_cathode", "soc"])?;
     let mut io_err = None;
     let t_end = until.unwrap_or(prof.end());
+    // The step the run takes (capped at the stability limit), the grid of the time column.
+    let grid = dt.min(run.cell.max_stable_step());
     let res = run.run(&prof, t_end, dt, every, cutoff, |s| {
-        if let Err(e) = w.row([s.time, s.current, s.voltage, s.cs_anode, s.cs_cathode, s.soc]) {
+        let t = csvout::on_grid(s.time, grid);
+        if let Err(e) = w.row([t, s.current, s.voltage, s.cs_anode, s.cs_cathode, s.soc]) {
             io_err.get_or_insert(e);
         }
     });

@@ -954,7 +954,9 @@ impl CurrentProfile {
 
     /// Parse CSV text with a header naming a time column (`time`, `time_s`, `t`) and a
     /// current column (`current`, `current_a`, `i`, `I`), in either order; extra columns are
-    /// ignored. Time must start at ≥ 0 and increase strictly.
+    /// ignored. Time starts at ≥ 0 and does not decrease; a time stamp given twice is an
+    /// instantaneous step (the value before, then after it — PyBaMM's drive cycles, FMPy's
+    /// input signals), a third row at that time is an error.
     pub fn parse(text: &str, path: &str) -> Result<CurrentProfile, ProfileError> {
         let err = |line: usize, message: String| ProfileError { path: path.into(), line, message };
         let mut lines = text.lines().enumerate().filter(|(_, l)| !l.trim().is_empty() && !l.starts_with('#'));
@@ -982,11 +984,18 @@ impl CurrentProfile {
             let t = get(ti, "time")?;
             let i = get(ii, "current")?;
             if let Some(&prev) = p.time.last() {
-                if !(t > prev) {
+                let n = p.time.len();
+                if t < prev {
+                    return Err(err(
+                        ln + 1,
+                        format!("time {t} is before the previous time {prev} (time must not decrease)"),
+                    ));
+                }
+                if t == prev && n >= 2 && p.time[n - 2] == t {
                     return Err(err(
                         ln + 1,
                         format!(
-                            "time {t} must be greater than the previous time {prev} (strictly increasing)"
+                            "time {t} appears a third time (a repeated time is one step: the value before, then after)"
                         ),
                     ));
                 }

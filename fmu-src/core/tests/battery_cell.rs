@@ -134,11 +134,30 @@ fn current_profile_interpolation() {
     assert_eq!(q.at(1.0), 3.0);
 }
 
+/// A repeated time stamp is an instantaneous step (PyBaMM drive cycles, FMPy inputs): the
+/// value after it from the step on, and the run integrates the charge of the two constant
+/// pieces exactly (RK4 is exact on constants; steps are split at the step).
+#[test]
+fn repeated_time_is_a_step() {
+    let p = CurrentProfile::parse("time,current\n0,1\n10,1\n10,2\n20,2\n", "step.csv").unwrap();
+    assert_eq!(p.at(9.999), 1.0);
+    assert_eq!(p.at(10.0), 2.0);
+    assert_eq!(p.at(15.0), 2.0);
+    let mut run = CellRun::new(cell(10));
+    let mut currents = Vec::new();
+    run.run(&p, 20.0, 0.3, 1, false, |s| currents.push((s.time, s.current))).unwrap();
+    let q = run.charge();
+    assert!((q - 30.0).abs() < 1e-12 * 30.0, "charge {q} C, expected 1 A · 10 s + 2 A · 10 s");
+    assert!(currents.iter().all(|&(t, i)| if t < 10.0 - 1e-9 { i == 1.0 } else { t <= 10.0 + 1e-9 || i == 2.0 }));
+}
+
 #[test]
 fn current_profile_errors_name_file_and_line() {
     let e = CurrentProfile::parse("time,current\n0,1\n5,2\n3,1\n", "prof.csv").unwrap_err();
     assert_eq!(e.line, 4);
-    assert!(e.to_string().starts_with("prof.csv:4:") && e.to_string().contains("increasing"), "{e}");
+    assert!(e.to_string().starts_with("prof.csv:4:") && e.to_string().contains("must not decrease"), "{e}");
+    let e = CurrentProfile::parse("time,current\n0,1\n5,1\n5,2\n5,3\n", "prof.csv").unwrap_err();
+    assert!(e.line == 5 && e.to_string().contains("third time"), "{e}");
     let e = CurrentProfile::parse("time,current\n0,1\n1,nan\n", "p.csv").unwrap_err();
     assert!(e.line == 3 && e.to_string().contains("not finite"), "{e}");
     let e = CurrentProfile::parse("a,b\n0,1\n", "p.csv").unwrap_err();
