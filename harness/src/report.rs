@@ -299,7 +299,7 @@ pub fn reproduce(fmu_path: &Path, out: &Path, map_grid: usize) -> Result<()> {
     let mut md = String::from("# Secure CAEV — reproduction of the paper's case studies through the FMU\n\n");
     writeln!(
         md,
-        "FMU: `{}`. Every run below went through the FMU file (Rust importer over the `fmi` crate).\n",
+        "FMU: `{}`. Every run below went through the FMU file (the harness's Rust importer, over `libloading`).\n",
         fmu_path.canonicalize().unwrap_or_else(|_| fmu_path.to_path_buf()).display()
     )?;
     md += "## Case 1: Δa = +10 m/s², ΔI = −2 A from t = 0 (US06)\n\n";

@@ -15,44 +15,18 @@ Two checks per case:
 Each case is simulated once (cached) and costs about 2 s (60 000 doSteps).
 """
 
-import json
 import time
 from pathlib import Path
 
 import numpy as np
 import pytest
-from fmpy import simulate_fmu
-from fmpy.util import read_csv, validate_signal
+from fmpy.util import validate_signal
 from fmpy.validation import validate_fmu
 
+from secure_caev.runs import golden_cases, run_golden_case
+
 GOLDEN = Path(__file__).resolve().parents[1] / "golden"
-MODEL = "SecureCaev"
-CASES = sorted(p.name for p in GOLDEN.iterdir() if (p / f"{MODEL}_ref.csv").is_file()) if GOLDEN.is_dir() else []
-
-
-def read_opt(path):
-    """`Key, value` lines of a cross-check _ref.opt file -> {key: float}."""
-    opt = {}
-    for line in Path(path).read_text().splitlines():
-        if line.strip():
-            key, value = line.split(",", 1)
-            opt[key.strip()] = float(value)
-    return opt
-
-
-def typed_start_values(model_description, start_values):
-    """JSON numbers -> the Python type FMPy's setter needs (2.0 -> 2 for an Integer)."""
-    types = {v.name: v.type for v in model_description.modelVariables}
-    out = {}
-    for name, value in start_values.items():
-        assert name in types, f"start value for unknown variable {name!r}"
-        if types[name] in ("Integer", "Enumeration"):
-            assert float(value).is_integer(), f"{name} = {value} is not an integer"
-            value = int(value)
-        elif types[name] == "Boolean":
-            value = bool(value)
-        out[name] = value
-    return out
+CASES = [p.name for p in golden_cases(GOLDEN)]
 
 
 _RESULTS = {}
@@ -61,26 +35,9 @@ _RESULTS = {}
 def golden_run(case, fmu_path, model_description):
     """Simulate one case once per session: (reference, result subsampled at the ref times, opt, wall s)."""
     if case not in _RESULTS:
-        folder = GOLDEN / case
-        opt = read_opt(folder / f"{MODEL}_ref.opt")
-        ref = read_csv(folder / f"{MODEL}_ref.csv")
-        in_csv = folder / f"{MODEL}_in.csv"
-        inputs = read_csv(in_csv) if in_csv.is_file() else None
-        sv_file = folder / "start_values.json"
-        start_values = json.loads(sv_file.read_text()) if sv_file.is_file() else {}
-        h = opt["StepSize"]
-        assert h > 0, "a fixed communication step is needed to replay the reference"
-        every = round(opt.get("OutputIntervalLength", h) / h)
-        assert abs(every * h - opt.get("OutputIntervalLength", h)) < 1e-12
         t0 = time.perf_counter()
-        res = simulate_fmu(
-            fmu_path, fmi_type="CoSimulation",
-            start_time=opt["StartTime"], stop_time=opt["StopTime"], output_interval=h,
-            input=inputs, start_values=typed_start_values(model_description, start_values),
-            output=list(ref.dtype.names[1:]),
-        )
-        wall = time.perf_counter() - t0
-        _RESULTS[case] = (ref, res[::every], opt, wall)
+        ref, res, opt = run_golden_case(fmu_path, GOLDEN / case)
+        _RESULTS[case] = (ref, res, opt, time.perf_counter() - t0)
     return _RESULTS[case]
 
 

@@ -1,4 +1,5 @@
-"""Smoke test of the Gymnasium environment caev_gym.SecureCaevEnv over the packed FMU.
+"""The Gymnasium environment secure_caev.SecureCaevEnv over the packed FMU, registered as
+"SecureCaev-v0".
 
 The environment drives the FMU input `defender.u_rl` with `defender.mode = 4` (external agent).
 An FMU without that input fails here with a clear message (it is not skipped).
@@ -7,7 +8,10 @@ An FMU without that input fails here with a clear message (it is not skipped).
 import numpy as np
 import pytest
 
-from caev_gym import ACTION_INPUT, EXTERNAL_MODE, SecureCaevEnv, check_model_description
+import gymnasium
+
+import secure_caev
+from secure_caev.gym_env import ACTION_INPUT, EXTERNAL_MODE, SecureCaevEnv, check_model_description
 
 
 def require_external_input(fmu_path, model_description):
@@ -110,3 +114,22 @@ def test_gymnasium_env_checker(env):
     from gymnasium.utils.env_checker import check_env
 
     check_env(env, skip_render_check=True)
+
+
+def test_registered_as_secure_caev_v0(fmu_path, model_description):
+    """gymnasium.make("SecureCaev-v0", fmu=...) builds the package's environment, which passes
+    Gymnasium's own checker and runs an episode step with the action reaching the FMU."""
+    from gymnasium.utils.env_checker import check_env
+
+    require_external_input(fmu_path, model_description)
+    assert secure_caev.ENV_ID == "SecureCaev-v0" and "SecureCaev-v0" in gymnasium.registry
+    env = gymnasium.make("SecureCaev-v0", fmu=fmu_path, max_episode_steps=10)
+    try:
+        assert isinstance(env.unwrapped, SecureCaevEnv)
+        check_env(env.unwrapped, skip_render_check=True)
+        obs, info = env.reset(seed=3, options={"delta_a": 0.0, "delta_i": 0.0, "onset": 0.0})
+        obs, reward, terminated, truncated, info = env.step(np.array([2.5], dtype=np.float32))
+        assert info["u_rl"] == 2.5 and info["time"] == pytest.approx(0.1)
+        assert env.observation_space.contains(obs) and reward in (10.0, -1000.0)
+    finally:
+        env.close()

@@ -1,4 +1,4 @@
-"""The FMPy attack sweep (sweep_fmpy.py) for the oracle defender, against `caev sweep` and physics.
+"""The FMPy attack sweep (secure_caev.sweep) for the oracle defender, against `caev sweep` and physics.
 
 Definition shared with `caev sweep`: US06, 600 s, step attack from t = 0, communication step 0.01 s,
 safe iff the final min_margin = min(d - d_r) >= 0 (checked as >= -1e-6 m, caev's round-off
@@ -16,11 +16,10 @@ import numpy as np
 import pytest
 from fmpy import read_model_description
 
-from sweep_fmpy import CHANNELS, Sweeper, threshold
+from secure_caev.sweep import CHANNELS, Sweeper, threshold
 
 ROOT = Path(__file__).resolve().parents[2]
 CAEV = ROOT / "target" / "release" / "caev"
-HERE = Path(__file__).resolve().parent
 
 _cache = {}
 
@@ -156,7 +155,7 @@ def test_oracle_delta_i_at_standstill_is_knife_edge(fmu_path):
 
 
 def test_sweep_script_command_line(fmu_path):
-    out = subprocess.run([sys.executable, str(HERE / "sweep_fmpy.py"), "--fmu", fmu_path,
+    out = subprocess.run([sys.executable, "-m", "secure_caev.sweep", "--fmu", fmu_path,
                           "--channel", "delta_a", "--defender", "oracle"],
                          capture_output=True, text=True, timeout=600)
     assert out.returncode == 0, out.stderr

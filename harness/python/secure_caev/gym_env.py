@@ -1,11 +1,11 @@
 """A Gymnasium environment over the SecureCaev FMU (FMI 2.0 Co-Simulation) through FMPy.
 
-    from caev_gym import SecureCaevEnv
-    env = SecureCaevEnv("dist/SecureCaev.fmu")
+    import gymnasium, secure_caev
+    env = gymnasium.make("SecureCaev-v0", fmu="dist/SecureCaev.fmu")
     obs, info = env.reset(seed=0)
     obs, reward, terminated, truncated, info = env.step(env.action_space.sample())
 
-The paper's defender problem (SPEC §7):
+The paper's defender problem (docs/SPEC.md §7):
   observation  [e, r_v]        FMU outputs: spacing error [m], motion residual [m/s2]
   action       u_RL in [a_min, a_max] = [-10, 10] m/s2, into the FMU input `defender.u_rl`
                with `defender.mode = 4` (external: the core reads the input at every agent
@@ -60,11 +60,12 @@ def check_model_description(md, action_input=ACTION_INPUT, defender_mode=EXTERNA
 class SecureCaevEnv(gymnasium.Env):
     metadata = {"render_modes": []}
 
-    def __init__(self, fmu_path="dist/SecureCaev.fmu", max_episode_steps=300, comm_step=0.01,
+    def __init__(self, fmu="dist/SecureCaev.fmu", max_episode_steps=300, comm_step=0.01,
                  delta_a_range=(-12.0, 12.0), delta_i_range=(-30.0, 30.0), onset_range=(0.0, 30.0),
                  p_nominal=0.1, reward_scale=1.0, start_values=None,
                  action_input=ACTION_INPUT, defender_mode=EXTERNAL_MODE):
         super().__init__()
+        fmu_path = str(fmu)
         self.md = read_model_description(fmu_path)
         by_name = check_model_description(self.md, action_input, defender_mode)
         self.vr = {n: v.valueReference for n, v in by_name.items()}

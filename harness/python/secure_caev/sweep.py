@@ -1,7 +1,6 @@
-#!/usr/bin/env python3
 """One 1-D attack sweep of the SecureCaev FMU by scripted FMPy simulation with bisection.
 
-    python tests/python/sweep_fmpy.py --fmu dist/SecureCaev.fmu --channel delta_a --defender oracle
+    python -m secure_caev.sweep --fmu dist/SecureCaev.fmu --channel delta_a --defender oracle
 
 prints the threshold: the largest attack magnitude for which the ego keeps d >= d_r for the
 whole run. The FMU output `min_margin` is the running min(d - d_r), so a run is safe iff its
@@ -29,7 +28,10 @@ from fmpy import extract, read_model_description
 from fmpy.fmi1 import FMICallException
 from fmpy.fmi2 import FMU2Slave
 
-DEFENDERS = {"off": 0, "baseline": 1, "oracle": 2, "ppo": 3}
+from secure_caev.runs import integer_codes
+
+# The defenders a sweep compares (their codes are read from the FMU: `defender.mode`).
+DEFENDERS = ("off", "baseline", "oracle", "ppo")
 # channel -> (input variable, sign of the step, default upper end of the search)
 CHANNELS = {"delta_a": ("attack.delta_a", +1.0, 16.0), "delta_i": ("attack.delta_i", -1.0, 50.0)}
 
@@ -41,7 +43,10 @@ class Sweeper:
         self.md = read_model_description(fmu)
         self.vr = {v.name: v.valueReference for v in self.md.modelVariables}
         self.types = {v.name: v.type for v in self.md.modelVariables}
-        self.mode = DEFENDERS[defender]
+        modes = integer_codes(fmu).get("defender.mode", [])
+        if defender not in modes:
+            raise ValueError(f"{fmu}: defender.mode has no code {defender!r} (codes: {modes})")
+        self.mode = modes.index(defender)
         self.stop_time, self.step, self.margin_tol = stop_time, step, margin_tol
         self.start_values = dict(start_values or {})
         self.unzipdir = extract(fmu, tempfile.mkdtemp(prefix="sweep_fmpy_"))
@@ -119,10 +124,10 @@ def threshold(fmu, channel, defender, lo=0.0, hi=None, tol=0.01, verbose=False, 
 
 
 def main(argv=None):
-    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap = argparse.ArgumentParser(prog="python -m secure_caev.sweep", description=__doc__.split("\n\n")[0])
     ap.add_argument("--fmu", default="dist/SecureCaev.fmu")
     ap.add_argument("--channel", choices=sorted(CHANNELS), default="delta_a")
-    ap.add_argument("--defender", choices=sorted(DEFENDERS, key=DEFENDERS.get), default="oracle")
+    ap.add_argument("--defender", choices=DEFENDERS, default="oracle")
     ap.add_argument("--upper", type=float, help="upper end of the search (default 16 m/s2 / 50 A)")
     ap.add_argument("--tol", type=float, default=0.01)
     ap.add_argument("--stop-time", type=float, default=600.0)

@@ -1,0 +1,123 @@
+"""The `secure_caev` package (harness/python): the scenario runner against `caev simulate`, the
+CSV files the harness writes read by pandas and FMPy, and the README's "From Python" example."""
+
+import re
+import subprocess
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import pytest
+from fmpy.util import read_csv
+
+from conftest import ROOT, cargo_run
+from secure_caev.runs import ScenarioError, attack_value, integer_codes, load_scenario, run_scenario
+
+SCENARIOS = ROOT / "harness" / "scenarios"
+
+
+def test_codes_come_from_the_fmu(fmu_path):
+    codes = integer_codes(fmu_path)
+    assert codes["defender.mode"] == ["off", "baseline", "oracle", "ppo", "external"]
+    assert codes["leader.profile"][:3] == ["us06", "udds", "hwfet"]
+    assert codes["bms.mode"] == ["ideal", "literal"]
+
+
+def test_attack_profiles_add_up():
+    a = load_scenario(SCENARIOS / "highway-ramp-sine.toml")["attack"]
+    # ramp 0.2 /s from 30 s, capped at 12, ends at 200 s
+    assert attack_value(a["delta_a"], 29.99) == 0.0
+    assert attack_value(a["delta_a"], 40.0) == pytest.approx(2.0, abs=1e-12)
+    assert attack_value(a["delta_a"], 150.0) == 12.0 and attack_value(a["delta_a"], 200.0) == 0.0
+    # sine 10 A at 0.05 Hz from 60 s, plus a -15 A pulse of 5 s every 20 s on [150, 250)
+    assert attack_value(a["delta_i"], 65.0) == pytest.approx(10.0, abs=1e-12)
+    assert attack_value(a["delta_i"], 152.0) == pytest.approx(10.0 * np.sin(2 * np.pi * 0.05 * 92.0) - 15.0)
+
+
+@pytest.mark.parametrize("name", ["case1-baseline.toml", "highway-ramp-sine.toml"])
+def test_scenario_through_fmpy_equals_caev_simulate(name, fmu_path, tmp_path):
+    """The same scenario file through the FMU by FMPy and in-process by `caev simulate`: the
+    master is the same (inputs held over each output interval), so every common signal agrees
+    to round-off, and both time columns are the exact grid k*dt."""
+    out = tmp_path / "caev.csv"
+    cargo_run("simulate", str(SCENARIOS / name), "--out", str(out), stdout=subprocess.DEVNULL)
+    ref = pd.read_csv(out)
+    res = run_scenario(fmu_path, SCENARIOS / name)
+    assert len(res) == len(ref)
+    dt = load_scenario(SCENARIOS / name)["output_interval"]
+    k = np.arange(len(ref))
+    np.testing.assert_array_equal(ref["time"].to_numpy(), k * dt)
+    np.testing.assert_array_equal(res["time"], k * dt)
+    common = [n for n in res.dtype.names[1:] if n in ref.columns]
+    assert {"d", "e", "voltage", "min_margin", "u_rl"} <= set(common), common
+    for n in common:
+        np.testing.assert_allclose(res[n], ref[n].to_numpy(), rtol=1e-9, atol=1e-9, err_msg=n)
+
+
+def test_scenario_errors_name_the_field(fmu_path, tmp_path):
+    bad = tmp_path / "bad.toml"
+    bad.write_text('[defender]\nmode = "clairvoyant"\n')
+    with pytest.raises(ScenarioError, match=r"bad.toml: `defender.mode` = 'clairvoyant'.*off, baseline, oracle"):
+        run_scenario(fmu_path, bad)
+    bad.write_text("[cacc]\nhh = 1.0\n")
+    with pytest.raises(ScenarioError, match=r"`cacc.hh` is not a parameter"):
+        run_scenario(fmu_path, bad)
+    bad.write_text('[[attack.delta_a]]\nkind = "step"\n')
+    with pytest.raises(ScenarioError, match=r"attack.delta_a\[0\] \(step\): missing \['magnitude'\]"):
+        run_scenario(fmu_path, bad)
+
+
+PLAIN_NUMBER = re.compile(r"^-?\d+(\.\d+)?$")
+
+
+def check_plain_csv(path, columns):
+    text = Path(path).read_text().splitlines()
+    assert text[0] == ",".join(columns), text[0]
+    for line in text[1:50] + text[-50:]:
+        assert all(PLAIN_NUMBER.match(x) for x in line.split(",")), line
+    frame = pd.read_csv(path)
+    assert list(frame.columns) == columns and all(frame.dtypes == np.float64)
+    table = read_csv(str(path))
+    assert list(table.dtype.names) == columns and len(table) == len(frame)
+    for c in columns:
+        np.testing.assert_array_equal(table[c], frame[c].to_numpy())
+    return frame
+
+
+def test_pandas_and_fmpy_read_caev_battery(tmp_path):
+    """`caev battery` with a current step given as a repeated time stamp: plain decimals, the
+    time on the grid, and the current before/after the step."""
+    prof = tmp_path / "step.csv"
+    prof.write_text("time,current\n0,1\n10,1\n10,3\n20,3\n")
+    out = tmp_path / "cell.csv"
+    cargo_run("battery", "--current", str(prof), "--dt", "0.1", "--every", "1", "--out", str(out), stdout=subprocess.DEVNULL)
+    f = check_plain_csv(out, ["time", "current", "voltage", "cs_anode", "cs_cathode", "soc"])
+    np.testing.assert_array_equal(f["time"].to_numpy(), np.arange(len(f)) * 0.1)
+    assert f["time"].iloc[-1] == 20.0
+    assert set(f.loc[f["time"] < 10.0, "current"]) == {1.0}
+    assert set(f.loc[f["time"] > 10.0, "current"]) == {3.0}
+
+
+def test_pandas_and_fmpy_read_caev_simulate(tmp_path):
+    out = tmp_path / "sim.csv"
+    cargo_run("simulate", str(ROOT / "tests/python/data/case1.toml"), "--out", str(out), stdout=subprocess.DEVNULL)
+    header = out.read_text().splitlines()[0].split(",")
+    f = check_plain_csv(out, header)
+    np.testing.assert_array_equal(f["time"].to_numpy(), np.arange(len(f)) * 0.01)
+
+
+def readme_example():
+    text = (ROOT / "README.md").read_text()
+    section = text.split("## From Python", 1)[1]
+    return re.search(r"```python\n(.*?)```", section, re.S).group(1)
+
+
+def test_readme_from_python_example_runs(fmu_path, monkeypatch, capsys):
+    code = readme_example()
+    assert "dist/SecureCaev.fmu" in code and 'gymnasium.make("SecureCaev-v0"' in code
+    monkeypatch.chdir(ROOT)
+    exec(compile(code.replace("dist/SecureCaev.fmu", fmu_path), "README.md", "exec"), {})
+    printed = capsys.readouterr().out
+    # Case 1 with the baseline defender: no collision, but d < d_r at the initial standstill.
+    margin = float(re.search(r"min\(d - d_r\) = (-?\d+\.\d+) m", printed).group(1))
+    assert -2.0 < margin < 0.0, printed
