@@ -5,7 +5,7 @@
 //! the communicated acceleration (Δa) and on the battery current sensor (ΔI), and defended by
 //! residual generators plus a defender that adds u_RL. One module per block of the paper
 //! (Vyas & Dey, "Secure Control of Connected and Autonomous Electrified Vehicles Under
-//! Adversarial Cyber-Attacks"); `SPEC.md` is the authority on what is computed.
+//! Adversarial Cyber-Attacks"); `docs/SPEC.md` is the authority on what is computed.
 
 // `!(x > y)` is how this crate rejects NaN along with out-of-range values; keep it.
 #![allow(clippy::neg_cmp_op_on_partial_ord)]
