@@ -75,7 +75,7 @@ enum Command {
         /// Output folder (sweep_points.csv, thresholds.csv/.md; map_points.csv with --map).
         #[arg(long, default_value = "out/sweep")]
         out: PathBuf,
-        /// Defenders (repeatable): off, baseline, oracle, ppo. Default: all built in.
+        /// Defenders (repeatable): off, baseline, oracle, ppo. Default: off, baseline, oracle.
         #[arg(long = "defender")]
         defenders: Vec<String>,
         /// Channels (repeatable). Default: both.
@@ -97,18 +97,20 @@ enum Command {
         #[arg(long, default_value_t = 100)]
         grid: usize,
     },
-    /// Run a scenario file and write all signals to CSV.
+    /// Run a scenario file in-process and write all signals to CSV (plain decimals, unquoted
+    /// header, time on the output grid).
     Simulate {
         /// Scenario file (.toml, or .json).
         scenario: PathBuf,
         /// Output CSV (default: <scenario name>.csv in the current folder).
         #[arg(long)]
         out: Option<PathBuf>,
-        /// Override the scenario's defender mode (off, baseline, oracle, ppo).
+        /// Override the scenario's defender mode (off, baseline, oracle, ppo, external).
         #[arg(long)]
         defender: Option<String>,
     },
-    /// Drive the battery cell alone with a current-vs-time profile (linear interpolation).
+    /// Drive the battery cell alone with a current-vs-time profile (linear interpolation; a time
+    /// stamp given twice is an instantaneous step).
     Battery {
         /// CSV with a header naming `time` [s] and `current` [A] (> 0 discharge).
         #[arg(long)]

@@ -34,8 +34,11 @@ const SUMMARY: &[&str] = &[
      the delivered power P = V*I drives the vehicle (u = P/kappa).",
     "Attacks: Delta_a on the communicated predecessor acceleration, Delta_I on the battery \
      current sensor (inputs attack.delta_a, attack.delta_i). Residuals: a motion estimator \
-     (r_v = a - a_hat) and a battery observer (r_b = V - V_hat). Defenders: off, a model-based \
-     baseline and an oracle bound, saturated at [a_min, a_max].",
+     (r_v = a - a_hat) and a battery observer (r_b = V - V_hat). Defenders (defender.mode), \
+     sampled every defender.sample_time and saturated at [a_min, a_max]: 0 off, 1 baseline \
+     (model-based: cancels the disturbance estimated from r_v), 2 oracle (the bound: knows \
+     the attack), 3 ppo (the learned policy embedded at build time), 4 external (the input \
+     defender.u_rl from an outside agent).",
     "The leader follows US06, UDDS, HWFET, a constant speed, or the inputs leader.w_c and \
      leader.a_c (profile 4), so followers can be chained into a platoon.",
     "The model integrates with fixed-step RK4 at solver.internal_step, independent of the \
@@ -114,4 +117,20 @@ pub fn variables_markdown() -> String {
         ));
     }
     m
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The model summary names every defender mode with its code, as the variable table has them.
+    #[test]
+    fn summary_lists_every_defender_mode() {
+        let mode = TABLE.vars.iter().find(|v| v.name == "defender.mode").expect("defender.mode");
+        assert!(mode.codes.len() >= 5, "{:?}", mode.codes);
+        let summary = SUMMARY.join(" ");
+        for (k, name) in mode.codes.iter().enumerate() {
+            assert!(summary.contains(&format!("{k} {name}")), "mode {k} = {name} missing from the summary");
+        }
+    }
 }
