@@ -8,9 +8,8 @@
 #![allow(non_camel_case_types, non_snake_case)]
 
 pub use secure_caev::fmi2::{
-    fmi2Boolean, fmi2Byte, fmi2CallbackFunctions, fmi2Component, fmi2ComponentEnvironment,
-    fmi2FMUstate, fmi2Integer, fmi2Real, fmi2Status, fmi2String, fmi2ValueReference, fmi2CoSimulation,
-    fmi2False, fmi2True,
+    fmi2Boolean, fmi2Byte, fmi2CallbackFunctions, fmi2CoSimulation, fmi2Component, fmi2ComponentEnvironment,
+    fmi2FMUstate, fmi2False, fmi2Integer, fmi2Real, fmi2Status, fmi2String, fmi2True, fmi2ValueReference,
 };
 use std::ffi::{c_char, c_int};
 
@@ -19,7 +18,8 @@ type C = fmi2Component;
 
 pub type fmi2GetTypesPlatformTYPE = unsafe extern "C" fn() -> *const c_char;
 pub type fmi2GetVersionTYPE = unsafe extern "C" fn() -> *const c_char;
-pub type fmi2SetDebugLoggingTYPE = unsafe extern "C" fn(C, fmi2Boolean, usize, *const fmi2String) -> fmi2Status;
+pub type fmi2SetDebugLoggingTYPE =
+    unsafe extern "C" fn(C, fmi2Boolean, usize, *const fmi2String) -> fmi2Status;
 pub type fmi2InstantiateTYPE = unsafe extern "C" fn(
     fmi2String,
     c_int,
@@ -48,7 +48,8 @@ pub type fmi2GetFMUstateTYPE = unsafe extern "C" fn(C, *mut fmi2FMUstate) -> fmi
 pub type fmi2SetFMUstateTYPE = unsafe extern "C" fn(C, fmi2FMUstate) -> fmi2Status;
 pub type fmi2FreeFMUstateTYPE = unsafe extern "C" fn(C, *mut fmi2FMUstate) -> fmi2Status;
 pub type fmi2SerializedFMUstateSizeTYPE = unsafe extern "C" fn(C, fmi2FMUstate, *mut usize) -> fmi2Status;
-pub type fmi2SerializeFMUstateTYPE = unsafe extern "C" fn(C, fmi2FMUstate, *mut fmi2Byte, usize) -> fmi2Status;
+pub type fmi2SerializeFMUstateTYPE =
+    unsafe extern "C" fn(C, fmi2FMUstate, *mut fmi2Byte, usize) -> fmi2Status;
 pub type fmi2DeSerializeFMUstateTYPE =
     unsafe extern "C" fn(C, *const fmi2Byte, usize, *mut fmi2FMUstate) -> fmi2Status;
 pub type fmi2GetDirectionalDerivativeTYPE =
@@ -145,5 +146,8 @@ pub fn fmi2Bool(b: bool) -> fmi2Boolean {
 pub fn status_name(s: fmi2Status) -> String {
     use secure_caev::fmi2::Status;
     let known = [Status::Ok, Status::Warning, Status::Discard, Status::Error, Status::Fatal, Status::Pending];
-    known.iter().find(|k| **k as fmi2Status == s).map_or_else(|| format!("fmi2Status {s}"), |k| k.name().into())
+    known
+        .iter()
+        .find(|k| **k as fmi2Status == s)
+        .map_or_else(|| format!("fmi2Status {s}"), |k| k.name().into())
 }

@@ -8,7 +8,9 @@
 //! Every error names the FMU, and where it applies the function, the variable, the status and
 //! the FMU's last log message.
 
-use crate::fmi2::{self, fmi2CallbackFunctions, fmi2Component, fmi2ComponentEnvironment, fmi2Status, fmi2String, Api};
+use crate::fmi2::{
+    self, fmi2CallbackFunctions, fmi2Component, fmi2ComponentEnvironment, fmi2Status, fmi2String, Api,
+};
 use std::cell::RefCell;
 use std::collections::HashMap;
 use std::ffi::{c_char, CStr, CString};
@@ -172,7 +174,8 @@ fn attributes(e: &quick_xml::events::BytesStart<'_>) -> Result<HashMap<String, S
 fn parse_description(xml: &str) -> Result<Description, String> {
     use quick_xml::events::Event;
     let mut reader = quick_xml::Reader::from_str(xml);
-    let mut d = Description { version: String::new(), guid: String::new(), cs_identifier: None, variables: vec![] };
+    let mut d =
+        Description { version: String::new(), guid: String::new(), cs_identifier: None, variables: vec![] };
     let mut root_seen = false;
     // The scalar variable whose type element is awaited.
     let mut open: Option<Variable> = None;
@@ -205,10 +208,10 @@ fn parse_description(xml: &str) -> Result<Description, String> {
             }
             b"ScalarVariable" => {
                 let name = at.get("name").ok_or("a ScalarVariable has no name")?.clone();
-                let vr = at
-                    .get("valueReference")
-                    .and_then(|s| s.trim().parse::<u32>().ok())
-                    .ok_or_else(|| format!("variable `{name}`: valueReference missing or not an unsigned integer"))?;
+                let vr =
+                    at.get("valueReference").and_then(|s| s.trim().parse::<u32>().ok()).ok_or_else(|| {
+                        format!("variable `{name}`: valueReference missing or not an unsigned integer")
+                    })?;
                 let causality = match at.get("causality") {
                     None => Causality::Local,
                     Some(c) => Causality::parse(c)
@@ -229,17 +232,23 @@ fn parse_description(xml: &str) -> Result<Description, String> {
                         b"String" => VarType::String,
                         _ => VarType::Enumeration,
                     };
-                    v.start = match (v.kind, at.get("start")) {
-                        (_, None) | (VarType::String, _) => None,
-                        (VarType::Boolean, Some(s)) => match s.trim() {
-                            "true" | "1" => Some(1.0),
-                            "false" | "0" => Some(0.0),
-                            other => return Err(format!("variable `{}`: start `{other}` is not a boolean", v.name)),
-                        },
-                        (_, Some(s)) => Some(s.trim().parse::<f64>().map_err(|_| {
-                            format!("variable `{}`: start `{s}` is not a number", v.name)
-                        })?),
-                    };
+                    v.start =
+                        match (v.kind, at.get("start")) {
+                            (_, None) | (VarType::String, _) => None,
+                            (VarType::Boolean, Some(s)) => match s.trim() {
+                                "true" | "1" => Some(1.0),
+                                "false" | "0" => Some(0.0),
+                                other => {
+                                    return Err(format!(
+                                        "variable `{}`: start `{other}` is not a boolean",
+                                        v.name
+                                    ))
+                                }
+                            },
+                            (_, Some(s)) => Some(s.trim().parse::<f64>().map_err(|_| {
+                                format!("variable `{}`: start `{s}` is not a number", v.name)
+                            })?),
+                        };
                     d.variables.push(v);
                 }
             }
@@ -272,13 +281,15 @@ impl Fmu {
         if md.version != "2.0" {
             return Err(ImportError::Version { fmu: name, found: md.version });
         }
-        let model_identifier = md.cs_identifier.ok_or_else(|| ImportError::NoCoSimulation { fmu: name.clone() })?;
+        let model_identifier =
+            md.cs_identifier.ok_or_else(|| ImportError::NoCoSimulation { fmu: name.clone() })?;
         let binaries: Vec<String> = zip
             .file_names()
             .filter(|n| n.starts_with("binaries/") && !n.ends_with('/'))
             .map(str::to_string)
             .collect();
-        let lib_rel = format!("binaries/{}/{model_identifier}{}", platform_folder(), std::env::consts::DLL_SUFFIX);
+        let lib_rel =
+            format!("binaries/{}/{model_identifier}{}", platform_folder(), std::env::consts::DLL_SUFFIX);
         if !binaries.contains(&lib_rel) {
             return Err(ImportError::Platform {
                 fmu: name,
@@ -379,7 +390,8 @@ impl Fmu {
     }
 }
 
-type LoggerFixed = unsafe extern "C" fn(fmi2ComponentEnvironment, fmi2String, fmi2Status, fmi2String, fmi2String);
+type LoggerFixed =
+    unsafe extern "C" fn(fmi2ComponentEnvironment, fmi2String, fmi2Status, fmi2String, fmi2String);
 type LoggerVariadic =
     unsafe extern "C" fn(fmi2ComponentEnvironment, fmi2String, fmi2Status, fmi2String, fmi2String, ...);
 
@@ -455,7 +467,12 @@ impl Drop for Slave<'_> {
 }
 
 impl Slave<'_> {
-    fn call(&self, function: &'static str, status: fmi2Status, mut context: String) -> Result<(), ImportError> {
+    fn call(
+        &self,
+        function: &'static str,
+        status: fmi2Status,
+        mut context: String,
+    ) -> Result<(), ImportError> {
         let msg = self.log.last.borrow_mut().take();
         match status {
             0 | 1 => Ok(()),
@@ -463,7 +480,12 @@ impl Slave<'_> {
                 if let Some(m) = msg {
                     context.push_str(&format!(" (FMU: {m})"));
                 }
-                Err(ImportError::Call { fmu: self.fmu.name.clone(), function, status: fmi2::status_name(status), context })
+                Err(ImportError::Call {
+                    fmu: self.fmu.name.clone(),
+                    function,
+                    status: fmi2::status_name(status),
+                    context,
+                })
             }
         }
     }

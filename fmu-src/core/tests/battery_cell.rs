@@ -148,7 +148,9 @@ fn repeated_time_is_a_step() {
     run.run(&p, 20.0, 0.3, 1, false, |s| currents.push((s.time, s.current))).unwrap();
     let q = run.charge();
     assert!((q - 30.0).abs() < 1e-12 * 30.0, "charge {q} C, expected 1 A · 10 s + 2 A · 10 s");
-    assert!(currents.iter().all(|&(t, i)| if t < 10.0 - 1e-9 { i == 1.0 } else { t <= 10.0 + 1e-9 || i == 2.0 }));
+    let (before, after): (Vec<_>, Vec<_>) = currents.iter().partition(|(t, _)| *t < 10.0 - 1e-9);
+    assert!(before.len() >= 30 && before.iter().all(|(_, i)| *i == 1.0), "{before:?}");
+    assert!(after.iter().filter(|(t, _)| *t > 10.0 + 1e-9).all(|(_, i)| *i == 2.0), "{after:?}");
 }
 
 #[test]
