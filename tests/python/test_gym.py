@@ -116,6 +116,7 @@ def test_gymnasium_env_checker(env):
     check_env(env, skip_render_check=True)
 
 
+@pytest.mark.filterwarnings("ignore:.*WARN:")
 def test_registered_as_secure_caev_v0(fmu_path, model_description):
     """gymnasium.make("SecureCaev-v0", fmu=...) builds the package's environment, which passes
     Gymnasium's own checker and runs an episode step with the action reaching the FMU."""

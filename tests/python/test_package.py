@@ -76,11 +76,12 @@ def check_plain_csv(path, columns):
     for line in text[1:50] + text[-50:]:
         assert all(PLAIN_NUMBER.match(x) for x in line.split(",")), line
     frame = pd.read_csv(path)
-    assert list(frame.columns) == columns and all(frame.dtypes == np.float64)
+    # Every column numeric (a column of whole numbers, e.g. a constant current 1, reads as int).
+    assert list(frame.columns) == columns and all(np.issubdtype(t, np.number) for t in frame.dtypes)
     table = read_csv(str(path))
     assert list(table.dtype.names) == columns and len(table) == len(frame)
     for c in columns:
-        np.testing.assert_array_equal(table[c], frame[c].to_numpy())
+        np.testing.assert_array_equal(table[c], frame[c].to_numpy(dtype=float))
     return frame
 
 
