@@ -49,7 +49,7 @@ impl Writer {
 /// adding steps, e.g. 0.9999999999999999 for 10 × 0.1, is written as k·dt = 1), else `t` itself
 /// (an event located between grid points, such as the voltage cut-off).
 pub fn on_grid(t: f64, dt: f64) -> f64 {
-    if !(dt > 0.0) || !t.is_finite() {
+    if dt <= 0.0 || dt.is_nan() || !t.is_finite() {
         return t;
     }
     let k = (t / dt).round();
@@ -91,7 +91,7 @@ mod tests {
             assert_eq!(on_grid(t, 0.01), k as f64 * 0.01, "k = {k}, t = {t}");
         }
         // A located event between grid points stays where it is.
-        assert_eq!(on_grid(3.141_592_6, 0.01), 3.141_592_6);
+        assert_eq!(on_grid(2.718_281_7, 0.01), 2.718_281_7);
         assert_eq!(on_grid(1.000_001, 0.01), 1.000_001);
     }
 }
