@@ -84,8 +84,8 @@ fn malformed_inputs_name_file_line_and_variable() {
         assert!(!out.status.success());
         format!("{}{}", String::from_utf8_lossy(&out.stdout), String::from_utf8_lossy(&out.stderr))
     };
-    let msg = run("time,attack.delta_a\n0,0\n");
-    assert!(msg.contains("SecureCaev_in.csv:1") && msg.contains("double-quoted"), "{msg}");
+    let msg = run("time,\"\"\n0,0\n");
+    assert!(msg.contains("SecureCaev_in.csv:1") && msg.contains("variable name"), "{msg}");
     let msg = run("\"time\",\"attack.delta_a\"\n0,0\n5,1\n4,1\n");
     assert!(msg.contains("SecureCaev_in.csv:4") && msg.contains("time"), "{msg}");
     let msg = run("\"time\",\"attack.delta_a\"\n0,0\n5,NaN\n");
