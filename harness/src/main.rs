@@ -49,6 +49,10 @@ enum Command {
         /// Workspace root (default: the one this binary was built from).
         #[arg(long)]
         root: Option<PathBuf>,
+        /// Platforms to pack, comma-separated: linux64, win64, darwin64; `auto` packs every
+        /// one whose toolchain is present and names the skipped ones with the reason.
+        #[arg(long, value_delimiter = ',', default_value = "auto")]
+        platforms: Vec<String>,
     },
     /// Run every golden case (tests/golden) through an FMU and compare strictly and with
     /// FMPy's band rule; exits non-zero on any failure.
@@ -187,8 +191,9 @@ fn run(cli: Cli) -> Result<ExitCode> {
         }
         Command::Reproduce { out, map_grid } => {
             let root = PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/.."));
-            let fmu = pack::pack(&root, &root.join("dist/SecureCaev.fmu"))?;
-            println!("FMU written to {}", fmu.display());
+            let packed = pack::pack(&root, &root.join("dist/SecureCaev.fmu"), &pack::Selection::Auto)?;
+            let fmu = packed.path.clone();
+            print!("FMU written to {}\n{}", fmu.display(), packed.summary());
             case1(None)?;
             let t0 = std::time::Instant::now();
             caev_harness::report::reproduce(&fmu, &out, map_grid)?;
@@ -199,10 +204,10 @@ fn run(cli: Cli) -> Result<ExitCode> {
             );
             Ok(ExitCode::SUCCESS)
         }
-        Command::Pack { out, root } => {
+        Command::Pack { out, root, platforms } => {
             let root = root.unwrap_or_else(|| PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/..")));
-            let fmu = pack::pack(&root, &out)?;
-            println!("wrote {}", fmu.display());
+            let packed = pack::pack(&root, &out, &pack::Selection::parse(&platforms)?)?;
+            print!("wrote {}\n{}", packed.path.display(), packed.summary());
             Ok(ExitCode::SUCCESS)
         }
     }

@@ -1,23 +1,207 @@
-//! `caev pack`: build the release cdylib and write the FMU archive.
+//! `caev pack`: build the release cdylib for each platform and write the FMU archive.
 //!
 //! Layout of `SecureCaev.fmu` (a zip):
 //! - `modelDescription.xml` — generated from the variable table (and identical to the
 //!   checked-in `modelDescription/modelDescription.xml`, which is verified first);
-//! - `binaries/linux64/SecureCaev.so` — the cdylib `libsecure_caev.so`, renamed to the
-//!   model identifier as the standard requires;
+//! - `binaries/<platform>/SecureCaev.<so|dll|dylib>` — the cdylib renamed to the model
+//!   identifier as the standard requires, one per platform built: `linux64` natively, `win64`
+//!   with the MinGW-w64 linker, `darwin64` with zig as the linker (`cargo-zigbuild`); each one
+//!   passes [`check_binary`] (34 fmi2 exports, system libraries only) before it is packed;
 //! - `documentation/index.html` — the variables table and a model summary.
 
 use anyhow::{bail, Context, Result};
+use caev_harness::platform::{check_binary, BinaryReport, Platform, ALL};
 use secure_caev::{docs, model_description, MODEL_IDENTIFIER};
+use std::ffi::OsString;
 use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::process::Command;
 use zip::write::SimpleFileOptions;
 use zip::{CompressionMethod, DateTime, ZipWriter};
 
-/// Build `caev-fmu` in release mode under `workspace_root` and write the FMU to `out` (a
-/// `.fmu` file path, or a folder that receives `SecureCaev.fmu`). Returns the FMU's path.
-pub fn pack(workspace_root: &Path, out: &Path) -> Result<PathBuf> {
+/// Which platforms to pack.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub enum Selection {
+    /// Every platform whose toolchain is present (the host's always; the others skipped with
+    /// the reason when their toolchain is missing).
+    Auto,
+    /// Exactly these; a missing toolchain is an error.
+    Only(Vec<Platform>),
+}
+
+impl Selection {
+    /// From the `--platforms` values: `auto`, or platform folder names.
+    pub fn parse(values: &[String]) -> Result<Selection> {
+        if values.is_empty() || values.iter().any(|v| v == "auto") {
+            if values.len() > 1 {
+                bail!("--platforms: `auto` cannot be combined with named platforms ({})", values.join(","));
+            }
+            return Ok(Selection::Auto);
+        }
+        let mut ps = values.iter().map(|v| Platform::from_folder(v)).collect::<Result<Vec<_>>>()?;
+        ps.sort();
+        ps.dedup();
+        Ok(Selection::Only(ps))
+    }
+}
+
+/// What `pack` wrote.
+pub struct Packed {
+    pub path: PathBuf,
+    /// The platforms packed, with what the binary check found.
+    pub built: Vec<(Platform, BinaryReport)>,
+    /// The platforms left out under `Selection::Auto`, with the reason.
+    pub skipped: Vec<(Platform, String)>,
+}
+
+impl Packed {
+    /// One line per platform: packed (exports, dependencies) or skipped (why).
+    pub fn summary(&self) -> String {
+        let mut s = String::new();
+        for (p, r) in &self.built {
+            s += &format!(
+                "  {p:<9} packed: binaries/{}/{MODEL_IDENTIFIER}{} ({} fmi2 exports, {} other; needs {})\n",
+                p.folder(),
+                p.suffix(),
+                r.fmi2_exports,
+                r.other_exports,
+                r.dependencies.join(", ")
+            );
+        }
+        for (p, why) in &self.skipped {
+            s += &format!("  {p:<9} skipped: {why}\n");
+        }
+        s
+    }
+}
+
+/// How one platform's binary is built.
+struct Build {
+    program: OsString,
+    args: Vec<String>,
+    env: Vec<(String, OsString)>,
+    /// The built library, relative to the target folder.
+    artifact: PathBuf,
+}
+
+fn on_path(name: &str) -> Option<PathBuf> {
+    std::env::split_paths(&std::env::var_os("PATH")?).map(|d| d.join(name)).find(|p| p.is_file())
+}
+
+/// The rustc standard library for `triple` is installed (`rustup target add <triple>`).
+fn target_installed(triple: &str) -> Result<(), String> {
+    let rustc = std::env::var_os("RUSTC").unwrap_or_else(|| "rustc".into());
+    let out = Command::new(rustc)
+        .args(["--print", "sysroot"])
+        .output()
+        .map_err(|e| format!("cannot run rustc ({e})"))?;
+    let sysroot = PathBuf::from(String::from_utf8_lossy(&out.stdout).trim());
+    if sysroot.join("lib/rustlib").join(triple).join("lib").is_dir() {
+        Ok(())
+    } else {
+        Err(format!("the Rust target {triple} is not installed (`rustup target add {triple}`)"))
+    }
+}
+
+/// The build for `p`, or why its toolchain is missing.
+fn toolchain(root: &Path, p: Platform) -> Result<Build, String> {
+    let cargo = std::env::var_os("CARGO").unwrap_or_else(|| "cargo".into());
+    let mut args: Vec<String> = ["build", "--release", "-p", "caev-fmu", "--lib"].map(String::from).to_vec();
+    if Platform::host() == Some(p) {
+        let lib = format!("{}secure_caev{}", std::env::consts::DLL_PREFIX, std::env::consts::DLL_SUFFIX);
+        return Ok(Build { program: cargo, args, env: vec![], artifact: PathBuf::from("release").join(lib) });
+    }
+    target_installed(p.triple())?;
+    args.extend(["--target".into(), p.triple().into()]);
+    let artifact = PathBuf::from(p.triple()).join("release");
+    match p {
+        Platform::Linux64 => Err("linux64 is built only on a Linux x86-64 host".into()),
+        Platform::Win64 => {
+            let linker = "x86_64-w64-mingw32-gcc";
+            on_path(linker).ok_or_else(|| format!("the MinGW-w64 linker {linker} is not on PATH"))?;
+            Ok(Build {
+                program: cargo,
+                args,
+                env: vec![("CARGO_TARGET_X86_64_PC_WINDOWS_GNU_LINKER".into(), linker.into())],
+                artifact: artifact.join("secure_caev.dll"),
+            })
+        }
+        Platform::Darwin64 => {
+            // cargo-zigbuild and the zig wheel live in the project's .venv (tests/setup/toolchains.sh)
+            // or anywhere on PATH.
+            let venv = root.join(".venv/bin");
+            let zigbuild = on_path("cargo-zigbuild")
+                .or_else(|| Some(venv.join("cargo-zigbuild")).filter(|p| p.is_file()))
+                .ok_or("cargo-zigbuild is not installed (pip install cargo-zigbuild ziglang)")?;
+            let bin = zigbuild.parent().map(Path::to_path_buf).unwrap_or_default();
+            let zig_found = on_path("zig").is_some()
+                || Command::new(bin.join("python"))
+                    .args(["-m", "ziglang", "version"])
+                    .output()
+                    .is_ok_and(|o| o.status.success());
+            if !zig_found {
+                return Err(format!("no zig next to {} (pip install ziglang)", zigbuild.display()));
+            }
+            let mut path = vec![bin];
+            path.extend(
+                std::env::var_os("PATH")
+                    .map(|p| std::env::split_paths(&p).collect::<Vec<_>>())
+                    .unwrap_or_default(),
+            );
+            let path = std::env::join_paths(path).map_err(|e| e.to_string())?;
+            // `rustc` instead of `build`, to hand the final link its install name (otherwise
+            // the build folder's absolute path); 10.12 is Rust's own minimum for this target.
+            args[0] = "rustc".into();
+            args.extend([
+                "--".into(),
+                "-C".into(),
+                format!("link-arg=-Wl,-install_name,@rpath/{MODEL_IDENTIFIER}.dylib"),
+            ]);
+            Ok(Build {
+                program: zigbuild.into(),
+                args,
+                env: vec![("PATH".into(), path), ("MACOSX_DEPLOYMENT_TARGET".into(), "10.12".into())],
+                artifact: artifact.join("libsecure_caev.dylib"),
+            })
+        }
+    }
+}
+
+fn target_dir(workspace_root: &Path) -> PathBuf {
+    match std::env::var_os("CARGO_TARGET_DIR") {
+        Some(t) => {
+            let t = PathBuf::from(t);
+            if t.is_absolute() {
+                t
+            } else {
+                workspace_root.join(t)
+            }
+        }
+        None => workspace_root.join("target"),
+    }
+}
+
+/// Build one platform's binary and check it; returns its bytes.
+fn build(workspace_root: &Path, p: Platform, b: &Build) -> Result<(Vec<u8>, BinaryReport)> {
+    let shown = format!("{} {}", b.program.to_string_lossy(), b.args.join(" "));
+    let status = Command::new(&b.program)
+        .args(&b.args)
+        .envs(b.env.iter().map(|(k, v)| (k, v)))
+        .current_dir(workspace_root)
+        .status()
+        .with_context(|| format!("{p}: running {shown}"))?;
+    if !status.success() {
+        bail!("{p}: {shown} failed ({status})");
+    }
+    let lib = target_dir(workspace_root).join(&b.artifact);
+    let bytes = std::fs::read(&lib).with_context(|| format!("{p}: reading {}", lib.display()))?;
+    let report = check_binary(p, &bytes, &format!("{p} binary {}", lib.display()))?;
+    Ok((bytes, report))
+}
+
+/// Build `caev-fmu` in release mode under `workspace_root` for the selected platforms and write
+/// the FMU to `out` (a `.fmu` file path, or a folder that receives `SecureCaev.fmu`).
+pub fn pack(workspace_root: &Path, out: &Path, selection: &Selection) -> Result<Packed> {
     let checked_in = workspace_root.join("modelDescription/modelDescription.xml");
     let xml = model_description();
     let on_disk =
@@ -30,28 +214,34 @@ pub fn pack(workspace_root: &Path, out: &Path) -> Result<PathBuf> {
         );
     }
 
-    let cargo = std::env::var_os("CARGO").unwrap_or_else(|| "cargo".into());
-    let status = Command::new(cargo)
-        .args(["build", "--release", "-p", "caev-fmu", "--lib"])
-        .current_dir(workspace_root)
-        .status()
-        .context("running cargo build --release -p caev-fmu")?;
-    if !status.success() {
-        bail!("cargo build --release -p caev-fmu failed ({status})");
-    }
-    let target = match std::env::var_os("CARGO_TARGET_DIR") {
-        Some(t) => {
-            let t = PathBuf::from(t);
-            if t.is_absolute() {
-                t
-            } else {
-                workspace_root.join(t)
+    let wanted: Vec<Platform> = match selection {
+        Selection::Auto => ALL.to_vec(),
+        Selection::Only(ps) => ps.clone(),
+    };
+    let mut binaries = Vec::new();
+    let mut built = Vec::new();
+    let mut skipped = Vec::new();
+    for p in wanted {
+        match toolchain(workspace_root, p) {
+            Ok(b) => {
+                let (bytes, report) = build(workspace_root, p, &b)?;
+                binaries.push((p, bytes));
+                built.push((p, report));
+            }
+            Err(why) if *selection == Selection::Auto => {
+                skipped.push((p, format!("{why}; `bash tests/setup/toolchains.sh` installs it")))
+            }
+            Err(why) => {
+                bail!("cannot build {p}: {why}; `bash tests/setup/toolchains.sh` installs the toolchains")
             }
         }
-        None => workspace_root.join("target"),
-    };
-    let so = target.join("release/libsecure_caev.so");
-    let binary = std::fs::read(&so).with_context(|| format!("reading {}", so.display()))?;
+    }
+    if binaries.is_empty() {
+        bail!(
+            "no platform could be built:\n{}",
+            skipped.iter().map(|(p, w)| format!("  {p}: {w}")).collect::<Vec<_>>().join("\n")
+        );
+    }
 
     let path = if out.extension().is_some_and(|e| e == "fmu") {
         out.to_path_buf()
@@ -70,11 +260,11 @@ pub fn pack(workspace_root: &Path, out: &Path) -> Result<PathBuf> {
         .compression_method(CompressionMethod::Deflated)
         .last_modified_time(DateTime::default());
     let html = docs::index_html();
-    let entries: [(String, &[u8], u32); 3] = [
-        ("modelDescription.xml".into(), xml.as_bytes(), 0o644),
-        (format!("binaries/linux64/{MODEL_IDENTIFIER}.so"), &binary, 0o755),
-        ("documentation/index.html".into(), html.as_bytes(), 0o644),
-    ];
+    let mut entries: Vec<(String, &[u8], u32)> = vec![("modelDescription.xml".into(), xml.as_bytes(), 0o644)];
+    for (p, bytes) in &binaries {
+        entries.push((format!("binaries/{}/{MODEL_IDENTIFIER}{}", p.folder(), p.suffix()), bytes, 0o755));
+    }
+    entries.push(("documentation/index.html".into(), html.as_bytes(), 0o644));
     for (name, bytes, mode) in entries {
         zip.start_file(name.as_str(), opts.unix_permissions(mode))
             .with_context(|| format!("adding {name}"))?;
@@ -82,5 +272,5 @@ pub fn pack(workspace_root: &Path, out: &Path) -> Result<PathBuf> {
     }
     zip.finish().context("finishing the archive")?;
     std::fs::rename(&tmp, &path).with_context(|| format!("moving to {}", path.display()))?;
-    Ok(path)
+    Ok(Packed { path, built, skipped })
 }

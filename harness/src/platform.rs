@@ -1,0 +1,184 @@
+//! The platforms an FMU binary is built for, and the check every packed binary passes.
+//!
+//! A binary is shipped only when its export table holds all 34 FMI 2.0 functions (and, where
+//! the linker honours rustc's export list, nothing else) and it loads nothing but the
+//! operating system's own libraries — so an importer on a bare machine can load it.
+
+use crate::importer::REQUIRED_SYMBOLS;
+use anyhow::{bail, Context, Result};
+use goblin::Object;
+
+/// A platform of the FMI 2.0 standard's `binaries/<folder>/` layout.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash)]
+pub enum Platform {
+    Linux64,
+    Win64,
+    Darwin64,
+}
+
+/// Every platform `caev pack` can build, in archive order.
+pub const ALL: [Platform; 3] = [Platform::Linux64, Platform::Win64, Platform::Darwin64];
+
+/// Shared libraries a Linux binary may need: glibc's own.
+const LINUX_SYSTEM: [&str; 7] = [
+    "libc.so.6",
+    "libm.so.6",
+    "libgcc_s.so.1",
+    "libpthread.so.0",
+    "libdl.so.2",
+    "librt.so.1",
+    "ld-linux-x86-64.so.2",
+];
+/// DLLs a Windows binary may need: those every Windows 10+ installation has.
+const WINDOWS_SYSTEM: [&str; 8] = [
+    "kernel32.dll",
+    "ntdll.dll",
+    "msvcrt.dll",
+    "userenv.dll",
+    "ws2_32.dll",
+    "bcryptprimitives.dll",
+    "advapi32.dll",
+    "bcrypt.dll",
+];
+
+impl Platform {
+    /// The folder name under `binaries/`.
+    pub fn folder(self) -> &'static str {
+        match self {
+            Platform::Linux64 => "linux64",
+            Platform::Win64 => "win64",
+            Platform::Darwin64 => "darwin64",
+        }
+    }
+
+    /// The Rust target triple it is built for.
+    pub fn triple(self) -> &'static str {
+        match self {
+            Platform::Linux64 => "x86_64-unknown-linux-gnu",
+            Platform::Win64 => "x86_64-pc-windows-gnu",
+            Platform::Darwin64 => "x86_64-apple-darwin",
+        }
+    }
+
+    /// The shared-library file suffix, with its dot.
+    pub fn suffix(self) -> &'static str {
+        match self {
+            Platform::Linux64 => ".so",
+            Platform::Win64 => ".dll",
+            Platform::Darwin64 => ".dylib",
+        }
+    }
+
+    /// The platform named by its folder (`linux64`, `win64`, `darwin64`).
+    pub fn from_folder(name: &str) -> Result<Platform> {
+        ALL.into_iter().find(|p| p.folder() == name).with_context(|| {
+            format!("unknown platform `{name}`; allowed: linux64, win64, darwin64 (or `auto`)")
+        })
+    }
+
+    /// The platform this program runs on, if it is one of the three.
+    pub fn host() -> Option<Platform> {
+        match (std::env::consts::OS, std::env::consts::ARCH) {
+            ("linux", "x86_64") => Some(Platform::Linux64),
+            ("windows", "x86_64") => Some(Platform::Win64),
+            ("macos", "x86_64") => Some(Platform::Darwin64),
+            _ => None,
+        }
+    }
+}
+
+impl std::fmt::Display for Platform {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.pad(self.folder())
+    }
+}
+
+/// What the check found in one binary.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct BinaryReport {
+    /// The fmi2 functions exported (all 34 when the check passed).
+    pub fmi2_exports: usize,
+    /// Exported symbols that are not FMI functions.
+    pub other_exports: usize,
+    /// The libraries it loads, as the binary names them.
+    pub dependencies: Vec<String>,
+}
+
+fn is_system(platform: Platform, lib: &str) -> bool {
+    match platform {
+        Platform::Linux64 => LINUX_SYSTEM.contains(&lib),
+        Platform::Win64 => {
+            let l = lib.to_ascii_lowercase();
+            // API sets (api-ms-win-*) are the system's own forwarders.
+            l.starts_with("api-ms-win-") || WINDOWS_SYSTEM.contains(&l.as_str())
+        }
+        Platform::Darwin64 => lib.starts_with("/usr/lib/") || lib.starts_with("/System/Library/"),
+    }
+}
+
+/// Check a binary built for `platform`: the right object format, all 34 fmi2 exports, and
+/// only system libraries as dependencies. `what` names it in every message.
+pub fn check_binary(platform: Platform, bytes: &[u8], what: &str) -> Result<BinaryReport> {
+    let object = Object::parse(bytes).with_context(|| format!("{what}: not an executable object file"))?;
+    let (exports, dependencies): (Vec<String>, Vec<String>) = match (platform, object) {
+        (Platform::Linux64, Object::Elf(elf)) if elf.is_64 => {
+            let exports = elf
+                .dynsyms
+                .iter()
+                .filter(|s| s.st_shndx != 0 && s.st_bind() != goblin::elf::sym::STB_LOCAL)
+                .filter_map(|s| elf.dynstrtab.get_at(s.st_name).map(str::to_string))
+                .filter(|n| !n.is_empty())
+                .collect();
+            (exports, elf.libraries.iter().map(|l| l.to_string()).collect())
+        }
+        (Platform::Win64, Object::PE(pe)) if pe.is_64 => (
+            pe.exports.iter().filter_map(|e| e.name.map(str::to_string)).collect(),
+            pe.libraries.iter().map(|l| l.to_string()).collect(),
+        ),
+        (Platform::Darwin64, Object::Mach(goblin::mach::Mach::Binary(m)))
+            if m.is_64 && m.header.cputype == goblin::mach::cputype::CPU_TYPE_X86_64 =>
+        {
+            let exports = m.exports().with_context(|| format!("{what}: unreadable Mach-O export trie"))?;
+            // Mach-O prefixes C symbols with `_`; `libs[0]` is goblin's name for the binary itself.
+            (
+                exports
+                    .into_iter()
+                    .map(|e| e.name.strip_prefix('_').unwrap_or(&e.name).to_string())
+                    .collect(),
+                m.libs.iter().skip(1).map(|l| l.to_string()).collect(),
+            )
+        }
+        (p, _) => bail!("{what}: not a 64-bit x86-64 {} binary for {p}", format_name(p)),
+    };
+    let missing: Vec<&str> =
+        REQUIRED_SYMBOLS.iter().copied().filter(|s| !exports.iter().any(|e| e == s)).collect();
+    if !missing.is_empty() {
+        bail!("{what}: does not export {} of the 34 fmi2 functions: {}", missing.len(), missing.join(", "));
+    }
+    let foreign: Vec<&String> = dependencies.iter().filter(|l| !is_system(platform, l)).collect();
+    if !foreign.is_empty() {
+        bail!(
+            "{what}: depends on libraries that are not part of {}: {}",
+            system_name(platform),
+            foreign.iter().map(|s| s.as_str()).collect::<Vec<_>>().join(", ")
+        );
+    }
+    let fmi2_exports = exports.iter().filter(|e| REQUIRED_SYMBOLS.contains(&e.as_str())).count();
+    Ok(BinaryReport { fmi2_exports, other_exports: exports.len() - fmi2_exports, dependencies })
+}
+
+fn format_name(p: Platform) -> &'static str {
+    match p {
+        Platform::Linux64 => "ELF",
+        Platform::Win64 => "PE",
+        Platform::Darwin64 => "Mach-O",
+    }
+}
+
+fn system_name(p: Platform) -> &'static str {
+    match p {
+        Platform::Linux64 => "glibc",
+        Platform::Win64 => "Windows",
+        Platform::Darwin64 => "macOS (/usr/lib, /System/Library)",
+    }
+}

@@ -1,0 +1,33 @@
+#!/usr/bin/env bash
+# Install the cross toolchains `caev pack` uses for the non-Linux binaries of the FMU, and the
+# tools the platform tests run them with:
+# - win64:   Rust target x86_64-pc-windows-gnu, the MinGW-w64 linker/C compiler (also builds the
+#            test's small FMI master), and Wine to run that master and the DLL;
+# - darwin64: Rust target x86_64-apple-darwin, linked with zig (the `ziglang` and
+#            `cargo-zigbuild` wheels, into .venv), checked with llvm-objdump (Debian `llvm`).
+# Idempotent: whatever is present already is left as it is. Needs root for apt-get (CI is root).
+# Set CAEV_SKIP_TOOLCHAINS=1 to skip it (the tests then skip what needs a missing tool).
+set -euo pipefail
+cd "$(dirname "${BASH_SOURCE[0]}")/../.."
+[ "${CAEV_SKIP_TOOLCHAINS:-0}" = 1 ] && { echo "toolchains: skipped (CAEV_SKIP_TOOLCHAINS=1)"; exit 0; }
+
+need=()
+command -v x86_64-w64-mingw32-gcc >/dev/null || need+=(gcc-mingw-w64-x86-64)
+command -v wine >/dev/null || command -v wine64 >/dev/null || [ -x /usr/lib/wine/wine64 ] || need+=(wine64)
+command -v llvm-objdump >/dev/null || need+=(llvm)
+if [ ${#need[@]} -gt 0 ]; then
+  echo "toolchains: apt-get install ${need[*]}"
+  apt-get update -qq
+  DEBIAN_FRONTEND=noninteractive apt-get install -y -qq --no-install-recommends "${need[@]}" >/dev/null
+fi
+
+installed=$(rustup target list --installed)
+for t in x86_64-pc-windows-gnu x86_64-apple-darwin; do
+  grep -qx "$t" <<<"$installed" || rustup target add "$t"
+done
+
+if [ ! -x .venv/bin/python ]; then
+  python3 -m venv .venv
+fi
+.venv/bin/python -m pip install -q --disable-pip-version-check ziglang==0.15.2 cargo-zigbuild==0.24.1
+echo "toolchains: ready (mingw $(x86_64-w64-mingw32-gcc -dumpversion), $( (command -v wine || command -v wine64 || echo /usr/lib/wine/wine64) | xargs -I{} {} --version 2>/dev/null), zig $(.venv/bin/python -m ziglang version))"
