@@ -1,0 +1,257 @@
+//! The FMU's other platforms: the win64 DLL runs every golden case under Wine through a small
+//! C master (tests/platforms/fmi_master.c, built with MinGW-w64) and agrees with the linux64
+//! binary run by the same master built natively; every packed binary passes the export and
+//! dependency check, and the check refuses what it must.
+//!
+//! Needs the toolchains of `tests/setup/toolchains.sh` (MinGW-w64, Wine, the Rust win64 target).
+//! Where one is missing the tests say so and pass — except under CI (`CI` set), where
+//! `tests/run` has installed them, and a missing tool fails.
+
+use caev_harness::crosscheck::{compare, Table};
+use caev_harness::importer::{Fmu, VarType};
+use caev_harness::platform::{check_binary, Platform};
+use caev_harness::verify::{case_dirs, Golden};
+use std::io::Read;
+use std::path::{Path, PathBuf};
+use std::process::Command;
+use std::sync::OnceLock;
+
+const ROOT: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/..");
+
+fn on_path(name: &str) -> Option<PathBuf> {
+    std::env::split_paths(&std::env::var_os("PATH")?).map(|d| d.join(name)).find(|p| p.is_file())
+}
+
+/// Wine: `wine` or `wine64` on PATH, or Debian's wine64 package location.
+fn wine() -> Option<PathBuf> {
+    on_path("wine").or_else(|| on_path("wine64")).or_else(|| {
+        let p = PathBuf::from("/usr/lib/wine/wine64");
+        p.is_file().then_some(p)
+    })
+}
+
+/// The tools, or why the test cannot run (a failure under CI).
+fn tools() -> Option<PathBuf> {
+    let missing: Vec<&str> =
+        [("gcc", on_path("gcc")), ("x86_64-w64-mingw32-gcc", on_path("x86_64-w64-mingw32-gcc"))]
+            .into_iter()
+            .filter(|(_, p)| p.is_none())
+            .map(|(n, _)| n)
+            .chain(wine().is_none().then_some("wine"))
+            .collect();
+    if missing.is_empty() {
+        return wine();
+    }
+    let msg = format!("missing {}; `bash tests/setup/toolchains.sh` installs them", missing.join(", "));
+    assert!(std::env::var_os("CI").is_none(), "{msg}");
+    eprintln!("SKIPPED (not under CI): {msg}");
+    None
+}
+
+fn run(cmd: &mut Command, what: &str) -> String {
+    let out = cmd.output().unwrap_or_else(|e| panic!("{what}: cannot start: {e}"));
+    let text = String::from_utf8_lossy(&out.stdout).to_string() + &String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "{what} failed ({}):\n{text}", out.status);
+    text
+}
+
+/// The work folder: the FMU packed for linux64 and win64, its two binaries, the master built
+/// twice and the ProcessPrng stand-in.
+struct Work {
+    dir: PathBuf,
+    fmu: PathBuf,
+    wine: PathBuf,
+}
+
+fn work() -> Option<&'static Work> {
+    static WORK: OnceLock<Option<Work>> = OnceLock::new();
+    WORK.get_or_init(|| {
+        let wine = tools()?;
+        let dir = std::env::temp_dir().join(format!("caev-platforms-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        std::fs::create_dir_all(dir.join("win")).unwrap();
+        let fmu = dir.join("SecureCaev.fmu");
+        run(
+            Command::new(env!("CARGO_BIN_EXE_caev"))
+                .args(["pack", "--platforms", "linux64,win64", "--out"])
+                .arg(&fmu),
+            "caev pack --platforms linux64,win64",
+        );
+        let mut zip = zip::ZipArchive::new(std::fs::File::open(&fmu).unwrap()).unwrap();
+        for (entry, to) in [
+            ("binaries/linux64/SecureCaev.so", dir.join("SecureCaev.so")),
+            ("binaries/win64/SecureCaev.dll", dir.join("win/SecureCaev.dll")),
+        ] {
+            let mut bytes = Vec::new();
+            zip.by_name(entry).unwrap_or_else(|e| panic!("{entry}: {e}")).read_to_end(&mut bytes).unwrap();
+            std::fs::write(to, bytes).unwrap();
+        }
+        let src = Path::new(ROOT).join("tests/platforms");
+        let cflags = ["-O2", "-std=c99", "-Wall", "-Wextra", "-Werror"];
+        run(
+            Command::new("gcc")
+                .args(cflags)
+                .arg("-o")
+                .arg(dir.join("fmi_master"))
+                .arg(src.join("fmi_master.c"))
+                .arg("-ldl"),
+            "gcc fmi_master.c",
+        );
+        run(
+            Command::new("x86_64-w64-mingw32-gcc")
+                .args(cflags)
+                .arg("-o")
+                .arg(dir.join("win/fmi_master.exe"))
+                .arg(src.join("fmi_master.c")),
+            "x86_64-w64-mingw32-gcc fmi_master.c",
+        );
+        run(
+            Command::new("x86_64-w64-mingw32-gcc")
+                .args(["-O2", "-Wall", "-Werror", "-shared", "-o"])
+                .arg(dir.join("win/bcryptprimitives.dll"))
+                .arg(src.join("process_prng.c"))
+                .arg("-lbcrypt"),
+            "x86_64-w64-mingw32-gcc process_prng.c",
+        );
+        Some(Work { dir, fmu, wine })
+    })
+    .as_ref()
+}
+
+/// The master's plan for one golden case: start values, the inputs at every communication
+/// point (linear interpolation, as `caev verify` applies them), the output references.
+fn plan(fmu: &Fmu, g: &Golden, signals: &[&str]) -> String {
+    let mut p = format!("guid {}\n", fmu.guid);
+    for (name, v) in &g.start {
+        let var = fmu.variable(name).unwrap();
+        match var.kind {
+            VarType::Real => p += &format!("real {} {v:e}\n", var.value_reference),
+            VarType::Integer => p += &format!("int {} {}\n", var.value_reference, *v as i64),
+            k => panic!("{name}: start value of a {k:?} variable"),
+        }
+    }
+    let refs = |names: &[&str]| -> String {
+        names
+            .iter()
+            .map(|n| fmu.variable(n).unwrap().value_reference.to_string())
+            .collect::<Vec<_>>()
+            .join(" ")
+    };
+    let inputs: Vec<&str> = g.inputs.names[1..].iter().map(String::as_str).collect();
+    p += &format!("inputs {} {}\noutputs {} {}\n", inputs.len(), refs(&inputs), signals.len(), refs(signals));
+    let (t0, h) = (g.opt.start_time, g.opt.step_size);
+    let n = ((g.opt.stop_time - t0) / h).round() as usize;
+    let every = ((g.opt.output_interval / h).round() as usize).max(1);
+    p += &format!("steps {n} {h:e} {every} {t0:e} {:e}\n", g.opt.stop_time);
+    let mut u = vec![0.0; inputs.len()];
+    for k in 0..n {
+        g.inputs.interpolate(t0 + k as f64 * h, &mut u);
+        p += &u.iter().map(|x| format!("{x:e}")).collect::<Vec<_>>().join(" ");
+        p.push('\n');
+    }
+    p
+}
+
+/// The master's output as a table named like the reference.
+fn read_out(path: &Path, names: &[String]) -> Table {
+    let text = std::fs::read_to_string(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+    let mut t = Table::new(names.to_vec());
+    for (k, line) in text.lines().enumerate() {
+        let row: Vec<f64> = line
+            .split_whitespace()
+            .map(|x| {
+                x.parse().unwrap_or_else(|_| panic!("{}:{}: `{x}` is not a number", path.display(), k + 1))
+            })
+            .collect();
+        assert_eq!(row.len(), names.len(), "{}:{}: wrong column count", path.display(), k + 1);
+        t.push(&row);
+    }
+    t
+}
+
+#[test]
+fn win64_under_wine_agrees_with_linux64_on_every_golden_case() {
+    let Some(w) = work() else { return };
+    let fmu = Fmu::open(&w.fmu).unwrap();
+    let prefix = w.dir.join("wineprefix");
+    let mut report = Vec::new();
+    let mut bitwise_cases = 0;
+    let cases = case_dirs(&Path::new(ROOT).join("tests/golden")).unwrap();
+    for dir in &cases {
+        let case = dir.file_name().unwrap().to_string_lossy().to_string();
+        let g = Golden::load(dir).unwrap();
+        let signals: Vec<&str> = g.reference.names[1..].iter().map(String::as_str).collect();
+        std::fs::write(w.dir.join("win/plan.txt"), plan(&fmu, &g, &signals)).unwrap();
+        run(
+            Command::new(w.dir.join("fmi_master"))
+                .arg(w.dir.join("SecureCaev.so"))
+                .arg(w.dir.join("win/plan.txt"))
+                .arg(w.dir.join("linux.txt")),
+            &format!("{case}: linux64 master"),
+        );
+        // Relative names inside the folder: the DLL, the stand-in beside the master, the files.
+        run(
+            Command::new(&w.wine)
+                .args(["fmi_master.exe", "SecureCaev.dll", "plan.txt", "win.txt"])
+                .current_dir(w.dir.join("win"))
+                .env("WINEPREFIX", &prefix)
+                .env("WINEDEBUG", "-all")
+                .env("WINEDLLOVERRIDES", "mscoree,mshtml=;bcryptprimitives=n"),
+            &format!("{case}: win64 master under Wine"),
+        );
+        let linux = read_out(&w.dir.join("linux.txt"), &g.reference.names);
+        let win = read_out(&w.dir.join("win/win.txt"), &g.reference.names);
+        // The native master reproduces the golden (what `caev verify` checks with the Rust importer).
+        for c in compare(&linux, &g.reference, g.opt.rel_tol, g.opt.abs_tol).unwrap() {
+            assert!(c.ok(), "{case}: linux64 through the C master vs golden: {c}");
+        }
+        // Windows against Linux: the same rule as the goldens' strict one (atol + rtol·|ref|).
+        let checks = compare(&win, &linux, g.opt.rel_tol, g.opt.abs_tol).unwrap();
+        let bitwise = linux
+            .cols
+            .iter()
+            .zip(&win.cols)
+            .all(|(a, b)| a.iter().zip(b).all(|(x, y)| x.to_bits() == y.to_bits()));
+        bitwise_cases += usize::from(bitwise);
+        let worst = checks.iter().max_by(|a, b| a.max_abs.total_cmp(&b.max_abs)).unwrap();
+        report.push(format!(
+            "{case:<16} {} largest |win64 − linux64| {:.3e} ({}), rel {:.3e}",
+            if bitwise { "bitwise   " } else { "not bitwise" },
+            worst.max_abs,
+            worst.name,
+            worst.max_rel
+        ));
+        for c in &checks {
+            assert!(c.ok(), "{case}: win64 vs linux64: {c}");
+        }
+    }
+    eprintln!("win64 (Wine) vs linux64, same C master, {} golden cases:\n{}", cases.len(), report.join("\n"));
+    eprintln!("{bitwise_cases} of {} cases bitwise identical", cases.len());
+}
+
+#[test]
+fn packed_binaries_export_exactly_the_fmi2_functions_and_need_only_system_libraries() {
+    let Some(w) = work() else { return };
+    for (p, path) in [
+        (Platform::Linux64, w.dir.join("SecureCaev.so")),
+        (Platform::Win64, w.dir.join("win/SecureCaev.dll")),
+    ] {
+        let r = check_binary(p, &std::fs::read(&path).unwrap(), &path.display().to_string()).unwrap();
+        assert_eq!((r.fmi2_exports, r.other_exports), (34, 0), "{p}: {r:?}");
+        assert!(!r.dependencies.is_empty(), "{p}: a shared library with no dependencies at all: {r:?}");
+    }
+}
+
+#[test]
+fn the_binary_check_refuses_a_wrong_format_and_a_library_without_the_fmi2_functions() {
+    let Some(w) = work() else { return };
+    let so = std::fs::read(w.dir.join("SecureCaev.so")).unwrap();
+    let e = check_binary(Platform::Win64, &so, "the .so").unwrap_err().to_string();
+    assert!(e.contains("not a 64-bit x86-64 PE binary for win64"), "{e}");
+    // A real PE DLL that exports only ProcessPrng.
+    let dll = std::fs::read(w.dir.join("win/bcryptprimitives.dll")).unwrap();
+    let e = check_binary(Platform::Win64, &dll, "stand-in").unwrap_err().to_string();
+    assert!(e.contains("does not export 34 of the 34 fmi2 functions"), "{e}");
+    let e = check_binary(Platform::Linux64, b"not a binary", "junk").unwrap_err().to_string();
+    assert!(e.contains("junk"), "{e}");
+}
