@@ -114,6 +114,8 @@ pub struct Fmu {
     pub model_identifier: String,
     pub guid: String,
     pub variables: Vec<Variable>,
+    /// The platform binary loaded, as its path in the archive (`binaries/linux64/SecureCaev.so`).
+    pub binary: String,
     by_name: HashMap<String, usize>,
 }
 
@@ -127,13 +129,7 @@ impl std::fmt::Debug for Fmu {
 }
 
 fn platform_folder() -> &'static str {
-    match (std::env::consts::OS, std::env::consts::ARCH) {
-        ("linux", _) => "linux64",
-        ("windows", "x86") => "win32",
-        ("windows", _) => "win64",
-        ("macos", _) => "darwin64",
-        _ => "unknown",
-    }
+    crate::platform::Platform::host().map_or("unknown", crate::platform::Platform::folder)
 }
 
 impl Fmu {
@@ -213,7 +209,8 @@ impl Fmu {
                 start,
             });
         }
-        Ok(Fmu { name, guid: md.guid.clone(), import, model_identifier, variables, by_name })
+        let binary = lib_rel.to_string_lossy().replace('\\', "/");
+        Ok(Fmu { name, guid: md.guid.clone(), import, model_identifier, variables, binary, by_name })
     }
 
     /// A variable by name.

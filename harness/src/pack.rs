@@ -5,7 +5,7 @@
 //!   checked-in `modelDescription/modelDescription.xml`, which is verified first);
 //! - `binaries/<platform>/SecureCaev.<so|dll|dylib>` — the cdylib renamed to the model
 //!   identifier as the standard requires, one per platform built: `linux64` natively, `win64`
-//!   with the MinGW-w64 linker, `darwin64` with zig as the linker (`cargo-zigbuild`); each one
+//!   with the MinGW-w64 linker, `darwin64` with LLVM's ld64.lld and zig's libSystem stub; each one
 //!   passes [`check_binary`] (34 fmi2 exports, system libraries only) before it is packed;
 //! - `documentation/index.html` — the variables table and a model summary.
 
@@ -127,44 +127,68 @@ fn toolchain(root: &Path, p: Platform) -> Result<Build, String> {
             })
         }
         Platform::Darwin64 => {
-            // cargo-zigbuild and the zig wheel live in the project's .venv (tests/setup/toolchains.sh)
-            // or anywhere on PATH.
-            let venv = root.join(".venv/bin");
-            let zigbuild = on_path("cargo-zigbuild")
-                .or_else(|| Some(venv.join("cargo-zigbuild")).filter(|p| p.is_file()))
-                .ok_or("cargo-zigbuild is not installed (pip install cargo-zigbuild ziglang)")?;
-            let bin = zigbuild.parent().map(Path::to_path_buf).unwrap_or_default();
-            let zig_found = on_path("zig").is_some()
-                || Command::new(bin.join("python"))
-                    .args(["-m", "ziglang", "version"])
-                    .output()
-                    .is_ok_and(|o| o.status.success());
-            if !zig_found {
-                return Err(format!("no zig next to {} (pip install ziglang)", zigbuild.display()));
-            }
-            let mut path = vec![bin];
-            path.extend(
-                std::env::var_os("PATH")
-                    .map(|p| std::env::split_paths(&p).collect::<Vec<_>>())
-                    .unwrap_or_default(),
-            );
-            let path = std::env::join_paths(path).map_err(|e| e.to_string())?;
-            // `rustc` instead of `build`, to hand the final link its install name (otherwise
-            // the build folder's absolute path); 10.12 is Rust's own minimum for this target.
+            // LLVM's Mach-O linker (Debian `lld`) honours rustc's export list; the only part of
+            // an SDK the link needs is libSystem's text stub, which the `ziglang` wheel ships.
+            let linker = ["ld64.lld", "lld"]
+                .into_iter()
+                .find(|l| on_path(l).is_some())
+                .ok_or("LLVM's Mach-O linker (ld64.lld or lld, Debian package `lld`) is not on PATH")?;
+            let sdk = darwin_sdk(root)?;
             args[0] = "rustc".into();
-            args.extend([
-                "--".into(),
-                "-C".into(),
-                format!("link-arg=-Wl,-install_name,@rpath/{MODEL_IDENTIFIER}.dylib"),
-            ]);
+            args.extend(
+                [
+                    "--",
+                    "-C",
+                    &format!("linker={linker}"),
+                    "-C",
+                    "linker-flavor=ld64.lld",
+                    // The install name, otherwise the build folder's absolute path.
+                    "-C",
+                    "link-arg=-install_name",
+                    "-C",
+                    &format!("link-arg=@rpath/{MODEL_IDENTIFIER}.dylib"),
+                ]
+                .map(String::from),
+            );
             Ok(Build {
-                program: zigbuild.into(),
+                program: cargo,
                 args,
-                env: vec![("PATH".into(), path), ("MACOSX_DEPLOYMENT_TARGET".into(), "10.12".into())],
+                // 10.12: Rust's own minimum for this target, stated so nothing else picks one.
+                env: vec![
+                    ("SDKROOT".into(), sdk.into()),
+                    ("MACOSX_DEPLOYMENT_TARGET".into(), "10.12".into()),
+                ],
                 artifact: artifact.join("libsecure_caev.dylib"),
             })
         }
     }
+}
+
+/// A minimal macOS SDK root under the target folder: `usr/lib/libSystem.tbd` (with `libc.tbd`
+/// and `libm.tbd`, which are libSystem on macOS) copied from the `ziglang` wheel, found through
+/// the project's `.venv` or `python3` on PATH.
+fn darwin_sdk(root: &Path) -> Result<PathBuf, String> {
+    let venv = root.join(".venv/bin/python");
+    let python = if venv.is_file() { venv } else { PathBuf::from("python3") };
+    let out = Command::new(&python)
+        .args(["-c", "import ziglang, os; print(os.path.dirname(ziglang.__file__))"])
+        .output()
+        .map_err(|e| format!("cannot run {} ({e})", python.display()))?;
+    if !out.status.success() {
+        return Err(format!(
+            "the `ziglang` Python package is not installed for {} (its libSystem.tbd is needed)",
+            python.display()
+        ));
+    }
+    let tbd =
+        PathBuf::from(String::from_utf8_lossy(&out.stdout).trim()).join("lib/libc/darwin/libSystem.tbd");
+    let sdk = target_dir(root).join("darwin-sdk");
+    let lib = sdk.join("usr/lib");
+    std::fs::create_dir_all(&lib).map_err(|e| format!("creating {}: {e}", lib.display()))?;
+    for name in ["libSystem.tbd", "libc.tbd", "libm.tbd"] {
+        std::fs::copy(&tbd, lib.join(name)).map_err(|e| format!("copying {}: {e}", tbd.display()))?;
+    }
+    Ok(sdk)
 }
 
 fn target_dir(workspace_root: &Path) -> PathBuf {

@@ -253,6 +253,7 @@ pub fn case_dirs(root: &Path) -> Result<Vec<PathBuf>> {
 /// With `out`, each case's result is written to `<out>/<case>/SecureCaev_out.csv`.
 pub fn verify(fmu_path: &Path, root: &Path, out: Option<&Path>) -> Result<bool> {
     let fmu = Fmu::open(fmu_path)?;
+    println!("{}: running {}", fmu_path.display(), fmu.binary);
     let mut all_ok = true;
     println!("{:<18} signal comparison (strict: atol + rtol·|ref| from _ref.opt; band: FMPy's rule)", "case");
     for dir in case_dirs(root)? {

@@ -3,8 +3,8 @@
 # tools the platform tests run them with:
 # - win64:   Rust target x86_64-pc-windows-gnu, the MinGW-w64 linker/C compiler (also builds the
 #            test's small FMI master), and Wine to run that master and the DLL;
-# - darwin64: Rust target x86_64-apple-darwin, linked with zig (the `ziglang` and
-#            `cargo-zigbuild` wheels, into .venv), checked with llvm-objdump (Debian `llvm`).
+# - darwin64: Rust target x86_64-apple-darwin, linked by LLVM's ld64.lld (Debian `lld`) against
+#            the libSystem.tbd stub of the `ziglang` wheel (into .venv); built and checked, not run.
 # Idempotent: whatever is present already is left as it is. Needs root for apt-get (CI is root).
 # Set CAEV_SKIP_TOOLCHAINS=1 to skip it (the tests then skip what needs a missing tool).
 set -euo pipefail
@@ -14,7 +14,7 @@ cd "$(dirname "${BASH_SOURCE[0]}")/../.."
 need=()
 command -v x86_64-w64-mingw32-gcc >/dev/null || need+=(gcc-mingw-w64-x86-64)
 command -v wine >/dev/null || command -v wine64 >/dev/null || [ -x /usr/lib/wine/wine64 ] || need+=(wine64)
-command -v llvm-objdump >/dev/null || need+=(llvm)
+command -v ld64.lld >/dev/null || command -v lld >/dev/null || need+=(lld)
 if [ ${#need[@]} -gt 0 ]; then
   echo "toolchains: apt-get install ${need[*]}"
   apt-get update -qq
@@ -29,5 +29,5 @@ done
 if [ ! -x .venv/bin/python ]; then
   python3 -m venv .venv
 fi
-.venv/bin/python -m pip install -q --disable-pip-version-check ziglang==0.15.2 cargo-zigbuild==0.24.1
+.venv/bin/python -m pip install -q --disable-pip-version-check ziglang==0.15.2
 echo "toolchains: ready (mingw $(x86_64-w64-mingw32-gcc -dumpversion), $( (command -v wine || command -v wine64 || echo /usr/lib/wine/wine64) | xargs -I{} {} --version 2>/dev/null), zig $(.venv/bin/python -m ziglang version))"
