@@ -1,9 +1,11 @@
 //! The FMU's other platforms: the win64 DLL runs every golden case under Wine through a small
 //! C master (tests/platforms/fmi_master.c, built with MinGW-w64) and agrees with the linux64
-//! binary run by the same master built natively; every packed binary passes the export and
-//! dependency check, and the check refuses what it must.
+//! binary run by the same master built natively; every packed binary (darwin64 too, which is
+//! checked but cannot be run here) passes the export and dependency check, and the check refuses
+//! what it must; `caev verify` passes on the three-platform FMU.
 //!
-//! Needs the toolchains of `tests/setup/toolchains.sh` (MinGW-w64, Wine, the Rust win64 target).
+//! Needs the toolchains of `tests/setup/toolchains.sh` (MinGW-w64, Wine, lld, ziglang, the Rust
+//! win64 and darwin targets).
 //! Where one is missing the tests say so and pass — except under CI (`CI` set), where
 //! `tests/run` has installed them, and a missing tool fails.
 
@@ -32,12 +34,18 @@ fn wine() -> Option<PathBuf> {
 
 /// The tools, or why the test cannot run (a failure under CI).
 fn tools() -> Option<PathBuf> {
+    let venv = Path::new(ROOT).join(".venv/bin/python");
+    let python = if venv.is_file() { venv } else { PathBuf::from("python3") };
+    let ziglang =
+        Command::new(python).args(["-c", "import ziglang"]).output().is_ok_and(|o| o.status.success());
     let missing: Vec<&str> =
         [("gcc", on_path("gcc")), ("x86_64-w64-mingw32-gcc", on_path("x86_64-w64-mingw32-gcc"))]
             .into_iter()
             .filter(|(_, p)| p.is_none())
             .map(|(n, _)| n)
             .chain(wine().is_none().then_some("wine"))
+            .chain((on_path("ld64.lld").is_none() && on_path("lld").is_none()).then_some("lld"))
+            .chain((!ziglang).then_some("the ziglang Python package"))
             .collect();
     if missing.is_empty() {
         return wine();
@@ -73,14 +81,15 @@ fn work() -> Option<&'static Work> {
         let fmu = dir.join("SecureCaev.fmu");
         run(
             Command::new(env!("CARGO_BIN_EXE_caev"))
-                .args(["pack", "--platforms", "linux64,win64", "--out"])
+                .args(["pack", "--platforms", "linux64,win64,darwin64", "--out"])
                 .arg(&fmu),
-            "caev pack --platforms linux64,win64",
+            "caev pack --platforms linux64,win64,darwin64",
         );
         let mut zip = zip::ZipArchive::new(std::fs::File::open(&fmu).unwrap()).unwrap();
         for (entry, to) in [
             ("binaries/linux64/SecureCaev.so", dir.join("SecureCaev.so")),
             ("binaries/win64/SecureCaev.dll", dir.join("win/SecureCaev.dll")),
+            ("binaries/darwin64/SecureCaev.dylib", dir.join("SecureCaev.dylib")),
         ] {
             let mut bytes = Vec::new();
             zip.by_name(entry).unwrap_or_else(|e| panic!("{entry}: {e}")).read_to_end(&mut bytes).unwrap();
@@ -235,6 +244,7 @@ fn packed_binaries_export_exactly_the_fmi2_functions_and_need_only_system_librar
     for (p, path) in [
         (Platform::Linux64, w.dir.join("SecureCaev.so")),
         (Platform::Win64, w.dir.join("win/SecureCaev.dll")),
+        (Platform::Darwin64, w.dir.join("SecureCaev.dylib")),
     ] {
         let r = check_binary(p, &std::fs::read(&path).unwrap(), &path.display().to_string()).unwrap();
         assert_eq!((r.fmi2_exports, r.other_exports), (34, 0), "{p}: {r:?}");
@@ -254,4 +264,33 @@ fn the_binary_check_refuses_a_wrong_format_and_a_library_without_the_fmi2_functi
     assert!(e.contains("does not export 34 of the 34 fmi2 functions"), "{e}");
     let e = check_binary(Platform::Linux64, b"not a binary", "junk").unwrap_err().to_string();
     assert!(e.contains("junk"), "{e}");
+}
+
+#[test]
+fn darwin64_is_a_relocatable_macos_10_12_dylib_needing_only_libsystem() {
+    let Some(w) = work() else { return };
+    let bytes = std::fs::read(w.dir.join("SecureCaev.dylib")).unwrap();
+    let goblin::Object::Mach(goblin::mach::Mach::Binary(m)) = goblin::Object::parse(&bytes).unwrap() else {
+        panic!("darwin64: not a thin Mach-O binary")
+    };
+    assert_eq!(m.header.filetype, goblin::mach::header::MH_DYLIB);
+    assert_eq!(m.name, Some("@rpath/SecureCaev.dylib"), "install name");
+    assert_eq!(m.libs[1..], ["/usr/lib/libSystem.B.dylib"]);
+    let min = m.load_commands.iter().find_map(|c| match c.command {
+        goblin::mach::load_command::CommandVariant::VersionMinMacosx(v) => Some(v.version),
+        _ => None,
+    });
+    assert_eq!(min, Some((10 << 16) | (12 << 8)), "minimum macOS version (LC_VERSION_MIN_MACOSX)");
+}
+
+#[test]
+fn caev_verify_passes_on_the_multi_platform_fmu_and_names_the_binary_it_ran() {
+    let Some(w) = work() else { return };
+    let golden = Path::new(ROOT).join("tests/golden");
+    let out = run(
+        Command::new(env!("CARGO_BIN_EXE_caev")).arg("verify").arg(&w.fmu).arg("--golden").arg(golden),
+        "caev verify",
+    );
+    assert!(out.contains(": running binaries/linux64/SecureCaev.so"), "{out}");
+    assert!(out.contains("verify: all cases pass"), "{out}");
 }
