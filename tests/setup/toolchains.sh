@@ -5,7 +5,7 @@
 #            test's small FMI master), and Wine to run that master and the DLL;
 # - darwin64: Rust target x86_64-apple-darwin, linked by LLVM's ld64.lld (Debian `lld`) against
 #            the libSystem.tbd stub of the `ziglang` wheel (into .venv); built and checked, not run.
-# Idempotent: whatever is present already is left as it is. Needs root for apt-get (CI is root).
+# Idempotent: whatever is present already is left as it is. apt-get needs root (CI is root).
 # Set CAEV_SKIP_TOOLCHAINS=1 to skip it (the tests then skip what needs a missing tool).
 set -euo pipefail
 cd "$(dirname "${BASH_SOURCE[0]}")/../.."
@@ -15,6 +15,12 @@ need=()
 command -v x86_64-w64-mingw32-gcc >/dev/null || need+=(gcc-mingw-w64-x86-64)
 command -v wine >/dev/null || command -v wine64 >/dev/null || [ -x /usr/lib/wine/wine64 ] || need+=(wine64)
 command -v ld64.lld >/dev/null || command -v lld >/dev/null || need+=(lld)
+if [ ${#need[@]} -gt 0 ] && [ "$(id -u)" != 0 ]; then
+  # Not root (a developer's machine): say what is missing and go on; `caev pack` then skips
+  # those platforms and harness/tests/platforms.rs skips (it fails only under CI).
+  echo "toolchains: not root, not installing ${need[*]} (apt-get install them to pack win64/darwin64)"
+  need=()
+fi
 if [ ${#need[@]} -gt 0 ]; then
   echo "toolchains: apt-get install ${need[*]}"
   apt-get update -qq
@@ -30,4 +36,5 @@ if [ ! -x .venv/bin/python ]; then
   python3 -m venv .venv
 fi
 .venv/bin/python -m pip install -q --disable-pip-version-check ziglang==0.15.2
-echo "toolchains: ready (mingw $(x86_64-w64-mingw32-gcc -dumpversion), $( (command -v wine || command -v wine64 || echo /usr/lib/wine/wine64) | xargs -I{} {} --version 2>/dev/null), zig $(.venv/bin/python -m ziglang version))"
+wine=$(command -v wine || command -v wine64 || echo /usr/lib/wine/wine64)
+echo "toolchains: ready (mingw $(x86_64-w64-mingw32-gcc -dumpversion 2>/dev/null || echo missing), $("$wine" --version 2>/dev/null || echo "wine missing"), zig $(.venv/bin/python -m ziglang version))"
