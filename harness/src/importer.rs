@@ -107,6 +107,8 @@ pub struct Fmu {
     pub model_identifier: String,
     pub guid: String,
     pub variables: Vec<Variable>,
+    /// The platform binary loaded, as its path in the archive (`binaries/linux64/SecureCaev.so`).
+    pub binary: String,
     by_name: HashMap<String, usize>,
 }
 
@@ -141,13 +143,7 @@ impl Drop for TempDir {
 }
 
 fn platform_folder() -> &'static str {
-    match (std::env::consts::OS, std::env::consts::ARCH) {
-        ("linux", _) => "linux64",
-        ("windows", "x86") => "win32",
-        ("windows", _) => "win64",
-        ("macos", _) => "darwin64",
-        _ => "unknown",
-    }
+    crate::platform::Platform::host().map_or("unknown", crate::platform::Platform::folder)
 }
 
 /// What the importer needs from `modelDescription.xml`.
@@ -311,6 +307,7 @@ impl Fmu {
         // FMI name is taken to have the FMI type (as every importer does).
         let api = unsafe { Api::resolve(&lib) }
             .map_err(|symbol| ImportError::MissingSymbol { fmu: name.clone(), symbol: symbol.to_string() })?;
+        let binary = lib_rel.replace('\\', "/");
         let by_name = md.variables.iter().enumerate().map(|(k, v)| (v.name.clone(), k)).collect();
         Ok(Fmu {
             name,
@@ -320,6 +317,7 @@ impl Fmu {
             model_identifier,
             guid: md.guid,
             variables: md.variables,
+            binary,
             by_name,
         })
     }

@@ -7,6 +7,7 @@
 pub mod crosscheck;
 pub mod fmi2;
 pub mod importer;
+pub mod platform;
 pub mod plots;
 pub mod report;
 pub mod sweep;
