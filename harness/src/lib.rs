@@ -6,6 +6,7 @@
 
 pub mod crosscheck;
 pub mod importer;
+pub mod platoon;
 pub mod plots;
 pub mod report;
 pub mod sweep;

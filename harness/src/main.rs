@@ -144,6 +144,9 @@ enum Command {
     /// Train the PPO defender (reward curve CSV + PNG, policy file, summary), or with
     /// --pendulum the trainer's Pendulum-v1 benchmark.
     Train(caev_train::TrainArgs),
+    /// A platoon of N SecureCaev followers as an SSP package (SystemStructure.ssd + the FMU),
+    /// run by the harness's fixed-step master: signals, summary, figures.
+    Platoon(caev_harness::platoon::cli::PlatoonArgs),
 }
 
 fn main() -> ExitCode {
@@ -173,6 +176,9 @@ fn run(cli: Cli) -> Result<ExitCode> {
         Command::Case1 { out } => case1(out),
         Command::Sweep { fmu, out, defenders, channels, onset, time_offset, criterion, map, grid } => {
             sweep(&fmu, &out, &defenders, &channels, onset, time_offset, criterion, map, grid)
+        }
+        Command::Platoon(args) => {
+            Ok(if caev_harness::platoon::cli::main(&args)? { ExitCode::SUCCESS } else { ExitCode::FAILURE })
         }
         Command::Train(args) => caev_train::cli_main(&args).map(|_| ExitCode::SUCCESS),
         Command::Verify { fmu, golden, regenerate, out } => {

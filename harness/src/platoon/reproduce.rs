@@ -1,0 +1,150 @@
+//! The string-stability study of `caev reproduce`: a platoon of 8 on US06 with the attack on
+//! follower 1 (the paper's Case 1 and a Case-2 magnitude) under every defender mode, through
+//! the FMU with the master; tables, figures and the comparison with the CACC's condition.
+
+use super::master::{Loaded, Options};
+use super::study::{self, PlatoonRun};
+use super::system::{Follower, Platoon};
+use super::theory::{self, Gains};
+use super::{cli, figures};
+use crate::importer::Fmu;
+use anyhow::Result;
+use caev_core::DefenderMode;
+use std::fmt::Write as _;
+use std::path::Path;
+
+/// Platoon length of the study.
+pub const N: usize = 8;
+
+/// The attacks on follower 1: (label, file stem, Δa, ΔI).
+pub const CASES: [(&str, &str, f64, f64); 2] = [
+    ("Case 1: Δa = 10 m/s², ΔI = −2 A on follower 1 from t = 0", "case1", 10.0, -2.0),
+    ("Case-2 magnitude: Δa = 5 m/s² on follower 1 from t = 0", "case2_da5", 5.0, 0.0),
+];
+
+/// The CACC gains as the FMU declares them (start values).
+pub fn gains_of(fmu: &Fmu) -> Gains {
+    let g = Gains::default();
+    let get = |n: &str, d: f64| fmu.variable(n).ok().and_then(|v| v.start).unwrap_or(d);
+    Gains { h: get("cacc.h", g.h), kp: get("cacc.kp", g.kp), kd: get("cacc.kd", g.kd), tau: get("vehicle.tau", g.tau) }
+}
+
+/// The defender modes this FMU has (ppo only when a policy was embedded).
+fn modes(fmu: &Fmu) -> Vec<(DefenderMode, &'static str)> {
+    let mut m = vec![(DefenderMode::Off, "off"), (DefenderMode::Baseline, "baseline")];
+    if fmu.instantiate("probe", false).and_then(|mut s| s.set("defender.mode", 3.0)).is_ok() {
+        m.push((DefenderMode::Ppo, "ppo"));
+    }
+    m.push((DefenderMode::Oracle, "oracle"));
+    m
+}
+
+/// One study run: the platoon written as a package and run by the master.
+pub fn run_case(fmu_path: &Path, ssp: &Path, da: f64, di: f64, mode: DefenderMode) -> Result<PlatoonRun> {
+    let mut followers = vec![Follower { defender: mode, ..Follower::default() }; N];
+    followers[0].delta_a = da;
+    followers[0].delta_i = di;
+    let p = Platoon { cycle: 0, followers, stop_time: 600.0, step: 0.01 };
+    cli::write(&p, fmu_path, ssp)?;
+    let loaded = Loaded::open(ssp)?;
+    let opts = Options { start: 0.0, stop: 600.0, step: 0.01, parallel: true };
+    study::run(&loaded, &opts, None, 10)
+}
+
+fn row(s: &mut String, label: &str, values: impl Iterator<Item = String>) {
+    let _ = write!(s, "| {label} |");
+    for v in values {
+        let _ = write!(s, " {v} |");
+    }
+    s.push('\n');
+}
+
+/// Whether the attack's effect decays down the string, in numbers.
+fn verdict(r: &PlatoonRun) -> String {
+    let first = r.stats[0].max_abs_e;
+    let last = r.stats[N - 1].max_abs_e;
+    let ratios = r.l2_ratios();
+    let tail = &ratios[1..]; // i = 3…N: E_i/E_(i−1) = Γ there
+    let worst = tail.iter().cloned().fold(f64::NEG_INFINITY, f64::max);
+    let best = tail.iter().cloned().fold(f64::INFINITY, f64::min);
+    let word = if ratios.iter().all(|&x| x < 1.0) { "decays" } else { "does not decay everywhere" };
+    format!(
+        "max |e| {first:.3} m at follower 1 → {last:.4} m at follower {N} (×{:.2e}); ‖e_2‖₂/‖e_1‖₂ = {:.4}, \
+         ‖e_i‖₂/‖e_(i−1)‖₂ for i = 3…{N} in [{best:.4}, {worst:.4}]: the effect {word} down the string",
+        last / first,
+        ratios[0]
+    )
+}
+
+/// Run the study: figures into `out`, packages into `out/platoon`; returns the report section.
+pub fn section(fmu_path: &Path, out: &Path) -> Result<String> {
+    let packages = out.join("platoon");
+    std::fs::create_dir_all(&packages)?;
+    let fmu = Fmu::open(fmu_path)?;
+    let g = gains_of(&fmu);
+    let (w_peak, peak) = theory::peak_gain(&g);
+    let mut md = format!(
+        "## String stability: a platoon of {N} on US06, attack on follower 1\n\n\
+         Follower 1 follows the US06 lead vehicle (the FMU's cycle); follower i+1 receives follower i's `w` and `a` \
+         (`leader.profile = 4`), one communication step (0.01 s) late (Jacobi master, SPEC fragment issue 13). Every \
+         follower runs the same defender. Each run is an SSP package (`{}/…ssp`) run by `caev platoon`'s master.\n\n\
+         **Theory.** For the predecessor-following CACC with the feed-forward a_c, \
+         Γ(s) = E_i/E_(i−1) = (s² + k_d s + k_p)/(τ s³ + (1 + h k_d) s² + (k_d + h k_p) s + k_p); |Γ(jω)| ≤ 1 for all ω \
+         iff τ ≤ h + h² k_d/2. Here h = {} s, k_p = {} s⁻², k_d = {} s⁻¹, τ = {} s: bound {:.3} s, so the string is \
+         {}; sup |Γ(jω)| = {:.6} (at ω = {:.3} rad/s; for τ = h, Γ = 1/(1 + h s)). A disturbance of follower 1 should \
+         therefore shrink in ‖·‖₂ from each follower to the next from follower 3 on.\n\n",
+        packages.display(),
+        g.h,
+        g.kp,
+        g.kd,
+        g.tau,
+        theory::tau_bound(&g),
+        if theory::string_stable(&g) { "string stable" } else { "NOT string stable" },
+        peak,
+        w_peak
+    );
+    for (label, stem, da, di) in CASES {
+        let _ = writeln!(md, "### {label}\n");
+        let mut table = String::from("| defender | metric |");
+        for i in 1..=N {
+            let _ = write!(table, " {i} |");
+        }
+        table += "\n|---|---|";
+        table += &"---|".repeat(N);
+        table.push('\n');
+        let mut verdicts = String::new();
+        let mut figs = String::new();
+        for (mode, name) in modes(&fmu) {
+            let ssp = packages.join(format!("{stem}_{name}.ssp"));
+            let r = run_case(fmu_path, &ssp, da, di, mode)?;
+            row(&mut table, &format!("{name} | max \\|e_i\\| [m]"), r.stats.iter().map(|s| format!("{:.4}", s.max_abs_e)));
+            let ratios = r.l2_ratios();
+            row(
+                &mut table,
+                &format!("{name} | ‖e_i‖₂/‖e_(i−1)‖₂"),
+                std::iter::once("—".to_string()).chain(ratios.iter().map(|x| format!("{x:.4}"))),
+            );
+            row(
+                &mut table,
+                &format!("{name} | min(d_i − d_r) [m]"),
+                r.stats.iter().map(|s| format!("{:.3}{}", s.min_margin, if s.collision { " (collision)" } else { "" })),
+            );
+            let _ = writeln!(verdicts, "- **{name}**: {}.", verdict(&r));
+            if let Some(e) = &r.outcome.error {
+                let _ = writeln!(verdicts, "  The run stopped at t = {} s: {e}.", r.outcome.end_time);
+            }
+            let gap = format!("platoon_{stem}_{name}_gaps.png");
+            let heat = format!("platoon_{stem}_{name}_e.png");
+            figures::gaps(&out.join(&gap), &format!("{label}; defender {name}: gaps"), &r, 5.0)?;
+            figures::heat_map(&out.join(&heat), &format!("defender {name}: e_i(t)"), &r)?;
+            let _ = writeln!(figs, "![{stem} {name} gaps]({gap})\n![{stem} {name} e]({heat})");
+        }
+        md += &table;
+        md.push('\n');
+        md += &verdicts;
+        md.push('\n');
+        md += &figs;
+        md.push('\n');
+    }
+    Ok(md)
+}

@@ -1,0 +1,155 @@
+//! The platoon as an SSP system: N SecureCaev instances `follower1` … `followerN`. Follower 1
+//! follows the FMU's built-in drive cycle (the lead vehicle); follower i+1 follows follower i
+//! through the external-leader inputs (`leader.profile = 4`): `w → leader.w_c`,
+//! `a → leader.a_c`. Each follower's defender, attack and parameters are SSP parameter
+//! bindings (the attack as the start values of the inputs `attack.delta_a`, `attack.delta_i`:
+//! constant from t = 0, which is what a standard SSP can carry without a signal source).
+
+use super::ssp::{Binding, Component, Connection, Connector, Kind, System, Type, Value};
+use anyhow::{bail, Result};
+use caev_core::attack::Profile;
+use caev_core::scenario::Scenario;
+use caev_core::DefenderMode;
+
+/// Path of the FMU inside the package.
+pub const FMU_SOURCE: &str = "resources/SecureCaev.fmu";
+
+/// The drive cycles the FMU has built in (`leader.profile` 0…3).
+pub const CYCLES: [&str; 4] = ["us06", "udds", "hwfet", "constant"];
+
+/// One follower's settings.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Follower {
+    pub defender: DefenderMode,
+    /// Constant attack from t = 0 [m/s²] and [A].
+    pub delta_a: f64,
+    pub delta_i: f64,
+    /// Further bindings (parameter name, value).
+    pub params: Vec<(String, Value)>,
+}
+
+impl Default for Follower {
+    fn default() -> Self {
+        Follower { defender: DefenderMode::Off, delta_a: 0.0, delta_i: 0.0, params: Vec::new() }
+    }
+}
+
+/// A platoon to write.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Platoon {
+    /// `leader.profile` of follower 1 (index into [`CYCLES`]).
+    pub cycle: usize,
+    pub followers: Vec<Follower>,
+    pub stop_time: f64,
+    pub step: f64,
+}
+
+/// The instance name of follower `i` (1-based).
+pub fn instance(i: usize) -> String {
+    format!("follower{i}")
+}
+
+/// The FMI code of a defender mode (`defender.mode`).
+pub fn defender_code(m: DefenderMode) -> Result<i64> {
+    Ok(match m {
+        DefenderMode::Off => 0,
+        DefenderMode::Baseline => 1,
+        DefenderMode::Oracle => 2,
+        DefenderMode::Ppo => 3,
+        DefenderMode::External => 4,
+        DefenderMode::Policy => bail!("defender `policy` (an in-process policy) cannot be set through the FMU"),
+    })
+}
+
+/// A drive cycle by name.
+pub fn cycle_index(name: &str) -> Result<usize> {
+    CYCLES
+        .iter()
+        .position(|c| c.eq_ignore_ascii_case(name))
+        .ok_or_else(|| anyhow::anyhow!("unknown cycle `{name}` (allowed: {})", CYCLES.join(", ")))
+}
+
+/// The constant (Δa, ΔI) of a scenario file's attack, which must be steps from t = 0 that
+/// never end: the only attacks a standard SSP binding can carry.
+pub fn constant_attack(sc: &Scenario, file: &str) -> Result<(f64, f64)> {
+    let mut sums = [0.0, 0.0];
+    for (ch, (label, list)) in [("delta_a", &sc.attack.delta_a), ("delta_i", &sc.attack.delta_i)].iter().enumerate() {
+        for (k, p) in list.iter().enumerate() {
+            match *p {
+                Profile::Step { magnitude, onset, end: None } if onset == 0.0 => sums[ch] += magnitude,
+                other => bail!(
+                    "{file}: attack.{label}[{k}] = {other:?}: a platoon binds each attack as a constant input from \
+                     t = 0 (kind = \"step\", onset = 0, no end); SSP has no time-varying input source"
+                ),
+            }
+        }
+    }
+    Ok((sums[0], sums[1]))
+}
+
+impl Platoon {
+    /// The system description.
+    pub fn system(&self) -> Result<System> {
+        if self.followers.is_empty() {
+            bail!("a platoon needs at least one follower");
+        }
+        if self.cycle >= CYCLES.len() {
+            bail!("cycle index {} (allowed 0..{})", self.cycle, CYCLES.len() - 1);
+        }
+        let mut components = Vec::new();
+        let mut connections = Vec::new();
+        for (k, f) in self.followers.iter().enumerate() {
+            let i = k + 1;
+            let name = instance(i);
+            let mut connectors = vec![
+                Connector { name: "w".into(), kind: Kind::Output, ty: Some(Type::Real), line: 0 },
+                Connector { name: "a".into(), kind: Kind::Output, ty: Some(Type::Real), line: 0 },
+            ];
+            let profile = if i == 1 { self.cycle as i64 } else { 4 };
+            let mut bindings = vec![
+                Binding { name: "leader.profile".into(), value: Value::Integer(profile), line: 0 },
+                Binding { name: "defender.mode".into(), value: Value::Integer(defender_code(f.defender)?), line: 0 },
+            ];
+            for (n, v) in [("attack.delta_a", f.delta_a), ("attack.delta_i", f.delta_i)] {
+                if !v.is_finite() {
+                    bail!("follower {i}: {n} = {v} must be finite");
+                }
+                if v != 0.0 {
+                    bindings.push(Binding { name: n.into(), value: Value::Real(v), line: 0 });
+                }
+            }
+            for (n, v) in &f.params {
+                if bindings.iter().any(|b| &b.name == n) {
+                    bail!("follower {i}: `{n}` is set by the platoon itself (leader, defender, attack options)");
+                }
+                bindings.push(Binding { name: n.clone(), value: *v, line: 0 });
+            }
+            if i > 1 {
+                connectors.push(Connector { name: "leader.w_c".into(), kind: Kind::Input, ty: Some(Type::Real), line: 0 });
+                connectors.push(Connector { name: "leader.a_c".into(), kind: Kind::Input, ty: Some(Type::Real), line: 0 });
+                for (out, inp) in [("w", "leader.w_c"), ("a", "leader.a_c")] {
+                    connections.push(Connection {
+                        start_element: instance(i - 1),
+                        start_connector: out.into(),
+                        end_element: name.clone(),
+                        end_connector: inp.into(),
+                        line: 0,
+                    });
+                }
+            }
+            components.push(Component { name, source: FMU_SOURCE.into(), connectors, bindings, line: 0 });
+        }
+        if !(self.step > 0.0 && self.step.is_finite() && self.stop_time.is_finite() && self.stop_time > 0.0) {
+            bail!("stop time {} s and step {} s must be finite and > 0", self.stop_time, self.step);
+        }
+        Ok(System {
+            name: "platoon".into(),
+            components,
+            connections,
+            start_time: 0.0,
+            stop_time: Some(self.stop_time),
+            step_size: Some(self.step),
+            file: super::ssp::SSD_NAME.into(),
+        })
+    }
+}
