@@ -21,6 +21,9 @@ use std::io::{Read, Write};
 use std::path::Path;
 use thiserror::Error;
 
+/// The name of every inline parameter set written: Ecos applies the sets of one name
+/// (`init(parameter_set=…)`), libcosim applies all of them.
+pub const PARAMETER_SET: &str = "platoon";
 /// The name of the system description inside a package.
 pub const SSD_NAME: &str = "SystemStructure.ssd";
 const NS_SSD: &str = "http://ssp-standard.org/SSP1/SystemStructureDescription";
@@ -443,7 +446,7 @@ impl System {
                 let _ = writeln!(s, "        <ssd:ParameterBindings>");
                 let _ = writeln!(s, "          <ssd:ParameterBinding>");
                 let _ = writeln!(s, "            <ssd:ParameterValues>");
-                let _ = writeln!(s, "              <ssv:ParameterSet version=\"1.0\" name=\"{}\">", esc(&c.name));
+                let _ = writeln!(s, "              <ssv:ParameterSet version=\"1.0\" name=\"{PARAMETER_SET}\">");
                 let _ = writeln!(s, "                <ssv:Parameters>");
                 for b in &c.bindings {
                     let _ = writeln!(
