@@ -57,6 +57,10 @@ pub struct PlatoonArgs {
     /// Skip the per-follower CSVs and the figures (timing runs).
     #[arg(long)]
     pub no_signals: bool,
+    /// Run the string-stability study of `caev reproduce` instead (platoon of 8 on US06,
+    /// attack on follower 1, every defender): study.md, figures and packages in --out.
+    #[arg(long)]
+    pub study: bool,
 }
 
 fn parse_defender(s: &str) -> Result<DefenderMode> {
@@ -175,6 +179,15 @@ pub fn run_package(ssp_path: &Path, out: &Path, every: usize, serial: bool, sign
 
 /// The command.
 pub fn main(args: &PlatoonArgs) -> Result<bool> {
+    if args.study {
+        let t0 = std::time::Instant::now();
+        let md = super::reproduce::section(&args.fmu, &args.out)?;
+        let p = args.out.join("study.md");
+        std::fs::write(&p, &md).with_context(|| format!("{}: write", p.display()))?;
+        print!("{md}");
+        println!("\nstudy written to {} ({:.1} s)", p.display(), t0.elapsed().as_secs_f64());
+        return Ok(true);
+    }
     let ssp_path = match &args.run {
         Some(p) => p.clone(),
         None => {
