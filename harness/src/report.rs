@@ -295,6 +295,8 @@ pub fn reproduce(fmu_path: &Path, out: &Path, map_grid: usize) -> Result<()> {
             writeln!(maps, "![map {}]({file})", DEFENDERS[d])?;
         }
     }
+    // The platoon's string-stability study (issue 13).
+    let platoon = crate::platoon::reproduce::section(fmu_path, out)?;
     // The report.
     let mut md = String::from("# Secure CAEV — reproduction of the paper's case studies through the FMU\n\n");
     writeln!(
@@ -339,6 +341,7 @@ pub fn reproduce(fmu_path: &Path, out: &Path, map_grid: usize) -> Result<()> {
     if !maps.is_empty() {
         writeln!(md, "## Safe regions (Δa × |ΔI|, {map_grid} × {map_grid}, criterion d > 0)\n\n{maps}")?;
     }
+    md += &platoon;
     std::fs::write(out.join("report.md"), md).with_context(|| format!("{}: write failed", out.display()))?;
     Ok(())
 }

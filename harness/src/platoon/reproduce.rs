@@ -59,21 +59,55 @@ fn row(s: &mut String, label: &str, values: impl Iterator<Item = String>) {
     s.push('\n');
 }
 
+/// The attack's effect on follower i: Δe_i = e_i(attack) − e_i(nominal, same defender), and
+/// ‖Δe_i‖₂ from the 0.1-s samples.
+pub fn effect(attacked: &PlatoonRun, nominal: &PlatoonRun) -> Vec<f64> {
+    let dt = if attacked.t.len() > 1 { attacked.t[1] - attacked.t[0] } else { 0.0 };
+    attacked
+        .e
+        .iter()
+        .zip(&nominal.e)
+        .map(|(a, b)| (a.iter().zip(b).skip(1).map(|(x, y)| (x - y) * (x - y)).sum::<f64>() * dt).sqrt())
+        .collect()
+}
+
+/// Below this ‖Δe‖₂ [m·√s] a follower is taken as unaffected (ratios are not formed).
+const UNAFFECTED: f64 = 1e-9;
+
+fn ratio_text(prev: f64, this: f64) -> String {
+    if prev < UNAFFECTED {
+        "— (no effect upstream)".into()
+    } else {
+        format!("{:.4}", this / prev)
+    }
+}
+
 /// Whether the attack's effect decays down the string, in numbers.
-fn verdict(r: &PlatoonRun) -> String {
-    let first = r.stats[0].max_abs_e;
-    let last = r.stats[N - 1].max_abs_e;
-    let ratios = r.l2_ratios();
-    let tail = &ratios[1..]; // i = 3…N: E_i/E_(i−1) = Γ there
-    let worst = tail.iter().cloned().fold(f64::NEG_INFINITY, f64::max);
-    let best = tail.iter().cloned().fold(f64::INFINITY, f64::min);
-    let word = if ratios.iter().all(|&x| x < 1.0) { "decays" } else { "does not decay everywhere" };
-    format!(
-        "max |e| {first:.3} m at follower 1 → {last:.4} m at follower {N} (×{:.2e}); ‖e_2‖₂/‖e_1‖₂ = {:.4}, \
-         ‖e_i‖₂/‖e_(i−1)‖₂ for i = 3…{N} in [{best:.4}, {worst:.4}]: the effect {word} down the string",
-        last / first,
-        ratios[0]
-    )
+fn verdict(r: &PlatoonRun, eff: &[f64]) -> String {
+    let mut s = format!(
+        "max |e| {:.3} m at follower 1, {:.4} m at follower {N}; ‖Δe_1‖₂ = {:.4} m·√s",
+        r.stats[0].max_abs_e,
+        r.stats[N - 1].max_abs_e,
+        eff[0]
+    );
+    if eff[0] < UNAFFECTED {
+        s += ": the defender cancels the attack on follower 1 entirely, nothing propagates";
+        return s;
+    }
+    let ratios: Vec<f64> = eff.windows(2).map(|w| w[1] / w[0]).collect();
+    let tail = &ratios[1..];
+    let lo = tail.iter().cloned().fold(f64::INFINITY, f64::min);
+    let hi = tail.iter().cloned().fold(f64::NEG_INFINITY, f64::max);
+    let _ = write!(
+        s,
+        " → ‖Δe_{N}‖₂ = {:.3e} (×{:.2e}); ‖Δe_2‖₂/‖Δe_1‖₂ = {:.4}, ‖Δe_i‖₂/‖Δe_(i−1)‖₂ for i = 3…{N} in [{lo:.4}, {hi:.4}]: \
+         the effect {} down the string",
+        eff[N - 1],
+        eff[N - 1] / eff[0],
+        ratios[0],
+        if ratios.iter().all(|&x| x < 1.0) { "decays" } else { "grows somewhere" }
+    );
+    s
 }
 
 /// Run the study: figures into `out`, packages into `out/platoon`; returns the report section.
@@ -103,6 +137,24 @@ pub fn section(fmu_path: &Path, out: &Path) -> Result<String> {
         peak,
         w_peak
     );
+    // The nominal platoon with each defender: the reference of the attack's effect Δe.
+    let defs = modes(&fmu);
+    let mut nominal = Vec::new();
+    let mut nominal_rows = String::new();
+    for &(mode, name) in &defs {
+        let r = run_case(fmu_path, &packages.join(format!("nominal_{name}.ssp")), 0.0, 0.0, mode)?;
+        row(&mut nominal_rows, &format!("{name} | max \\|e_i\\| [m]"), r.stats.iter().map(|s| format!("{:.4}", s.max_abs_e)));
+        nominal.push(r);
+    }
+    let _ = writeln!(
+        md,
+        "**Without an attack** the followers' errors come from the drive cycle seen one communication step late \
+         (follower 1 sees the cycle itself and keeps e ≡ 0 without a defender):\n\n| defender | metric |{}\n|---|---|{}\n{nominal_rows}\n\
+         The tables below give e_i under attack and the attack's effect Δe_i = e_i − e_i(nominal, same defender), whose \
+         ratios are what Γ predicts (ℓ₂ from the 0.1-s samples).\n",
+        (1..=N).map(|i| format!(" {i} |")).collect::<String>(),
+        "---|".repeat(N)
+    );
     for (label, stem, da, di) in CASES {
         let _ = writeln!(md, "### {label}\n");
         let mut table = String::from("| defender | metric |");
@@ -114,22 +166,26 @@ pub fn section(fmu_path: &Path, out: &Path) -> Result<String> {
         table.push('\n');
         let mut verdicts = String::new();
         let mut figs = String::new();
-        for (mode, name) in modes(&fmu) {
+        for (k, &(mode, name)) in defs.iter().enumerate() {
             let ssp = packages.join(format!("{stem}_{name}.ssp"));
             let r = run_case(fmu_path, &ssp, da, di, mode)?;
+            let eff = effect(&r, &nominal[k]);
             row(&mut table, &format!("{name} | max \\|e_i\\| [m]"), r.stats.iter().map(|s| format!("{:.4}", s.max_abs_e)));
-            let ratios = r.l2_ratios();
+            row(&mut table, &format!("{name} | ‖e_i‖₂/‖e_(i−1)‖₂"), std::iter::once("—".to_string()).chain(
+                r.stats.windows(2).map(|w| ratio_text(w[0].l2_e, w[1].l2_e)),
+            ));
+            row(&mut table, &format!("{name} | ‖Δe_i‖₂ [m·√s]"), eff.iter().map(|x| format!("{x:.3e}")));
             row(
                 &mut table,
-                &format!("{name} | ‖e_i‖₂/‖e_(i−1)‖₂"),
-                std::iter::once("—".to_string()).chain(ratios.iter().map(|x| format!("{x:.4}"))),
+                &format!("{name} | ‖Δe_i‖₂/‖Δe_(i−1)‖₂"),
+                std::iter::once("—".to_string()).chain(eff.windows(2).map(|w| ratio_text(w[0], w[1]))),
             );
             row(
                 &mut table,
                 &format!("{name} | min(d_i − d_r) [m]"),
                 r.stats.iter().map(|s| format!("{:.3}{}", s.min_margin, if s.collision { " (collision)" } else { "" })),
             );
-            let _ = writeln!(verdicts, "- **{name}**: {}.", verdict(&r));
+            let _ = writeln!(verdicts, "- **{name}**: {}.", verdict(&r, &eff));
             if let Some(e) = &r.outcome.error {
                 let _ = writeln!(verdicts, "  The run stopped at t = {} s: {e}.", r.outcome.end_time);
             }
