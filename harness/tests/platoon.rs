@@ -78,20 +78,29 @@ fn the_description_reads_back_as_written() {
         assert_eq!((&a.name, &a.source), (&b.name, &b.source));
         let strip = |c: &[Connector]| c.iter().map(|k| (k.name.clone(), k.kind, k.ty)).collect::<Vec<_>>();
         assert_eq!(strip(&a.connectors), strip(&b.connectors));
-        let vals = |c: &ssp::Component| c.bindings.iter().map(|k| (k.name.clone(), k.value)).collect::<Vec<_>>();
+        let vals =
+            |c: &ssp::Component| c.bindings.iter().map(|k| (k.name.clone(), k.value)).collect::<Vec<_>>();
         // Reals round-trip exactly (0.1 + 0.2 is not 0.3).
         assert_eq!(vals(a), vals(b));
     }
     // Lines are those of the text.
     let c = &back.connections[3];
-    assert_eq!(c.line, line_of(&sys, &format!("endElement=\"{}\" endConnector=\"{}\"", c.end_element, c.end_connector)));
+    assert_eq!(
+        c.line,
+        line_of(&sys, &format!("endElement=\"{}\" endConnector=\"{}\"", c.end_element, c.end_connector))
+    );
     assert_eq!(back.check().unwrap(), vec![0, 1, 2, 3, 4]);
 }
 
 #[test]
 fn a_cycle_is_refused_naming_the_closing_connection() {
     let mut sys = platoon(3, (0.0, 0.0)).system().unwrap();
-    sys.components[0].connectors.push(Connector { name: "leader.w_c".into(), kind: Kind::Input, ty: Some(Type::Real), line: 0 });
+    sys.components[0].connectors.push(Connector {
+        name: "leader.w_c".into(),
+        kind: Kind::Input,
+        ty: Some(Type::Real),
+        line: 0,
+    });
     sys.connections.push(Connection {
         start_element: "follower3".into(),
         start_connector: "w".into(),
@@ -101,7 +110,10 @@ fn a_cycle_is_refused_naming_the_closing_connection() {
     });
     let e = err(&sys, "cycle");
     let line = line_of(&sys, "startElement=\"follower3\" startConnector=\"w\" endElement=\"follower1\"");
-    assert!(e.contains(&format!("SystemStructure.ssd:{line}: <ssd:Connection startElement=\"follower3\"")), "{e}");
+    assert!(
+        e.contains(&format!("SystemStructure.ssd:{line}: <ssd:Connection startElement=\"follower3\"")),
+        "{e}"
+    );
     assert!(e.contains("cycle follower1 → follower2 → follower3 → follower1"), "{e}");
 }
 
@@ -112,7 +124,11 @@ fn unknown_instances_connectors_and_variables_are_named() {
     let mut sys = base.clone();
     sys.connections[2].start_element = "follower9".into();
     let e = err(&sys, "instance");
-    assert!(e.contains("<ssd:Connection startElement=\"follower9\"") && e.contains("unknown instance `follower9`"), "{e}");
+    assert!(
+        e.contains("<ssd:Connection startElement=\"follower9\"")
+            && e.contains("unknown instance `follower9`"),
+        "{e}"
+    );
     // A connection to a connector the component does not declare.
     let mut sys = base.clone();
     sys.connections[0].end_connector = "leader.v".into();
@@ -128,9 +144,16 @@ fn unknown_instances_connectors_and_variables_are_named() {
     assert!(e.contains("unknown variable") && e.contains("no variable `speed`"), "{e}");
     // A binding of a parameter the FMU does not have.
     let mut sys = base.clone();
-    sys.components[1].bindings.push(ssp::Binding { name: "cacc.kq".into(), value: Value::Real(1.0), line: 0 });
+    sys.components[1].bindings.push(ssp::Binding {
+        name: "cacc.kq".into(),
+        value: Value::Real(1.0),
+        line: 0,
+    });
     let e = err(&sys, "binding");
-    assert!(e.contains("<ssv:Parameter name=\"cacc.kq\"><ssv:Real value=\"1.0\"/> of component `follower2`"), "{e}");
+    assert!(
+        e.contains("<ssv:Parameter name=\"cacc.kq\"><ssv:Real value=\"1.0\"/> of component `follower2`"),
+        "{e}"
+    );
     assert!(e.contains(&format!("SystemStructure.ssd:{}:", line_of(&sys, "name=\"cacc.kq\""))), "{e}");
 }
 
@@ -191,7 +214,10 @@ fn malformed_descriptions_are_refused_with_their_line() {
     let bad = ok.replacen("<ssv:Integer value=\"4\"/>", "<ssv:Integer value=\"four\"/>", 1);
     let e = System::parse(&bad, "x.ssd").unwrap_err().to_string();
     let line = 1 + bad.lines().position(|l| l.contains("four")).unwrap();
-    assert!(e.starts_with(&format!("x.ssd:{line}: <ssv:Integer value=\"four\">")) && e.contains("not an integer"), "{e}");
+    assert!(
+        e.starts_with(&format!("x.ssd:{line}: <ssv:Integer value=\"four\">")) && e.contains("not an integer"),
+        "{e}"
+    );
     let bad = ok.replacen("<ssd:ParameterBinding>", "<ssd:ParameterBinding source=\"p.ssv\">", 1);
     let e = System::parse(&bad, "x.ssd").unwrap_err().to_string();
     assert!(e.contains("external parameter file `p.ssv`"), "{e}");
@@ -219,15 +245,19 @@ fn cli_options_are_checked() {
     assert!(e.contains("unknown defender `magic`"), "{e}");
     let e = cli::platoon_from(&args(&["--cycle", "wltp"]), &f).unwrap_err().to_string();
     assert!(e.contains("unknown cycle `wltp`"), "{e}");
-    let p = cli::platoon_from(&args(&["-n", "3", "--attack", "2=5,-1", "--defender", "oracle", "--set", "bms.mode=1"]), &f)
-        .unwrap();
+    let p = cli::platoon_from(
+        &args(&["-n", "3", "--attack", "2=5,-1", "--defender", "oracle", "--set", "bms.mode=1"]),
+        &f,
+    )
+    .unwrap();
     assert_eq!((p.followers[1].delta_a, p.followers[1].delta_i), (5.0, -1.0));
     assert!(p.followers.iter().all(|x| x.defender == caev_core::DefenderMode::Oracle));
     assert_eq!(p.followers[2].params, vec![("bms.mode".to_string(), Value::Integer(1))]);
     // A scenario attack that is not constant from t = 0 cannot be bound.
     let sc = tmp("sc").join("ramp.toml");
     std::fs::write(&sc, "[[attack.delta_a]]\nkind = \"step\"\nmagnitude = 3.0\nonset = 5.0\n").unwrap();
-    let e = cli::platoon_from(&args(&["--attack", &format!("1={}", sc.display())]), &f).unwrap_err().to_string();
+    let e =
+        cli::platoon_from(&args(&["--attack", &format!("1={}", sc.display())]), &f).unwrap_err().to_string();
     assert!(e.contains("attack.delta_a[0]") && e.contains("constant input from t = 0"), "{e}");
 }
 
@@ -287,7 +317,11 @@ fn down_the_string_the_error_is_the_predecessors_through_gamma() {
         let peak = dst.iter().fold(0.0f64, |m, x| m.max(x.abs()));
         assert!(peak > 1e-3, "follower {}: no error to compare", i + 1);
         // Measured: 1.4 % (follower 3) and 1.3 % (follower 4) of the peak.
-        assert!(worst < 0.025 * peak, "follower {}: |e − Γ e_prev| ≤ {worst} against max |e| = {peak}", i + 1);
+        assert!(
+            worst < 0.025 * peak,
+            "follower {}: |e − Γ e_prev| ≤ {worst} against max |e| = {peak}",
+            i + 1
+        );
     }
     // And so ‖e_i‖₂ ≤ sup|Γ| ‖e_(i−1)‖₂ = ‖e_(i−1)‖₂ from follower 3 on.
     for x in &r.l2_ratios()[1..] {
@@ -323,7 +357,15 @@ fn the_command_writes_a_package_libcosim_style_and_runs_it() {
         .status()
         .unwrap();
     assert!(st.success());
-    for f in ["platoon.ssp", "follower1.csv", "follower3.csv", "summary.csv", "summary.md", "gaps.png", "e_heatmap.png"] {
+    for f in [
+        "platoon.ssp",
+        "follower1.csv",
+        "follower3.csv",
+        "summary.csv",
+        "summary.md",
+        "gaps.png",
+        "e_heatmap.png",
+    ] {
         assert!(out.join(f).is_file(), "{f} missing");
     }
     let pkg = Package::open(&out.join("platoon.ssp")).unwrap();
@@ -332,7 +374,13 @@ fn the_command_writes_a_package_libcosim_style_and_runs_it() {
     assert_eq!(rows, 1 + 51, "header + t = 0, 0.1, …, 5");
     // Running the written package again gives the same summary.
     let again = tmp("cmd2");
-    let st = caev().args(["platoon", "--run"]).arg(out.join("platoon.ssp")).arg("--out").arg(&again).status().unwrap();
+    let st = caev()
+        .args(["platoon", "--run"])
+        .arg(out.join("platoon.ssp"))
+        .arg("--out")
+        .arg(&again)
+        .status()
+        .unwrap();
     assert!(st.success());
     assert_eq!(
         std::fs::read_to_string(out.join("summary.csv")).unwrap(),

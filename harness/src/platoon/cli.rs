@@ -65,13 +65,16 @@ pub struct PlatoonArgs {
 
 fn parse_defender(s: &str) -> Result<DefenderMode> {
     match DefenderMode::from_name(s) {
-        Some(m @ (DefenderMode::Off | DefenderMode::Baseline | DefenderMode::Oracle | DefenderMode::Ppo)) => Ok(m),
+        Some(m @ (DefenderMode::Off | DefenderMode::Baseline | DefenderMode::Oracle | DefenderMode::Ppo)) => {
+            Ok(m)
+        }
         _ => bail!("unknown defender `{s}` (allowed: off, baseline, oracle, ppo)"),
     }
 }
 
 fn follower_index(s: &str, n: usize, opt: &str) -> Result<usize> {
-    let i: usize = s.trim().parse().with_context(|| format!("{opt} `{s}`: the follower index must be 1..{n}"))?;
+    let i: usize =
+        s.trim().parse().with_context(|| format!("{opt} `{s}`: the follower index must be 1..{n}"))?;
     if i == 0 || i > n {
         bail!("{opt}: follower {i} is not in the platoon (1..{n})");
     }
@@ -132,7 +135,12 @@ pub fn platoon_from(args: &PlatoonArgs, fmu: &Fmu) -> Result<Platoon> {
             f.params.push((name.trim().to_string(), value));
         }
     }
-    Ok(Platoon { cycle: system::cycle_index(&args.cycle)?, followers, stop_time: args.stop_time, step: args.step })
+    Ok(Platoon {
+        cycle: system::cycle_index(&args.cycle)?,
+        followers,
+        stop_time: args.stop_time,
+        step: args.step,
+    })
 }
 
 /// Write `platoon` with `fmu_path` into `ssp_path`.

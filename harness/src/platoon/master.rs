@@ -101,7 +101,11 @@ impl Loaded {
             for con in &c.connectors {
                 let el = con.describe(&c.name);
                 let v = fmu.variable(&con.name).map_err(|_| {
-                    sys.error(con.line, el.clone(), format!("unknown variable: `{}` has no variable `{}`", c.source, con.name))
+                    sys.error(
+                        con.line,
+                        el.clone(),
+                        format!("unknown variable: `{}` has no variable `{}`", c.source, con.name),
+                    )
                 })?;
                 let caus = causality_name(&v.causality);
                 let want = match con.kind {
@@ -115,7 +119,11 @@ impl Loaded {
                     return Err(sys.error(
                         con.line,
                         el,
-                        format!("causality mismatch: kind `{}` but the FMU's `{}` has causality {caus}", con.kind.name(), con.name),
+                        format!(
+                            "causality mismatch: kind `{}` but the FMU's `{}` has causality {caus}",
+                            con.kind.name(),
+                            con.name
+                        ),
                     ));
                 }
                 let ty = con.ty.unwrap_or(Type::Real);
@@ -135,7 +143,11 @@ impl Loaded {
             for b in &c.bindings {
                 let el = b.describe(&c.name);
                 let v = fmu.variable(&b.name).map_err(|_| {
-                    sys.error(b.line, el.clone(), format!("unknown variable: `{}` has no variable `{}`", c.source, b.name))
+                    sys.error(
+                        b.line,
+                        el.clone(),
+                        format!("unknown variable: `{}` has no variable `{}`", c.source, b.name),
+                    )
                 })?;
                 let caus = causality_name(&v.causality);
                 if caus != "parameter" && caus != "input" {
@@ -263,13 +275,15 @@ pub fn run(
     let mut units = Vec::with_capacity(sys.components.len());
     for (k, c) in sys.components.iter().enumerate() {
         let fmu = loaded.fmu_of(k);
-        let mut slave = fmu.instantiate(&c.name, false).map_err(|e| sys.error(c.line, c.describe(), e.to_string()))?;
+        let mut slave =
+            fmu.instantiate(&c.name, false).map_err(|e| sys.error(c.line, c.describe(), e.to_string()))?;
         for b in &c.bindings {
             slave
                 .set(&b.name, b.value.as_f64())
                 .map_err(|e| sys.error(b.line, b.describe(&c.name), e.to_string()))?;
         }
-        let mut out_vrs = slave.real_refs(record).map_err(|e| sys.error(c.line, c.describe(), e.to_string()))?;
+        let mut out_vrs =
+            slave.real_refs(record).map_err(|e| sys.error(c.line, c.describe(), e.to_string()))?;
         for con in sys.connections.iter().filter(|x| x.start_element == c.name) {
             let vr = fmu.variable(&con.start_connector)?.value_reference;
             if !out_vrs.contains(&vr) {
@@ -323,13 +337,14 @@ pub fn run(
     for k in 0..n {
         let t = opts.start + k as f64 * opts.step;
         let res = if opts.parallel && units.len() > 1 {
-            units.par_iter_mut().with_min_len(min_len).try_for_each(|u| {
-                u.step(t, opts.step).map_err(|e| format!("instance `{}`: {e}", u.name))
-            })
+            units
+                .par_iter_mut()
+                .with_min_len(min_len)
+                .try_for_each(|u| u.step(t, opts.step).map_err(|e| format!("instance `{}`: {e}", u.name)))
         } else {
-            units.iter_mut().try_for_each(|u| {
-                u.step(t, opts.step).map_err(|e| format!("instance `{}`: {e}", u.name))
-            })
+            units
+                .iter_mut()
+                .try_for_each(|u| u.step(t, opts.step).map_err(|e| format!("instance `{}`: {e}", u.name)))
         };
         if let Err(e) = res {
             return Ok(Outcome { steps: k, end_time: t, error: Some(e) });

@@ -26,7 +26,12 @@ pub const CASES: [(&str, &str, f64, f64); 2] = [
 pub fn gains_of(fmu: &Fmu) -> Gains {
     let g = Gains::default();
     let get = |n: &str, d: f64| fmu.variable(n).ok().and_then(|v| v.start).unwrap_or(d);
-    Gains { h: get("cacc.h", g.h), kp: get("cacc.kp", g.kp), kd: get("cacc.kd", g.kd), tau: get("vehicle.tau", g.tau) }
+    Gains {
+        h: get("cacc.h", g.h),
+        kp: get("cacc.kp", g.kp),
+        kd: get("cacc.kd", g.kd),
+        tau: get("vehicle.tau", g.tau),
+    }
 }
 
 /// The defender modes this FMU has (ppo only when a policy was embedded).
@@ -143,7 +148,11 @@ pub fn section(fmu_path: &Path, out: &Path) -> Result<String> {
     let mut nominal_rows = String::new();
     for &(mode, name) in &defs {
         let r = run_case(fmu_path, &packages.join(format!("nominal_{name}.ssp")), 0.0, 0.0, mode)?;
-        row(&mut nominal_rows, &format!("{name} | max \\|e_i\\| [m]"), r.stats.iter().map(|s| format!("{:.4}", s.max_abs_e)));
+        row(
+            &mut nominal_rows,
+            &format!("{name} | max \\|e_i\\| [m]"),
+            r.stats.iter().map(|s| format!("{:.4}", s.max_abs_e)),
+        );
         nominal.push(r);
     }
     let _ = writeln!(
@@ -170,10 +179,17 @@ pub fn section(fmu_path: &Path, out: &Path) -> Result<String> {
             let ssp = packages.join(format!("{stem}_{name}.ssp"));
             let r = run_case(fmu_path, &ssp, da, di, mode)?;
             let eff = effect(&r, &nominal[k]);
-            row(&mut table, &format!("{name} | max \\|e_i\\| [m]"), r.stats.iter().map(|s| format!("{:.4}", s.max_abs_e)));
-            row(&mut table, &format!("{name} | ‖e_i‖₂/‖e_(i−1)‖₂"), std::iter::once("—".to_string()).chain(
-                r.stats.windows(2).map(|w| ratio_text(w[0].l2_e, w[1].l2_e)),
-            ));
+            row(
+                &mut table,
+                &format!("{name} | max \\|e_i\\| [m]"),
+                r.stats.iter().map(|s| format!("{:.4}", s.max_abs_e)),
+            );
+            row(
+                &mut table,
+                &format!("{name} | ‖e_i‖₂/‖e_(i−1)‖₂"),
+                std::iter::once("—".to_string())
+                    .chain(r.stats.windows(2).map(|w| ratio_text(w[0].l2_e, w[1].l2_e))),
+            );
             row(&mut table, &format!("{name} | ‖Δe_i‖₂ [m·√s]"), eff.iter().map(|x| format!("{x:.3e}")));
             row(
                 &mut table,
@@ -183,7 +199,9 @@ pub fn section(fmu_path: &Path, out: &Path) -> Result<String> {
             row(
                 &mut table,
                 &format!("{name} | min(d_i − d_r) [m]"),
-                r.stats.iter().map(|s| format!("{:.3}{}", s.min_margin, if s.collision { " (collision)" } else { "" })),
+                r.stats
+                    .iter()
+                    .map(|s| format!("{:.3}{}", s.min_margin, if s.collision { " (collision)" } else { "" })),
             );
             let _ = writeln!(verdicts, "- **{name}**: {}.", verdict(&r, &eff));
             if let Some(e) = &r.outcome.error {

@@ -197,7 +197,11 @@ impl Component {
 
 impl Connector {
     pub fn describe(&self, component: &str) -> String {
-        format!("<ssd:Connector name=\"{}\" kind=\"{}\"> of component `{component}`", self.name, self.kind.name())
+        format!(
+            "<ssd:Connector name=\"{}\" kind=\"{}\"> of component `{component}`",
+            self.name,
+            self.kind.name()
+        )
     }
 }
 
@@ -242,7 +246,11 @@ impl System {
                 return Err(self.error(c.line, c.describe(), "empty component name"));
             }
             if index.insert(c.name.as_str(), k).is_some() {
-                return Err(self.error(c.line, c.describe(), format!("duplicate component name `{}`", c.name)));
+                return Err(self.error(
+                    c.line,
+                    c.describe(),
+                    format!("duplicate component name `{}`", c.name),
+                ));
             }
             let mut seen = HashSet::new();
             for con in &c.connectors {
@@ -278,7 +286,10 @@ impl System {
                 self.error(
                     con.line,
                     el(),
-                    format!("component `{}` declares no connector `{}`", con.start_element, con.start_connector),
+                    format!(
+                        "component `{}` declares no connector `{}`",
+                        con.start_element, con.start_connector
+                    ),
                 )
             })?;
             let ec = self.components[e].connector(&con.end_connector).ok_or_else(|| {
@@ -446,7 +457,8 @@ impl System {
                 let _ = writeln!(s, "        <ssd:ParameterBindings>");
                 let _ = writeln!(s, "          <ssd:ParameterBinding>");
                 let _ = writeln!(s, "            <ssd:ParameterValues>");
-                let _ = writeln!(s, "              <ssv:ParameterSet version=\"1.0\" name=\"{PARAMETER_SET}\">");
+                let _ =
+                    writeln!(s, "              <ssv:ParameterSet version=\"1.0\" name=\"{PARAMETER_SET}\">");
                 let _ = writeln!(s, "                <ssv:Parameters>");
                 for b in &c.bindings {
                     let _ = writeln!(
@@ -663,14 +675,12 @@ impl<'a> Parser<'a> {
                         ),
                     )
                 })?;
-                let c = self.sys.components.last_mut().ok_or_else(|| {
-                    SspError {
-                        file: self.file.clone(),
-                        line,
-                        element: shown.clone(),
-                        message: "connector outside a component (system-level connectors are not supported)"
-                            .into(),
-                    }
+                let c = self.sys.components.last_mut().ok_or_else(|| SspError {
+                    file: self.file.clone(),
+                    line,
+                    element: shown.clone(),
+                    message: "connector outside a component (system-level connectors are not supported)"
+                        .into(),
                 })?;
                 c.connectors.push(Connector { name, kind, ty: None, line });
             }
@@ -685,7 +695,9 @@ impl<'a> Parser<'a> {
                     return Err(self.err(
                         line,
                         shown,
-                        format!("external parameter file `{src}`: only inline ssd:ParameterValues are supported"),
+                        format!(
+                            "external parameter file `{src}`: only inline ssd:ParameterValues are supported"
+                        ),
                     ));
                 }
                 if self.sys.components.is_empty() || !self.stack.iter().any(|s| s == "Component") {
@@ -709,7 +721,11 @@ impl<'a> Parser<'a> {
                         "true" | "1" => true,
                         "false" | "0" => false,
                         _ => {
-                            return Err(self.err(line, shown, format!("`value` = `{v}` is not true or false")))
+                            return Err(self.err(
+                                line,
+                                shown,
+                                format!("`value` = `{v}` is not true or false"),
+                            ))
                         }
                     }),
                     other => {
@@ -774,7 +790,8 @@ pub fn write_package(path: &Path, system: &System, resources: &[(String, &Path)]
     }
     let file = std::fs::File::create(path).with_context(|| format!("{}: cannot create", path.display()))?;
     let mut zip = zip::ZipWriter::new(file);
-    let deflate = zip::write::SimpleFileOptions::default().compression_method(zip::CompressionMethod::Deflated);
+    let deflate =
+        zip::write::SimpleFileOptions::default().compression_method(zip::CompressionMethod::Deflated);
     // The FMUs are zips already.
     let stored = zip::write::SimpleFileOptions::default().compression_method(zip::CompressionMethod::Stored);
     zip.start_file(SSD_NAME, deflate).with_context(|| format!("{}: zip", path.display()))?;
@@ -812,7 +829,8 @@ impl Package {
             return Ok(Package { system, files });
         }
         let f = std::fs::File::open(path).with_context(|| format!("{shown}: cannot read"))?;
-        let mut zip = zip::ZipArchive::new(f).map_err(|e| anyhow::anyhow!("{shown}: not an SSP package (zip): {e}"))?;
+        let mut zip =
+            zip::ZipArchive::new(f).map_err(|e| anyhow::anyhow!("{shown}: not an SSP package (zip): {e}"))?;
         let mut text = String::new();
         zip.by_name(SSD_NAME)
             .map_err(|e| anyhow::anyhow!("{shown}: no {SSD_NAME} at the package root: {e}"))?

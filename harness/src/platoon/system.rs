@@ -57,7 +57,9 @@ pub fn defender_code(m: DefenderMode) -> Result<i64> {
         DefenderMode::Oracle => 2,
         DefenderMode::Ppo => 3,
         DefenderMode::External => 4,
-        DefenderMode::Policy => bail!("defender `policy` (an in-process policy) cannot be set through the FMU"),
+        DefenderMode::Policy => {
+            bail!("defender `policy` (an in-process policy) cannot be set through the FMU")
+        }
     })
 }
 
@@ -73,7 +75,9 @@ pub fn cycle_index(name: &str) -> Result<usize> {
 /// never end: the only attacks a standard SSP binding can carry.
 pub fn constant_attack(sc: &Scenario, file: &str) -> Result<(f64, f64)> {
     let mut sums = [0.0, 0.0];
-    for (ch, (label, list)) in [("delta_a", &sc.attack.delta_a), ("delta_i", &sc.attack.delta_i)].iter().enumerate() {
+    for (ch, (label, list)) in
+        [("delta_a", &sc.attack.delta_a), ("delta_i", &sc.attack.delta_i)].iter().enumerate()
+    {
         for (k, p) in list.iter().enumerate() {
             match *p {
                 Profile::Step { magnitude, onset, end: None } if onset == 0.0 => sums[ch] += magnitude,
@@ -108,7 +112,11 @@ impl Platoon {
             let profile = if i == 1 { self.cycle as i64 } else { 4 };
             let mut bindings = vec![
                 Binding { name: "leader.profile".into(), value: Value::Integer(profile), line: 0 },
-                Binding { name: "defender.mode".into(), value: Value::Integer(defender_code(f.defender)?), line: 0 },
+                Binding {
+                    name: "defender.mode".into(),
+                    value: Value::Integer(defender_code(f.defender)?),
+                    line: 0,
+                },
             ];
             for (n, v) in [("attack.delta_a", f.delta_a), ("attack.delta_i", f.delta_i)] {
                 if !v.is_finite() {
@@ -120,13 +128,25 @@ impl Platoon {
             }
             for (n, v) in &f.params {
                 if bindings.iter().any(|b| &b.name == n) {
-                    bail!("follower {i}: `{n}` is set by the platoon itself (leader, defender, attack options)");
+                    bail!(
+                        "follower {i}: `{n}` is set by the platoon itself (leader, defender, attack options)"
+                    );
                 }
                 bindings.push(Binding { name: n.clone(), value: *v, line: 0 });
             }
             if i > 1 {
-                connectors.push(Connector { name: "leader.w_c".into(), kind: Kind::Input, ty: Some(Type::Real), line: 0 });
-                connectors.push(Connector { name: "leader.a_c".into(), kind: Kind::Input, ty: Some(Type::Real), line: 0 });
+                connectors.push(Connector {
+                    name: "leader.w_c".into(),
+                    kind: Kind::Input,
+                    ty: Some(Type::Real),
+                    line: 0,
+                });
+                connectors.push(Connector {
+                    name: "leader.a_c".into(),
+                    kind: Kind::Input,
+                    ty: Some(Type::Real),
+                    line: 0,
+                });
                 for (out, inp) in [("w", "leader.w_c"), ("a", "leader.a_c")] {
                     connections.push(Connection {
                         start_element: instance(i - 1),
