@@ -177,7 +177,8 @@ pub fn run_package(ssp_path: &Path, out: &Path, every: usize, serial: bool, sign
     );
     print!("{md}");
     if signals {
-        let dr = 5.0;
+        // The figure shades d < d_r of follower 1 (a platoon from `caev platoon` has one d_r).
+        let dr = loaded.real_parameter(0, "cacc.dr").unwrap_or(0.0);
         figures::gaps(&out.join("gaps.png"), "platoon: every follower's gap", &run, dr)?;
         figures::heat_map(&out.join("e_heatmap.png"), "spacing error e_i(t)", &run)?;
         println!("signals, summary and figures in {}", out.display());

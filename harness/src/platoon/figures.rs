@@ -1,5 +1,6 @@
 //! Platoon figures: every follower's gap over time, and the space-time heat map of the
-//! spacing error e (follower index × time, a diverging colour scale symmetric about 0).
+//! spacing error e (follower index × time, a diverging colour scale symmetric about 0 and
+//! logarithmic in |e| from 1 mm, so that errors 10⁻³ of follower 1's still show).
 
 use super::study::PlatoonRun;
 use crate::plots::{self, Panel, Series};
@@ -46,6 +47,12 @@ fn diverging(x: f64) -> RGBColor {
     }
 }
 
+/// Colour coordinate in [−1, 1]: sign(e)·log(1 + |e|/E0)/log(1 + e_max/E0).
+const E0: f64 = 1e-3;
+fn symlog(e: f64, emax: f64) -> f64 {
+    e.signum() * (e.abs() / E0).ln_1p() / (emax / E0).ln_1p()
+}
+
 /// The space-time heat map of e_i(t).
 pub fn heat_map(path: &Path, title: &str, run: &PlatoonRun) -> Result<()> {
     fonts();
@@ -55,12 +62,12 @@ pub fn heat_map(path: &Path, title: &str, run: &PlatoonRun) -> Result<()> {
         _ => return Err(anyhow!("{}: no samples to draw", path.display())),
     };
     let emax = run.e.iter().flatten().fold(0.0f64, |m, x| if x.is_finite() { m.max(x.abs()) } else { m });
-    let scale = if emax > 0.0 { emax } else { 1.0 };
+    let emax = if emax > 0.0 { emax } else { 1.0 };
     let root = BitMapBackend::new(path, (1100, 200 + 40 * n.min(25) as u32)).into_drawing_area();
     root.fill(&WHITE).map_err(|e| anyhow!("{}: {e}", path.display()))?;
     let (main, bar) = root.split_horizontally(980);
     let mut chart = ChartBuilder::on(&main)
-        .caption(format!("{title} (colour: e, ±{emax:.3} m)"), ("sans-serif", 18))
+        .caption(format!("{title} (colour: e, log scale from 1 mm to {emax:.3} m)"), ("sans-serif", 18))
         .margin(10)
         .x_label_area_size(40)
         .y_label_area_size(60)
@@ -72,6 +79,7 @@ pub fn heat_map(path: &Path, title: &str, run: &PlatoonRun) -> Result<()> {
         .x_desc("t [s]")
         .y_desc("follower i")
         .y_labels(n.min(20))
+        .y_label_formatter(&|y| format!("{}", y.round() as i64))
         .label_style(("sans-serif", 14))
         .draw()
         .map_err(|e| anyhow!("{e}"))?;
@@ -80,7 +88,7 @@ pub fn heat_map(path: &Path, title: &str, run: &PlatoonRun) -> Result<()> {
         let y = (i + 1) as f64;
         chart
             .draw_series(run.t.iter().zip(e).map(|(&t, &v)| {
-                Rectangle::new([(t, y - 0.5), (t + dt, y + 0.5)], diverging(v / scale).filled())
+                Rectangle::new([(t, y - 0.5), (t + dt, y + 0.5)], diverging(symlog(v, emax)).filled())
             }))
             .map_err(|e| anyhow!("{e}"))?;
     }
@@ -90,20 +98,25 @@ pub fn heat_map(path: &Path, title: &str, run: &PlatoonRun) -> Result<()> {
         .margin_bottom(50)
         .margin_right(10)
         .y_label_area_size(50)
-        .build_cartesian_2d(0.0..1.0, -emax.max(1e-12)..emax.max(1e-12))
+        .build_cartesian_2d(0.0..1.0, -1.0..1.0)
         .map_err(|e| anyhow!("{e}"))?;
     cb.configure_mesh()
         .disable_mesh()
         .disable_x_axis()
         .y_desc("e [m]")
+        .y_label_formatter(&|c: &f64| {
+            // Invert the symlog for the labels.
+            let e = c.signum() * E0 * ((c.abs() * (emax / E0).ln_1p()).exp() - 1.0);
+            format!("{e:.1e}")
+        })
         .label_style(("sans-serif", 12))
         .draw()
         .map_err(|e| anyhow!("{e}"))?;
     let steps = 100;
     cb.draw_series((0..steps).map(|k| {
-        let a = -emax + 2.0 * emax * k as f64 / steps as f64;
-        let b = a + 2.0 * emax / steps as f64;
-        Rectangle::new([(0.0, a), (1.0, b)], diverging(0.5 * (a + b) / scale).filled())
+        let a = -1.0 + 2.0 * k as f64 / steps as f64;
+        let b = a + 2.0 / steps as f64;
+        Rectangle::new([(0.0, a), (1.0, b)], diverging(0.5 * (a + b)).filled())
     }))
     .map_err(|e| anyhow!("{e}"))?;
     root.present().map_err(|e| anyhow!("{}: {e}", path.display()))?;

@@ -66,7 +66,10 @@ impl Loaded {
         let mut sources: Vec<String> = Vec::new();
         let mut fmus = Vec::new();
         let mut comp_fmu = Vec::new();
-        let tmp = std::env::temp_dir().join(format!("caev-ssp-{}", std::process::id()));
+        // One folder per call: several packages may be opened at once (threads, processes).
+        static OPENED: std::sync::atomic::AtomicUsize = std::sync::atomic::AtomicUsize::new(0);
+        let serial = OPENED.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+        let tmp = std::env::temp_dir().join(format!("caev-ssp-{}-{serial}", std::process::id()));
         for c in &sys.components {
             if let Some(k) = sources.iter().position(|s| *s == c.source) {
                 comp_fmu.push(k);
@@ -92,6 +95,15 @@ impl Loaded {
 
     pub fn fmu_of(&self, component: usize) -> &Fmu {
         &self.fmus[self.comp_fmu[component]]
+    }
+
+    /// The value a component's Real parameter takes: its binding, else the FMU's start value.
+    pub fn real_parameter(&self, component: usize, name: &str) -> Option<f64> {
+        let c = &self.package.system.components[component];
+        match c.bindings.iter().find(|b| b.name == name) {
+            Some(b) => Some(b.value.as_f64()),
+            None => self.fmu_of(component).variable(name).ok().and_then(|v| v.start),
+        }
     }
 
     fn check_against_fmus(&self) -> Result<(), SspError> {

@@ -44,8 +44,14 @@ fn modes(fmu: &Fmu) -> Vec<(DefenderMode, &'static str)> {
     m
 }
 
-/// One study run: the platoon written as a package and run by the master.
-pub fn run_case(fmu_path: &Path, ssp: &Path, da: f64, di: f64, mode: DefenderMode) -> Result<PlatoonRun> {
+/// One study run: the platoon written as a package and run by the master; with d_r.
+pub fn run_case(
+    fmu_path: &Path,
+    ssp: &Path,
+    da: f64,
+    di: f64,
+    mode: DefenderMode,
+) -> Result<(PlatoonRun, f64)> {
     let mut followers = vec![Follower { defender: mode, ..Follower::default() }; N];
     followers[0].delta_a = da;
     followers[0].delta_i = di;
@@ -53,7 +59,8 @@ pub fn run_case(fmu_path: &Path, ssp: &Path, da: f64, di: f64, mode: DefenderMod
     cli::write(&p, fmu_path, ssp)?;
     let loaded = Loaded::open(ssp)?;
     let opts = Options { start: 0.0, stop: 600.0, step: 0.01, parallel: true };
-    study::run(&loaded, &opts, None, 10)
+    let dr = loaded.real_parameter(0, "cacc.dr").unwrap_or(0.0);
+    Ok((study::run(&loaded, &opts, None, 10)?, dr))
 }
 
 fn row(s: &mut String, label: &str, values: impl Iterator<Item = String>) {
@@ -147,7 +154,7 @@ pub fn section(fmu_path: &Path, out: &Path) -> Result<String> {
     let mut nominal = Vec::new();
     let mut nominal_rows = String::new();
     for &(mode, name) in &defs {
-        let r = run_case(fmu_path, &packages.join(format!("nominal_{name}.ssp")), 0.0, 0.0, mode)?;
+        let (r, _) = run_case(fmu_path, &packages.join(format!("nominal_{name}.ssp")), 0.0, 0.0, mode)?;
         row(
             &mut nominal_rows,
             &format!("{name} | max \\|e_i\\| [m]"),
@@ -177,7 +184,7 @@ pub fn section(fmu_path: &Path, out: &Path) -> Result<String> {
         let mut figs = String::new();
         for (k, &(mode, name)) in defs.iter().enumerate() {
             let ssp = packages.join(format!("{stem}_{name}.ssp"));
-            let r = run_case(fmu_path, &ssp, da, di, mode)?;
+            let (r, dr) = run_case(fmu_path, &ssp, da, di, mode)?;
             let eff = effect(&r, &nominal[k]);
             row(
                 &mut table,
@@ -209,7 +216,7 @@ pub fn section(fmu_path: &Path, out: &Path) -> Result<String> {
             }
             let gap = format!("platoon_{stem}_{name}_gaps.png");
             let heat = format!("platoon_{stem}_{name}_e.png");
-            figures::gaps(&out.join(&gap), &format!("{label}; defender {name}: gaps"), &r, 5.0)?;
+            figures::gaps(&out.join(&gap), &format!("{label}; defender {name}: gaps"), &r, dr)?;
             figures::heat_map(&out.join(&heat), &format!("defender {name}: e_i(t)"), &r)?;
             let _ = writeln!(figs, "![{stem} {name} gaps]({gap})\n![{stem} {name} e]({heat})");
         }

@@ -525,6 +525,26 @@ fn line_of(text: &str, pos: usize) -> usize {
     1 + text.as_bytes()[..pos.min(text.len())].iter().filter(|&&b| b == b'\n').count()
 }
 
+/// Line numbers of increasing positions, counted incrementally (linear in the text).
+struct Lines<'a> {
+    text: &'a [u8],
+    pos: usize,
+    line: usize,
+}
+
+impl Lines<'_> {
+    fn at(&mut self, pos: usize) -> usize {
+        let pos = pos.min(self.text.len());
+        if pos < self.pos {
+            self.pos = 0;
+            self.line = 1;
+        }
+        self.line += self.text[self.pos..pos].iter().filter(|&&b| b == b'\n').count();
+        self.pos = pos;
+        self.line
+    }
+}
+
 struct Parser<'a> {
     text: &'a str,
     file: String,
@@ -563,6 +583,7 @@ impl<'a> Parser<'a> {
     fn run(mut self) -> Result<System, SspError> {
         let mut reader = Reader::from_str(self.text);
         reader.config_mut().expand_empty_elements = true;
+        let mut lines = Lines { text: self.text.as_bytes(), pos: 0, line: 1 };
         loop {
             let pos = reader.buffer_position() as usize;
             let ev = reader.read_event().map_err(|e| {
@@ -572,7 +593,7 @@ impl<'a> Parser<'a> {
             // The start tag begins after any whitespace skipped since `pos`.
             let skipped = self.text[pos.min(self.text.len())..].len()
                 - self.text[pos.min(self.text.len())..].trim_start().len();
-            let line = line_of(self.text, pos + skipped);
+            let line = lines.at(pos + skipped);
             match ev {
                 Event::Start(e) => {
                     self.start(&e, line)?;
