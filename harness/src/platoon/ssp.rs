@@ -600,7 +600,8 @@ impl<'a> Parser<'a> {
                     self.stack.push(String::from_utf8_lossy(e.local_name().as_ref()).into_owned());
                 }
                 Event::End(_) => {
-                    if self.stack.pop().as_deref() == Some("Parameter") {
+                    let closed = self.stack.pop();
+                    if closed.as_deref() == Some("Parameter") {
                         if let Some((name, line)) = self.param.take() {
                             return Err(self.err(
                                 line,

@@ -67,7 +67,7 @@ pub fn run(loaded: &Loaded, opts: &Options, csv_dir: Option<&Path>, every: usize
     let (mut t_s, mut e_s, mut d_s) = (Vec::new(), vec![Vec::new(); n], vec![Vec::new(); n]);
     let mut k = 0usize;
     let outcome = master::run(loaded, opts, &RECORD, |t, frame| {
-        let keep = k % every == 0;
+        let keep = k.is_multiple_of(every);
         for i in 0..n {
             let e = frame.get(i, E);
             if k > 0 {

@@ -80,7 +80,7 @@ pub fn constant_attack(sc: &Scenario, file: &str) -> Result<(f64, f64)> {
     {
         for (k, p) in list.iter().enumerate() {
             match *p {
-                Profile::Step { magnitude, onset, end: None } if onset == 0.0 => sums[ch] += magnitude,
+                Profile::Step { magnitude, onset: 0.0, end: None } => sums[ch] += magnitude,
                 other => bail!(
                     "{file}: attack.{label}[{k}] = {other:?}: a platoon binds each attack as a constant input from \
                      t = 0 (kind = \"step\", onset = 0, no end); SSP has no time-varying input source"
