@@ -347,7 +347,7 @@ fn a_lag_above_the_bound_amplifies_the_error_down_the_string() {
 }
 
 #[test]
-fn the_command_writes_a_package_libcosim_style_and_runs_it() {
+fn the_command_writes_the_package_and_rerunning_it_gives_the_same_summary() {
     let out = tmp("cmd");
     let st = caev()
         .args(["platoon", "-n", "3", "--stop-time", "5", "--attack", "1=3,0", "--out"])
