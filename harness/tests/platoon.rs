@@ -387,3 +387,19 @@ fn the_command_writes_the_package_and_rerunning_it_gives_the_same_summary() {
         std::fs::read_to_string(again.join("summary.csv")).unwrap()
     );
 }
+
+#[test]
+fn an_unpacked_description_runs_with_its_sources_beside_it() {
+    let dir = tmp("unpacked");
+    let sys = platoon(2, (1.0, 0.0)).system().unwrap();
+    std::fs::create_dir_all(dir.join("resources")).unwrap();
+    std::fs::copy(fmu(), dir.join(FMU_SOURCE)).unwrap();
+    std::fs::write(dir.join("SystemStructure.ssd"), sys.to_xml()).unwrap();
+    let from_ssd = Loaded::open(&dir.join("SystemStructure.ssd")).unwrap();
+    let from_ssp = open(&sys, "unpacked-ssp").unwrap();
+    let opts = Options { start: 0.0, stop: 5.0, step: 0.01, parallel: false };
+    let a = study::run(&from_ssd, &opts, None, 1).unwrap();
+    let b = study::run(&from_ssp, &opts, None, 1).unwrap();
+    assert_eq!(a.e, b.e);
+    assert!(a.stats[0].max_abs_e > 0.1, "the bound attack acts: {:?}", a.stats);
+}
