@@ -8,6 +8,7 @@ pub mod crosscheck;
 pub mod fmi2;
 pub mod importer;
 pub mod platform;
+pub mod platoon;
 pub mod plots;
 pub mod report;
 pub mod sweep;
