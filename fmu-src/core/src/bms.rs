@@ -50,11 +50,25 @@ pub struct BmsParams {
     pub kappa: f64,
     /// BMS proportional gain K_b [A/W] (literal mode).
     pub kb: f64,
+    /// Whether the BMS limits the current to its window (`false`: the unlimited loop, whose
+    /// infeasible requests and voltage-window violations stop the run).
+    pub current_limit: bool,
+    /// Discharge current limit I_dis [A] (> 0).
+    pub i_discharge_max: f64,
+    /// Charge (regeneration) current limit I_ch [A] (> 0): I ≥ −I_ch.
+    pub i_charge_max: f64,
 }
 
 impl Default for BmsParams {
     fn default() -> Self {
-        BmsParams { mode: PowerLoop::Ideal, kappa: 10.0, kb: 0.1 }
+        BmsParams {
+            mode: PowerLoop::Ideal,
+            kappa: 10.0,
+            kb: 0.1,
+            current_limit: true,
+            i_discharge_max: 30.0,
+            i_charge_max: 15.0,
+        }
     }
 }
 
@@ -62,6 +76,8 @@ impl BmsParams {
     pub fn validate(&self) -> Result<(), ParamError> {
         check("bms.kappa", self.kappa, Range::positive())?;
         check("bms.kb", self.kb, Range::positive())?;
+        check("bms.i_discharge_max", self.i_discharge_max, Range::positive())?;
+        check("bms.i_charge_max", self.i_charge_max, Range::positive())?;
         Ok(())
     }
 
@@ -73,6 +89,129 @@ impl BmsParams {
             PowerLoop::Literal => 1.0 / self.kb,
         }
     }
+}
+
+/// The BMS current window: `[−I_ch, I_dis] ∩ {I : v_min ≤ V(I) ≤ v_max}`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct CurrentWindow {
+    /// −I_ch [A].
+    pub i_lo: f64,
+    /// I_dis [A].
+    pub i_hi: f64,
+    pub v_min: f64,
+    pub v_max: f64,
+}
+
+/// Which edge of the window holds the current: 0 none, +1 the discharge side (I_dis or
+/// V = v_min), −1 the charge side (−I_ch or V = v_max).
+pub type LimitSide = i8;
+
+/// Solve the power loop inside the current window. The root of F is taken when it lies in the
+/// window; otherwise (a root beyond an edge, or no root at all: a request above what the cell
+/// can deliver) the current is the window's edge on that side, so the delivered power is
+/// continuous across the switch. Never fails.
+#[allow(clippy::too_many_arguments)]
+#[inline]
+pub fn solve_limited(
+    cell: &Cell,
+    bases: (f64, f64),
+    domain: (f64, f64),
+    p_req: f64,
+    delta_i: f64,
+    alpha: f64,
+    guess: f64,
+    w: &CurrentWindow,
+) -> (OperatingPoint, LimitSide) {
+    let side: LimitSide = match solve_current_in(cell, bases, domain, p_req, delta_i, alpha, guess) {
+        Ok(op) => {
+            let (i, v) = (op.current, op.eval.v);
+            if i >= w.i_lo && i <= w.i_hi && v >= w.v_min && v <= w.v_max {
+                return (op, 0);
+            }
+            // V decreases with I: too much current or too low a voltage is the discharge side.
+            if i > w.i_hi || v < w.v_min {
+                1
+            } else {
+                -1
+            }
+        }
+        Err(SolveFailure::NoRoot { .. }) => 1,
+    };
+    let i = window_edge(cell, bases, domain, w, side);
+    let eval = match cell.voltage(bases, i) {
+        Ok(e) => e,
+        // Only at the very edge of the stoichiometry domain through round-off.
+        Err(_) => VoltageEval { v: cell.voltage_value_clamped(bases, i), ..Default::default() },
+    };
+    (OperatingPoint { current: i, eval, evaluated_at: i, step: 0.0, evaluations: 0 }, side)
+}
+
+/// The current at the window's edge on `side` (+1 discharge, −1 charge): the current limit, or
+/// the current where V reaches the voltage limit if that comes first.
+fn window_edge(
+    cell: &Cell,
+    bases: (f64, f64),
+    (dom_lo, dom_hi): (f64, f64),
+    w: &CurrentWindow,
+    side: LimitSide,
+) -> f64 {
+    let span = dom_hi - dom_lo;
+    let inner = (dom_lo + 1e-9 * span, dom_hi - 1e-9 * span);
+    let (lo, hi) = (w.i_lo.max(inner.0), w.i_hi.min(inner.1));
+    let v_at = |i: f64| cell.voltage(bases, i).ok();
+    if side > 0 {
+        // V(hi) ≥ v_min: the current limit holds; else the current where V = v_min.
+        match v_at(hi) {
+            Some(e) if e.v >= w.v_min => hi,
+            _ => voltage_crossing(cell, bases, w.v_min, inner.0, hi).max(lo.min(hi)),
+        }
+    } else {
+        match v_at(lo) {
+            Some(e) if e.v <= w.v_max => lo,
+            _ => voltage_crossing(cell, bases, w.v_max, lo, inner.1).min(hi.max(lo)),
+        }
+    }
+}
+
+/// The current in [a, b] where V(I) = target (V decreases with I), by Newton's method safeguarded
+/// by bisection; an end of the interval when V stays on one side of the target there. Points
+/// outside the stoichiometry domain count as beyond the window on their side.
+fn voltage_crossing(cell: &Cell, bases: (f64, f64), target: f64, a: f64, b: f64) -> f64 {
+    // g(I) = V(I) − target: > 0 below the crossing, < 0 above it.
+    let g = |i: f64| -> (f64, f64) {
+        match cell.voltage(bases, i) {
+            Ok(e) => (e.v - target, e.dv_di),
+            Err((crate::error::Electrode::Anode, th)) if th <= 0.0 => (-1.0, 0.0),
+            Err((crate::error::Electrode::Cathode, th)) if th >= 1.0 => (-1.0, 0.0),
+            Err(_) => (1.0, 0.0),
+        }
+    };
+    let (mut lo, mut hi) = (a, b);
+    if g(lo).0 <= 0.0 {
+        return lo;
+    }
+    if g(hi).0 >= 0.0 {
+        return hi;
+    }
+    let mut i = 0.5 * (lo + hi);
+    for _ in 0..MAX_EVALS {
+        let (f, fp) = g(i);
+        if f == 0.0 {
+            return i;
+        }
+        if f > 0.0 {
+            lo = i;
+        } else {
+            hi = i;
+        }
+        let newton = if fp < 0.0 { i - f / fp } else { f64::NAN };
+        let next = if newton > lo && newton < hi { newton } else { 0.5 * (lo + hi) };
+        if (next - i).abs() <= 1e-13 * (1.0 + i.abs()) || hi - lo <= 1e-13 * (1.0 + i.abs()) {
+            return next;
+        }
+        i = next;
+    }
+    lo
 }
 
 /// Why the power loop could not be solved.

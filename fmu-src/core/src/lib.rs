@@ -19,6 +19,7 @@ pub mod error;
 pub mod leader;
 pub mod metrics;
 pub mod model;
+pub mod noise;
 pub mod policy;
 pub mod residual;
 pub mod scenario;

@@ -24,6 +24,14 @@ pub struct Metrics {
     pub agent_steps: u64,
     /// max |I| [A].
     pub peak_abs_current: f64,
+    /// Time with the BMS current window active [s], and how often it engaged (a step ending
+    /// on the window's edge after one that did not).
+    pub limit_time: f64,
+    pub limit_engagements: u64,
+    /// The side of the window at the last recorded point (0, +1, −1).
+    pub limit_side: f64,
+    /// How often the car came to rest with brakes holding (a located crossing of w = 0).
+    pub stops: u64,
 }
 
 impl Default for Metrics {
@@ -40,6 +48,10 @@ impl Default for Metrics {
             reward: 0.0,
             agent_steps: 0,
             peak_abs_current: 0.0,
+            limit_time: 0.0,
+            limit_engagements: 0,
+            limit_side: 0.0,
+            stops: 0,
         }
     }
 }
@@ -48,7 +60,8 @@ impl Metrics {
     /// Record the state reached at time `t` after an interval of length `dt`
     /// (`dt` = 0 for the initial point).
     #[inline]
-    pub fn record(&mut self, t: f64, dt: f64, margin: f64, d: f64, e: f64, current: f64) {
+    #[allow(clippy::too_many_arguments)]
+    pub fn record(&mut self, t: f64, dt: f64, margin: f64, d: f64, e: f64, current: f64, limit: f64) {
         if margin < self.min_margin {
             self.min_margin = margin;
             self.min_margin_time = t;
@@ -66,6 +79,13 @@ impl Metrics {
         }
         self.duration += dt;
         self.peak_abs_current = self.peak_abs_current.max(current.abs());
+        if limit != 0.0 {
+            self.limit_time += dt;
+            if limit != self.limit_side {
+                self.limit_engagements += 1;
+            }
+        }
+        self.limit_side = limit;
     }
 
     /// Fraction of the run with |e| ≤ 1 m.
@@ -94,6 +114,9 @@ impl Metrics {
             ("paper reward (sum)", self.reward, "-"),
             ("agent steps", self.agent_steps as f64, "-"),
             ("peak |I|", self.peak_abs_current, "A"),
+            ("BMS limit active", self.limit_time, "s"),
+            ("BMS limit engagements", self.limit_engagements as f64, "-"),
+            ("stops (brakes hold)", self.stops as f64, "-"),
         ]
     }
 }

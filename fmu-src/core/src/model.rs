@@ -7,12 +7,13 @@
 //! (so RK4 never integrates across a kink of w_c) and at every agent sample time.
 
 use crate::battery::{Cell, CellParams, CellStep, VoltageEval, MAX_SHELLS, SHELL_PAD};
-use crate::bms::{solve_current_in, BmsParams, OperatingPoint, SolveFailure};
+use crate::bms::{solve_current_in, solve_limited, BmsParams, CurrentWindow, OperatingPoint, SolveFailure};
 use crate::cacc::CaccParams;
 use crate::defender::{paper_reward, DefenderImpl, DefenderMode, DefenderParams, Observation};
 use crate::error::{check, Electrode, ModelError, ParamError, Range};
 use crate::leader::{Leader, LeaderParams, Segment};
 use crate::metrics::Metrics;
+use crate::noise::{self, NoiseParams, NoiseState, CHANNELS};
 use crate::residual::{MotionEstimator, ResidualParams};
 use crate::vehicle::{self, VehicleParams, VehicleState};
 use serde::{Deserialize, Serialize};
@@ -56,6 +57,7 @@ pub struct Params {
     pub residual: ResidualParams,
     pub defender: DefenderParams,
     pub solver: SolverParams,
+    pub noise: NoiseParams,
 }
 
 impl Params {
@@ -68,6 +70,7 @@ impl Params {
         self.leader.validate()?;
         self.residual.validate()?;
         self.defender.validate()?;
+        self.noise.validate()?;
         check("solver.internal_step", self.solver.internal_step, Range::left_open(0.0, 1.0))?;
         Ok(())
     }
@@ -170,8 +173,12 @@ pub struct Aux {
     pub power: f64,
     pub u: f64,
     pub v_hat: f64,
-    /// Observer output injection ℓ·(V − V̂), held over the following internal step.
+    /// Observer output injection ℓ·(V_m − V̂), held over the following internal step.
     pub injection: f64,
+    /// Realised acceleration ẇ [m/s²] (0 while the brakes hold the car at standstill).
+    pub a_real: f64,
+    /// Active side of the BMS current window: 0 none, +1 discharge, −1 charge.
+    pub limit: f64,
 }
 
 /// The complete, plain-data state of a model instance.
@@ -202,6 +209,8 @@ pub struct State {
     pub aux_valid: bool,
     /// Count of internal steps where V left its window (policy `warn`).
     pub window_violations: u64,
+    /// The measurement-noise generator and the held errors of the measured channels.
+    pub noise: NoiseState,
     pub metrics: Metrics,
 }
 
@@ -223,6 +232,7 @@ impl State {
             aux: Aux::default(),
             aux_valid: false,
             window_violations: 0,
+            noise: NoiseState::default(),
             metrics: Metrics::default(),
         }
     }
@@ -235,6 +245,7 @@ pub struct Outputs {
     pub d: f64,
     pub w: f64,
     pub a: f64,
+    pub a_real: f64,
     pub e: f64,
     pub e_dot: f64,
     pub w_c: f64,
@@ -251,6 +262,7 @@ pub struct Outputs {
     pub ocv: f64,
     pub power: f64,
     pub u: f64,
+    pub bms_limit: f64,
     pub cs_anode: f64,
     pub cs_cathode: f64,
     pub soc: f64,
@@ -288,7 +300,8 @@ signals! {
     time, "s", "Simulation time";
     d, "m", "Gap to the predecessor d";
     w, "m/s", "Ego speed w";
-    a, "m/s2", "Ego acceleration a";
+    a, "m/s2", "Ego acceleration a (the powertrain/brake actuator's, first-order lag of u)";
+    a_real, "m/s2", "Realised acceleration dw/dt (0 while the brakes hold the car at standstill)";
     e, "m", "Spacing error e = d - h*w - d_r";
     e_dot, "m/s", "Spacing-error rate de/dt = w_c - w - h*a";
     w_c, "m/s", "Predecessor speed w_c";
@@ -305,13 +318,14 @@ signals! {
     ocv, "V", "Open-circuit voltage at the surface stoichiometries";
     power, "W", "Delivered power P = V*I";
     u, "m/s2", "Powertrain input u = P/kappa";
+    bms_limit, "1", "BMS current window active: 0 none, +1 discharge side (I_dis or V = v_min), -1 charge side (-I_ch or V = v_max)";
     cs_anode, "mol/m3", "Anode surface concentration c_a (the paper's anode concentration)";
     cs_cathode, "mol/m3", "Cathode surface concentration";
     soc, "1", "State of charge (anode mean stoichiometry on its 0-100 % window)";
-    r_v_d, "m", "Motion residual, gap component d - d_hat";
-    r_v_w, "m/s", "Motion residual, speed component w - w_hat";
-    r_v, "m/s2", "Motion residual r_v = a - a_hat (the agent's observation)";
-    r_b, "V", "Battery residual r_b = V - V_hat";
+    r_v_d, "m", "Motion residual, gap component d_m - d_hat (measured gap)";
+    r_v_w, "m/s", "Motion residual, speed component w_m - w_hat (measured speed)";
+    r_v, "m/s2", "Motion residual r_v = a_m - a_hat (measured acceleration; the agent's observation)";
+    r_b, "V", "Battery residual r_b = V_m - V_hat (measured voltage)";
     v_hat, "V", "Battery observer's voltage V_hat";
     charge, "C", "Charge delivered since the start, integral of I dt";
     unsafe_gap, "1", "1 while d < d_r";
@@ -335,6 +349,10 @@ struct System {
     residual_gain: f64,
     /// The particles' RK4 map for the internal step.
     step_map: CellStep,
+    /// The BMS current window, when the limit is on.
+    window: Option<CurrentWindow>,
+    /// Whether any noise channel is random (draws at every agent sample).
+    noise_random: bool,
 }
 
 /// Scratch of the integrator (not part of the state).
@@ -412,6 +430,13 @@ impl Model {
             residual_decay: (-lambda * params.defender.sample_time).exp(),
             residual_gain: 1.0 / (lambda * tau),
             step_map: cell.step_map(params.solver.internal_step),
+            window: params.bms.current_limit.then_some(CurrentWindow {
+                i_lo: -params.bms.i_charge_max,
+                i_hi: params.bms.i_discharge_max,
+                v_min: params.battery.v_min,
+                v_max: params.battery.v_max,
+            }),
+            noise_random: params.noise.random(),
         };
         let s = State::zeroed(t_start);
         let work = Box::new(Work { xs: [0.0; STATE_LEN], short: None });
@@ -443,6 +468,7 @@ impl Model {
         s.i_rate = 0.0;
         s.aux_valid = false;
         s.window_violations = 0;
+        s.noise = NoiseState::new(&sys.p.noise);
         s.metrics = Metrics::default();
     }
 
@@ -546,7 +572,16 @@ impl Model {
             if t_end - t_next <= tol {
                 t_next = t_end;
             }
-            self.rk4_step(t, t_next, &seg)?;
+            if let Some(t_stop) = self.rk4_step(t, t_next, &seg, false)? {
+                // The car comes to rest inside the step: integrate up to the located crossing of
+                // w = 0, then hold it there (the next step starts in the standstill mode).
+                if t_stop - t > tol {
+                    self.rk4_step(t, t_stop, &seg, true)?;
+                }
+                self.s.x[VEH + 1] = 0.0;
+                self.s.aux_valid = false;
+                self.s.metrics.stops += 1;
+            }
         }
         // Land exactly on the requested time (drift-free bookkeeping for the caller).
         self.s.t = t_end;
@@ -573,7 +608,8 @@ impl Model {
         if !self.s.aux_valid {
             let seg = self.segment(self.s.t);
             let (sys, s) = (&self.sys, &mut self.s);
-            let at = Loop { sys, seg, inp: s.inputs, u_rl: s.u_rl };
+            let hold = vehicle::holds(&sys.p.vehicle, &VehicleState::from_slice(&s.x[VEH..VEH + 3]));
+            let at = Loop { sys, seg, inp: s.inputs, u_rl: s.u_rl, hold, noise: s.noise.held };
             let aux = at.point(s.t, &s.x, &mut s.i_guess, &mut s.k1)?;
             s.aux = aux;
             s.aux_valid = true;
@@ -582,17 +618,26 @@ impl Model {
     }
 
     fn sample_defender(&mut self) -> Result<(), ModelError> {
+        if self.sys.noise_random {
+            // A new sensor sample: fresh noise on every measured channel, held until the next.
+            self.s.noise.sample(&self.sys.p.noise);
+            self.s.aux_valid = false;
+        }
         self.ensure_aux()?;
         let (sys, s) = (&self.sys, &mut self.s);
         let aux = &s.aux;
-        let r = residual_vec(&s.x);
+        let nz = &s.noise.held;
+        let r = residual_vec(&s.x, nz);
+        // The spacing error from the measured gap and speed.
+        let e_m = aux.e + nz[noise::GAP] - sys.p.cacc.h * nz[noise::SPEED];
+        let v_m = aux.cell.v + nz[noise::VOLTAGE];
         let obs = Observation {
             time: s.t,
-            e: aux.e,
+            e: e_m,
             r_v: r[2],
             r_v_vec: r,
-            r_b: aux.cell.v - aux.v_hat,
-            voltage: aux.cell.v,
+            r_b: v_m - aux.v_hat,
+            voltage: v_m,
             u_prev: s.u_rl,
             r_v_prev: s.r_v_prev,
             u_external: s.inputs.u_rl,
@@ -621,12 +666,22 @@ impl Model {
             let s = &mut self.s;
             let d = s.x[VEH];
             let dr = self.sys.p.cacc.dr;
-            s.metrics.record(s.t, 0.0, d - dr, d, s.aux.e, s.aux.current);
+            s.metrics.record(s.t, 0.0, d - dr, d, s.aux.e, s.aux.current, s.aux.limit);
         }
         Ok(())
     }
 
-    fn rk4_step(&mut self, t: f64, t_next: f64, seg: &Segment) -> Result<(), ModelError> {
+    /// One RK4 step from `t` to `t_next`, committed unless the car, moving at the start, would
+    /// end it with w < 0 with brakes that hold: then nothing is committed and the located time
+    /// of the crossing of w = 0 is returned (`to_stop`: this is the step to that crossing;
+    /// commit it whatever the sign of w at its end).
+    fn rk4_step(
+        &mut self,
+        t: f64,
+        t_next: f64,
+        seg: &Segment,
+        to_stop: bool,
+    ) -> Result<Option<f64>, ModelError> {
         self.ensure_aux()?;
         let (sys, s, w) = (&self.sys, &mut self.s, &mut *self.work);
         let h = sys.p.solver.internal_step;
@@ -648,6 +703,8 @@ impl Model {
         let m = sys.m;
         let (inp, u_rl) = (s.inputs, s.u_rl);
         let x = &s.x;
+        let hold = vehicle::holds(&sys.p.vehicle, &VehicleState::from_slice(&x[VEH..VEH + 3]));
+        let nz = s.noise.held;
         let (cn, cp) = (shells(x, m, PLANT_N), shells(x, m, PLANT_P));
         let k1 = &s.k1;
         // Predict each stage's current from the last step's dI/dt, so that one Newton
@@ -660,7 +717,7 @@ impl Model {
         axpy(&mut xf, &x[..FAST], half, k1);
         let surf = map.stage_surfaces(cn, cp);
         let bases = map.stage_bases(2, &surf, &[i1, 0.0, 0.0]);
-        let lp = Loop { sys, seg: *seg, inp, u_rl };
+        let lp = Loop { sys, seg: *seg, inp, u_rl, hold, noise: nz };
         let i2 = lp.stage(t + half, &xf, bases, &mut guess, &mut k2)?;
         axpy(&mut xf, &x[..FAST], half, &k2);
         let bases = map.stage_bases(3, &surf, &[i1, i2, 0.0]);
@@ -674,13 +731,20 @@ impl Model {
         for j in 0..FAST {
             xs[j] = x[j] + sixth * (k1[j] + 2.0 * (k2[j] + k3[j]) + k4[j]);
         }
+        if sys.p.vehicle.brake_hold && !hold && !to_stop && xs[VEH + 1] < 0.0 {
+            // Moving at the start, w < 0 at the end: locate w = 0 on the cubic Hermite
+            // interpolant of w (ẇ = a at both ends in the moving mode).
+            let theta = hermite_root(x[VEH + 1], k1[VEH + 1] * dt, xs[VEH + 1], xs[VEH + 2] * dt);
+            return Ok(Some(t + theta * (t_next - t)));
+        }
         // Particles: the plant at the stage currents; the observer at the sensed currents, with
         // its output injection ℓ·(V − V̂) held over the step (a uniform source on its shells).
         let [new_pn, new_pp, new_on, new_op] = shells_mut(xs, m);
         let currents = [i1, i2, i3, i4];
         let (pn, pp) = (padded(x, m, PLANT_N), padded(x, m, PLANT_P));
         map.advance((pn, pp), &currents, (0.0, 0.0), (new_pn, new_pp));
-        let di = inp.delta_i;
+        // The observer's current sensor: the attack and the sensor's noise.
+        let di = inp.delta_i + nz[noise::CURRENT];
         let sensed = [i1 + di, i2 + di, i3 + di, i4 + di];
         let inj = dt * s.aux.injection;
         let shifts = (inj * sys.cell.params.anode.c_max, -inj * sys.cell.params.cathode.c_max);
@@ -692,7 +756,8 @@ impl Model {
         let seg_next =
             if self_is_external(sys) { *seg } else { sys.leader.segment(t_next, (inp.w_c, inp.a_c)) };
         let mut k1_next = [0.0; FAST];
-        let at = Loop { seg: seg_next, ..lp };
+        let hold_next = vehicle::holds(&sys.p.vehicle, &VehicleState::from_slice(&xs[VEH..VEH + 3]));
+        let at = Loop { seg: seg_next, hold: hold_next, ..lp };
         let aux = at.point(t_next, xs, &mut guess, &mut k1_next)?;
         for (q, name) in
             [(aux.current, "battery current I"), (aux.cell.v, "terminal voltage V"), (xs[VEH], "gap d")]
@@ -701,7 +766,10 @@ impl Model {
                 return Err(ModelError::NonFinite { time: t_next, quantity: name, value: q });
             }
         }
-        let out_of_window = aux.cell.v < sys.cell.params.v_min || aux.cell.v > sys.cell.params.v_max;
+        // With the current limit on, V stays in the window up to the edge solve's round-off.
+        let tol = if sys.window.is_some() { 1e-9 } else { 0.0 };
+        let out_of_window =
+            aux.cell.v < sys.cell.params.v_min - tol || aux.cell.v > sys.cell.params.v_max + tol;
         if out_of_window {
             match sys.p.solver.voltage_window {
                 WindowPolicy::Error => sys.cell.check_window(t_next, aux.cell.v)?,
@@ -718,15 +786,15 @@ impl Model {
         s.i_rate = (aux.current - i1) / dt;
         s.t = t_next;
         let d = s.x[VEH];
-        s.metrics.record(t_next, t_next - t, d - sys.p.cacc.dr, d, aux.e, aux.current);
-        Ok(())
+        s.metrics.record(t_next, t_next - t, d - sys.p.cacc.dr, d, aux.e, aux.current, aux.limit);
+        Ok(None)
     }
 
     fn outputs_from_aux(&self) -> Outputs {
         let (sys, s) = (&self.sys, &self.s);
         let a = &s.aux;
         let x = VehicleState::from_slice(&s.x[VEH..VEH + 3]);
-        let r = residual_vec(&s.x);
+        let r = residual_vec(&s.x, &s.noise.held);
         let margin = x.d - sys.p.cacc.dr;
         let m = sys.m;
         Outputs {
@@ -734,6 +802,7 @@ impl Model {
             d: x.d,
             w: x.w,
             a: x.a,
+            a_real: a.a_real,
             e: a.e,
             e_dot: a.e_dot,
             w_c: a.w_c,
@@ -750,13 +819,14 @@ impl Model {
             ocv: a.cell.ocv,
             power: a.power,
             u: a.u,
+            bms_limit: a.limit,
             cs_anode: a.cell.cs_n,
             cs_cathode: a.cell.cs_p,
             soc: sys.cell.soc(shells(&s.x, m, PLANT_N)),
             r_v_d: r[0],
             r_v_w: r[1],
             r_v: r[2],
-            r_b: a.cell.v - a.v_hat,
+            r_b: a.cell.v + s.noise.held[noise::VOLTAGE] - a.v_hat,
             v_hat: a.v_hat,
             charge: s.x[CHARGE],
             unsafe_gap: if margin < 0.0 { 1.0 } else { 0.0 },
@@ -784,9 +854,37 @@ fn axpy(out: &mut [f64], x: &[f64], h: f64, k: &[f64]) {
     }
 }
 
+/// The motion residual from the measured state: x + (held noise) − x̂.
 #[inline]
-fn residual_vec(x: &[f64]) -> [f64; 3] {
-    [x[VEH] - x[EST], x[VEH + 1] - x[EST + 1], x[VEH + 2] - x[EST + 2]]
+fn residual_vec(x: &[f64], nz: &[f64; CHANNELS]) -> [f64; 3] {
+    [
+        x[VEH] + nz[noise::GAP] - x[EST],
+        x[VEH + 1] + nz[noise::SPEED] - x[EST + 1],
+        x[VEH + 2] + nz[noise::ACCEL] - x[EST + 2],
+    ]
+}
+
+/// The root θ ∈ [0, 1] of the cubic Hermite interpolant with values `w0 ≥ 0`, `w1 < 0` and
+/// slopes (per unit θ) `s0`, `s1`, by bisection on its sign change (to round-off).
+fn hermite_root(w0: f64, s0: f64, w1: f64, s1: f64) -> f64 {
+    let h = |th: f64| {
+        let (t2, t3) = (th * th, th * th * th);
+        (2.0 * t3 - 3.0 * t2 + 1.0) * w0
+            + (t3 - 2.0 * t2 + th) * s0
+            + (3.0 * t2 - 2.0 * t3) * w1
+            + (t3 - t2) * s1
+    };
+    let (mut lo, mut hi) = (0.0, 1.0);
+    for _ in 0..60 {
+        let mid = 0.5 * (lo + hi);
+        if h(mid) >= 0.0 {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+    }
+    // The last point where the interpolant is still ≥ 0: the step to it ends with w ≈ 0.
+    lo
 }
 
 /// What the closed loop is evaluated with over one step: the instance's constants, the leader's
@@ -797,6 +895,10 @@ struct Loop<'a> {
     seg: Segment,
     inp: Inputs,
     u_rl: f64,
+    /// The vehicle's mode over the step (brakes holding at standstill).
+    hold: bool,
+    /// The held measurement errors of the detection layer's channels.
+    noise: [f64; CHANNELS],
 }
 
 impl Loop<'_> {
@@ -829,13 +931,19 @@ impl Loop<'_> {
         if !(domain.0 < domain.1) {
             return Err(stoichiometry_error(cell, bases, t));
         }
-        let op_point = solve_current_in(cell, bases, domain, p_req, inp.delta_i, sys.alpha, *guess).map_err(
-            |f| match f {
-                SolveFailure::NoRoot { p_max } => {
-                    ModelError::NoPowerSolution { time: t, p_req, p_max, mode: p.bms.mode.name() }
-                }
-            },
-        )?;
+        let (op_point, limit) = match &sys.window {
+            Some(w) => solve_limited(cell, bases, domain, p_req, inp.delta_i, sys.alpha, *guess, w),
+            None => (
+                solve_current_in(cell, bases, domain, p_req, inp.delta_i, sys.alpha, *guess).map_err(
+                    |f| match f {
+                        SolveFailure::NoRoot { p_max } => {
+                            ModelError::NoPowerSolution { time: t, p_req, p_max, mode: p.bms.mode.name() }
+                        }
+                    },
+                )?,
+                0,
+            ),
+        };
         let current = op_point.current;
         *guess = current;
         let ev = op_point.eval;
@@ -843,13 +951,16 @@ impl Loop<'_> {
         let u = power * (1.0 / p.bms.kappa);
 
         // Vehicle.
-        let dv = vehicle::rate(&p.vehicle, &veh, w_c, u);
+        let dv = vehicle::rate(&p.vehicle, &veh, w_c, u, self.hold);
         dx[VEH..VEH + 3].copy_from_slice(&dv);
 
-        // Motion estimator, driven by the attack-free leader prediction (û = [w_c, a_c, d_r]).
-        let xv = [veh.d, veh.w, veh.a];
+        // Motion estimator on the measured state, driven by the attack-free leader prediction as
+        // received (û = [w_c, a_c, d_r]), in the plant's mode.
+        let nz = &self.noise;
+        let xv = [veh.d + nz[noise::GAP], veh.w + nz[noise::SPEED], veh.a + nz[noise::ACCEL]];
         let xh = [xf[EST], xf[EST + 1], xf[EST + 2]];
-        dx[EST..EST + 3].copy_from_slice(&sys.est.rate(&xv, &xh, w_c, a_c));
+        let (w_m, a_m) = (w_c + nz[noise::PRED_SPEED], a_c + nz[noise::PRED_ACCEL]);
+        dx[EST..EST + 3].copy_from_slice(&sys.est.rate(&xv, &xh, w_m, a_m, self.hold));
         dx[CHARGE] = current;
 
         let aux = Aux {
@@ -867,6 +978,8 @@ impl Loop<'_> {
             u,
             v_hat: f64::NAN,
             injection: 0.0,
+            a_real: dv[1],
+            limit: limit as f64,
         };
         Ok((aux, op_point))
     }
@@ -901,13 +1014,15 @@ impl Loop<'_> {
         // Newton step), so without a current attack V̂ equals V bitwise. An estimate driven to the
         // edge of the range by a biased sensor is clamped, not an error.
         let obases = cell.surface_bases(on, op);
-        let at = op_point.evaluated_at + inp.delta_i;
+        let n_i = self.noise[noise::CURRENT];
+        let at = op_point.evaluated_at + inp.delta_i + n_i;
         let v_hat = match cell.voltage(obases, at) {
             Ok(e) => e.v + e.dv_di * op_point.step,
-            Err(_) => cell.voltage_value_clamped(obases, aux.current_sensed),
+            Err(_) => cell.voltage_value_clamped(obases, aux.current_sensed + n_i),
         };
         aux.v_hat = v_hat;
-        aux.injection = sys.p.residual.observer_gain * (aux.cell.v - v_hat);
+        let v_m = aux.cell.v + self.noise[noise::VOLTAGE];
+        aux.injection = sys.p.residual.observer_gain * (v_m - v_hat);
         Ok(aux)
     }
 }

@@ -83,8 +83,13 @@ impl MotionEstimator {
 
     /// x̂̇ for measured state `x`, estimate `xh`, predicted predecessor data (ŵ_c, â_c):
     /// `A x̂ + B û + M_v (x − x̂) = −λ x̂ + M_v x + B û` (as A − M_v = −λI).
+    ///
+    /// With `hold` (the plant's standstill mode, a discrete signal the vehicle knows: brakes
+    /// holding at w = 0) the nominal model holds too: the speed row's `A x` term is the realised
+    /// acceleration `max(a, 0)` instead of `a`, as in the plant, so the residual stays 0 at rest
+    /// without an attack.
     #[inline]
-    pub fn rate(&self, x: &[f64; 3], xh: &[f64; 3], w_hat: f64, a_hat: f64) -> [f64; 3] {
+    pub fn rate(&self, x: &[f64; 3], xh: &[f64; 3], w_hat: f64, a_hat: f64, hold: bool) -> [f64; 3] {
         let (m, b, l) = (&self.m, &self.b, self.lambda);
         let row = |r: usize| {
             -l * xh[r]
@@ -95,6 +100,11 @@ impl MotionEstimator {
                 + b[(r, 1)] * a_hat
                 + b[(r, 2)] * self.dr
         };
-        [row(0), row(1), row(2)]
+        let mut r1 = row(1);
+        if hold {
+            // A[(1, 2)] = 1: replace its a by the realised acceleration.
+            r1 += m[(1, 2)] * (crate::vehicle::realised_acceleration(x[2], true) - x[2]);
+        }
+        [row(0), r1, row(2)]
     }
 }

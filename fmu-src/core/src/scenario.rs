@@ -28,6 +28,7 @@ use crate::error::{check, ModelError, ParamError, Range};
 use crate::leader::LeaderParams;
 use crate::metrics::Metrics;
 use crate::model::{Inputs, Model, Outputs, Params, SolverParams};
+use crate::noise::NoiseParams;
 use crate::residual::ResidualParams;
 use crate::vehicle::VehicleParams;
 use crate::Defender;
@@ -53,6 +54,8 @@ pub struct Scenario {
     pub residual: ResidualParams,
     pub defender: DefenderParams,
     pub solver: SolverParams,
+    /// Measurement noise of the detection layer (off by default).
+    pub noise: NoiseParams,
     pub attack: Attack,
 }
 
@@ -71,6 +74,7 @@ impl Default for Scenario {
             residual: p.residual,
             defender: p.defender,
             solver: p.solver,
+            noise: p.noise,
             attack: Attack::default(),
         }
     }
@@ -112,6 +116,7 @@ impl Scenario {
             residual: self.residual,
             defender: self.defender,
             solver: self.solver,
+            noise: self.noise,
         }
     }
 

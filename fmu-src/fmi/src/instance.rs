@@ -472,7 +472,25 @@ impl Instance {
         }
         self.sync()?;
         self.outputs = None;
-        match self.model.advance_to(t_end) {
+        let engaged_before = self.model.metrics().limit_engagements;
+        let result = self.model.advance_to(t_end);
+        let m = self.model.metrics();
+        if m.limit_engagements > engaged_before && self.logger.enabled(Category::BmsLimit) {
+            let side = match m.limit_side {
+                s if s > 0.0 => "now on the discharge side",
+                s if s < 0.0 => "now on the charge side",
+                _ => "released again by the end of the step",
+            };
+            let count = m.limit_engagements - engaged_before;
+            self.logger.log(
+                Status::Warning,
+                Category::BmsLimit,
+                &format!(
+                    "BMS current window engaged {count} time(s) in the step from {now} s to {t_end} s                      (now on the {side} side: the current saturates at the window's edge, the vehicle                      gets the power the cell can deliver)"
+                ),
+            );
+        }
+        match result {
             Ok(()) => {
                 self.clock = next;
                 self.last_successful_time = t_end;

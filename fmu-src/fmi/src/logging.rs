@@ -1,21 +1,22 @@
 //! Logging through the host's `fmi2CallbackLogger`, filtered by the declared log categories.
 //!
 //! At instantiation `logEvents` and `logAll` follow `loggingOn`; the status categories
-//! (`logStatusWarning` … `logStatusFatal`) start enabled so a host always learns why a call
-//! failed. `fmi2SetDebugLogging(on, 0, NULL)` switches every category; with names it switches
+//! (`logStatusWarning` … `logStatusFatal`) and the model's warning `logBmsLimit` start enabled
+//! so a host always learns why a call failed or when the BMS limited the current. `fmi2SetDebugLogging(on, 0, NULL)` switches every category; with names it switches
 //! just those. A message is sent when its category, or `logAll`, is enabled.
 
 use crate::fmi2::{fmi2CallbackLogger, fmi2ComponentEnvironment, Status};
 use std::ffi::CString;
 
 /// The declared categories, in `<LogCategories>` order.
-pub const CATEGORIES: [(&str, &str); 6] = [
+pub const CATEGORIES: [(&str, &str); 7] = [
     ("logEvents", "Life-cycle events: instantiation, initialization, reset, FMU states"),
     ("logStatusWarning", "Calls that return fmi2Warning"),
     ("logStatusDiscard", "Calls that return fmi2Discard (a step the model could not take)"),
     ("logStatusError", "Calls that return fmi2Error"),
     ("logStatusFatal", "Calls that return fmi2Fatal"),
     ("logAll", "Everything, including a trace of every call"),
+    ("logBmsLimit", "Warnings when the BMS current window engages (the current saturates at its edge; the step still succeeds)"),
 ];
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -26,6 +27,7 @@ pub enum Category {
     Error = 3,
     Fatal = 4,
     All = 5,
+    BmsLimit = 6,
 }
 
 impl Category {
@@ -48,7 +50,7 @@ pub struct Logger {
     callback: fmi2CallbackLogger,
     env: fmi2ComponentEnvironment,
     instance_name: CString,
-    enabled: [bool; 6],
+    enabled: [bool; 7],
 }
 
 impl Logger {
@@ -58,18 +60,18 @@ impl Logger {
         instance_name: &str,
         logging_on: bool,
     ) -> Logger {
-        let mut l = Logger { callback, env, instance_name: to_cstring(instance_name), enabled: [false; 6] };
+        let mut l = Logger { callback, env, instance_name: to_cstring(instance_name), enabled: [false; 7] };
         l.reset(logging_on);
         l
     }
 
     /// The switches as at instantiation.
     pub fn reset(&mut self, logging_on: bool) {
-        self.enabled = [logging_on, true, true, true, true, logging_on];
+        self.enabled = [logging_on, true, true, true, true, logging_on, true];
     }
 
     pub fn set_all(&mut self, on: bool) {
-        self.enabled = [on; 6];
+        self.enabled = [on; 7];
     }
 
     /// Switch one category by name; `false` if the name is not declared.

@@ -21,10 +21,11 @@ use crate::instance::{time_tolerance, Clock, Phase};
 use crate::variables::{Access, Type, TABLE};
 use caev_core::battery::VoltageEval;
 use caev_core::model::Aux;
+use caev_core::noise::NoiseState;
 use caev_core::{Inputs, Metrics, Params, State};
 
 pub const TAG: &[u8; 8] = b"SCAEVST\0";
-pub const VERSION: u32 = 3;
+pub const VERSION: u32 = 4;
 pub const HEADER_LEN: usize = 8 + 4 + 8 + 8;
 
 /// Marks a live FMU state behind an `fmi2FMUstate` handle.
@@ -132,6 +133,7 @@ impl Writer {
             aux,
             aux_valid,
             window_violations,
+            noise,
             metrics,
         } = s;
         self.f64(*t);
@@ -156,12 +158,17 @@ impl Writer {
             u,
             v_hat,
             injection,
+            a_real,
+            limit,
         } = aux;
         self.f64s(&[*w_c, *a_c, *e, *e_dot, *u_req, *u_cmd, *p_req, *current, *current_sensed]);
         let VoltageEval { v, dv_di, cs_n, cs_p, ocv } = cell;
-        self.f64s(&[*v, *dv_di, *cs_n, *cs_p, *ocv, *power, *u, *v_hat, *injection]);
+        self.f64s(&[*v, *dv_di, *cs_n, *cs_p, *ocv, *power, *u, *v_hat, *injection, *a_real, *limit]);
         self.bool(*aux_valid);
         self.u64(*window_violations);
+        let NoiseState { rng, held } = noise;
+        rng.iter().for_each(|r| self.u64(*r));
+        self.f64s(held);
         let Metrics {
             min_margin,
             min_margin_time,
@@ -174,6 +181,10 @@ impl Writer {
             reward,
             agent_steps,
             peak_abs_current,
+            limit_time,
+            limit_engagements,
+            limit_side,
+            stops,
         } = metrics;
         self.f64s(&[*min_margin, *min_margin_time, *unsafe_time]);
         self.bool(*collision);
@@ -181,6 +192,10 @@ impl Writer {
         self.f64s(&[collision_time.unwrap_or(0.0), *max_abs_e, *time_e_within_1m, *duration, *reward]);
         self.u64(*agent_steps);
         self.f64(*peak_abs_current);
+        self.f64(*limit_time);
+        self.u64(*limit_engagements);
+        self.f64(*limit_side);
+        self.u64(*stops);
     }
 }
 
@@ -352,11 +367,22 @@ impl<'a> Reader<'a> {
             &mut a.u,
             &mut a.v_hat,
             &mut a.injection,
+            &mut a.a_real,
+            &mut a.limit,
         ] {
             *slot = self.f64()?;
         }
         s.aux_valid = self.bool("aux_valid")?;
         s.window_violations = self.u64()?;
+        for r in s.noise.rng.iter_mut() {
+            *r = self.u64()?;
+        }
+        if !s.noise.valid() {
+            return Err("the noise generator's state is all zero (not a state xoshiro256** can reach)".into());
+        }
+        for (k, h) in s.noise.held.iter_mut().enumerate() {
+            *h = self.finite(&format!("held noise of channel {k}"))?;
+        }
         let m = &mut s.metrics;
         m.min_margin = self.f64()?;
         m.min_margin_time = self.f64()?;
@@ -371,6 +397,13 @@ impl<'a> Reader<'a> {
         m.reward = self.f64()?;
         m.agent_steps = self.u64()?;
         m.peak_abs_current = self.f64()?;
+        m.limit_time = self.f64()?;
+        m.limit_engagements = self.u64()?;
+        m.limit_side = self.f64()?;
+        if ![0.0, 1.0, -1.0].contains(&m.limit_side) || ![0.0, 1.0, -1.0].contains(&s.aux.limit) {
+            return Err(format!("BMS limit side {} / {} is not -1, 0 or 1", m.limit_side, s.aux.limit));
+        }
+        m.stops = self.u64()?;
         Ok(s)
     }
 }

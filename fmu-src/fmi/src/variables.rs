@@ -243,6 +243,7 @@ const LOOP_INPUTS: &[&str] = &[IN_DELTA_A, IN_DELTA_I, IN_W_C, IN_A_C];
 
 const POSITIVE: Option<Range> = Some(Range::positive());
 const NON_NEGATIVE: Option<Range> = Some(Range::non_negative());
+const FINITE: Option<Range> = Some(Range::finite());
 
 macro_rules! real {
     ($($field:ident).+, $unit:expr, $range:expr, $desc:expr) => {
@@ -287,6 +288,8 @@ pub const RESERVED: &str = "reserved";
 pub const POWER_LOOP_CODES: &[&str] = &["ideal", "literal"];
 pub const PROFILE_CODES: &[&str] = &["us06", "udds", "hwfet", "constant", "external"];
 pub const WINDOW_CODES: &[&str] = &["error", "warn"];
+pub const SWITCH_CODES: &[&str] = &["off", "on"];
+pub const BRAKE_CODES: &[&str] = &["linear", "hold"];
 
 fn code_range(codes: &[&str]) -> Option<Range> {
     Some(Range::closed(0.0, (codes.len() - 1) as f64))
@@ -330,6 +333,17 @@ fn param_decls() -> Vec<ParamDecl> {
         real!(cacc.kd, "1/s", NON_NEGATIVE, "CACC derivative gain k_d"),
         real!(cacc.dr, "m", NON_NEGATIVE, "Standstill distance d_r (unsafe region d < d_r)"),
         real!(vehicle.tau, "s", POSITIVE, "Powertrain lag tau (the paper uses tau = h)"),
+        ParamDecl {
+            name: "vehicle.brake_hold",
+            ty: Type::Integer,
+            variability: Variability::Fixed,
+            unit: "",
+            description: "Brakes at standstill: 0 = linear (the paper's model, brakes through zero into reverse), 1 = hold (w >= 0)",
+            range: code_range(BRAKE_CODES),
+            codes: BRAKE_CODES,
+            get: |p| p.vehicle.brake_hold as u8 as f64,
+            set: |p, v| p.vehicle.brake_hold = v == 1.0,
+        },
         real!(battery.anode.radius, "m", POSITIVE, "Anode particle radius R_p,n"),
         real!(battery.anode.diffusivity, "m2/s", POSITIVE, "Anode solid diffusivity D_n"),
         real!(battery.anode.c_max, "mol/m3", POSITIVE, "Anode maximum concentration c_max,n"),
@@ -375,6 +389,19 @@ fn param_decls() -> Vec<ParamDecl> {
         real!(bms.kappa, "W.s2/m", POSITIVE, "u/P converter gain kappa"),
         real!(bms.kb, "A/W", POSITIVE, "BMS proportional gain K_b (literal power loop)"),
         ParamDecl {
+            name: "bms.current_limit",
+            ty: Type::Integer,
+            variability: Variability::Fixed,
+            unit: "",
+            description: "BMS current window [-I_ch, I_dis] and [v_min, v_max]: 0 = off (an infeasible request or V outside the window fails the step), 1 = on (the current saturates at the window's edge)",
+            range: code_range(SWITCH_CODES),
+            codes: SWITCH_CODES,
+            get: |p| p.bms.current_limit as u8 as f64,
+            set: |p, v| p.bms.current_limit = v == 1.0,
+        },
+        real!(bms.i_discharge_max, "A", POSITIVE, "BMS discharge current limit I_dis"),
+        real!(bms.i_charge_max, "A", POSITIVE, "BMS charge (regeneration) current limit I_ch: I >= -I_ch"),
+        ParamDecl {
             name: "leader.profile",
             ty: Type::Integer,
             variability: Variability::Fixed,
@@ -404,6 +431,31 @@ fn param_decls() -> Vec<ParamDecl> {
         real!(defender.sample_time, "s", POSITIVE, "Agent sample time T_s"),
         real!(defender.a_min, "m/s2", Some(Range::non_positive()), "Lower action bound a_min of u_RL").tunable(),
         real!(defender.a_max, "m/s2", NON_NEGATIVE, "Upper action bound a_max of u_RL").tunable(),
+        ParamDecl {
+            name: "noise.seed",
+            ty: Type::Integer,
+            variability: Variability::Fixed,
+            unit: "",
+            description: "Seed of the measurement-noise generator (xoshiro256**)",
+            range: Some(Range::closed(0.0, caev_core::noise::MAX_SEED as f64)),
+            codes: &[],
+            get: |p| p.noise.seed as f64,
+            set: |p, v| p.noise.seed = v as u64,
+        },
+        real!(noise.gap.sigma, "m", NON_NEGATIVE, "Measurement noise: standard deviation on the gap d"),
+        real!(noise.gap.bias, "m", FINITE, "Measurement noise: constant bias on the gap d"),
+        real!(noise.speed.sigma, "m/s", NON_NEGATIVE, "Measurement noise: standard deviation on the ego speed w"),
+        real!(noise.speed.bias, "m/s", FINITE, "Measurement noise: constant bias on the ego speed w"),
+        real!(noise.accel.sigma, "m/s2", NON_NEGATIVE, "Measurement noise: standard deviation on the ego acceleration a"),
+        real!(noise.accel.bias, "m/s2", FINITE, "Measurement noise: constant bias on the ego acceleration a"),
+        real!(noise.pred_speed.sigma, "m/s", NON_NEGATIVE, "Measurement noise: standard deviation on the received predecessor speed w_c"),
+        real!(noise.pred_speed.bias, "m/s", FINITE, "Measurement noise: constant bias on the received predecessor speed w_c"),
+        real!(noise.pred_accel.sigma, "m/s2", NON_NEGATIVE, "Measurement noise: standard deviation on the received predecessor acceleration a_c"),
+        real!(noise.pred_accel.bias, "m/s2", FINITE, "Measurement noise: constant bias on the received predecessor acceleration a_c"),
+        real!(noise.voltage.sigma, "V", NON_NEGATIVE, "Measurement noise: standard deviation on the terminal voltage V"),
+        real!(noise.voltage.bias, "V", FINITE, "Measurement noise: constant bias on the terminal voltage V"),
+        real!(noise.current.sigma, "A", NON_NEGATIVE, "Measurement noise: standard deviation on the current sensor (observer input)"),
+        real!(noise.current.bias, "A", FINITE, "Measurement noise: constant bias on the current sensor (observer input)"),
         real!(solver.internal_step, "s", Some(Range::left_open(0.0, 1.0)), "Internal RK4 step (independent of the communication step)"),
         ParamDecl {
             name: "solver.voltage_window",
@@ -427,8 +479,8 @@ pub fn feedthrough(signal: &str) -> Option<&'static [&'static str]> {
     const LEADER: &[&str] = &[IN_W_C];
     Some(match signal {
         // States and quantities held between agent samples.
-        "d" | "w" | "a" | "e" | "u_rl" | "soc" | "r_v_d" | "r_v_w" | "r_v" | "charge" | "unsafe_gap"
-        | "collision" | "min_margin" => NONE,
+        "d" | "w" | "a" | "a_real" | "e" | "u_rl" | "soc" | "r_v_d" | "r_v_w" | "r_v" | "charge"
+        | "unsafe_gap" | "collision" | "min_margin" => NONE,
         "e_dot" | "w_c" => LEADER,
         "a_c" => &[IN_A_C],
         "delta_a" => &[IN_DELTA_A],
@@ -436,8 +488,8 @@ pub fn feedthrough(signal: &str) -> Option<&'static [&'static str]> {
         // The CACC request.
         "u_req" | "u_cmd" | "p_req" => &[IN_DELTA_A, IN_W_C, IN_A_C],
         // Everything behind the algebraic power loop.
-        "current" | "current_sensed" | "voltage" | "ocv" | "power" | "u" | "cs_anode" | "cs_cathode"
-        | "r_b" | "v_hat" => LOOP_INPUTS,
+        "current" | "current_sensed" | "voltage" | "ocv" | "power" | "u" | "bms_limit" | "cs_anode"
+        | "cs_cathode" | "r_b" | "v_hat" => LOOP_INPUTS,
         _ => return None,
     })
 }
@@ -460,35 +512,44 @@ pub fn initial_dependencies(signal: &str) -> Option<&'static [&'static str]> {
     const POWER: &[&str] = &["leader.profile", "leader.time_offset", IN_A_C, IN_DELTA_A, "bms.kappa"];
     // The power loop at the uniform initial concentrations: every cell parameter that shapes
     // V(I) (the surface concentration's response to I goes through R_p/M, D, L, ε_s, A).
-    const LOOP: &[&str] = &[
-        "leader.profile",
-        "leader.time_offset",
-        IN_A_C,
-        IN_DELTA_A,
-        "bms.kappa",
-        "bms.mode",
-        "bms.kb",
-        IN_DELTA_I,
-        "battery.anode.radius",
-        "battery.anode.diffusivity",
-        "battery.anode.c_max",
-        "battery.anode.thickness",
-        "battery.anode.active_fraction",
-        "battery.anode.c_init",
-        "battery.anode.m_ref",
-        "battery.cathode.radius",
-        "battery.cathode.diffusivity",
-        "battery.cathode.c_max",
-        "battery.cathode.thickness",
-        "battery.cathode.active_fraction",
-        "battery.cathode.c_init",
-        "battery.cathode.m_ref",
-        "battery.area",
-        "battery.c_electrolyte",
-        "battery.temperature",
-        "battery.contact_resistance",
-        "battery.shells",
-    ];
+    macro_rules! power_loop {
+        ($($extra:expr),*) => {
+            &[
+                "leader.profile",
+                "leader.time_offset",
+                IN_A_C,
+                IN_DELTA_A,
+                "bms.kappa",
+                "bms.mode",
+                "bms.kb",
+                IN_DELTA_I,
+                "battery.anode.radius",
+                "battery.anode.diffusivity",
+                "battery.anode.c_max",
+                "battery.anode.thickness",
+                "battery.anode.active_fraction",
+                "battery.anode.c_init",
+                "battery.anode.m_ref",
+                "battery.cathode.radius",
+                "battery.cathode.diffusivity",
+                "battery.cathode.c_max",
+                "battery.cathode.thickness",
+                "battery.cathode.active_fraction",
+                "battery.cathode.c_init",
+                "battery.cathode.m_ref",
+                "battery.area",
+                "battery.c_electrolyte",
+                "battery.temperature",
+                "battery.contact_resistance",
+                "battery.shells",
+                $($extra,)*
+            ]
+        };
+    }
+    const LOOP: &[&str] = power_loop!();
+    // The battery observer reads the current sensor (with its bias) and r_b the measured voltage.
+    const OBSERVER: &[&str] = power_loop!("noise.current.bias");
+    const BATTERY_RESIDUAL: &[&str] = power_loop!("noise.current.bias", "noise.voltage.bias");
     // SOC = (θ̄_n − θ_n,0%)/(θ_n,100% − θ_n,0%): the window ends lie on the lithium-inventory
     // line (capacities ε_s·L·c_max) where the OCV reaches v_min and v_max.
     const SOC: &[&str] = &[
@@ -507,7 +568,13 @@ pub fn initial_dependencies(signal: &str) -> Option<&'static [&'static str]> {
     Some(match signal {
         // Identically zero at the start: a, e, ė, u_RL (no agent sample yet), the residuals
         // (estimator = plant), ∫I dt, the collision flag (set by the first recorded step).
-        "a" | "e" | "e_dot" | "u_rl" | "r_v_d" | "r_v_w" | "r_v" | "charge" | "collision" => NONE,
+        // The realised acceleration is 0 with a = 0 in either brake model; the BMS window is not
+        // reached at any initial point.
+        "a" | "a_real" | "e" | "e_dot" | "u_rl" | "charge" | "collision" | "bms_limit" => NONE,
+        // Before the first sensor sample the measured channels carry their biases only.
+        "r_v_d" => &["noise.gap.bias"],
+        "r_v_w" => &["noise.speed.bias"],
+        "r_v" => &["noise.accel.bias"],
         "d" => GAP,
         "w" | "w_c" => W0,
         // 1 iff d < d_r, i.e. w₀ < 0: only an external leader can start backwards.
@@ -518,8 +585,9 @@ pub fn initial_dependencies(signal: &str) -> Option<&'static [&'static str]> {
         "delta_i" => &[IN_DELTA_I],
         "u_req" | "u_cmd" => REQUEST,
         "p_req" => POWER,
-        "current" | "current_sensed" | "voltage" | "ocv" | "power" | "u" | "cs_anode" | "cs_cathode"
-        | "r_b" | "v_hat" => LOOP,
+        "current" | "current_sensed" | "voltage" | "ocv" | "power" | "u" | "cs_anode" | "cs_cathode" => LOOP,
+        "v_hat" => OBSERVER,
+        "r_b" => BATTERY_RESIDUAL,
         "soc" => SOC,
         _ => return None,
     })

@@ -238,7 +238,9 @@ fn time_is_kept_without_drift_and_tolerates_accumulated_host_time() {
 
 #[test]
 fn a_model_failure_is_a_discard_with_the_reason_and_the_last_successful_time() {
+    // The unlimited power loop (bms.current_limit = 0): the old behaviour, errors included.
     let f = Fmu::with_logging("fail", false);
+    assert_eq!(f.set_int("bms.current_limit", 0), OK);
     f.init(0.0);
     for n in 0..10 {
         assert_eq!(f.step(n as f64 * 0.01, 0.01), OK);
@@ -257,6 +259,7 @@ fn a_model_failure_is_a_discard_with_the_reason_and_the_last_successful_time() {
     // The step cannot be retried; Terminate works.
     assert_eq!(f.step(0.1, 0.01), ERROR);
     let f = Fmu::new("fail2");
+    assert_eq!(f.set_int("bms.current_limit", 0), OK);
     f.init(0.0);
     f.set_real("attack.delta_a", 1e5);
     assert_eq!(f.step(0.0, 0.01), DISCARD);
@@ -264,6 +267,7 @@ fn a_model_failure_is_a_discard_with_the_reason_and_the_last_successful_time() {
 
     // A failure inside a long step: regenerative braking pushes V past a lowered v_max.
     let f = Fmu::new("window");
+    assert_eq!(f.set_int("bms.current_limit", 0), OK);
     assert_eq!(f.set_real("battery.v_max", 4.05), OK);
     f.setup(0.0);
     f.enter();
