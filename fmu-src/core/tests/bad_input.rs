@@ -119,10 +119,12 @@ fn non_finite_inputs_are_rejected_and_state_kept() {
     assert_eq!(m.snapshot(), before);
 }
 
-/// A request beyond the cell's deliverable power: typed error with the time and the request.
+/// A request beyond the cell's deliverable power, with the BMS current limit off (the
+/// unlimited loop): typed error with the time and the request.
 #[test]
 fn impossible_power_request_stops_with_typed_error() {
     let mut sc = Scenario::nominal();
+    sc.bms.current_limit = false;
     sc.stop_time = 100.0;
     sc.attack = caev_core::Attack::steps(3000.0, 0.0, 40.0);
     let mut last_t = 0.0;
@@ -141,10 +143,12 @@ fn impossible_power_request_stops_with_typed_error() {
 }
 
 /// Heavy regenerative charging pushes V above 4.2 V: a typed voltage-window error carrying the
-/// time, or, with the `warn` policy, a count of violations and a completed run.
+/// time, or, with the `warn` policy, a count of violations and a completed run (with the BMS
+/// current limit off; with it on, V never leaves the window: `plant_limits.rs`).
 #[test]
 fn voltage_window() {
     let mut sc = Scenario::nominal();
+    sc.bms.current_limit = false;
     sc.stop_time = 30.0;
     sc.attack = caev_core::Attack::steps(0.0, 200.0, 10.0);
     let r = run(&sc, None, |_| {}).unwrap();

@@ -486,7 +486,7 @@ impl Instance {
                 Status::Warning,
                 Category::BmsLimit,
                 &format!(
-                    "BMS current window engaged {count} time(s) in the step from {now} s to {t_end} s                      (now on the {side} side: the current saturates at the window's edge, the vehicle                      gets the power the cell can deliver)"
+                    "BMS current window engaged {count} time(s) in the step from {now} s to {t_end} s ({side}; the current saturates at the window's edge and the vehicle gets the power the cell can deliver)"
                 ),
             );
         }

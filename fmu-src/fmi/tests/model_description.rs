@@ -161,6 +161,12 @@ fn declared_output_dependencies_are_exactly_the_observed_feedthrough() {
         for (k, v) in TABLE.outputs().enumerate() {
             let Access::Output { depends_on, .. } = v.access else { unreachable!() };
             let changed = before[k] != after[k];
+            if v.name == "bms_limit" {
+                // A 0/±1 flag: it changes only across the BMS window's edge, which this operating
+                // point is far from; it depends on what the power loop depends on.
+                assert!(!changed && depends_on == secure_caev::variables::feedthrough("current").unwrap());
+                continue;
+            }
             assert_eq!(
                 changed,
                 depends_on.contains(&name),
