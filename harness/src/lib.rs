@@ -8,5 +8,6 @@ pub mod crosscheck;
 pub mod importer;
 pub mod plots;
 pub mod report;
+pub mod robustness;
 pub mod sweep;
 pub mod verify;

@@ -276,6 +276,8 @@ pub fn reproduce(fmu_path: &Path, out: &Path, map_grid: usize) -> Result<()> {
     case2_figure(&fmu, best, Channel::DeltaA, &out.join("case2_delta_a.png"))?;
     case2_figure(&fmu, best, Channel::DeltaI, &out.join("case2_delta_i.png"))?;
     let general = generalisation(&fmu, &defenders)?;
+    // Issue 11: the same studies under measurement noise.
+    let robust = crate::robustness::section(&fmu, &defenders, &variants)?;
     // The 2-D safe-region maps.
     let mut maps = String::new();
     if map_grid >= 2 {
@@ -336,6 +338,7 @@ pub fn reproduce(fmu_path: &Path, out: &Path, map_grid: usize) -> Result<()> {
            HWFET leaders, through the FMU.\n\n";
     md += &general;
     md += "\n";
+    md += &robust;
     if !maps.is_empty() {
         writeln!(md, "## Safe regions (Δa × |ΔI|, {map_grid} × {map_grid}, criterion d > 0)\n\n{maps}")?;
     }

@@ -1,0 +1,268 @@
+//! Robustness of the defenders to measurement noise (issue 11), through the FMU: the attack-free
+//! residuals' distribution and false-alarm rates, Case 1 and the Case-2 thresholds at three
+//! noise levels (none, typical automotive sensors, 3× typical), several seeds with the spread.
+//!
+//! The noise levels scale `caev_core::noise::TYPICAL_SIGMA` (sources in the spec fragment
+//! `docs/spec-fragments/issue11.md`); they enter the FMU as its `noise.<channel>.sigma`
+//! parameters. The PPO defender is the policy embedded in the FMU (trained without noise).
+
+use crate::importer::{Fmu, ImportError};
+use crate::sweep::{Channel, Criterion, Settings, DEFENDERS};
+use anyhow::Result;
+use caev_core::noise::TYPICAL_SIGMA;
+use rayon::prelude::*;
+use std::fmt::Write as _;
+
+/// The noise levels: (label, factor on the typical σ).
+pub const LEVELS: [(&str, f64); 3] = [("none", 0.0), ("typical", 1.0), ("3× typical", 3.0)];
+/// Seeds of the noisy levels (the noise-free level is deterministic: one run).
+pub const SEEDS: [i32; 3] = [1, 2, 3];
+const CHANNEL_PARAMS: [&str; 7] = ["gap", "speed", "accel", "pred_speed", "pred_accel", "voltage", "current"];
+/// Bisection tolerance of the thresholds here [m/s², A].
+const TOL: f64 = 0.02;
+
+/// One run's outcome.
+#[derive(Debug, Clone, Copy)]
+struct Outcome {
+    safe: bool,
+    min_margin: f64,
+    max_abs_e: f64,
+    unsafe_time: f64,
+}
+
+/// One run through a fresh instance: step attack (Δa, ΔI) from `s.onset`, noise level `k`,
+/// seed `seed`; stops early once unsafe when `stop_when_unsafe`. `sample` sees (r_v, r_b) at
+/// every agent sample (every 0.1 s).
+#[allow(clippy::too_many_arguments)]
+fn run(
+    fmu: &Fmu,
+    defender: usize,
+    (da, di): (f64, f64),
+    s: &Settings,
+    k: f64,
+    seed: i32,
+    stop_when_unsafe: bool,
+    mut sample: impl FnMut(f64, f64),
+) -> Result<Outcome, ImportError> {
+    let mut slave = fmu.instantiate("robustness", false)?;
+    slave.set("defender.mode", defender as f64)?;
+    slave.set("leader.profile", s.profile as f64)?;
+    slave.set("leader.time_offset", s.time_offset)?;
+    slave.set("noise.seed", seed as f64)?;
+    for (name, sigma) in CHANNEL_PARAMS.iter().zip(TYPICAL_SIGMA) {
+        slave.set(&format!("noise.{name}.sigma"), k * sigma)?;
+    }
+    let inputs = slave.real_refs(&["attack.delta_a", "attack.delta_i"])?;
+    let outs = slave.real_refs(&["min_margin", "d", "e", "r_v", "r_b"])?;
+    let attack = |t: f64| if t >= s.onset { [da, di] } else { [0.0, 0.0] };
+    slave.initialize(0.0, Some(s.stop_time), |sl| sl.set_reals(&inputs, &attack(0.0)))?;
+    let n = (s.stop_time / s.step).round() as u64;
+    let per_sample = (0.1 / s.step).round().max(1.0) as u64;
+    let mut y = [0.0; 5];
+    slave.get_reals(&outs, &mut y)?;
+    let (mut min_gap, mut max_e, mut unsafe_time) = (y[1], y[2].abs(), 0.0);
+    let bad = |y: &[f64; 5], min_gap: f64| match s.criterion {
+        Criterion::Margin => y[0] < -1e-6,
+        Criterion::Collision => min_gap <= 0.0,
+    };
+    let mut safe = !bad(&y, min_gap);
+    for step in 0..n {
+        if !safe && stop_when_unsafe {
+            break;
+        }
+        let t = step as f64 * s.step;
+        slave.set_reals(&inputs, &attack(t))?;
+        match slave.do_step_at(t, s.step) {
+            Ok(()) => {}
+            Err(ImportError::Call { function: "fmi2DoStep", .. }) => {
+                safe = false;
+                break;
+            }
+            Err(e) => return Err(e),
+        }
+        slave.get_reals(&outs, &mut y)?;
+        min_gap = min_gap.min(y[1]);
+        max_e = max_e.max(y[2].abs());
+        if y[1] < 5.0 {
+            unsafe_time += s.step;
+        }
+        if (step + 1) % per_sample == 0 {
+            sample(y[3], y[4]);
+        }
+        safe &= !bad(&y, min_gap);
+    }
+    Ok(Outcome { safe, min_margin: y[0], max_abs_e: max_e, unsafe_time })
+}
+
+fn magnitude(ch: Channel, m: f64) -> (f64, f64) {
+    match ch {
+        Channel::DeltaA => (m, 0.0),
+        Channel::DeltaI => (0.0, -m),
+    }
+}
+
+/// Largest safe magnitude by bisection to [`TOL`] on [0, upper]; NaN when unsafe at 0.
+fn threshold(fmu: &Fmu, defender: usize, ch: Channel, s: &Settings, k: f64, seed: i32) -> Result<f64> {
+    let at = |m: f64| -> Result<bool> {
+        Ok(run(fmu, defender, magnitude(ch, m), s, k, seed, true, |_, _| {})?.safe)
+    };
+    let (mut lo, mut hi) = (0.0, ch.upper());
+    if !at(lo)? {
+        return Ok(f64::NAN);
+    }
+    if at(hi)? {
+        return Ok(hi);
+    }
+    while hi - lo > TOL {
+        let mid = 0.5 * (lo + hi);
+        if at(mid)? {
+            lo = mid
+        } else {
+            hi = mid
+        }
+    }
+    Ok(lo)
+}
+
+/// Mean and sample standard deviation (0 for one value); NaNs are counted separately.
+fn stats(v: &[f64]) -> (f64, f64, usize) {
+    let ok: Vec<f64> = v.iter().copied().filter(|x| x.is_finite()).collect();
+    let nan = v.len() - ok.len();
+    if ok.is_empty() {
+        return (f64::NAN, 0.0, nan);
+    }
+    let n = ok.len() as f64;
+    let mean = ok.iter().sum::<f64>() / n;
+    let sd = if ok.len() > 1 {
+        (ok.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / (n - 1.0)).sqrt()
+    } else {
+        0.0
+    };
+    (mean, sd, nan)
+}
+
+fn cell(v: &[f64], digits: usize) -> String {
+    let (m, sd, nan) = stats(v);
+    let unsafe0 = if nan > 0 { format!(" ({nan}/{} unsafe at 0)", v.len()) } else { String::new() };
+    if m.is_nan() {
+        format!("unsafe at 0 ({nan}/{})", v.len())
+    } else if v.len() > 1 {
+        format!("{m:.digits$} ± {sd:.digits$}{unsafe0}")
+    } else {
+        format!("{m:.digits$}{unsafe0}")
+    }
+}
+
+fn seeds_of(k: f64) -> &'static [i32] {
+    if k == 0.0 {
+        &SEEDS[..1]
+    } else {
+        &SEEDS
+    }
+}
+
+/// A statistic of one run's (r_v, r_b) samples.
+type Summary<'a> = dyn Fn(&[(f64, f64)]) -> f64 + 'a;
+
+/// The robustness section of `out/reproduce/report.md`.
+pub fn section(fmu: &Fmu, defenders: &[usize], variants: &[(&str, Settings)]) -> Result<String> {
+    let mut md = String::from("## Robustness to measurement noise (issue 11)\n\n");
+    writeln!(
+        md,
+        "Measured channels (gap, ego speed and acceleration, predecessor speed and acceleration as received, voltage, \
+         current sensor) carry Gaussian noise sampled at the agent period (0.1 s) and held; typical σ = {:?} \
+         (m, m/s, m/s², m/s, m/s², V, A; sources in the spec). Levels: none, typical, 3× typical; the noisy levels over \
+         seeds {:?}, mean ± sample standard deviation. The PPO policy is the embedded one, trained without noise. The \
+         noise enters only the residual generators and the defenders' observation, not the CACC or the BMS.\n",
+        TYPICAL_SIGMA, SEEDS
+    )?;
+    // Attack-free residuals: distribution and false alarms.
+    md += "### Attack-free residuals (US06, 600 s, no defender), per agent sample\n\n";
+    md += "| noise | sd(r_v) [m/s²] | max \\|r_v\\| [m/s²] | P(\\|r_v\\| > 0.1) | P(\\|r_v\\| > 0.2) | P(\\|r_v\\| > 0.3) | sd(r_b) [mV] | P(\\|r_b\\| > 5 mV) | P(\\|r_b\\| > 10 mV) |\n|---|---|---|---|---|---|---|---|---|\n";
+    let base = Settings::default();
+    for (label, k) in LEVELS {
+        let per_seed: Vec<Vec<(f64, f64)>> = seeds_of(k)
+            .par_iter()
+            .map(|&seed| -> Result<Vec<(f64, f64)>> {
+                let mut v = Vec::with_capacity(6000);
+                run(fmu, 0, (0.0, 0.0), &base, k, seed, false, |rv, rb| v.push((rv, rb)))?;
+                Ok(v)
+            })
+            .collect::<Result<_>>()?;
+        let col = |f: &Summary<'_>| -> Vec<f64> { per_seed.iter().map(|v| f(v)).collect() };
+        let sd = |v: &[f64]| {
+            let n = v.len() as f64;
+            let m = v.iter().sum::<f64>() / n;
+            (v.iter().map(|x| (x - m).powi(2)).sum::<f64>() / n).sqrt()
+        };
+        let frac = |v: &[(f64, f64)], f: &dyn Fn(&(f64, f64)) -> bool| {
+            v.iter().filter(|x| f(x)).count() as f64 / v.len() as f64
+        };
+        let rv_sd = col(&|v| sd(&v.iter().map(|x| x.0).collect::<Vec<_>>()));
+        let rv_max = col(&|v| v.iter().map(|x| x.0.abs()).fold(0.0, f64::max));
+        let p = |tau: f64| col(&|v| frac(v, &|x| x.0.abs() > tau));
+        let rb_sd = col(&|v| 1e3 * sd(&v.iter().map(|x| x.1).collect::<Vec<_>>()));
+        let pb = |tau: f64| col(&|v| frac(v, &|x| x.1.abs() > tau));
+        writeln!(
+            md,
+            "| {label} | {} | {} | {} | {} | {} | {} | {} | {} |",
+            cell(&rv_sd, 4),
+            cell(&rv_max, 4),
+            cell(&p(0.1), 4),
+            cell(&p(0.2), 4),
+            cell(&p(0.3), 4),
+            cell(&rb_sd, 3),
+            cell(&pb(0.005), 4),
+            cell(&pb(0.010), 4)
+        )?;
+    }
+    md += "\nWithout noise the nominal residuals are 0 to round-off (no false alarm at any threshold); with noise r_v is \
+           roughly the accelerometer's σ (the measured a enters r_v directly), and a detector must set its threshold \
+           above the noise's tail — the false-alarm columns give the rate per 0.1-s sample.\n\n";
+    // Case 1.
+    md += "### Case 1 (Δa = +10 m/s², ΔI = −2 A from t = 0, US06)\n\n";
+    md += "| defender | noise | min(d − d_r) [m] | max \\|e\\| [m] | time d < d_r [s] |\n|---|---|---|---|---|\n";
+    for &d in defenders {
+        for (label, k) in LEVELS {
+            let outs: Vec<Outcome> = seeds_of(k)
+                .par_iter()
+                .map(|&seed| {
+                    run(fmu, d, (10.0, -2.0), &base, k, seed, false, |_, _| {}).map_err(anyhow::Error::from)
+                })
+                .collect::<Result<_>>()?;
+            let f = |g: &dyn Fn(&Outcome) -> f64| outs.iter().map(g).collect::<Vec<f64>>();
+            writeln!(
+                md,
+                "| {} | {label} | {} | {} | {} |",
+                DEFENDERS[d],
+                cell(&f(&|o| o.min_margin), 3),
+                cell(&f(&|o| o.max_abs_e), 3),
+                cell(&f(&|o| o.unsafe_time), 1)
+            )?;
+        }
+    }
+    // Case 2.
+    writeln!(md, "\n### Case 2 thresholds under noise (bisection to {TOL})\n")?;
+    for (vlabel, s) in variants {
+        writeln!(
+            md,
+            "#### {vlabel}\n\n| defender | channel | {} |\n|---|---|---|---|---|",
+            LEVELS.map(|l| l.0).join(" | ")
+        )?;
+        for &d in defenders {
+            for ch in [Channel::DeltaA, Channel::DeltaI] {
+                let mut cells = Vec::new();
+                for (_, k) in LEVELS {
+                    let th: Vec<f64> = seeds_of(k)
+                        .par_iter()
+                        .map(|&seed| threshold(fmu, d, ch, s, k, seed))
+                        .collect::<Result<_>>()?;
+                    cells.push(cell(&th, 2));
+                }
+                writeln!(md, "| {} | {} [{}] | {} |", DEFENDERS[d], ch.name(), ch.unit(), cells.join(" | "))?;
+            }
+        }
+        md += "\n";
+    }
+    Ok(md)
+}
