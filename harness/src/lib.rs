@@ -11,5 +11,6 @@ pub mod platform;
 pub mod platoon;
 pub mod plots;
 pub mod report;
+pub mod robustness;
 pub mod sweep;
 pub mod verify;
