@@ -292,7 +292,7 @@ impl Cache {
         }
         let p = run_point(fmu, defender, da, di, s)?;
         let line = format!(
-            "{},{},{:?},{:?},{},{:?},{:?},{:?},{:?},{}\n",
+            "{},{},{},{},{},{},{},{},{},{}\n",
             self.key,
             p.defender,
             p.delta_a,
