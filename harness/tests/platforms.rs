@@ -294,3 +294,47 @@ fn caev_verify_passes_on_the_multi_platform_fmu_and_names_the_binary_it_ran() {
     assert!(out.contains(": running binaries/linux64/SecureCaev.so"), "{out}");
     assert!(out.contains("verify: all cases pass"), "{out}");
 }
+
+/// `caev pack` with a PATH holding only what a Rust-only machine has (cargo, rustc, rustup, the
+/// C linker): linux64 alone, one line per skipped platform with the missing tool; naming a
+/// platform whose toolchain is missing, or an unknown one, is an error that says so.
+#[test]
+fn a_rust_only_machine_packs_linux64_and_names_what_it_skipped() {
+    let dir = std::env::temp_dir().join(format!("caev-rust-only-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    let bin = dir.join("bin");
+    std::fs::create_dir_all(&bin).unwrap();
+    for tool in ["cargo", "rustc", "rustup", "cc", "ld"] {
+        let Some(p) = on_path(tool) else { panic!("{tool} is not on PATH") };
+        std::os::unix::fs::symlink(p, bin.join(tool)).unwrap();
+    }
+    let caev = |args: &[&str]| {
+        let out = Command::new(env!("CARGO_BIN_EXE_caev")).args(args).env("PATH", &bin).output().unwrap();
+        (
+            out.status.success(),
+            String::from_utf8_lossy(&out.stdout).to_string() + &String::from_utf8_lossy(&out.stderr),
+        )
+    };
+    let fmu = dir.join("SecureCaev.fmu");
+    let (ok, text) = caev(&["pack", "--out", fmu.to_str().unwrap()]);
+    assert!(ok, "{text}");
+    assert!(
+        text.contains("linux64   packed: binaries/linux64/SecureCaev.so (34 fmi2 exports, 0 other"),
+        "{text}"
+    );
+    assert!(
+        text.contains("win64     skipped: the MinGW-w64 linker x86_64-w64-mingw32-gcc is not on PATH"),
+        "{text}"
+    );
+    assert!(text.contains("darwin64  skipped: "), "{text}");
+    let zip = zip::ZipArchive::new(std::fs::File::open(&fmu).unwrap()).unwrap();
+    let binaries: Vec<&str> = zip.file_names().filter(|n| n.starts_with("binaries/")).collect();
+    assert_eq!(binaries, ["binaries/linux64/SecureCaev.so"]);
+
+    let (ok, text) = caev(&["pack", "--platforms", "linux64,win64", "--out", fmu.to_str().unwrap()]);
+    assert!(!ok && text.contains("cannot build win64: the MinGW-w64 linker"), "{text}");
+    let (ok, text) = caev(&["pack", "--platforms", "macos", "--out", fmu.to_str().unwrap()]);
+    assert!(!ok && text.contains("unknown platform `macos`; allowed: linux64, win64, darwin64"), "{text}");
+    let (ok, text) = caev(&["pack", "--platforms", "auto,win64", "--out", fmu.to_str().unwrap()]);
+    assert!(!ok && text.contains("`auto` cannot be combined"), "{text}");
+}
