@@ -7,6 +7,7 @@
 pub mod crosscheck;
 pub mod importer;
 pub mod plots;
+pub mod reference;
 pub mod report;
 pub mod sweep;
 pub mod verify;

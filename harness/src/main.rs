@@ -65,6 +65,15 @@ enum Command {
         /// Also write each case's result as <OUT>/<case>/SecureCaev_out.csv.
         #[arg(long)]
         out: Option<PathBuf>,
+        /// Only the cell references: our cell against PyBaMM's traces (no FMU needed).
+        #[arg(long)]
+        battery: bool,
+        /// With --battery: rerun the shells convergence study first and rewrite each tolerance.json.
+        #[arg(long, requires = "battery")]
+        convergence: bool,
+        /// Folder of the external reference traces (cell/ from PyBaMM).
+        #[arg(long, default_value = "tests/reference")]
+        references: PathBuf,
     },
     /// Attack-bound sweeps through the FMU (paper Case 2): thresholds by bisection for each
     /// defender and channel, or with --map the 2-D safe region. Resumes from the results file.
@@ -175,8 +184,11 @@ fn run(cli: Cli) -> Result<ExitCode> {
             sweep(&fmu, &out, &defenders, &channels, onset, time_offset, criterion, map, grid)
         }
         Command::Train(args) => caev_train::cli_main(&args).map(|_| ExitCode::SUCCESS),
-        Command::Verify { fmu, golden, regenerate, out } => {
-            if regenerate {
+        Command::Verify { fmu, golden, regenerate, out, battery, convergence, references } => {
+            if battery {
+                let ok = caev_harness::reference::verify_cells(&references.join("cell"), convergence)?;
+                Ok(if ok { ExitCode::SUCCESS } else { ExitCode::FAILURE })
+            } else if regenerate {
                 caev_harness::verify::regenerate(&fmu, &golden)?;
                 Ok(ExitCode::SUCCESS)
             } else if caev_harness::verify::verify(&fmu, &golden, out.as_deref())? {

@@ -95,7 +95,7 @@ def simulate(samples, t_end, points, out_dt):
 def write_csv(path, cols):
     names = list(cols)
     with open(path, "w") as f:
-        f.write(",".join(names) + "\n")
+        f.write(",".join(f'"{n}"' for n in names) + "\n")  # cross-check CSV header
         for k in range(len(cols["time"])):
             f.write(",".join(repr(float(cols[n][k])) for n in names) + "\n")
 
