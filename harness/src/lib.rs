@@ -8,6 +8,7 @@ pub mod crosscheck;
 pub mod importer;
 pub mod plots;
 pub mod reference;
+pub mod reference_loop;
 pub mod report;
 pub mod sweep;
 pub mod verify;

@@ -68,10 +68,15 @@ enum Command {
         /// Only the cell references: our cell against PyBaMM's traces (no FMU needed).
         #[arg(long)]
         battery: bool,
-        /// With --battery: rerun the shells convergence study first and rewrite each tolerance.json.
-        #[arg(long, requires = "battery")]
+        /// Only the closed-loop references: the FMU against the independent solver's traces.
+        #[arg(long = "loop")]
+        closed_loop: bool,
+        /// With --battery: rerun the shells convergence study; with --loop: the FMU's step halving;
+        /// each rewrites the cases' tolerance.json.
+        #[arg(long)]
         convergence: bool,
-        /// Folder of the external reference traces (cell/ from PyBaMM).
+        /// Folder of the external reference traces (cell/ from PyBaMM, closed_loop/ from the
+        /// independent solver).
         #[arg(long, default_value = "tests/reference")]
         references: PathBuf,
     },
@@ -184,18 +189,40 @@ fn run(cli: Cli) -> Result<ExitCode> {
             sweep(&fmu, &out, &defenders, &channels, onset, time_offset, criterion, map, grid)
         }
         Command::Train(args) => caev_train::cli_main(&args).map(|_| ExitCode::SUCCESS),
-        Command::Verify { fmu, golden, regenerate, out, battery, convergence, references } => {
-            if battery {
-                let ok = caev_harness::reference::verify_cells(&references.join("cell"), convergence)?;
-                Ok(if ok { ExitCode::SUCCESS } else { ExitCode::FAILURE })
+        Command::Verify { fmu, golden, regenerate, out, battery, closed_loop, convergence, references } => {
+            let (cells, loops) = (references.join("cell"), references.join("closed_loop"));
+            if convergence && !(battery || closed_loop) {
+                anyhow::bail!("--convergence needs --battery or --loop (which study to rerun)");
+            }
+            let ok = if battery || closed_loop {
+                let mut ok = true;
+                if battery {
+                    ok &= caev_harness::reference::verify_cells(&cells, convergence)?;
+                }
+                if closed_loop {
+                    ok &= caev_harness::reference_loop::verify_loop(&fmu, &loops, convergence)?;
+                }
+                ok
             } else if regenerate {
                 caev_harness::verify::regenerate(&fmu, &golden)?;
-                Ok(ExitCode::SUCCESS)
-            } else if caev_harness::verify::verify(&fmu, &golden, out.as_deref())? {
-                Ok(ExitCode::SUCCESS)
+                true
             } else {
-                Ok(ExitCode::FAILURE)
-            }
+                // Regression (goldens recorded from this FMU), then the references from outside.
+                let regression = caev_harness::verify::verify(&fmu, &golden, out.as_deref())?;
+                println!();
+                let cell = caev_harness::reference::verify_cells(&cells, false)?;
+                println!();
+                let lp = caev_harness::reference_loop::verify_loop(&fmu, &loops, false)?;
+                println!(
+                    "\nverify summary: regression (tests/golden, recorded from this FMU) {}; reference: cell vs PyBaMM {}, \
+                     closed loop vs independent solver {}",
+                    if regression { "pass" } else { "FAIL" },
+                    if cell { "pass" } else { "FAIL" },
+                    if lp { "pass" } else { "FAIL" }
+                );
+                regression && cell && lp
+            };
+            Ok(if ok { ExitCode::SUCCESS } else { ExitCode::FAILURE })
         }
         Command::Reproduce { out, map_grid } => {
             let root = PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/.."));

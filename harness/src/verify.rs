@@ -254,6 +254,11 @@ pub fn case_dirs(root: &Path) -> Result<Vec<PathBuf>> {
 pub fn verify(fmu_path: &Path, root: &Path, out: Option<&Path>) -> Result<bool> {
     let fmu = Fmu::open(fmu_path)?;
     let mut all_ok = true;
+    println!(
+        "golden cases under {} — kind: REGRESSION (recorded from this FMU by `caev verify --regenerate`; they show \
+         the FMU still does what it did, not that it is right — see the references below)",
+        root.display()
+    );
     println!("{:<18} signal comparison (strict: atol + rtol·|ref| from _ref.opt; band: FMPy's rule)", "case");
     for dir in case_dirs(root)? {
         let g = Golden::load(&dir)?;
@@ -284,8 +289,21 @@ pub fn verify(fmu_path: &Path, root: &Path, out: Option<&Path>) -> Result<bool> 
             }
         }
     }
-    println!("{}", if all_ok { "verify: all cases pass" } else { "verify: FAILED" });
+    println!("{}", if all_ok { "verify: all regression cases pass" } else { "verify: FAILED" });
     Ok(all_ok)
+}
+
+/// The README sentence pointing a golden case to its independent reference, where there is one.
+fn reference_note(case: &str) -> String {
+    let dir = Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/../tests/reference/closed_loop")).join(case);
+    if dir.join(format!("{MODEL}_ref.csv")).is_file() {
+        format!(
+            " The same case has a **reference** trace from an independent solver (Python/scipy, written from the spec): \
+             `tests/reference/closed_loop/{case}/`, checked by `caev verify --loop`."
+        )
+    } else {
+        String::new()
+    }
 }
 
 /// `caev verify --regenerate`: rewrite every case from `cases()` through the FMU and report what
@@ -318,10 +336,14 @@ pub fn regenerate(fmu_path: &Path, root: &Path) -> Result<()> {
         std::fs::write(
             dir.join("README.md"),
             format!(
-                "# {}\n\n{}\n\nParameters differing from the FMU's defaults: `start_values.json`. Inputs: `{MODEL}_in.csv` \
-                 (linear interpolation, applied at every communication point). Settings and tolerances: `{MODEL}_ref.opt` \
-                 (communication step {STEP} s, outputs every {OUTPUT} s). Regenerate only with `caev verify --regenerate`.\n",
-                case.name, case.readme
+                "# {}\n\n**Kind: regression** — recorded from this FMU by `caev verify --regenerate`: it shows that the FMU \
+                 still does what it did, not that what it does is right.{}\n\n{}\n\nParameters differing from the FMU's \
+                 defaults: `start_values.json`. Inputs: `{MODEL}_in.csv` (linear interpolation, applied at every communication \
+                 point). Settings and tolerances: `{MODEL}_ref.opt` (communication step {STEP} s, outputs every {OUTPUT} s). \
+                 Regenerate only with `caev verify --regenerate`.\n",
+                case.name,
+                reference_note(case.name),
+                case.readme
             ),
         )?;
         let worst = moved.iter().filter(|c| c.max_abs > 0.0).max_by(|a, b| a.max_abs.total_cmp(&b.max_abs));
