@@ -43,6 +43,8 @@ H, KP, KD, DR = 0.6, 0.7, 1.0, 5.0
 TAU = H
 # --- SPEC §3: power path -------------------------------------------------------------------------
 KAPPA, KB = 10.0, 0.1
+I_DIS, I_CH = 30.0, 15.0  # BMS current window (issue 11: on by default)
+V_MIN, V_MAX = 2.8, 4.2
 # --- SPEC §4: Ramadass 2004 cell -----------------------------------------------------------------
 F_C, R_GAS, T_K = 96485.33, 8.314, 298.15
 AREA, CE = 0.057 * 1.060692, 1000.0
@@ -133,9 +135,12 @@ def voltage(cn, cp, current):
 
 
 def solve_power(cn, cp, p_req, di, alpha):
-    """SPEC §3: α·I + V(I)(I + ΔI) = P_req (α = 0 ideal, 1/K_b literal). The physical root is
-    the first sign change going outward from I = −ΔI (where the sensed power is zero), on the
-    branch where the delivered power rises with |I|."""
+    """SPEC §3 with the BMS current window: α·I + V(I)(I + ΔI) = P_req (α = 0 ideal, 1/K_b
+    literal), its physical root the first sign change going outward from I = −ΔI (zero sensed
+    power). The BMS keeps I in [−I_ch, I_dis] and V in [v_min, v_max]: a root beyond the
+    discharge side (I* > I_dis or V(I*) < v_min) or none gives I = min(I_dis, I_vmin), one beyond
+    the charge side I = max(−I_ch, I_vmax), with V(I_vmin) = v_min, V(I_vmax) = v_max.
+    Returns (I, side) with side +1 / −1 where the window is active, else 0."""
 
     def f(i):
         try:
@@ -143,23 +148,53 @@ def solve_power(cn, cp, p_req, di, alpha):
         except OutOfRange:
             return math.nan
 
+    def v_of(i):
+        try:
+            return voltage(cn, cp, i)[0]
+        except OutOfRange:
+            return math.nan
+
+    def edge(side):
+        if side > 0:
+            if v_of(I_DIS) >= V_MIN:
+                return I_DIS
+            return brentq(lambda i: v_of(i) - V_MIN, 0.0, I_DIS, xtol=1e-13, rtol=4 * np.finfo(float).eps)
+        if v_of(-I_CH) <= V_MAX:
+            return -I_CH
+        return brentq(lambda i: v_of(i) - V_MAX, -I_CH, 0.0, xtol=1e-13, rtol=4 * np.finfo(float).eps)
+
     a = -di
     fa = f(a)
     if fa == 0.0:
-        return a
-    direction = 1.0 if fa < 0.0 else -1.0
-    step = 0.25
-    for _ in range(200):
-        b = a + direction * step
-        fb = f(b)
-        if math.isnan(fb):
-            raise OutOfRange
-        if (fb > 0.0) != (fa > 0.0):
-            lo, hi = (a, b) if a < b else (b, a)
-            return brentq(f, lo, hi, xtol=1e-13, rtol=4 * np.finfo(float).eps, maxiter=200)
-        a, fa = b, fb
-        step *= 1.25
-    raise RuntimeError("no root of the power equation")
+        root = a
+    else:
+        direction = 1.0 if fa < 0.0 else -1.0
+        limit = I_DIS if direction > 0 else -I_CH
+        root = None
+        if (limit - a) * direction > 0.0:
+            step = 0.25
+            while root is None:
+                b = a + direction * step
+                last = (b - limit) * direction >= 0.0
+                if last:
+                    b = limit
+                fb = f(b)
+                if not math.isnan(fb) and (fb > 0.0) != (fa > 0.0):
+                    lo, hi = (a, b) if a < b else (b, a)
+                    root = brentq(f, lo, hi, xtol=1e-13, rtol=4 * np.finfo(float).eps, maxiter=200)
+                elif last or math.isnan(fb):
+                    break
+                else:
+                    a, fa = b, fb
+                    step *= 1.25
+        if root is None:  # no root inside the current window: that side's edge
+            return edge(1 if direction > 0 else -1), (1 if direction > 0 else -1)
+    v = v_of(root)
+    if root > I_DIS or v < V_MIN:
+        return edge(1), 1
+    if root < -I_CH or v > V_MAX:
+        return edge(-1), -1
+    return root, 0
 
 
 def leader_table():
@@ -187,26 +222,30 @@ def algebraic(t, y, seg, attack, u_rl, alpha):
     u_cmd = u_req + u_rl
     p_req = KAPPA * u_cmd
     cn, cp = y[IPN:IPP], y[IPP:ION]
-    current = solve_power(cn, cp, p_req, di, alpha)
+    current, side = solve_power(cn, cp, p_req, di, alpha)
     v, sn, sp = voltage(cn, cp, current)
     u = v * current / KAPPA
     on, op = y[ION:IOP], y[IOP:]
     v_hat = voltage(on, op, current + di)[0]
     return dict(w_c=w_c, a_c=a_c, e=e, u_req=u_req, u_cmd=u_cmd, p_req=p_req, current=current,
-                voltage=v, cs_anode=sn, cs_cathode=sp, u=u, v_hat=v_hat)
+                voltage=v, cs_anode=sn, cs_cathode=sp, u=u, v_hat=v_hat, bms_limit=side)
 
 
-def rhs(t, y, seg, attack, u_rl, alpha):
+def rhs(t, y, seg, attack, u_rl, alpha, hold):
     al = algebraic(t, y, seg, attack, u_rl, alpha)
     dy = np.empty(NSTATE)
     d, w, a = y[0:3]
+    # SPEC §2 with issue 11's brakes: at standstill (hold) the brakes keep w from going negative,
+    # ẇ = max(a, 0) while w ≤ 0; moving, ẇ = a.
+    w_rate = max(a, 0.0) if (hold and w <= 0.0) else a
     dy[0] = al["w_c"] - w
-    dy[1] = a
+    dy[1] = w_rate
     dy[2] = (al["u"] - a) / TAU
     x = y[0:3]
     xh = y[IE:IE + 3]
     uhat = np.array([al["w_c"], al["a_c"], DR])
     dy[IE:IE + 3] = A_EST @ x + B_EST @ uhat + LAMBDA * (x - xh)
+    dy[IE + 1] += w_rate - a  # the estimator's speed row uses the plant's standstill mode
     i, di = al["current"], attack[1]
     dy[IPN:IPP] = NEG.rate(y[IPN:IPP], i)
     dy[IPP:ION] = POS.rate(y[IPP:ION], i)
@@ -263,24 +302,44 @@ def simulate(case, rtol):
     out = []
     stats = {"rhs": 0, "segments": 0}
     seg_of = lambda t: (tab[int(math.floor(t + 1e-9))], tab[int(math.floor(t + 1e-9)) + 1] - tab[int(math.floor(t + 1e-9))], math.floor(t + 1e-9))
+    attack_prev = case["attack"](0.0)
     for k in range(n + 1):
         t = k * TS
         attack = case["attack"](t)
         seg = seg_of(min(t, STOP - 1.0))
-        al = algebraic(t, y, seg, attack, u_rl, alpha)
         if k % OUT_EVERY == 0:
-            out.append(row(t, y, al, u_rl))  # left limit: the action of the previous sample
+            # Left limits, as a master reads them after doStep: the previous interval's inputs
+            # and action (at t = 0, the initial inputs and no action yet).
+            al_prev = algebraic(t, y, seg, attack_prev, u_rl, alpha)
+            out.append(row(t, y, al_prev, u_rl))
         if k == n:
             break
+        # The sample sees the new inputs with the previous action.
+        al = algebraic(t, y, seg, attack, u_rl, alpha)
+        attack_prev = attack
         u_rl = defender(case["defender"], y, al, attack, mem)
         # The sample interval [t, t + T_s] lies inside one 1 s leader piece (T_s divides 1 s).
-        sol = solve_ivp(rhs, (t, (k + 1) * TS), y, method="DOP853", rtol=rtol, atol=atol,
-                        args=(seg, attack, u_rl, alpha))
-        if not sol.success:
-            raise RuntimeError(f"t = {t}: {sol.message}")
-        stats["rhs"] += sol.nfev
+        # Moving, the integration stops where w reaches 0 (located by the solver's event
+        # search), sets w = 0 exactly and goes on in the hold mode.
+        t_a, t_b = t, (k + 1) * TS
+        while t_b - t_a > 1e-12:
+            hold = y[1] <= 0.0 and y[2] <= 0.0
+            stop = lambda tt, yy, *args: yy[1]
+            stop.terminal, stop.direction = True, -1.0
+            sol = solve_ivp(rhs, (t_a, t_b), y, method="DOP853", rtol=rtol, atol=atol,
+                            args=(seg, attack, u_rl, alpha, hold), events=None if hold else stop)
+            if not sol.success:
+                raise RuntimeError(f"t = {t_a}: {sol.message}")
+            stats["rhs"] += sol.nfev
+            y = sol.y[:, -1].copy()
+            if sol.status == 1:  # reached w = 0 while moving
+                t_a = sol.t_events[0][0]
+                y = sol.y_events[0][0].copy()
+                y[1] = 0.0
+                stats["stops"] = stats.get("stops", 0) + 1
+            else:
+                t_a = t_b
         stats["segments"] += 1
-        y = sol.y[:, -1]
     return np.array(out), stats
 
 
@@ -361,10 +420,13 @@ def write_case(name, case):
         "integrator": "scipy.integrate.solve_ivp DOP853, restarted at every defender sample (0.1 s) and leader kink (1 s)",
         "rtol": RTOL,
         "atol": {"vehicle_and_estimator": RTOL, "shells_mol_m3": RTOL * 1e4},
-        "power_loop": f"{case['power_loop']}: brentq inside every right-hand side (xtol 1e-13)",
+        "power_loop": f"{case['power_loop']}: brentq inside every right-hand side (xtol 1e-13), BMS current window "
+                      f"[-{I_CH}, {I_DIS}] A and voltage window [{V_MIN}, {V_MAX}] V (issue 11 defaults)",
+        "brakes": "hold at standstill (issue 11 default): the integration stops at w = 0 (event), then w' = max(a, 0)",
+        "stops": stats.get("stops", 0),
         "shells": M,
         "inputs": "attack values at each 0.1 s communication point, held over the step (as the FMU's master applies them)",
-        "outputs": "left limits at every 0.5 s (the action of the previous sample), as an FMI master reads them after doStep",
+        "outputs": "left limits at every 0.5 s (the previous interval's inputs and action), as an FMI master reads them after doStep",
         "rhs_evaluations": stats["rhs"],
         "wall_s": round(wall, 1),
         "own_error": {
