@@ -64,7 +64,13 @@ fn max_abs(a: &Table, b: &Table, name: &str) -> Result<f64> {
     if x.len() != y.len() {
         bail!("`{name}`: {} samples against {}", x.len(), y.len());
     }
-    Ok(x.iter().zip(y).map(|(p, q)| (p - q).abs()).fold(0.0, |m, d| if d.is_nan() { f64::INFINITY } else { m.max(d) }))
+    Ok(x.iter().zip(y).map(|(p, q)| (p - q).abs()).fold(0.0, |m, d| {
+        if d.is_nan() {
+            f64::INFINITY
+        } else {
+            m.max(d)
+        }
+    }))
 }
 
 fn run(fmu: &Fmu, g: &Golden, h: f64) -> Result<Table> {
@@ -94,7 +100,11 @@ pub fn step_halving(fmu: &Fmu, dir: &Path) -> Result<LoopTolerances> {
         let ratio = d1 / d2;
         let p = if ratio.is_finite() && ratio > 0.0 { ratio.log2().clamp(1.0, 4.0) } else { 1.0 };
         let rk4 = d1 / (1.0 - 2f64.powf(-p));
-        let own = *prov.own_error.max_abs.get(name).with_context(|| format!("{}: no own error for `{name}`", dir.display()))?;
+        let own = *prov
+            .own_error
+            .max_abs
+            .get(name)
+            .with_context(|| format!("{}: no own error for `{name}`", dir.display()))?;
         signals.insert(
             name.clone(),
             SignalStudy {
@@ -122,7 +132,8 @@ pub fn step_halving(fmu: &Fmu, dir: &Path) -> Result<LoopTolerances> {
 pub fn convergence(fmu: &Fmu, dir: &Path) -> Result<LoopTolerances> {
     let t = step_halving(fmu, dir)?;
     let p = dir.join("tolerance.json");
-    std::fs::write(&p, serde_json::to_string_pretty(&t)? + "\n").with_context(|| format!("{}: write failed", p.display()))?;
+    std::fs::write(&p, serde_json::to_string_pretty(&t)? + "\n")
+        .with_context(|| format!("{}: write failed", p.display()))?;
     Ok(t)
 }
 
@@ -160,10 +171,9 @@ impl std::fmt::Display for LoopCheck {
 pub fn check_case(fmu: &Fmu, dir: &Path, extra: &[(String, f64)]) -> Result<Vec<LoopCheck>> {
     let mut g = Golden::load(dir)?;
     let tp = dir.join("tolerance.json");
-    let tol: LoopTolerances = serde_json::from_str(
-        &std::fs::read_to_string(&tp)
-            .with_context(|| format!("{}: cannot read (write it with `caev verify --loop --convergence`)", tp.display()))?,
-    )
+    let tol: LoopTolerances = serde_json::from_str(&std::fs::read_to_string(&tp).with_context(|| {
+        format!("{}: cannot read (write it with `caev verify --loop --convergence`)", tp.display())
+    })?)
     .with_context(|| format!("{}: not a tolerance file", tp.display()))?;
     g.start.extend(extra.iter().cloned());
     // An internal step among the extras replaces the default one.
@@ -172,7 +182,8 @@ pub fn check_case(fmu: &Fmu, dir: &Path, extra: &[(String, f64)]) -> Result<Vec<
     let case = dir.file_name().map(|n| n.to_string_lossy().to_string()).unwrap_or_default();
     let mut out = Vec::new();
     for name in &g.reference.names[1..] {
-        let t = tol.signals.get(name).with_context(|| format!("{}: no tolerance for `{name}`", tp.display()))?;
+        let t =
+            tol.signals.get(name).with_context(|| format!("{}: no tolerance for `{name}`", tp.display()))?;
         out.push(LoopCheck {
             case: case.clone(),
             signal: name.clone(),
@@ -211,9 +222,19 @@ pub fn verify_loop(fmu_path: &Path, root: &Path, study: bool) -> Result<bool> {
         }
         all_ok &= case_ok;
         if case_ok && !study {
-            println!("{:<18} all signals within tolerance (reference)", dir.file_name().unwrap_or_default().to_string_lossy());
+            println!(
+                "{:<18} all signals within tolerance (reference)",
+                dir.file_name().unwrap_or_default().to_string_lossy()
+            );
         }
     }
-    println!("{}", if all_ok { "verify --loop: the FMU agrees with every closed-loop reference" } else { "verify --loop: FAILED" });
+    println!(
+        "{}",
+        if all_ok {
+            "verify --loop: the FMU agrees with every closed-loop reference"
+        } else {
+            "verify --loop: FAILED"
+        }
+    );
     Ok(all_ok)
 }

@@ -385,7 +385,10 @@ pub fn claims_markdown(fmu: &Fmu, references: &Path) -> Result<String> {
     };
     let rows: [(&str, &[&str]); 5] = [
         ("nominal e ≡ 0, r_v = r_b ≡ 0 on US06 (ideal power loop)", &["nominal_us06"]),
-        ("Case 1 without a defender, with the baseline and with the oracle (table above)", &["case1_none", "case1_baseline", "case1_oracle"]),
+        (
+            "Case 1 without a defender, with the baseline and with the oracle (table above)",
+            &["case1_none", "case1_baseline", "case1_oracle"],
+        ),
         ("the literal power loop (K_b = 0.1) lets the attack-free follower collide", &["literal_nominal"]),
         ("the oracle cancels a Δa ramp until it passes the action bound", &["ramp_delta_a"]),
         ("a sinusoidal ΔI shows in r_b and e at the attack's frequency", &["sine_delta_i"]),

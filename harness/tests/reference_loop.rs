@@ -38,9 +38,15 @@ fn fmu_agrees_with_the_independent_solver() {
     let fmu = Fmu::open(fmu()).unwrap();
     let dirs = case_dirs(&root()).unwrap();
     let names: Vec<String> = dirs.iter().map(|d| d.file_name().unwrap().to_string_lossy().into()).collect();
-    for want in
-        ["nominal_us06", "case1_none", "case1_baseline", "case1_oracle", "ramp_delta_a", "sine_delta_i", "literal_nominal"]
-    {
+    for want in [
+        "nominal_us06",
+        "case1_none",
+        "case1_baseline",
+        "case1_oracle",
+        "ramp_delta_a",
+        "sine_delta_i",
+        "literal_nominal",
+    ] {
         assert!(names.iter().any(|n| n == want), "missing reference case {want}");
     }
     for dir in &dirs {
@@ -72,7 +78,13 @@ fn tolerances_are_the_measured_step_halving() {
         assert!(d.observed_order > 3.5, "{}: d converges at order {}", dir.display(), d.observed_order);
         let checks = check_case(&fmu, &dir, &[]).unwrap();
         let dd = checks.iter().find(|c| c.signal == "d").unwrap();
-        assert!(dd.max_abs > 0.2 * d.rk4_error, "{}: |FMU − ref| {} ≪ RK4 error {}", dir.display(), dd.max_abs, d.rk4_error);
+        assert!(
+            dd.max_abs > 0.2 * d.rk4_error,
+            "{}: |FMU − ref| {} ≪ RK4 error {}",
+            dir.display(),
+            dd.max_abs,
+            d.rk4_error
+        );
     }
 }
 
@@ -82,7 +94,8 @@ fn tolerances_are_the_measured_step_halving() {
 fn a_wrong_fmu_fails() {
     let fmu = Fmu::open(fmu()).unwrap();
     let dir = root().join("case1_baseline");
-    for extra in [vec![("vehicle.tau".to_string(), 0.606)], vec![("solver.internal_step".to_string(), 0.04)]] {
+    for extra in [vec![("vehicle.tau".to_string(), 0.606)], vec![("solver.internal_step".to_string(), 0.04)]]
+    {
         let failed = check_case(&fmu, &dir, &extra).unwrap().iter().filter(|c| !c.ok()).count();
         assert!(failed > 0, "{extra:?} passed every check");
     }
@@ -104,4 +117,27 @@ fn folders_say_what_they_are() {
     let cells = PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/../tests/reference/cell"));
     let readme = std::fs::read_to_string(cells.join("../README.md")).unwrap();
     assert!(readme.contains("**Kind: reference**") && readme.contains("PyBaMM"));
+}
+
+/// The reproduce report's claims section checks the references now and says which claims rest on
+/// them and which only on regression.
+#[test]
+fn report_says_which_claims_rest_on_references() {
+    let fmu = Fmu::open(fmu()).unwrap();
+    let refs = PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/../tests/reference"));
+    let md = caev_harness::report::claims_markdown(&fmu, &refs).unwrap();
+    assert!(md.contains("reference: PyBaMM") && md.contains("reference: independent solver"));
+    assert!(md.contains("regression only"), "{md}");
+    for case in [
+        "nominal_us06",
+        "case1_none",
+        "case1_baseline",
+        "case1_oracle",
+        "literal_nominal",
+        "ramp_delta_a",
+        "sine_delta_i",
+    ] {
+        assert!(md.contains(&format!("{case} ok")), "{case}: {md}");
+    }
+    assert!(!md.contains("FAIL"), "{md}");
 }
