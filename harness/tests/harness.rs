@@ -41,10 +41,20 @@ fn golden_root() -> PathBuf {
 /// The regression test: every golden case through the FMU passes both comparison rules.
 #[test]
 fn goldens_pass_through_the_fmu() {
-    let out = caev().arg("verify").arg(fmu()).arg("--golden").arg(golden_root()).output().unwrap();
+    let refs = golden_root().join("../reference");
+    let out = caev()
+        .arg("verify")
+        .arg(fmu())
+        .arg("--golden")
+        .arg(golden_root())
+        .arg("--references")
+        .arg(refs)
+        .output()
+        .unwrap();
     let text = String::from_utf8_lossy(&out.stdout);
     assert!(out.status.success(), "{text}{}", String::from_utf8_lossy(&out.stderr));
-    assert!(text.contains("verify: all cases pass"));
+    assert!(text.contains("verify: all regression cases pass"));
+    assert!(text.contains("kind: REGRESSION") && text.contains("reference: cell vs PyBaMM pass"), "{text}");
     assert!(text.lines().filter(|l| l.contains("strict ok")).count() >= 8 * 15, "{text}");
 }
 
