@@ -10,6 +10,8 @@ pub mod importer;
 pub mod platform;
 pub mod platoon;
 pub mod plots;
+pub mod reference;
+pub mod reference_loop;
 pub mod report;
 pub mod robustness;
 pub mod sweep;
