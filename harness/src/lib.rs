@@ -4,6 +4,8 @@
 // `!(x <= y)` is how NaN is counted as a failure along with out-of-tolerance values; keep it.
 #![allow(clippy::neg_cmp_op_on_partial_ord)]
 
+pub mod boundary;
+pub mod campaign;
 pub mod crosscheck;
 pub mod importer;
 pub mod plots;

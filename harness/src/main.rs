@@ -144,6 +144,9 @@ enum Command {
     /// Train the PPO defender (reward curve CSV + PNG, policy file, summary), or with
     /// --pendulum the trainer's Pendulum-v1 benchmark.
     Train(caev_train::TrainArgs),
+    /// Attack campaigns over a scenario space (TOML spec): plan, run (sharded, resumable) and
+    /// merge, through the FMU.
+    Campaign(caev_harness::campaign::cli::Args),
 }
 
 fn main() -> ExitCode {
@@ -175,6 +178,7 @@ fn run(cli: Cli) -> Result<ExitCode> {
             sweep(&fmu, &out, &defenders, &channels, onset, time_offset, criterion, map, grid)
         }
         Command::Train(args) => caev_train::cli_main(&args).map(|_| ExitCode::SUCCESS),
+        Command::Campaign(args) => caev_harness::campaign::cli::main(&args).map(|_| ExitCode::SUCCESS),
         Command::Verify { fmu, golden, regenerate, out } => {
             if regenerate {
                 caev_harness::verify::regenerate(&fmu, &golden)?;

@@ -1,0 +1,69 @@
+//! Attack campaigns: a scenario space given by a TOML spec ([`spec`]), planned into stably keyed
+//! scenarios and shards ([`plan`]), run through the FMU with rayon inside a shard ([`runner`]),
+//! written one row per scenario with resume and a bitwise merge ([`results`]). `caev campaign`
+//! ([`cli`]) is the command line; `harness/python/secure_caev/ray_driver.py` fans the shards
+//! out on Ray.
+
+pub mod cli;
+pub mod plan;
+pub mod results;
+pub mod runner;
+pub mod spec;
+
+use crate::importer::Fmu;
+use anyhow::{Context, Result};
+use plan::{Plan, Shard};
+use rayon::prelude::*;
+use std::path::{Path, PathBuf};
+
+/// What a shard run did.
+#[derive(Debug, Clone)]
+pub struct Summary {
+    /// Scenarios of the shard.
+    pub scenarios: u64,
+    /// Found done in the log and skipped.
+    pub skipped: u64,
+    /// Run now.
+    pub ran: u64,
+    /// Wall time of the runs [s].
+    pub seconds: f64,
+    /// The shard's sorted result file.
+    pub path: PathBuf,
+}
+
+/// Scenarios handed to rayon at a time (bounds memory on huge shards).
+const CHUNK: usize = 1 << 16;
+
+/// Run the shard's scenarios that are not in its log yet, then write its sorted result file.
+pub fn run_shard(fmu_path: &Path, spec: &spec::Spec, shard: Shard, out: &Path) -> Result<Summary> {
+    let plan = Plan::new(spec);
+    let fmu = Fmu::open(fmu_path)?;
+    runner::check_against(spec, &fmu)?;
+    let log = results::Log::open(out, &plan, shard)?;
+    let scenarios = plan.shard_len(shard);
+    let skipped = log.done.lock().map(|d| d.len() as u64).unwrap_or(0);
+    let pb = indicatif::ProgressBar::new(scenarios);
+    pb.set_position(skipped);
+    let t0 = std::time::Instant::now();
+    let mut todo = plan.shard_indices(shard).filter(|&i| !log.is_done(i)).peekable();
+    let mut ran = 0u64;
+    while todo.peek().is_some() {
+        let chunk: Vec<u64> = todo.by_ref().take(CHUNK).collect();
+        chunk.par_iter().try_for_each(|&i| -> Result<()> {
+            let s = plan.scenario(i)?;
+            let key = plan.key(&s);
+            let o = runner::run(&fmu, spec, &s)
+                .with_context(|| format!("scenario {i} (key {key}): {}", plan.canonical(&s)))?;
+            log.append(i, results::row(&key, &s, &o)?)?;
+            pb.inc(1);
+            Ok(())
+        })?;
+        ran += chunk.len() as u64;
+    }
+    pb.finish_and_clear();
+    let seconds = t0.elapsed().as_secs_f64();
+    let path = out.join(format!("{}.csv", shard.file_stem()));
+    let done = log.done.lock().map_err(|_| anyhow::anyhow!("results log lock poisoned"))?;
+    results::write_sorted(&path, &results::header(&plan), &done, plan.shard_indices(shard))?;
+    Ok(Summary { scenarios, skipped, ran, seconds, path })
+}

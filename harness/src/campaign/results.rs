@@ -1,0 +1,204 @@
+//! Result files: one CSV row per scenario (all axes, status, metrics).
+//!
+//! A shard appends each row to `<stem>.log` as it finishes (the resume cache: a rerun skips the
+//! keys found there, a torn last line from a killed run is dropped and recomputed) and, when
+//! every scenario of the shard is done, writes `<stem>.csv` sorted by scenario index. Merging
+//! sorts the rows of all shards by index into `results.csv`; since a row's text depends only on
+//! its scenario, the merge is bitwise the unsharded `results.csv`.
+
+use super::plan::{Plan, Scenario, Shard};
+use super::runner::Outcome;
+use super::spec::{LEADERS, DEFENDERS};
+use anyhow::{bail, Context, Result};
+use std::collections::HashMap;
+use std::fs::File;
+use std::io::Write;
+use std::path::{Path, PathBuf};
+use std::sync::Mutex;
+
+pub fn header(plan: &Plan) -> String {
+    let mut h = vec![
+        "index", "key", "defender", "leader", "time_offset", "kind", "onset", "end", "delta_a", "delta_i",
+    ]
+    .into_iter()
+    .map(String::from)
+    .collect::<Vec<_>>();
+    h.extend(plan.spec.params.iter().map(|p| p.0.clone()));
+    h.extend(["status", "safe", "t_end", "t_unsafe", "min_margin", "min_gap"].map(String::from));
+    h.extend(plan.spec.metrics.iter().map(|m| m.column()));
+    h.join(",")
+}
+
+/// A row (no newline). Floats shortest-round-trip (`inf` for +∞); no NaN can reach a row.
+pub fn row(key: &str, s: &Scenario, o: &Outcome) -> Result<String> {
+    let mut r = format!(
+        "{},{key},{},{},{:?},{},{:?},{:?},{:?},{:?}",
+        s.index,
+        DEFENDERS[s.defender],
+        LEADERS[s.leader],
+        s.time_offset,
+        s.kind.name(),
+        s.onset,
+        s.end,
+        s.delta_a,
+        s.delta_i
+    );
+    for v in &s.params {
+        r += &format!(",{v:?}");
+    }
+    r += &format!(
+        ",{},{},{:?},{:?},{:?},{:?}",
+        o.status.name(),
+        (o.status == super::runner::Status::Safe) as u8,
+        o.t_end,
+        o.t_unsafe,
+        o.min_margin,
+        o.min_gap
+    );
+    for v in &o.metrics {
+        r += &format!(",{v:?}");
+    }
+    if r.contains("NaN") {
+        bail!("scenario {} ({key}): the FMU reported NaN: {r}", s.index);
+    }
+    Ok(r)
+}
+
+/// Index and key of a row.
+fn index_key<'l>(line: &'l str, path: &Path, ln: usize) -> Result<(u64, &'l str)> {
+    let mut f = line.splitn(3, ',');
+    let idx = f.next().unwrap_or("");
+    let key = f.next().unwrap_or("");
+    let idx: u64 = idx
+        .parse()
+        .with_context(|| format!("{}:{}: field `index` `{idx}` is not an integer", path.display(), ln))?;
+    if key.len() != 16 {
+        bail!("{}:{}: field `key` `{key}` is not a 16-digit hex key", path.display(), ln);
+    }
+    Ok((idx, key))
+}
+
+/// The append-only log of one shard, doubling as its resume cache.
+pub struct Log {
+    pub path: PathBuf,
+    /// Finished rows by index (only rows whose key matches the plan's scenario at that index).
+    pub done: Mutex<HashMap<u64, String>>,
+    file: Mutex<File>,
+}
+
+impl Log {
+    pub fn open(dir: &Path, plan: &Plan, shard: Shard) -> Result<Log> {
+        std::fs::create_dir_all(dir).with_context(|| format!("{}: cannot create", dir.display()))?;
+        let path = dir.join(format!("{}.log", shard.file_stem()));
+        let header = header(plan);
+        let mut done = HashMap::new();
+        let file = std::fs::OpenOptions::new()
+            .create(true)
+            .read(true)
+            .append(true)
+            .open(&path)
+            .with_context(|| format!("{}: cannot open", path.display()))?;
+        // One writer per shard: a second run on the same shard (a retried task whose first
+        // attempt still runs) is refused rather than interleaved.
+        file.try_lock().map_err(|_| {
+            anyhow::anyhow!("{}: locked by another `caev campaign run` on this shard", path.display())
+        })?;
+        let mut text = std::fs::read_to_string(&path).with_context(|| format!("{}: cannot read", path.display()))?;
+        if !text.is_empty() && !text.ends_with('\n') {
+            let keep = text.rfind('\n').map_or(0, |k| k + 1);
+            text.truncate(keep);
+            file.set_len(keep as u64).with_context(|| format!("{}: cannot drop the torn last line", path.display()))?;
+        }
+        let mut lines = text.lines();
+        match lines.next() {
+            None => {
+                let mut f = &file;
+                writeln!(f, "{header}").with_context(|| format!("{}: write failed", path.display()))?;
+            }
+            Some(h) if h == header => {}
+            Some(h) => bail!(
+                "{}:1: the columns `{h}` are not this spec's `{header}` (another spec's results? use another --out)",
+                path.display()
+            ),
+        }
+        for (ln, line) in lines.enumerate() {
+            let (idx, key) = index_key(line, &path, ln + 2)?;
+            if idx < plan.total && idx % shard.count == shard.index && plan.key(&plan.scenario(idx)?) == key {
+                done.insert(idx, line.to_string());
+            }
+        }
+        Ok(Log { path, done: Mutex::new(done), file: Mutex::new(file) })
+    }
+
+    pub fn is_done(&self, index: u64) -> bool {
+        self.done.lock().map(|d| d.contains_key(&index)).unwrap_or(false)
+    }
+
+    pub fn append(&self, index: u64, line: String) -> Result<()> {
+        {
+            let mut f = self.file.lock().map_err(|_| anyhow::anyhow!("results log lock poisoned"))?;
+            f.write_all(format!("{line}\n").as_bytes())
+                .with_context(|| format!("{}: write failed", self.path.display()))?;
+        }
+        self.done.lock().map_err(|_| anyhow::anyhow!("results log lock poisoned"))?.insert(index, line);
+        Ok(())
+    }
+}
+
+/// Write `rows` (index → line), which must hold every index in `indices`, sorted, to `path`
+/// through a temporary file and a rename (a reader never sees a partial file).
+pub fn write_sorted(
+    path: &Path,
+    header: &str,
+    rows: &HashMap<u64, String>,
+    indices: impl Iterator<Item = u64>,
+) -> Result<()> {
+    let tmp = path.with_extension("csv.tmp");
+    let mut out = std::io::BufWriter::new(File::create(&tmp).with_context(|| format!("{}: cannot create", tmp.display()))?);
+    writeln!(out, "{header}")?;
+    for i in indices {
+        let line = rows.get(&i).ok_or_else(|| anyhow::anyhow!("scenario {i} has no result"))?;
+        writeln!(out, "{line}")?;
+    }
+    out.flush().with_context(|| format!("{}: write failed", tmp.display()))?;
+    drop(out);
+    std::fs::rename(&tmp, path).with_context(|| format!("{}: cannot write", path.display()))
+}
+
+/// Read a finished shard file: its rows by index, checked against the plan.
+pub fn read_shard(path: &Path, plan: &Plan, header: &str, rows: &mut HashMap<u64, String>) -> Result<()> {
+    let text = std::fs::read_to_string(path).with_context(|| format!("{}: cannot read", path.display()))?;
+    let mut lines = text.lines();
+    if lines.next() != Some(header) {
+        bail!("{}:1: the columns are not this spec's `{header}`", path.display());
+    }
+    for (ln, line) in lines.enumerate() {
+        let (idx, key) = index_key(line, path, ln + 2)?;
+        if idx >= plan.total || plan.key(&plan.scenario(idx)?) != key {
+            bail!("{}:{}: scenario {idx} with key {key} is not in this spec's plan", path.display(), ln + 2);
+        }
+        if rows.insert(idx, line.to_string()).is_some() {
+            bail!("{}:{}: scenario {idx} appears twice among the shards", path.display(), ln + 2);
+        }
+    }
+    Ok(())
+}
+
+/// Merge the finished shard files `shard-*-of-N.csv` in `dir` into `dir/results.csv`.
+pub fn merge(dir: &Path, plan: &Plan, count: u64) -> Result<PathBuf> {
+    let header = header(plan);
+    let mut rows = HashMap::new();
+    for i in 0..count {
+        let p = dir.join(format!("{}.csv", Shard { index: i, count }.file_stem()));
+        if !p.exists() {
+            bail!("{}: missing (run `caev campaign run --shard {i}/{count}` first)", p.display());
+        }
+        read_shard(&p, plan, &header, &mut rows)?;
+    }
+    if rows.len() as u64 != plan.total {
+        bail!("{}: the shards hold {} of the plan's {} scenarios", dir.display(), rows.len(), plan.total);
+    }
+    let out = dir.join("results.csv");
+    write_sorted(&out, &header, &rows, 0..plan.total)?;
+    Ok(out)
+}
