@@ -458,8 +458,31 @@ pub fn thresholds_markdown(th: &[Threshold], s: &Settings) -> String {
     md
 }
 
-/// The 2-D safe-region map: an n × n grid of (Δa, |ΔI|) per defender.
+/// The 2-D safe-region map: an n × n grid of (Δa, |ΔI|) per defender, by tracing its boundary
+/// (crate::boundary) instead of running every cell.
 pub fn sweep_map(
+    fmu_path: &Path,
+    out: &Path,
+    defenders: &[usize],
+    n: usize,
+    s: &Settings,
+) -> Result<Vec<crate::boundary::MapCell>> {
+    let fmu = Fmu::open(fmu_path)?;
+    let cache = Cache::open(&out.join("map_points.csv"), s)?;
+    let t0 = std::time::Instant::now();
+    let cells = crate::boundary::trace_map(&fmu, &cache, defenders, n, s)?;
+    let runs = cells.iter().filter(|c| c.run).count();
+    eprintln!(
+        "map: {} cells from {runs} runs (boundary traced) in {:.1} s",
+        cells.len(),
+        t0.elapsed().as_secs_f64()
+    );
+    Ok(cells)
+}
+
+/// The 2-D safe-region map by running every cell of the n × n grid (the reference for the
+/// traced map).
+pub fn sweep_map_grid(
     fmu_path: &Path,
     out: &Path,
     defenders: &[usize],

@@ -71,7 +71,8 @@ pub fn main(args: &Args) -> Result<()> {
                 });
                 println!("{v}");
             } else {
-                let names = ["defender", "leader", "time_offset", "kind", "onset", "end", "delta_a", "delta_i"];
+                let names =
+                    ["defender", "leader", "time_offset", "kind", "onset", "end", "delta_a", "delta_i"];
                 let mut axes: Vec<String> =
                     names.iter().zip(sp.axis_lengths()).map(|(n, l)| format!("{n} {l}")).collect();
                 axes.extend(sp.params.iter().map(|p| format!("{} {}", p.0, p.1.len())));

@@ -8,7 +8,7 @@
 
 use super::plan::{Plan, Scenario, Shard};
 use super::runner::Outcome;
-use super::spec::{LEADERS, DEFENDERS};
+use super::spec::{DEFENDERS, LEADERS};
 use anyhow::{bail, Context, Result};
 use std::collections::HashMap;
 use std::fs::File;
@@ -18,7 +18,16 @@ use std::sync::Mutex;
 
 pub fn header(plan: &Plan) -> String {
     let mut h = vec![
-        "index", "key", "defender", "leader", "time_offset", "kind", "onset", "end", "delta_a", "delta_i",
+        "index",
+        "key",
+        "defender",
+        "leader",
+        "time_offset",
+        "kind",
+        "onset",
+        "end",
+        "delta_a",
+        "delta_i",
     ]
     .into_iter()
     .map(String::from)
@@ -103,11 +112,13 @@ impl Log {
         file.try_lock().map_err(|_| {
             anyhow::anyhow!("{}: locked by another `caev campaign run` on this shard", path.display())
         })?;
-        let mut text = std::fs::read_to_string(&path).with_context(|| format!("{}: cannot read", path.display()))?;
+        let mut text =
+            std::fs::read_to_string(&path).with_context(|| format!("{}: cannot read", path.display()))?;
         if !text.is_empty() && !text.ends_with('\n') {
             let keep = text.rfind('\n').map_or(0, |k| k + 1);
             text.truncate(keep);
-            file.set_len(keep as u64).with_context(|| format!("{}: cannot drop the torn last line", path.display()))?;
+            file.set_len(keep as u64)
+                .with_context(|| format!("{}: cannot drop the torn last line", path.display()))?;
         }
         let mut lines = text.lines();
         match lines.next() {
@@ -154,7 +165,9 @@ pub fn write_sorted(
     indices: impl Iterator<Item = u64>,
 ) -> Result<()> {
     let tmp = path.with_extension("csv.tmp");
-    let mut out = std::io::BufWriter::new(File::create(&tmp).with_context(|| format!("{}: cannot create", tmp.display()))?);
+    let mut out = std::io::BufWriter::new(
+        File::create(&tmp).with_context(|| format!("{}: cannot create", tmp.display()))?,
+    );
     writeln!(out, "{header}")?;
     for i in indices {
         let line = rows.get(&i).ok_or_else(|| anyhow::anyhow!("scenario {i} has no result"))?;

@@ -6,7 +6,7 @@ use crate::importer::{Fmu, ImportError, VarType};
 use anyhow::{bail, Result};
 
 /// How a scenario ended.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub enum Status {
     /// The criterion held for the whole run.
     Safe,

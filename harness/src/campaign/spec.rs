@@ -218,7 +218,13 @@ impl Ctx<'_> {
                 for (k, x) in a.iter().enumerate() {
                     match num(x) {
                         Some(f) => out.push(f),
-                        None => return self.err(v.span(), key, format!("element {} `{x}` is not a number", k + 1)),
+                        None => {
+                            return self.err(
+                                v.span(),
+                                key,
+                                format!("element {} `{x}` is not a number", k + 1),
+                            )
+                        }
                     }
                 }
                 out
@@ -226,7 +232,11 @@ impl Ctx<'_> {
             toml::Value::Table(t) => {
                 for k in t.keys() {
                     if !["from", "to", "count", "step"].contains(&k.as_str()) {
-                        return self.err(v.span(), key, format!("unknown range key `{k}` (allowed: from, to, count, step)"));
+                        return self.err(
+                            v.span(),
+                            key,
+                            format!("unknown range key `{k}` (allowed: from, to, count, step)"),
+                        );
                     }
                 }
                 let get = |k: &str| t.get(k).map(|x| num(x).ok_or(()));
@@ -240,11 +250,25 @@ impl Ctx<'_> {
                 match (get("count"), get("step")) {
                     (Some(Ok(c)), None) => {
                         if !(c >= 1.0 && c.fract() == 0.0 && c <= 1e7) || (c == 1.0 && from != to) {
-                            return self.err(v.span(), key, format!("count = {c}: must be an integer in [2, 1e7] (1 only when from = to)"));
+                            return self.err(
+                                v.span(),
+                                key,
+                                format!(
+                                    "count = {c}: must be an integer in [2, 1e7] (1 only when from = to)"
+                                ),
+                            );
                         }
                         let n = c as usize;
                         (0..n)
-                            .map(|k| if n == 1 { from } else if k + 1 == n { to } else { from + (to - from) * k as f64 / (n - 1) as f64 })
+                            .map(|k| {
+                                if n == 1 {
+                                    from
+                                } else if k + 1 == n {
+                                    to
+                                } else {
+                                    from + (to - from) * k as f64 / (n - 1) as f64
+                                }
+                            })
                             .collect()
                     }
                     (None, Some(Ok(h))) => {
@@ -254,10 +278,22 @@ impl Ctx<'_> {
                         }
                         (0..=n as usize).map(|k| from + h * k as f64).collect()
                     }
-                    _ => return self.err(v.span(), key, "a range needs exactly one of `count` or `step` (numbers)"),
+                    _ => {
+                        return self.err(
+                            v.span(),
+                            key,
+                            "a range needs exactly one of `count` or `step` (numbers)",
+                        )
+                    }
                 }
             }
-            other => return self.err(v.span(), key, format!("expected a list of numbers or a range table, found `{other}`")),
+            other => {
+                return self.err(
+                    v.span(),
+                    key,
+                    format!("expected a list of numbers or a range table, found `{other}`"),
+                )
+            }
         };
         if vals.is_empty() {
             return self.err(v.span(), key, "an axis needs at least one value");
@@ -269,7 +305,12 @@ impl Ctx<'_> {
         }
         Ok(vals)
     }
-    fn names<T: Copy>(&self, v: &Spanned<Vec<Spanned<String>>>, key: &str, allowed: &[(&str, T)]) -> Result<Vec<T>> {
+    fn names<T: Copy>(
+        &self,
+        v: &Spanned<Vec<Spanned<String>>>,
+        key: &str,
+        allowed: &[(&str, T)],
+    ) -> Result<Vec<T>> {
         if v.get_ref().is_empty() {
             return self.err(v.span(), key, "an axis needs at least one value");
         }
@@ -283,7 +324,11 @@ impl Ctx<'_> {
                     .map_or_else(
                         || {
                             let names: Vec<&str> = allowed.iter().map(|(n, _)| *n).collect();
-                            self.err(s.span(), key, format!("unknown value `{}` (allowed: {})", s.get_ref(), names.join(", ")))
+                            self.err(
+                                s.span(),
+                                key,
+                                format!("unknown value `{}` (allowed: {})", s.get_ref(), names.join(", ")),
+                            )
                         },
                         Ok,
                     )
@@ -302,26 +347,44 @@ impl Spec {
     pub fn parse(text: &str, path: &Path) -> Result<Spec> {
         let raw: Raw = toml::from_str(text).map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))?;
         let cx = Ctx { path, text };
-        let run = raw.run.unwrap_or(RawRun { stop_time: None, step: None, criterion: None, stop_on_unsafe: None, shards: None });
+        let run = raw.run.unwrap_or(RawRun {
+            stop_time: None,
+            step: None,
+            criterion: None,
+            stop_on_unsafe: None,
+            shards: None,
+        });
         let stop_time = cx.positive(&run.stop_time, "run.stop_time", 600.0)?;
         let step = cx.positive(&run.step, "run.step", 0.01)?;
         let steps = stop_time / step;
         if (steps - steps.round()).abs() > 1e-6 * steps.max(1.0) {
             let span = run.stop_time.as_ref().or(run.step.as_ref()).map(|s| s.span()).unwrap_or(0..0);
-            return cx.err(span, "run.stop_time", format!("{stop_time} is not a whole number of steps of {step} s"));
+            return cx.err(
+                span,
+                "run.stop_time",
+                format!("{stop_time} is not a whole number of steps of {step} s"),
+            );
         }
         let criterion = match &run.criterion {
             None => Criterion::Margin,
             Some(c) => match c.get_ref().as_str() {
                 "margin" => Criterion::Margin,
                 "collision" => Criterion::Collision,
-                o => return cx.err(c.span(), "run.criterion", format!("unknown `{o}` (allowed: margin, collision)")),
+                o => {
+                    return cx.err(
+                        c.span(),
+                        "run.criterion",
+                        format!("unknown `{o}` (allowed: margin, collision)"),
+                    )
+                }
             },
         };
         let shards = match &run.shards {
             None => 1,
             Some(s) if (1..=1_000_000).contains(s.get_ref()) => *s.get_ref() as usize,
-            Some(s) => return cx.err(s.span(), "run.shards", format!("{} outside [1, 1000000]", s.get_ref())),
+            Some(s) => {
+                return cx.err(s.span(), "run.shards", format!("{} outside [1, 1000000]", s.get_ref()))
+            }
         };
         let att = raw.attack.unwrap_or(RawAttack { ramp_time: None, period: None, duty: None });
         let ramp_time = cx.positive(&att.ramp_time, "attack.ramp_time", 30.0)?;
@@ -353,7 +416,9 @@ impl Spec {
         let onset = num_axis(&ax.onset, "axes.onset", 0.0, big, 0.0)?;
         let time_offset = num_axis(&ax.time_offset, "axes.time_offset", 0.0, 1e6, 0.0)?;
         let window = match (&ax.end, &ax.duration) {
-            (Some(e), Some(_)) => return cx.err(e.span(), "axes.end", "give either `end` or `duration`, not both"),
+            (Some(e), Some(_)) => {
+                return cx.err(e.span(), "axes.end", "give either `end` or `duration`, not both")
+            }
             (Some(e), None) => Window::End(cx.numbers(e, "axes.end", 0.0, big)?),
             (None, Some(d)) => Window::Duration(cx.numbers(d, "axes.duration", 0.0, big)?),
             (None, None) => Window::End(vec![big]),
@@ -373,12 +438,17 @@ impl Spec {
             None => vec![2],
             Some(v) => cx.names(v, "axes.defender", &defs)?,
         };
-        let reserved = ["defender.mode", "leader.profile", "leader.time_offset", "attack.delta_a", "attack.delta_i"];
+        let reserved =
+            ["defender.mode", "leader.profile", "leader.time_offset", "attack.delta_a", "attack.delta_i"];
         let mut params = Vec::new();
         for (name, v) in ax.params.iter().flatten() {
             let key = format!("axes.params.\"{name}\"");
             if reserved.contains(&name.as_str()) {
-                return cx.err(v.span(), &key, "set by its own axis (defender, leader, time_offset, delta_a, delta_i)");
+                return cx.err(
+                    v.span(),
+                    &key,
+                    "set by its own axis (defender, leader, time_offset, delta_a, delta_i)",
+                );
             }
             params.push((name.clone(), cx.numbers(v, &key, -f64::MAX, f64::MAX)?, cx.line(v.span().start)));
         }
@@ -389,7 +459,13 @@ impl Spec {
                 Some(("min", v)) => (MetricOp::Min, v),
                 Some(("max", v)) => (MetricOp::Max, v),
                 Some(("final", v)) => (MetricOp::Final, v),
-                _ => return cx.err(m.span(), "record.metrics", format!("`{s}`: expected min:VAR, max:VAR or final:VAR")),
+                _ => {
+                    return cx.err(
+                        m.span(),
+                        "record.metrics",
+                        format!("`{s}`: expected min:VAR, max:VAR or final:VAR"),
+                    )
+                }
             };
             if var.is_empty() {
                 return cx.err(m.span(), "record.metrics", format!("`{s}`: no variable name"));
