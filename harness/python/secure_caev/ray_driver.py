@@ -1,0 +1,137 @@
+"""Attack campaigns on Ray: one Ray task per shard, each running the ``caev`` binary on it.
+
+    python -m secure_caev.ray_driver SPEC --out DIR [--shards N] [--address ADDR]
+
+Why the binary and not the FMU from Python: a task running ``caev campaign run --shard`` steps
+the FMU from Rust (thousands of scenarios/s per core) while FMPy's Python loop around the same
+FMU is far slower per scenario (BENCHMARKS.md, "Campaigns").
+
+Fault tolerance: a task that fails (caev exits non-zero) or is lost (its worker or node dies)
+is retried up to ``max_retries`` times; caev resumes the shard from its log, so a retry only
+runs what the lost attempt had not finished. Shards whose result file exists are not
+submitted again (a rerun of the driver resumes from completed shards). The driver writes
+the bytes each task returns as the shard's file, so on a cluster only the driver's folder
+needs to hold the results; the merge is ``caev campaign merge`` (bitwise the single-process
+result) followed by a Parquet copy.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import sys
+import time
+from pathlib import Path
+
+from . import campaign
+
+
+def _task(spec, index, count, out, fmu, threads, caev, pid_dir):
+    if pid_dir:
+        Path(pid_dir).mkdir(parents=True, exist_ok=True)
+        (Path(pid_dir) / f"shard-{index}.{os.getpid()}.pid").write_text(str(os.getpid()))
+    path = campaign.run_shard(spec, index, count, out, fmu, threads=threads, caev=caev)
+    return index, path.read_bytes()
+
+
+def run_campaign(
+    spec,
+    out,
+    fmu,
+    shards: int | None = None,
+    address: str | None = None,
+    num_cpus: int | None = None,
+    max_retries: int = 3,
+    threads_per_task: int = 1,
+    caev=None,
+    parquet: bool = True,
+    pid_dir=None,
+) -> dict:
+    """Run a campaign on Ray (connecting to ``address``/``$RAY_ADDRESS``, or starting a local
+    cluster with ``num_cpus``) and merge it. Returns the plan, the merged paths and timings."""
+    import ray
+
+    spec, out, fmu = Path(spec).resolve(), Path(out).resolve(), Path(fmu).resolve()
+    caev = campaign.find_caev(caev)
+    if not ray.is_initialized():
+        ray.init(address=address or os.environ.get("RAY_ADDRESS"), num_cpus=num_cpus)
+    p = campaign.plan(spec, shards, caev=caev)
+    n = p["shards"]
+    out.mkdir(parents=True, exist_ok=True)
+    t0 = time.perf_counter()
+    todo = [i for i in range(n) if not campaign.shard_file(out, i, n).exists()]
+    # The task and this package's helpers travel by value: workers (on any node) need Ray,
+    # the caev binary and the FMU, not this package.
+    for m in (campaign, sys.modules[__name__]):
+        ray.cloudpickle.register_pickle_by_value(m)
+    task = ray.remote(_task).options(num_cpus=threads_per_task, max_retries=max_retries, retry_exceptions=True)
+    refs = [
+        task.remote(str(spec), i, n, str(out), str(fmu), threads_per_task, caev, pid_dir and str(pid_dir))
+        for i in todo
+    ]
+    while refs:
+        done, refs = ray.wait(refs, num_returns=1)
+        i, data = ray.get(done[0])
+        dest = campaign.shard_file(out, i, n)
+        tmp = dest.with_suffix(".csv.part")
+        tmp.write_bytes(data)
+        tmp.replace(dest)
+    t_run = time.perf_counter() - t0
+    paths = campaign.merge(spec, out, n, caev=caev, parquet=parquet)
+    return {
+        "plan": p,
+        "paths": paths,
+        "shards_run": len(todo),
+        "run_seconds": t_run,
+        "total_seconds": time.perf_counter() - t0,
+    }
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("spec")
+    ap.add_argument("--out", default="out/campaign-ray")
+    ap.add_argument("--fmu", default="dist/SecureCaev.fmu")
+    ap.add_argument("--shards", type=int, help="default: the spec's run.shards")
+    ap.add_argument("--address", help="Ray cluster (default: $RAY_ADDRESS, else a local one)")
+    ap.add_argument("--num-cpus", type=int, help="CPUs of a local cluster")
+    ap.add_argument("--max-retries", type=int, default=3)
+    ap.add_argument("--caev", help="the caev binary (default: $CAEV_BIN, PATH, target/release)")
+    ap.add_argument(
+        "--bench",
+        action="store_true",
+        help="also run the spec single-process (caev campaign run) and print both rates",
+    )
+    a = ap.parse_args(argv)
+    if a.bench:
+        import ray
+        import subprocess
+
+        ray.init(address=a.address or os.environ.get("RAY_ADDRESS"), num_cpus=a.num_cpus)
+        single = Path(a.out) / "single"
+        t0 = time.perf_counter()
+        subprocess.run(
+            [campaign.find_caev(a.caev), "campaign", "run", a.spec, "--out", str(single), "--fmu", a.fmu],
+            check=True,
+        )
+        t_single = time.perf_counter() - t0
+    r = run_campaign(
+        a.spec, Path(a.out) / ("ray" if a.bench else ""), a.fmu, a.shards, a.address, a.num_cpus,
+        a.max_retries, caev=a.caev,
+    )
+    s = r["plan"]["scenarios"]
+    print(
+        f"{r['paths']['csv']}: {s} scenarios in {r['plan']['shards']} shards "
+        f"({r['shards_run']} run) in {r['total_seconds']:.2f} s ({s / r['total_seconds']:.0f} scenarios/s, merge included)"
+    )
+    if a.bench:
+        same = (Path(a.out) / "single" / "results.csv").read_bytes() == Path(r["paths"]["csv"]).read_bytes()
+        print(
+            f"single process: {s / t_single:.0f} scenarios/s; Ray: {s / r['total_seconds']:.0f} scenarios/s; "
+            f"ratio {t_single / r['total_seconds']:.3f}; results bitwise equal: {same}"
+        )
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
