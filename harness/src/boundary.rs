@@ -162,6 +162,8 @@ pub fn trace_map(
     let da = |i: usize| Channel::DeltaA.upper() * i as f64 / (n - 1) as f64;
     let di = |j: usize| -Channel::DeltaI.upper() * j as f64 / (n - 1) as f64;
     let mut cells = Vec::with_capacity(defenders.len() * n * n);
+    // Keep the FMU's binary loaded between runs (see campaign::run_shard).
+    let _keep_loaded = fmu.instantiate("map-keep-loaded", false)?;
     for &d in defenders {
         let stops = Mutex::new(HashMap::new());
         let region = trace(n, n, true, |i, j| {

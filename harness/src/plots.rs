@@ -171,3 +171,49 @@ pub fn safe_map(path: &Path, title: &str, pts: &[(f64, f64, bool, bool)], n: usi
     root.present().map_err(|e| anyhow!("{}: {e}", path.display()))?;
     Ok(())
 }
+
+/// A safe/unsafe map over any two axes: cells (x, y, safe, model_stop) of size dx × dy.
+pub fn grid_map(
+    path: &Path,
+    title: &str,
+    (xlabel, ylabel): (&str, &str),
+    cells: &[(f64, f64, bool, bool)],
+    (dx, dy): (f64, f64),
+) -> Result<()> {
+    fonts();
+    let root = BitMapBackend::new(path, (900, 600)).into_drawing_area();
+    root.fill(&WHITE).map_err(|e| anyhow!("{e}"))?;
+    let fold = |f: fn(&(f64, f64, bool, bool)) -> f64, init: f64, m: fn(f64, f64) -> f64| {
+        cells.iter().map(f).fold(init, m)
+    };
+    let (x0, x1) = (fold(|c| c.0, f64::INFINITY, f64::min) - dx / 2.0, fold(|c| c.0, f64::NEG_INFINITY, f64::max) + dx / 2.0);
+    let (y0, y1) = (fold(|c| c.1, f64::INFINITY, f64::min) - dy / 2.0, fold(|c| c.1, f64::NEG_INFINITY, f64::max) + dy / 2.0);
+    let mut chart = ChartBuilder::on(&root)
+        .caption(title, ("sans-serif", 20))
+        .margin(15)
+        .x_label_area_size(45)
+        .y_label_area_size(60)
+        .build_cartesian_2d(x0..x1, y0..y1)
+        .map_err(|e| anyhow!("{e}"))?;
+    chart
+        .configure_mesh()
+        .x_desc(xlabel)
+        .y_desc(ylabel)
+        .label_style(("sans-serif", 14))
+        .draw()
+        .map_err(|e| anyhow!("{e}"))?;
+    chart
+        .draw_series(cells.iter().map(|&(x, y, safe, stop)| {
+            let c = if safe {
+                RGBColor(120, 200, 120)
+            } else if stop {
+                RGBColor(160, 160, 160)
+            } else {
+                RGBColor(230, 120, 110)
+            };
+            Rectangle::new([(x - dx / 2.0, y - dy / 2.0), (x + dx / 2.0, y + dy / 2.0)], c.filled())
+        }))
+        .map_err(|e| anyhow!("{e}"))?;
+    root.present().map_err(|e| anyhow!("{}: {e}", path.display()))?;
+    Ok(())
+}

@@ -96,6 +96,13 @@ def main(argv=None):
     ap.add_argument("--address", help="Ray cluster (default: $RAY_ADDRESS, else a local one)")
     ap.add_argument("--num-cpus", type=int, help="CPUs of a local cluster")
     ap.add_argument("--max-retries", type=int, default=3)
+    ap.add_argument(
+        "--threads-per-task",
+        type=int,
+        default=1,
+        help="rayon threads (and Ray CPUs) per shard task: a node's cores on a cluster",
+    )
+    ap.add_argument("--repeat", type=int, default=1, help="with --bench: alternate the two runs this often")
     ap.add_argument("--caev", help="the caev binary (default: $CAEV_BIN, PATH, target/release)")
     ap.add_argument(
         "--bench",
@@ -103,33 +110,50 @@ def main(argv=None):
         help="also run the spec single-process (caev campaign run) and print both rates",
     )
     a = ap.parse_args(argv)
-    if a.bench:
-        import ray
-        import subprocess
+    if not a.bench:
+        r = run_campaign(
+            a.spec, a.out, a.fmu, a.shards, a.address, a.num_cpus, a.max_retries, a.threads_per_task, a.caev
+        )
+        s = r["plan"]["scenarios"]
+        print(
+            f"{r['paths']['csv']}: {s} scenarios in {r['plan']['shards']} shards ({r['shards_run']} run) "
+            f"in {r['total_seconds']:.2f} s ({s / r['total_seconds']:.0f} scenarios/s, merge included)"
+        )
+        return 0
+    # The benchmark: the same spec single-process (`caev campaign run`, all cores) and through
+    # Ray (cluster already up, merge included), alternated; medians and their ratio.
+    import shutil
+    import statistics
+    import subprocess
 
-        ray.init(address=a.address or os.environ.get("RAY_ADDRESS"), num_cpus=a.num_cpus)
-        single = Path(a.out) / "single"
+    import ray
+
+    ray.init(address=a.address or os.environ.get("RAY_ADDRESS"), num_cpus=a.num_cpus)
+    single_t, ray_t, same = [], [], True
+    for k in range(a.repeat):
+        d = Path(a.out) / f"rep{k}"
+        shutil.rmtree(d, ignore_errors=True)
         t0 = time.perf_counter()
         subprocess.run(
-            [campaign.find_caev(a.caev), "campaign", "run", a.spec, "--out", str(single), "--fmu", a.fmu],
+            [campaign.find_caev(a.caev), "campaign", "run", a.spec, "--out", str(d / "single"), "--fmu", a.fmu],
             check=True,
+            capture_output=True,
         )
-        t_single = time.perf_counter() - t0
-    r = run_campaign(
-        a.spec, Path(a.out) / ("ray" if a.bench else ""), a.fmu, a.shards, a.address, a.num_cpus,
-        a.max_retries, caev=a.caev,
-    )
-    s = r["plan"]["scenarios"]
+        single_t.append(time.perf_counter() - t0)
+        r = run_campaign(
+            a.spec, d / "ray", a.fmu, a.shards, max_retries=a.max_retries,
+            threads_per_task=a.threads_per_task, caev=a.caev, parquet=False,
+        )
+        ray_t.append(r["total_seconds"])
+        same &= (d / "single" / "results.csv").read_bytes() == r["paths"]["csv"].read_bytes()
+        n = r["plan"]["scenarios"]
+        print(f"rep {k}: single {n / single_t[-1]:.0f} scenarios/s, Ray {n / ray_t[-1]:.0f} scenarios/s", flush=True)
+    ms, mr = statistics.median(single_t), statistics.median(ray_t)
     print(
-        f"{r['paths']['csv']}: {s} scenarios in {r['plan']['shards']} shards "
-        f"({r['shards_run']} run) in {r['total_seconds']:.2f} s ({s / r['total_seconds']:.0f} scenarios/s, merge included)"
+        f"{n} scenarios, {r['plan']['shards']} shards, {a.threads_per_task} threads per task, {a.repeat} runs each: "
+        f"single process median {n / ms:.0f} scenarios/s, Ray median {n / mr:.0f} scenarios/s "
+        f"(merge included); ratio {ms / mr:.3f}; results bitwise equal: {same}"
     )
-    if a.bench:
-        same = (Path(a.out) / "single" / "results.csv").read_bytes() == Path(r["paths"]["csv"]).read_bytes()
-        print(
-            f"single process: {s / t_single:.0f} scenarios/s; Ray: {s / r['total_seconds']:.0f} scenarios/s; "
-            f"ratio {t_single / r['total_seconds']:.3f}; results bitwise equal: {same}"
-        )
     return 0
 
 

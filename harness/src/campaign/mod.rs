@@ -39,6 +39,10 @@ pub fn run_shard(fmu_path: &Path, spec: &spec::Spec, shard: Shard, out: &Path) -
     let plan = Plan::new(spec);
     let fmu = Fmu::open(fmu_path)?;
     runner::check_against(spec, &fmu)?;
+    // One idle instance held for the whole shard: the importer loads the FMU's binary per
+    // instance, and without a live one the last instance to finish unloads it and the next
+    // loads and relocates it again (~25 page faults and an openat per scenario, measured).
+    let _keep_loaded = fmu.instantiate("campaign-keep-loaded", false)?;
     let log = results::Log::open(out, &plan, shard)?;
     let scenarios = plan.shard_len(shard);
     let skipped = log.done.lock().map(|d| d.len() as u64).unwrap_or(0);
