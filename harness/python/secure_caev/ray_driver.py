@@ -34,6 +34,15 @@ def _task(spec, index, count, out, fmu, threads, caev, pid_dir):
     return index, path.read_bytes()
 
 
+def _init(ray, address, num_cpus):
+    address = address or os.environ.get("RAY_ADDRESS")
+    if address:
+        ray.init(address=address)
+    else:
+        # A local cluster: no dashboard (its agents take CPU from the tasks on a small machine).
+        ray.init(num_cpus=num_cpus, include_dashboard=False)
+
+
 def run_campaign(
     spec,
     out,
@@ -54,7 +63,7 @@ def run_campaign(
     spec, out, fmu = Path(spec).resolve(), Path(out).resolve(), Path(fmu).resolve()
     caev = campaign.find_caev(caev)
     if not ray.is_initialized():
-        ray.init(address=address or os.environ.get("RAY_ADDRESS"), num_cpus=num_cpus)
+        _init(ray, address, num_cpus)
     p = campaign.plan(spec, shards, caev=caev)
     n = p["shards"]
     out.mkdir(parents=True, exist_ok=True)
@@ -128,7 +137,7 @@ def main(argv=None):
 
     import ray
 
-    ray.init(address=a.address or os.environ.get("RAY_ADDRESS"), num_cpus=a.num_cpus)
+    _init(ray, a.address, a.num_cpus)
     single_t, ray_t, same = [], [], True
     for k in range(a.repeat):
         d = Path(a.out) / f"rep{k}"
