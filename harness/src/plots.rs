@@ -186,8 +186,14 @@ pub fn grid_map(
     let fold = |f: fn(&(f64, f64, bool, bool)) -> f64, init: f64, m: fn(f64, f64) -> f64| {
         cells.iter().map(f).fold(init, m)
     };
-    let (x0, x1) = (fold(|c| c.0, f64::INFINITY, f64::min) - dx / 2.0, fold(|c| c.0, f64::NEG_INFINITY, f64::max) + dx / 2.0);
-    let (y0, y1) = (fold(|c| c.1, f64::INFINITY, f64::min) - dy / 2.0, fold(|c| c.1, f64::NEG_INFINITY, f64::max) + dy / 2.0);
+    let (x0, x1) = (
+        fold(|c| c.0, f64::INFINITY, f64::min) - dx / 2.0,
+        fold(|c| c.0, f64::NEG_INFINITY, f64::max) + dx / 2.0,
+    );
+    let (y0, y1) = (
+        fold(|c| c.1, f64::INFINITY, f64::min) - dy / 2.0,
+        fold(|c| c.1, f64::NEG_INFINITY, f64::max) + dy / 2.0,
+    );
     let mut chart = ChartBuilder::on(&root)
         .caption(title, ("sans-serif", 20))
         .margin(15)

@@ -197,10 +197,15 @@ fn onset_figure(fmu_path: &Path, out: &Path, defenders: &[usize]) -> Result<Stri
     let spec = Spec::parse(&text, Path::new("<caev reproduce: onset × Δa campaign>"))?;
     let dir = out.join("onset_map");
     let sum = campaign::run_shard(fmu_path, &spec, Shard::ALL, &dir)?;
-    let table = std::fs::read_to_string(&sum.path).with_context(|| format!("{}: cannot read", sum.path.display()))?;
+    let table =
+        std::fs::read_to_string(&sum.path).with_context(|| format!("{}: cannot read", sum.path.display()))?;
     let mut lines = table.lines();
     let head: Vec<&str> = lines.next().unwrap_or("").split(',').collect();
-    let col = |n: &str| head.iter().position(|h| *h == n).ok_or_else(|| anyhow::anyhow!("{}: no column `{n}`", sum.path.display()));
+    let col = |n: &str| {
+        head.iter()
+            .position(|h| *h == n)
+            .ok_or_else(|| anyhow::anyhow!("{}: no column `{n}`", sum.path.display()))
+    };
     let (cd, co, ca, cs) = (col("defender")?, col("onset")?, col("delta_a")?, col("status")?);
     let rows: Vec<Vec<&str>> = lines.map(|l| l.split(',').collect()).collect();
     let mut md = format!(
@@ -219,12 +224,21 @@ fn onset_figure(fmu_path: &Path, out: &Path, defenders: &[usize]) -> Result<Stri
         let file = format!("onset_map_{}.png", DEFENDERS[d]);
         plots::grid_map(
             &out.join(&file),
-            &format!("safe region over attack onset × Δa (20 s step, US06, d ≥ d_r), defender {}", DEFENDERS[d]),
+            &format!(
+                "safe region over attack onset × Δa (20 s step, US06, d ≥ d_r), defender {}",
+                DEFENDERS[d]
+            ),
             ("attack onset t₀ [s]", "Δa [m/s²]"),
             &cells,
             (30.0, 2.0),
         )?;
-        writeln!(md, "- {}: {safe} of {} (onset, Δa) cells safe\n\n![onset map {}]({file})\n", DEFENDERS[d], cells.len(), DEFENDERS[d])?;
+        writeln!(
+            md,
+            "- {}: {safe} of {} (onset, Δa) cells safe\n\n![onset map {}]({file})\n",
+            DEFENDERS[d],
+            cells.len(),
+            DEFENDERS[d]
+        )?;
     }
     Ok(md)
 }
