@@ -273,7 +273,7 @@ impl Ctx<'_> {
                     }
                     (None, Some(Ok(h))) => {
                         let n = ((to - from) / h + 1e-9).floor();
-                        if !(h.is_finite() && h != 0.0 && n >= 0.0 && n < 1e7) {
+                        if !(h.is_finite() && h != 0.0 && (0.0..1e7).contains(&n)) {
                             return self.err(v.span(), key, format!("step = {h}: must be non-zero, pointing from `from` to `to`, giving < 1e7 points"));
                         }
                         (0..=n as usize).map(|k| from + h * k as f64).collect()
