@@ -276,11 +276,22 @@ fn boundary_trace_is_exact_and_checks_its_claims() {
 #[test]
 fn traced_map_equals_the_exhaustive_grid() {
     let n: usize = std::env::var("CAEV_MAP_CHECK_GRID").ok().and_then(|v| v.parse().ok()).unwrap_or(9);
+    // `CAEV_MAP_CHECK_ONLY=collision` (or `margin`) and `CAEV_MAP_CHECK_DEFENDERS=2` narrow a
+    // large check to one criterion and the listed defender codes.
+    let only = std::env::var("CAEV_MAP_CHECK_ONLY").unwrap_or_default();
+    let defs: Vec<usize> = std::env::var("CAEV_MAP_CHECK_DEFENDERS")
+        .map(|v| {
+            v.split(',').map(|d| d.trim().parse().expect("CAEV_MAP_CHECK_DEFENDERS: codes 0-3")).collect()
+        })
+        .unwrap_or_else(|_| vec![0, 2]);
     let dir = tmp("map");
     for (k, c) in [Criterion::Margin, Criterion::Collision].into_iter().enumerate() {
+        if !only.is_empty() && only != ["margin", "collision"][k] {
+            continue;
+        }
         let s = Settings { criterion: c, onset: if k == 0 { 120.0 } else { 0.0 }, ..Settings::default() };
-        let traced = sweep::sweep_map(fmu(), &dir.join(format!("t{k}")), &[0, 2], n, &s).unwrap();
-        let grid = sweep::sweep_map_grid(fmu(), &dir.join(format!("g{k}")), &[0, 2], n, &s).unwrap();
+        let traced = sweep::sweep_map(fmu(), &dir.join(format!("t{k}")), &defs, n, &s).unwrap();
+        let grid = sweep::sweep_map_grid(fmu(), &dir.join(format!("g{k}")), &defs, n, &s).unwrap();
         assert_eq!(traced.len(), grid.len());
         for (t, g) in traced.iter().zip(&grid) {
             assert_eq!((t.defender, t.delta_a, t.delta_i), (g.defender, g.delta_a, g.delta_i));
