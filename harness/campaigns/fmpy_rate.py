@@ -4,7 +4,9 @@ defender. The figure that decided the Ray task runs the caev binary (BENCHMARKS.
 
     python harness/campaigns/fmpy_rate.py dist/SecureCaev.fmu 300
 """
-import sys, time, shutil
+import sys
+import time
+
 from fmpy import read_model_description, extract
 from fmpy.fmi2 import FMU2Slave
 fmu = sys.argv[1]; n = int(sys.argv[2])
@@ -19,7 +21,6 @@ for k in range(n):
     slave.setInteger([vr["defender.mode"]], [2])
     slave.setupExperiment(startTime=0.0, stopTime=1.0)
     slave.enterInitializationMode(); slave.setReal(ins, [0.1 * (k % 50), -(k % 40)]); slave.exitInitializationMode()
-    t = 0.0
     for s in range(100):
         slave.setReal(ins, [0.1 * (k % 50), -(k % 40)])
         slave.doStep(currentCommunicationPoint=s * 0.01, communicationStepSize=0.01)
