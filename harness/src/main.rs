@@ -167,6 +167,9 @@ enum Command {
     /// A platoon of N SecureCaev followers as an SSP package (SystemStructure.ssd + the FMU),
     /// run by the harness's fixed-step master: signals, summary, figures.
     Platoon(caev_harness::platoon::cli::PlatoonArgs),
+    /// Attack campaigns over a scenario space (TOML spec): plan, run (sharded, resumable) and
+    /// merge, through the FMU.
+    Campaign(caev_harness::campaign::cli::Args),
 }
 
 fn main() -> ExitCode {
@@ -201,6 +204,7 @@ fn run(cli: Cli) -> Result<ExitCode> {
             Ok(if caev_harness::platoon::cli::main(&args)? { ExitCode::SUCCESS } else { ExitCode::FAILURE })
         }
         Command::Train(args) => caev_train::cli_main(&args).map(|_| ExitCode::SUCCESS),
+        Command::Campaign(args) => caev_harness::campaign::cli::main(&args).map(|_| ExitCode::SUCCESS),
         Command::Verify { fmu, golden, regenerate, out, battery, closed_loop, convergence, references } => {
             let (cells, loops) = (references.join("cell"), references.join("closed_loop"));
             if convergence && !(battery || closed_loop) {
