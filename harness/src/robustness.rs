@@ -2,8 +2,8 @@
 //! residuals' distribution and false-alarm rates, Case 1 and the Case-2 thresholds at three
 //! noise levels (none, typical automotive sensors, 3× typical), several seeds with the spread.
 //!
-//! The noise levels scale `caev_core::noise::TYPICAL_SIGMA` (sources in the spec fragment
-//! `docs/spec-fragments/issue11.md`); they enter the FMU as its `noise.<channel>.sigma`
+//! The noise levels scale `caev_core::noise::TYPICAL_SIGMA` (sources in docs/SPEC.md
+//! §12.3); they enter the FMU as its `noise.<channel>.sigma`
 //! parameters. The PPO defender is the policy embedded in the FMU (trained without noise).
 
 use crate::importer::{Fmu, ImportError};

@@ -76,7 +76,7 @@ fn tolerances_are_the_measured_step_halving() {
         }
         // The FMU converges as h → 0 (measured order ≥ 1). Before issue 11's plant the gap
         // converged at RK4's fourth order; with its brake hold and BMS window the measured order is
-        // 1…3.9 (docs/spec-fragments/issue15.md, finding for the lead).
+        // 1…3.9 (docs/SPEC.md §16, findings).
         let d = &f.signals["d"];
         assert!(d.observed_order > 0.9, "{}: d converges at order {}", dir.display(), d.observed_order);
         let checks = check_case(&fmu, &dir, &[]).unwrap();

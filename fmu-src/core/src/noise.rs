@@ -1,4 +1,4 @@
-//! Measurement noise of the detection layer [issue 11; spec fragment issue11.md §3].
+//! Measurement noise of the detection layer [SPEC §12.3].
 //!
 //! The residual generators and the defenders read measured signals, not the plant's states:
 //! `y_m = y + b + σ·n_k`, with `n_k ~ N(0, 1)` drawn independently per channel at every agent
@@ -85,7 +85,7 @@ impl NoiseParams {
         ]
     }
 
-    /// Typical automotive sensor noise (sources in the spec fragment), scaled by `k`.
+    /// Typical automotive sensor noise (sources in SPEC §12.3), scaled by `k`.
     pub fn typical(k: f64, seed: u64) -> NoiseParams {
         let ch = |sigma: f64| NoiseChannel { sigma: k * sigma, bias: 0.0 };
         NoiseParams {
@@ -121,7 +121,7 @@ impl NoiseParams {
 }
 
 /// Typical σ per channel (gap m, speed m/s, accel m/s², predecessor speed m/s and accel m/s²,
-/// voltage V, current A); where each comes from is in the spec fragment.
+/// voltage V, current A); where each comes from is in SPEC §12.3.
 pub const TYPICAL_SIGMA: [f64; CHANNELS] = [0.1, 0.05, 0.05, 0.05, 0.05, 0.002, 0.1];
 
 /// The generator's state and the held noise (plain data, part of the model state).
