@@ -287,7 +287,7 @@ fn sweep(
 fn parse_mode(s: &str) -> Result<DefenderMode> {
     match DefenderMode::from_name(s) {
         Some(DefenderMode::Policy) | None => {
-            bail!("unknown defender `{s}` (allowed: off, baseline, oracle, ppo, external)")
+            bail!("unknown defender `{s}` (allowed: off, baseline, oracle, ppo, ppo_paper, external)")
         }
         Some(m) => Ok(m),
     }

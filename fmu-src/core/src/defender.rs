@@ -26,19 +26,24 @@ pub enum DefenderMode {
     /// u_RL from the `u_rl` input (an external agent, e.g. a Python RL loop over the FMU),
     /// sampled at the agent sample times like every other defender.
     External,
-    /// The learned PPO policy embedded at build time ([`crate::policy::Ppo`]; the policy file
-    /// is `policy/ppo_defender.json` or `$CAEV_POLICY`).
+    /// The recommended learned PPO policy embedded at build time ([`crate::policy::Ppo`];
+    /// the policy file is `policy/ppo_defender.json` or `$CAEV_POLICY`).
     Ppo,
+    /// The paper-faithful PPO policy (memoryless on `[e, r_v]`), embedded at build time
+    /// (`policy/ppo_paper.json` or `$CAEV_POLICY_PAPER`).
+    #[serde(rename = "ppo_paper")]
+    PpoPaper,
 }
 
 impl DefenderMode {
-    pub const ALL: [DefenderMode; 6] = [
+    pub const ALL: [DefenderMode; 7] = [
         DefenderMode::Off,
         DefenderMode::Baseline,
         DefenderMode::Oracle,
         DefenderMode::Policy,
         DefenderMode::External,
         DefenderMode::Ppo,
+        DefenderMode::PpoPaper,
     ];
     pub fn name(self) -> &'static str {
         match self {
@@ -48,6 +53,7 @@ impl DefenderMode {
             DefenderMode::Policy => "policy",
             DefenderMode::External => "external",
             DefenderMode::Ppo => "ppo",
+            DefenderMode::PpoPaper => "ppo_paper",
         }
     }
     pub fn from_name(s: &str) -> Option<DefenderMode> {

@@ -387,6 +387,7 @@ impl Model {
             (DefenderMode::Oracle, None) => DefenderImpl::Oracle,
             (DefenderMode::External, None) => DefenderImpl::External,
             (DefenderMode::Ppo, None) => DefenderImpl::Ppo(crate::policy::Ppo::embedded()),
+            (DefenderMode::PpoPaper, None) => DefenderImpl::Ppo(crate::policy::Ppo::paper()),
             (DefenderMode::Policy, None) => {
                 // A caller-supplied policy mode without a policy: nothing to run.
                 return Err(ParamError {

@@ -280,8 +280,7 @@ impl ParamDecl {
 }
 
 /// Codes of the enumeration-like Integer parameters, in code order.
-/// Code 3 is kept for the learned PPO policy, which is not embedded yet.
-pub const DEFENDER_CODES: &[&str] = &["off", "baseline", "oracle", "ppo", "external"];
+pub const DEFENDER_CODES: &[&str] = &["off", "baseline", "oracle", "ppo", "external", "ppo_paper"];
 /// The name of an integer code that is declared but not available.
 pub const RESERVED: &str = "reserved";
 pub const POWER_LOOP_CODES: &[&str] = &["ideal", "literal"];
@@ -300,6 +299,7 @@ fn defender_code(m: DefenderMode) -> f64 {
         // A caller-supplied policy cannot be selected through the FMU; the embedded one is 3.
         DefenderMode::Ppo | DefenderMode::Policy => 3.0,
         DefenderMode::External => 4.0,
+        DefenderMode::PpoPaper => 5.0,
     }
 }
 
@@ -309,6 +309,7 @@ fn defender_from_code(v: f64) -> DefenderMode {
         2 => DefenderMode::Oracle,
         3 => DefenderMode::Ppo,
         4 => DefenderMode::External,
+        5 => DefenderMode::PpoPaper,
         _ => DefenderMode::Off,
     }
 }
@@ -395,7 +396,8 @@ fn param_decls() -> Vec<ParamDecl> {
             variability: Variability::Tunable,
             unit: "",
             description: "Defender: 0 = off, 1 = model-based baseline, 2 = oracle (knows the attack), \
-                          3 = ppo (the learned policy embedded at build time), 4 = external (input defender.u_rl)",
+                          3 = ppo (the recommended learned policy embedded at build time), 4 = external (input defender.u_rl), \
+                          5 = ppo_paper (the paper-faithful learned policy of [e, r_v], embedded)",
             range: code_range(DEFENDER_CODES),
             codes: DEFENDER_CODES,
             get: |p| defender_code(p.defender.mode),

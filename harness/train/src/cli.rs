@@ -149,8 +149,8 @@ fn progress_bar(total: usize, quiet: bool) -> ProgressBar {
     pb
 }
 
-fn on_update(pb: &ProgressBar) -> impl FnMut(&UpdateStats, &[EpisodeRecord]) + '_ {
-    move |st, eps| {
+fn on_update(pb: &ProgressBar) -> impl FnMut(&UpdateStats, &[EpisodeRecord], &Agent) + '_ {
+    move |st, eps, _| {
         pb.set_position(st.total_steps as u64);
         let last: Vec<f64> = eps.iter().rev().take(10).map(|e| e.reward).collect();
         if !last.is_empty() {
@@ -213,14 +213,15 @@ pub struct EvalRow {
     pub mean_abs_du: f64,
     /// Mean |u_RL| per agent step in the attack-free episodes [m/s²] (needless action).
     pub nominal_mean_abs_u: f64,
+    /// Mean over episodes of the peak |I| [A].
+    pub mean_peak_current: f64,
 }
 
-/// Each defender (PPO, off, baseline, oracle) on the fixed evaluation set.
-pub fn evaluate_defenders(cfg: &TrainConfig, agent: &Agent) -> Vec<EvalRow> {
-    let specs: Vec<EpisodeSpec> = CaevEnv::evaluation_specs();
+/// Each defender (PPO, off, baseline, oracle) on a fixed list of episodes.
+pub fn evaluate_defenders(cfg: &TrainConfig, agent: &Agent, specs: &[EpisodeSpec]) -> Vec<EvalRow> {
     let n = specs.len() as f64;
     let score = |name: &'static str, builtin: Option<DefenderMode>| {
-        let mut env = CaevEnv::fixed(cfg.env.clone(), Params::default(), specs.clone(), builtin);
+        let mut env = CaevEnv::fixed(cfg.env.clone(), Params::default(), specs.to_vec(), builtin);
         let mut row = EvalRow {
             defender: name,
             paper_reward: 0.0,
@@ -229,16 +230,16 @@ pub fn evaluate_defenders(cfg: &TrainConfig, agent: &Agent) -> Vec<EvalRow> {
             min_margin_m: 0.0,
             mean_abs_du: 0.0,
             nominal_mean_abs_u: 0.0,
+            mean_peak_current: 0.0,
         };
         let steps = cfg.env.episode_steps as f64;
-        let n_nominal = specs.iter().filter(|s| s.delta_a == 0.0 && s.delta_i == 0.0).count().max(1) as f64;
-        for spec in &specs {
+        let n_nominal = specs.iter().filter(|s| s.is_nominal()).count().max(1) as f64;
+        for spec in specs {
             row.paper_reward += env.run_episode(&|o| agent.act_deterministic(o)) / n;
-            if builtin.is_none() {
-                row.mean_abs_du += env.action_variation / steps / n;
-                if spec.delta_a == 0.0 && spec.delta_i == 0.0 {
-                    row.nominal_mean_abs_u += env.action_effort / steps / n_nominal;
-                }
+            row.mean_abs_du += env.action_variation / steps / n;
+            row.mean_peak_current += env.peak_current / n;
+            if spec.is_nominal() {
+                row.nominal_mean_abs_u += env.action_effort / steps / n_nominal;
             }
             if let Some(m) = env.metrics() {
                 row.max_abs_e_m += m.max_abs_e / n;
@@ -279,13 +280,42 @@ pub fn train_caev(cfg: &TrainConfig, pb: ProgressBar) -> Result<CaevResult> {
     let mut envs: Vec<CaevEnv> = (0..cfg.ppo.n_envs)
         .map(|_| CaevEnv::new(cfg.env.clone(), Params::default(), Stream::from_u64(env_rng.next_u64())))
         .collect();
-    let outcome = train(&cfg.ppo, &mut envs, on_update(&pb));
+    let validation = CaevEnv::validation_specs(&cfg.env, cfg.select.episodes);
+    let mut val_env = CaevEnv::fixed(cfg.env.clone(), Params::default(), validation.clone(), None);
+    let n_updates = cfg.ppo.total_steps.div_ceil(cfg.ppo.n_envs * cfg.ppo.n_steps);
+    // (update, validation score, agent) of the best checkpoint so far.
+    let mut best: Option<(usize, f64, Agent)> = None;
+    let mut curve: Vec<(usize, f64)> = Vec::new();
+    let mut progress = on_update(&pb);
+    let mut outcome = train(&cfg.ppo, &mut envs, |st, eps, agent| {
+        progress(st, eps, agent);
+        let last = st.update + 1 == n_updates;
+        if validation.is_empty() || !((st.update + 1) % cfg.select.every == 0 || last) {
+            return;
+        }
+        let score = validation_score(&mut val_env, agent, validation.len());
+        curve.push((st.update, score));
+        if best.as_ref().is_none_or(|b| score > b.1) {
+            best = Some((st.update, score, agent.clone()));
+        }
+    });
+    drop(progress);
     pb.finish_and_clear();
+    let final_update = outcome.updates.len().saturating_sub(1);
+    let (selected_update, selected_score) = match best {
+        Some((u, s, agent)) => {
+            outcome.agent = agent;
+            (u, Some(s))
+        }
+        None => (final_update, None),
+    };
     let wall_s = start.elapsed().as_secs_f64();
     let model_errors: usize = envs.iter().map(|e| e.model_errors).sum();
     let last_model_error = envs.iter().find_map(|e| e.last_error.clone());
 
-    let eval = evaluate_defenders(cfg, &outcome.agent);
+    let eval = evaluate_defenders(cfg, &outcome.agent, &CaevEnv::evaluation_specs());
+    let val_rows =
+        if validation.is_empty() { Vec::new() } else { evaluate_defenders(cfg, &outcome.agent, &validation) };
     let rewards: Vec<f64> = outcome.episodes.iter().map(|e| e.reward).collect();
     let last50 = moving_average(&rewards, 50).last().copied().unwrap_or(f64::NAN);
     let provenance = json!({
@@ -299,10 +329,14 @@ pub fn train_caev(cfg: &TrainConfig, pb: ProgressBar) -> Result<CaevResult> {
         "wall_s": wall_s,
         "date_utc": utc_now(),
         "final_log_std": outcome.agent.log_std,
+        "selected_update": selected_update,
+        "validation_score": selected_score,
+        "validation_episodes": validation.len(),
         "eval_mean_paper_reward": eval.iter().map(|r| (r.defender.to_string(), json!(r.paper_reward))).collect::<serde_json::Map<_, _>>(),
     });
     let (a_min, a_max) = (Params::default().defender.a_min, Params::default().defender.a_max);
-    let doc = policy_json(&outcome.agent, a_min, a_max, provenance);
+    let spec = cfg.env.structure_spec()?;
+    let doc = policy_json(&outcome.agent, &spec, a_min, a_max, provenance);
     let (policy_text, policy) =
         policy_text(&doc).context("the exported policy failed the core's validation")?;
 
@@ -328,6 +362,10 @@ pub fn train_caev(cfg: &TrainConfig, pb: ProgressBar) -> Result<CaevResult> {
         "last50_mean_episode_reward": last50,
         "evaluation": eval,
         "eval_episodes": CaevEnv::evaluation_specs().len(),
+        "validation": val_rows,
+        "validation_curve": curve,
+        "selected_update": selected_update,
+        "validation_score": selected_score,
         "case1": case1,
     });
     let mut report = format!(
@@ -352,6 +390,19 @@ pub fn train_caev(cfg: &TrainConfig, pb: ProgressBar) -> Result<CaevResult> {
             );
         }
     }
+    if !val_rows.is_empty() {
+        report += &format!(
+            "\nvalidation ({} episodes, checkpoint of update {selected_update}, score {:.1}): defender | paper reward | max|e| m | unsafe s | min(d − d_r) m | peak |I| A",
+            validation.len(),
+            selected_score.unwrap_or(f64::NAN)
+        );
+        for r in &val_rows {
+            report += &format!(
+                "\n  {:8} | {:9.1} | {:7.3} | {:6.2} | {:7.3} | {:6.1}",
+                r.defender, r.paper_reward, r.max_abs_e_m, r.unsafe_time_s, r.min_margin_m, r.mean_peak_current
+            );
+        }
+    }
     report += "\nCase 1 (600 s): defender | min(d − d_r) m | max|e| m | unsafe s | paper reward";
     for c in &case1 {
         report += &format!(
@@ -364,6 +415,17 @@ pub fn train_caev(cfg: &TrainConfig, pb: ProgressBar) -> Result<CaevResult> {
         );
     }
     Ok(CaevResult { outcome, wall_s, policy, policy_text, summary, report })
+}
+
+/// The checkpoint-selection score: mean over the validation episodes of the paper's reward
+/// plus the learning shaping (what training maximises), with the deterministic policy.
+pub fn validation_score(env: &mut CaevEnv, agent: &Agent, n: usize) -> f64 {
+    let mut total = 0.0;
+    for _ in 0..n {
+        let (r, sh) = env.run_episode_shaped(&|o| agent.act_deterministic(o));
+        total += r + sh;
+    }
+    total / n.max(1) as f64
 }
 
 fn write_text(path: &Path, text: &str) -> Result<()> {

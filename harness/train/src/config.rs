@@ -164,12 +164,30 @@ impl PpoConfig {
     }
 }
 
-/// A `caev train` configuration file: `[ppo]` and `[env]` tables.
+/// Checkpoint selection on a validation set (disjoint from every reported case; see
+/// `CaevEnv::validation_specs`).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct SelectConfig {
+    /// Validation episodes (0: keep the final weights, as the paper does).
+    pub episodes: usize,
+    /// Evaluate the deterministic policy every this many updates (and after the last).
+    pub every: usize,
+}
+
+impl Default for SelectConfig {
+    fn default() -> Self {
+        SelectConfig { episodes: 0, every: 10 }
+    }
+}
+
+/// A `caev train` configuration file: `[ppo]`, `[env]` and `[select]` tables.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, Default)]
 #[serde(default, deny_unknown_fields)]
 pub struct TrainConfig {
     pub ppo: PpoConfig,
     pub env: CaevEnvConfig,
+    pub select: SelectConfig,
 }
 
 impl TrainConfig {
@@ -185,30 +203,51 @@ impl TrainConfig {
             reward_scale: 1e-3,
             ..PpoConfig::default()
         };
-        TrainConfig { ppo, env }
+        TrainConfig { ppo, env, select: SelectConfig::default() }
     }
 
-    /// The recommended configuration: the paper's budget and reward, plus learning-only
-    /// shaping `−100·e² − 1·u_RL²` (paper reward units). With the paper's reward alone PPO
-    /// learns a bang-bang controller on e (|e| ≤ 1 m earns the same +10 however it is held),
-    /// chattering at ±10 m/s² even without an attack; the shaping removes that and also
-    /// raises the paper's own reward. Measured (seeds 1–3, 48 fixed evaluation attacks, paper
-    /// reward per 300-step episode; baseline −19 262, oracle −18 463):
-    ///
-    /// | preset      | paper reward (mean)        | nominal mean abs u_RL | Case 1 max abs e |
-    /// |-------------|----------------------------|-----------------------|------------------|
-    /// | paper       | −19 935, −19 935, −18 799 (−19 556) | 7.0, 9.9, 6.0 m/s² | 1.84, 1.84, 1.27 m |
-    /// | recommended | −19 346, −18 968, −19 346 (−19 220) | 0.001, 0.18, 0.006 m/s² | 1.47, 1.26, 1.45 m |
+    /// The recommended configuration (the deployed `defender.mode = "ppo"`): the
+    /// incremental-odd structure on `[e, r_v, r_v_prev, u_prev]` on top of the baseline's
+    /// increment (residual policy learning), trained on what the report tests: episodes
+    /// anywhere along US06, UDDS and HWFET (stops after the onset, cruise, accelerations),
+    /// onsets before and during stops, |Δa| ≤ 16 m/s² and |ΔI| ≤ 50 A of both signs, steps,
+    /// ramps, sines and pulses that may end inside the episode, 15 % attack-free episodes.
+    /// Shaping (learning only, paper reward units): `−100·e²` and the one-sided
+    /// `−1000·min(0, d − d_r)²`; no `u²` term (it pays for under-cancelling). The checkpoint
+    /// is the best of every 20th update (and the last) on 48 validation episodes.
     pub fn recommended() -> TrainConfig {
         let mut c = TrainConfig::paper();
-        c.env.shaping_e2 = 100.0;
-        c.env.shaping_u2 = 1.0;
+        let e = &mut c.env;
+        e.episodes = 1000;
+        e.leaders = vec!["us06".into(), "udds".into(), "hwfet".into()];
+        e.time_offset_max = 10_000.0;
+        e.delta_a_max = 16.0;
+        e.delta_i_max = 50.0;
+        e.p_nominal = 0.15;
+        e.p_single_channel = 0.5;
+        e.onset_max = 20.0;
+        e.p_ramp = 0.15;
+        e.p_sine = 0.15;
+        e.p_pulse = 0.15;
+        e.p_attack_end = 0.3;
+        e.shaping_e2 = 100.0;
+        e.shaping_margin2 = 1000.0;
+        e.structure = "incremental-odd".into();
+        e.base = "baseline".into();
+        e.observation = vec!["e".into(), "r_v".into(), "r_v_prev".into(), "u_prev".into()];
+        c.ppo.total_steps = e.episodes * e.episode_steps;
+        c.ppo.log_std_init = -2.0;
+        c.select = SelectConfig { episodes: 48, every: 20 };
         c
     }
 
     pub fn validate(&self) -> Result<(), ConfigError> {
         self.ppo.validate()?;
-        self.env.validate()
+        self.env.validate()?;
+        if self.select.episodes > 0 && self.select.every == 0 {
+            return Err(ConfigError::Field { field: "select.every", why: "must be ≥ 1".into() });
+        }
+        Ok(())
     }
 
     /// Parse TOML, or JSON when `name` ends in `.json`.

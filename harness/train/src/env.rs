@@ -1,30 +1,34 @@
 //! The CAEV defender environment [paper §III, SPEC §7]: the core model driven one agent
 //! interval T_s at a time.
 //!
-//! - Observation: `[e, r_v]` at the agent sample (spacing error (m), scalar motion residual
-//!   (m/s²)) — exactly what [`caev_core::Observation`] gives a deployed defender.
-//! - Action: u_RL (m/s²) (the trainer sends `clip(a, −1, 1)·10`); the model holds it over the
-//!   interval and saturates it at [a_min, a_max].
+//! - Observation: the policy's inputs at the agent sample, chosen by `env.observation` from
+//!   `[e, r_v, r_v_prev, u_prev]` (the paper's is `[e, r_v]`) — exactly the values
+//!   [`caev_core::Observation`] gives a deployed defender.
+//! - Action: the network's scaled output; [`caev_core::policy::compose`] turns it into u_RL
+//!   inside the model's defender call (the same function the deployed policy runs), so the
+//!   memoryless structure sends u_RL itself and the incremental-odd structure an increment on
+//!   top of u_{k−1} (and of the baseline's increment with `base = "baseline"`).
 //! - Reward: the paper's `+10 if |e| ≤ 1 m else −1000`, evaluated at the end of the interval
-//!   (the state the action produced). The trainer scales it by `ppo.reward_scale` for
-//!   learning; episode rewards are always reported unscaled.
-//! - Episodes: `episode_steps` agent steps from the start of US06 (or a random point of it),
-//!   with a random step attack: magnitudes and signs of Δa and ΔI, onset time on the agent
-//!   grid; some episodes attack one channel only and some are nominal.
-//!
-//! The action reaches the model through [`SharedAction`], a `Defender` whose `act` reads
-//! an atomic cell that the environment sets before advancing one interval; the core calls
-//! `act` exactly once, at the start of each interval, so its sampling is unchanged.
+//!   (the state the action produced). Learning-only shaping terms are added before
+//!   `ppo.reward_scale`; episode rewards are always reported unscaled and unshaped.
+//! - Episodes: `episode_steps` agent steps from a random point of a random leader cycle
+//!   (`env.leaders`, `env.time_offset_max`), with a random attack on each channel: a step,
+//!   ramp, sine or pulse (`env.p_ramp`, `p_sine`, `p_pulse`) of random magnitude and sign,
+//!   onset on the agent grid, optionally ending inside the episode (`env.p_attack_end`);
+//!   some episodes attack one channel only and some are nominal.
 
 use crate::ppo::{Env, StepResult};
 use crate::rng::Stream;
+use caev_core::attack::{Attack, Profile};
 use caev_core::defender::paper_reward;
+use caev_core::leader::Profile as Leader;
+use caev_core::policy::{compose, Base, Structure, FEATURES, RESIDUAL_FEATURES};
 use caev_core::{Defender, DefenderMode, Inputs, Model, Observation, Params};
 use serde::{Deserialize, Serialize};
 use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::Arc;
 
-/// Episode and attack distribution of the CAEV environment.
+/// Episode and attack distribution of the CAEV environment, and the policy structure.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct CaevEnvConfig {
@@ -42,21 +46,44 @@ pub struct CaevEnvConfig {
     pub delta_a_max: f64,
     /// |ΔI| ~ U(0, delta_i_max) (A), sign ±1 with equal probability.
     pub delta_i_max: f64,
-    /// Probability that the attack starts at t = 0 (as in the paper's Case 1).
+    /// Probability that the attack starts at the episode's first sample (as in Case 1).
     pub p_onset_zero: f64,
     /// Otherwise the onset is uniform on the agent grid in (0, onset_max] (s).
     pub onset_max: f64,
     /// Learning-only shaping `−shaping_e2·e²` [reward units per m²] added to the paper's
     /// reward (0: the paper's reward alone). Reported rewards are always the paper's.
     pub shaping_e2: f64,
-    /// Learning-only shaping `−shaping_u2·u_RL²` [reward units per (m/s²)²]: prefer the
-    /// smallest intervention that keeps |e| small (0: none).
+    /// Learning-only shaping `−shaping_u2·u_RL²` [reward units per (m/s²)²] (0: none). It pays
+    /// the agent to cancel less, so the recommended preset leaves it at 0.
     pub shaping_u2: f64,
     /// Learning-only shaping `−shaping_du2·(u_k − u_{k−1})²` against chattering (0: none).
     pub shaping_du2: f64,
-    /// Episode start in the US06 cycle ~ U(0, time_offset_max) (s) on a 1-s grid (0: always
-    /// from the cycle's start, the standstill of Case 1).
+    /// Learning-only one-sided shaping `−shaping_margin2·min(0, d − d_r)²` [reward units per
+    /// m²]: penalises only d < d_r (the paper's safety criterion), never a larger gap.
+    pub shaping_margin2: f64,
+    /// Episode start in the cycle ~ U(0, min(time_offset_max, cycle length − episode)) (s)
+    /// on a 1-s grid (0: always from the cycle's start, the standstill of Case 1).
     pub time_offset_max: f64,
+    /// Leader cycles episodes are drawn from (uniformly): `us06`, `udds`, `hwfet`.
+    pub leaders: Vec<String>,
+    /// Probability that a channel's profile is a ramp `±m/T_r·t` capped at m (T_r ~ U(1, 10) s).
+    pub p_ramp: f64,
+    /// … a sine of amplitude m, frequency ~ U(0.02, 0.5) Hz, random phase.
+    pub p_sine: f64,
+    /// … a pulse train of amplitude m, period ~ U(2, 10) s, duty ~ U(0.2, 0.8) (else a step).
+    pub p_pulse: f64,
+    /// Probability that an attack ends inside the episode (end uniform after the onset).
+    pub p_attack_end: f64,
+    /// Policy structure: `memoryless` (the paper's) or `incremental-odd`.
+    pub structure: String,
+    /// Increment the incremental structure adds to: `none` or `baseline`.
+    pub base: String,
+    /// The policy's inputs, distinct names from `e`, `r_v`, `r_v_prev`, `u_prev`.
+    pub observation: Vec<String>,
+    /// The paper's gate "if r_v = 0 the agent takes u_RL = 0" (u = 0 when |r_v| ≤ gate);
+    /// none: off.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub gate: Option<f64>,
 }
 
 impl Default for CaevEnvConfig {
@@ -75,8 +102,30 @@ impl Default for CaevEnvConfig {
             shaping_e2: 0.0,
             shaping_u2: 0.0,
             shaping_du2: 0.0,
+            shaping_margin2: 0.0,
+            leaders: vec!["us06".into()],
+            p_ramp: 0.0,
+            p_sine: 0.0,
+            p_pulse: 0.0,
+            p_attack_end: 0.0,
+            structure: "memoryless".into(),
+            base: "none".into(),
+            observation: vec!["e".into(), "r_v".into()],
+            gate: None,
         }
     }
+}
+
+/// The policy structure named by a configuration, resolved.
+#[derive(Debug, Clone, PartialEq)]
+pub struct StructureSpec {
+    pub structure: Structure,
+    pub base: Base,
+    pub gate: Option<f64>,
+    /// Each input's index in [`FEATURES`].
+    pub features: Vec<usize>,
+    /// Inputs negated in the odd structure's mirrored evaluation.
+    pub odd: Vec<bool>,
 }
 
 impl CaevEnvConfig {
@@ -90,10 +139,17 @@ impl CaevEnvConfig {
             ("env.p_nominal", self.p_nominal),
             ("env.p_single_channel", self.p_single_channel),
             ("env.p_onset_zero", self.p_onset_zero),
+            ("env.p_ramp", self.p_ramp),
+            ("env.p_sine", self.p_sine),
+            ("env.p_pulse", self.p_pulse),
+            ("env.p_attack_end", self.p_attack_end),
         ] {
             if !(0.0..=1.0).contains(&v) {
                 return bad(f, format!("{v} is not a probability"));
             }
+        }
+        if self.p_ramp + self.p_sine + self.p_pulse > 1.0 {
+            return bad("env.p_ramp + p_sine + p_pulse", "must be ≤ 1 (the rest are steps)".into());
         }
         for (f, v) in [
             ("env.delta_a_max", self.delta_a_max),
@@ -103,6 +159,8 @@ impl CaevEnvConfig {
             ("env.shaping_e2", self.shaping_e2),
             ("env.shaping_u2", self.shaping_u2),
             ("env.shaping_du2", self.shaping_du2),
+            ("env.shaping_margin2", self.shaping_margin2),
+            ("env.gate", self.gate.unwrap_or(0.0)),
         ] {
             if !(v.is_finite() && v >= 0.0) {
                 return bad(f, format!("{v} must be finite and ≥ 0"));
@@ -111,33 +169,110 @@ impl CaevEnvConfig {
         if !(self.sample_time.is_finite() && self.sample_time > 0.0) {
             return bad("env.sample_time", format!("{} must be > 0", self.sample_time));
         }
-        Ok(())
+        if self.leaders.is_empty() {
+            return bad("env.leaders", "needs at least one of us06, udds, hwfet".into());
+        }
+        for l in &self.leaders {
+            if Leader::from_name(l).and_then(|p| p.table()).is_none() {
+                return bad("env.leaders", format!("`{l}` is not a drive cycle (allowed: us06, udds, hwfet)"));
+            }
+        }
+        self.structure_spec().map(|_| ())
+    }
+
+    /// The structure, base, gate and inputs, checked.
+    pub fn structure_spec(&self) -> Result<StructureSpec, crate::config::ConfigError> {
+        use crate::config::ConfigError::Field;
+        let structure = match self.structure.as_str() {
+            "memoryless" => Structure::Memoryless,
+            "incremental-odd" => Structure::IncrementalOdd,
+            s => {
+                return Err(Field {
+                    field: "env.structure",
+                    why: format!("`{s}` (allowed: memoryless, incremental-odd)"),
+                })
+            }
+        };
+        let base = match self.base.as_str() {
+            "none" => Base::None,
+            "baseline" => Base::Baseline,
+            s => return Err(Field { field: "env.base", why: format!("`{s}` (allowed: none, baseline)") }),
+        };
+        if base == Base::Baseline && structure != Structure::IncrementalOdd {
+            return Err(Field { field: "env.base", why: "`baseline` needs structure = incremental-odd".into() });
+        }
+        let mut features = Vec::new();
+        for name in &self.observation {
+            match FEATURES.iter().position(|f| f == name) {
+                Some(i) if !features.contains(&i) => features.push(i),
+                _ => {
+                    return Err(Field {
+                        field: "env.observation",
+                        why: format!("`{name}` is unknown or repeated (allowed, distinct: {FEATURES:?})"),
+                    })
+                }
+            }
+        }
+        if features.is_empty() {
+            return Err(Field { field: "env.observation", why: "needs at least one input".into() });
+        }
+        let odd: Vec<bool> = features
+            .iter()
+            .map(|f| structure == Structure::IncrementalOdd && RESIDUAL_FEATURES.contains(f))
+            .collect();
+        if structure == Structure::IncrementalOdd && !odd.contains(&true) {
+            return Err(Field {
+                field: "env.observation",
+                why: "the incremental-odd structure needs r_v or r_v_prev".into(),
+            });
+        }
+        Ok(StructureSpec { structure, base, gate: self.gate, features, odd })
     }
 }
 
-/// One episode's attack: steps Δa, ΔI from `onset` on; the episode starts `time_offset`
-/// seconds into the drive cycle.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+/// One episode: the leader cycle, where in it the episode starts, and the attack (times
+/// relative to the episode's start).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct EpisodeSpec {
-    pub delta_a: f64,
-    pub delta_i: f64,
-    pub onset: f64,
+    pub leader: Leader,
     pub time_offset: f64,
+    pub attack: Attack,
 }
 
-/// A `Defender` that returns whatever action was last stored (f64 bits in an atomic).
-#[derive(Debug, Default)]
-pub struct SharedAction(pub AtomicU64);
+impl EpisodeSpec {
+    /// Steps Δa, ΔI from `onset` on US06 from `time_offset` (the paper's attack shape).
+    pub fn steps(delta_a: f64, delta_i: f64, onset: f64, time_offset: f64) -> EpisodeSpec {
+        EpisodeSpec { leader: Leader::Us06, time_offset, attack: Attack::steps(delta_a, delta_i, onset) }
+    }
+    /// Whether the episode has no attack at all.
+    pub fn is_nominal(&self) -> bool {
+        self.attack.delta_a.is_empty() && self.attack.delta_i.is_empty()
+    }
+}
+
+/// The model's defender inside the environment: the action last stored (f64 bits in an
+/// atomic) is the network's scaled output, composed into u_RL with the same function the
+/// deployed policy uses.
+#[derive(Debug)]
+pub struct SharedAction {
+    pub net: AtomicU64,
+    pub structure: Structure,
+    pub base: Base,
+    pub gate: Option<f64>,
+    pub a_min: f64,
+    pub a_max: f64,
+}
 
 impl SharedAction {
     pub fn set(&self, u: f64) {
-        self.0.store(u.to_bits(), Ordering::Relaxed);
+        self.net.store(u.to_bits(), Ordering::Relaxed);
     }
 }
 
 impl Defender for SharedAction {
-    fn act(&self, _: &Observation) -> f64 {
-        f64::from_bits(self.0.load(Ordering::Relaxed))
+    fn act(&self, o: &Observation) -> f64 {
+        let net = f64::from_bits(self.net.load(Ordering::Relaxed));
+        compose(self.structure, self.base, self.gate, o, net, self.a_min, self.a_max)
     }
 }
 
@@ -154,11 +289,12 @@ enum Source {
 #[derive(Debug)]
 pub struct CaevEnv {
     pub cfg: CaevEnvConfig,
+    pub structure: StructureSpec,
     params: Params,
     action: Arc<SharedAction>,
     builtin: Option<DefenderMode>,
     model: Option<Model>,
-    model_offset: f64,
+    model_key: Option<(Leader, u64)>,
     initial: Option<caev_core::State>,
     source: Source,
     pub spec: EpisodeSpec,
@@ -168,9 +304,13 @@ pub struct CaevEnv {
     pub last_error: Option<String>,
     /// Action held over the previous interval (saturated) (m/s²).
     prev_action: f64,
+    /// r_v at the previous agent sample (the core's `r_v_prev`).
+    prev_r_v: f64,
     /// This episode's Σ|u_k − u_{k−1}| and Σ|u_k| (m/s²) (smoothness and effort).
     pub action_variation: f64,
     pub action_effort: f64,
+    /// This episode's peak |I| (A) (chattering shows up in the current).
+    pub peak_current: f64,
 }
 
 impl CaevEnv {
@@ -200,37 +340,74 @@ impl CaevEnv {
         // Past the voltage window the run goes on (flagged) instead of stopping: a stop would
         // end the episode early and so cost the agent less than staying unsafe.
         params.solver.voltage_window = caev_core::model::WindowPolicy::Warn;
+        // An invalid structure is rejected by `validate` before training; fall back to the
+        // paper's so the environment stays usable.
+        let structure = cfg.structure_spec().unwrap_or(StructureSpec {
+            structure: Structure::Memoryless,
+            base: Base::None,
+            gate: None,
+            features: vec![0, 1],
+            odd: vec![false, false],
+        });
+        let action = Arc::new(SharedAction {
+            net: AtomicU64::new(0),
+            structure: structure.structure,
+            base: structure.base,
+            gate: structure.gate,
+            a_min: params.defender.a_min,
+            a_max: params.defender.a_max,
+        });
         CaevEnv {
             cfg,
+            structure,
             params,
-            action: Arc::new(SharedAction::default()),
+            action,
             builtin,
             model: None,
-            model_offset: f64::NAN,
+            model_key: None,
             initial: None,
             source,
-            spec: EpisodeSpec { delta_a: 0.0, delta_i: 0.0, onset: 0.0, time_offset: 0.0 },
+            spec: EpisodeSpec::steps(0.0, 0.0, 0.0, 0.0),
             step: 0,
             model_errors: 0,
             last_error: None,
             prev_action: 0.0,
+            prev_r_v: 0.0,
             action_variation: 0.0,
             action_effort: 0.0,
+            peak_current: 0.0,
         }
     }
 
     /// The deterministic evaluation set: Δa ∈ {−8, −4, 0, 4, 8, 10} × ΔI ∈ {−4, −2, 0, 4} A,
-    /// onsets 0 and 5 s, from the start of US06 (48 episodes).
+    /// onsets 0 and 5 s, from the start of US06 (48 episodes; the paper-budget summary).
     pub fn evaluation_specs() -> Vec<EpisodeSpec> {
         let mut v = Vec::new();
         for onset in [0.0, 5.0] {
             for da in [-8.0, -4.0, 0.0, 4.0, 8.0, 10.0] {
                 for di in [-4.0, -2.0, 0.0, 4.0] {
-                    v.push(EpisodeSpec { delta_a: da, delta_i: di, onset, time_offset: 0.0 });
+                    v.push(EpisodeSpec::steps(da, di, onset, 0.0));
                 }
             }
         }
         v
+    }
+
+    /// The validation set the deployed checkpoint is chosen on: `n` episodes drawn with a
+    /// fixed seed from `cfg`'s distribution, each starting at least 1 s into its cycle (so
+    /// none is a case of the report: those start at t = 0 of US06 or HWFET, or run 600 s
+    /// and more, and use attack magnitudes on the report's grids).
+    pub fn validation_specs(cfg: &CaevEnvConfig, n: usize) -> Vec<EpisodeSpec> {
+        let mut cfg = cfg.clone();
+        cfg.time_offset_max = cfg.time_offset_max.max(10_000.0);
+        let mut env = CaevEnv::new(cfg, Params::default(), Stream::from_u64(0x5EED_0F_7A11D));
+        (0..n)
+            .map(|_| {
+                let mut s = env.draw();
+                s.time_offset = s.time_offset.max(1.0);
+                s
+            })
+            .collect()
     }
 
     fn draw(&mut self) -> EpisodeSpec {
@@ -238,43 +415,68 @@ impl CaevEnv {
         match &mut self.source {
             Source::Fixed(list, k) => {
                 // An empty list plays nominal episodes.
-                let s = list.get(*k % list.len().max(1)).copied().unwrap_or(EpisodeSpec {
-                    delta_a: 0.0,
-                    delta_i: 0.0,
-                    onset: 0.0,
-                    time_offset: 0.0,
-                });
+                let s = list.get(*k % list.len().max(1)).cloned().unwrap_or(EpisodeSpec::steps(0.0, 0.0, 0.0, 0.0));
                 *k += 1;
                 s
             }
             Source::Random(rng) => {
                 let ts = c.sample_time;
-                let time_offset =
-                    if c.time_offset_max > 0.0 { rng.range(0.0, c.time_offset_max).floor() } else { 0.0 };
+                let duration = c.episode_steps as f64 * ts;
+                let leader = Leader::from_name(&c.leaders[rng.below(c.leaders.len())]).unwrap_or(Leader::Us06);
+                let cycle = leader.table().map_or(0.0, |t| t.len() as f64 - 1.0);
+                let max_offset = c.time_offset_max.min(cycle - duration).max(0.0);
+                let time_offset = if max_offset > 0.0 { rng.range(0.0, max_offset).floor() } else { 0.0 };
                 let sign = |rng: &mut Stream| if rng.uniform() < 0.5 { -1.0 } else { 1.0 };
-                let mut da = sign(rng) * rng.range(0.0, c.delta_a_max);
-                let mut di = sign(rng) * rng.range(0.0, c.delta_i_max);
+                let ma = sign(rng) * rng.range(0.0, c.delta_a_max);
+                let mi = sign(rng) * rng.range(0.0, c.delta_i_max);
                 let onset_zero = rng.uniform() < c.p_onset_zero;
                 let steps = (c.onset_max / ts).floor().max(1.0) as usize;
                 let onset = if onset_zero { 0.0 } else { (1 + rng.below(steps)) as f64 * ts };
+                let end = if rng.uniform() < c.p_attack_end {
+                    let left = ((duration - onset) / ts).floor().max(1.0) as usize;
+                    Some(onset + (1 + rng.below(left)) as f64 * ts)
+                } else {
+                    None
+                };
+                let (p_ramp, p_sine, p_pulse) = (c.p_ramp, c.p_sine, c.p_pulse);
+                let profile = |m: f64, rng: &mut Stream| {
+                    let u = rng.uniform();
+                    if u < p_ramp {
+                        let t_r = rng.range(1.0, 10.0);
+                        Profile::Ramp { slope: m / t_r, onset, end, limit: Some(m.abs()) }
+                    } else if u < p_ramp + p_sine {
+                        let frequency = rng.range(0.02, 0.5);
+                        let phase = rng.range(0.0, 2.0 * std::f64::consts::PI);
+                        Profile::Sine { amplitude: m, frequency, phase, bias: 0.0, onset, end }
+                    } else if u < p_ramp + p_sine + p_pulse {
+                        let period = rng.range(2.0, 10.0);
+                        let width = period * rng.range(0.2, 0.8);
+                        Profile::Pulse { amplitude: m, period, width, onset, end }
+                    } else {
+                        Profile::Step { magnitude: m, onset, end }
+                    }
+                };
+                let pa = profile(ma, rng);
+                let pi = profile(mi, rng);
                 let u = rng.uniform();
+                let mut attack = Attack { delta_a: vec![pa], delta_i: vec![pi] };
                 if u < c.p_nominal {
-                    da = 0.0;
-                    di = 0.0;
+                    attack = Attack::default();
                 } else if u < c.p_nominal + (1.0 - c.p_nominal) * c.p_single_channel {
                     if rng.uniform() < 0.5 {
-                        di = 0.0;
+                        attack.delta_i.clear();
                     } else {
-                        da = 0.0;
+                        attack.delta_a.clear();
                     }
                 }
-                EpisodeSpec { delta_a: da, delta_i: di, onset, time_offset }
+                EpisodeSpec { leader, time_offset, attack }
             }
         }
     }
 
-    fn build_model(&mut self, time_offset: f64) -> Result<(), String> {
+    fn build_model(&mut self, leader: Leader, time_offset: f64) -> Result<(), String> {
         let mut p = self.params;
+        p.leader.profile = leader;
         p.leader.time_offset = time_offset;
         let model = match self.builtin {
             Some(mode) => {
@@ -289,15 +491,18 @@ impl CaevEnv {
         .map_err(|e| e.to_string())?;
         self.initial = Some(model.snapshot());
         self.model = Some(model);
-        self.model_offset = time_offset;
+        self.model_key = Some((leader, time_offset.to_bits()));
         Ok(())
     }
 
-    fn observe(model: &mut Model, obs: &mut [f64]) -> Result<f64, String> {
-        let o = model.outputs().map_err(|e| e.to_string())?;
-        obs[0] = o.e;
-        obs[1] = o.r_v;
-        Ok(o.e)
+    /// Write the policy's inputs; returns (e, d − d_r).
+    fn observe(&self, o: &caev_core::Outputs, obs: &mut [f64]) -> (f64, f64) {
+        let f = [o.e, o.r_v, self.prev_r_v, o.u_rl];
+        for (k, &i) in self.structure.features.iter().enumerate() {
+            obs[k] = f[i];
+        }
+        let c = &self.params.cacc;
+        (o.e, o.d - (c.dr + c.h * o.w))
     }
 
     /// Metrics of the current (or last) episode's model run.
@@ -305,19 +510,26 @@ impl CaevEnv {
         self.model.as_ref().map(|m| *m.metrics())
     }
 
-    /// Run one episode spec with the agent's `policy` (raw observation → u_RL), returning
-    /// the paper's episode reward (used by evaluations and tests).
+    /// Run one episode spec with the agent's `policy` (raw observation → network output),
+    /// returning the paper's episode reward (used by evaluations and tests).
     pub fn run_episode(&mut self, policy: &dyn Fn(&[f64]) -> f64) -> f64 {
-        let mut obs = [0.0; 2];
-        let mut next = [0.0; 2];
+        self.run_episode_shaped(policy).0
+    }
+
+    /// As [`CaevEnv::run_episode`], also returning the learning-only shaping summed.
+    pub fn run_episode_shaped(&mut self, policy: &dyn Fn(&[f64]) -> f64) -> (f64, f64) {
+        let n = self.obs_dim();
+        let mut obs = vec![0.0; n];
+        let mut next = vec![0.0; n];
         self.reset(&mut obs);
-        let mut total = 0.0;
+        let (mut total, mut shaping) = (0.0, 0.0);
         loop {
             let r = self.step(policy(&obs), &mut next);
             total += r.reward;
-            obs = next;
+            shaping += r.shaping;
+            obs.copy_from_slice(&next);
             if r.terminated || r.truncated {
-                return total;
+                return (total, shaping);
             }
         }
     }
@@ -325,20 +537,33 @@ impl CaevEnv {
 
 impl Env for CaevEnv {
     fn obs_dim(&self) -> usize {
-        2
+        self.structure.features.len()
     }
     fn action_scale(&self) -> f64 {
         self.params.defender.a_max.max(-self.params.defender.a_min)
+    }
+    fn mirror(&self) -> Vec<bool> {
+        if self.structure.structure == Structure::IncrementalOdd {
+            self.structure.odd.clone()
+        } else {
+            Vec::new()
+        }
+    }
+    fn clip_action(&self) -> bool {
+        self.structure.structure == Structure::Memoryless
     }
     fn reset(&mut self, obs: &mut [f64]) {
         self.spec = self.draw();
         self.step = 0;
         self.action.set(0.0);
         self.prev_action = 0.0;
+        self.prev_r_v = 0.0;
         self.action_variation = 0.0;
         self.action_effort = 0.0;
-        let ok = if self.model.is_none() || self.model_offset != self.spec.time_offset {
-            self.build_model(self.spec.time_offset)
+        self.peak_current = 0.0;
+        let key = (self.spec.leader, self.spec.time_offset.to_bits());
+        let ok = if self.model.is_none() || self.model_key != Some(key) {
+            self.build_model(self.spec.leader, self.spec.time_offset)
         } else {
             Ok(())
         };
@@ -350,8 +575,11 @@ impl Env for CaevEnv {
         }
         if let (Some(m), Some(s)) = (self.model.as_mut(), self.initial.as_ref()) {
             m.restore(s);
-            if let Err(e) = CaevEnv::observe(m, obs) {
-                self.last_error = Some(e);
+            match m.outputs() {
+                Ok(o) => {
+                    self.observe(&o, obs);
+                }
+                Err(e) => self.last_error = Some(e.to_string()),
             }
         }
     }
@@ -370,28 +598,30 @@ impl Env for CaevEnv {
         };
         let t0 = model.start_time();
         let t = t0 + k as f64 * ts;
-        let attacked = t >= self.spec.onset - 1e-9;
-        let (da, di) = if attacked { (self.spec.delta_a, self.spec.delta_i) } else { (0.0, 0.0) };
+        let (da, di) = self.spec.attack.value(t - t0);
+        // r_v at this sample becomes the next sample's r_v_prev.
+        let r_now = model.outputs().map(|o| o.r_v).unwrap_or(0.0);
         self.action.set(action);
-        let u = action.clamp(self.params.defender.a_min, self.params.defender.a_max);
-        let du = u - self.prev_action;
-        self.prev_action = u;
-        self.action_variation += du.abs();
-        self.action_effort += u.abs();
-        let c = &self.cfg;
-        let shaping_u = -c.shaping_u2 * u * u - c.shaping_du2 * du * du;
         let r = model
             .set_inputs(Inputs::attack(da, di))
             .and_then(|_| model.advance_to(t0 + (k + 1) as f64 * ts))
             .map_err(|e| e.to_string())
-            .and_then(|_| CaevEnv::observe(model, obs));
+            .and_then(|_| model.outputs().map_err(|e| e.to_string()));
         match r {
-            Ok(e) => StepResult {
-                reward: paper_reward(e),
-                shaping: shaping_u - self.cfg.shaping_e2 * e * e,
-                terminated: false,
-                truncated,
-            },
+            Ok(o) => {
+                self.prev_r_v = r_now;
+                let u = o.u_rl;
+                let du = u - self.prev_action;
+                self.prev_action = u;
+                self.action_variation += du.abs();
+                self.action_effort += u.abs();
+                self.peak_current = self.peak_current.max(o.current.abs());
+                let (e, margin) = self.observe(&o, obs);
+                let c = &self.cfg;
+                let shaping = -c.shaping_u2 * u * u - c.shaping_du2 * du * du - c.shaping_e2 * e * e
+                    - c.shaping_margin2 * margin.min(0.0).powi(2);
+                StepResult { reward: paper_reward(e), shaping, terminated: false, truncated }
+            }
             Err(e) => {
                 // The model stopped (e.g. a particle surface reached its stoichiometry limit):
                 // a terminal failure that costs the paper's −1000 for every remaining step,
@@ -414,14 +644,14 @@ impl Env for CaevEnv {
 mod tests {
     use super::*;
     use crate::rng::StreamId;
+    use caev_core::policy::Policy;
 
-    /// The agent's action really reaches the model: a constant u_RL = c applied with no
+    /// The agent's action really reaches the model as u_RL: a constant u_RL = c applied with no
     /// attack drives the residual like an attack of +c (SPEC §6: DC gain 1).
     #[test]
     fn action_reaches_the_model_as_u_rl() {
         let cfg = CaevEnvConfig { episode_steps: 100, ..Default::default() };
-        let spec = EpisodeSpec { delta_a: 0.0, delta_i: 0.0, onset: 0.0, time_offset: 0.0 };
-        let mut env = CaevEnv::fixed(cfg, Params::default(), vec![spec], None);
+        let mut env = CaevEnv::fixed(cfg, Params::default(), vec![EpisodeSpec::steps(0.0, 0.0, 0.0, 0.0)], None);
         let mut o = [0.0; 2];
         env.reset(&mut o);
         assert_eq!(o, [0.0, 0.0]);
@@ -433,12 +663,37 @@ mod tests {
         assert_eq!(u, 2.0);
     }
 
+    /// The incremental structure integrates: a constant increment c per sample (no base)
+    /// gives u_k = k·c until the bound, then stays at the bound (no wind-up); u_prev in the
+    /// observation is the held, saturated action.
+    #[test]
+    fn incremental_structure_integrates_and_saturates() {
+        let cfg = CaevEnvConfig {
+            episode_steps: 40,
+            structure: "incremental-odd".into(),
+            observation: vec!["r_v".into(), "u_prev".into()],
+            ..Default::default()
+        };
+        let mut env = CaevEnv::fixed(cfg, Params::default(), vec![EpisodeSpec::steps(0.0, 0.0, 0.0, 0.0)], None);
+        assert_eq!(env.mirror(), vec![true, false]);
+        assert!(!env.clip_action());
+        let mut o = [0.0; 2];
+        env.reset(&mut o);
+        for k in 1..=40 {
+            env.step(0.5, &mut o);
+            let want = (0.5 * k as f64).min(10.0);
+            assert!((o[1] - want).abs() < 1e-12, "step {k}: u_prev {} vs {want}", o[1]);
+        }
+        // Back down from the bound at once: the state is the saturated action.
+        env.step(-0.5, &mut o);
+        assert!((o[1] - 9.5).abs() < 1e-12, "{}", o[1]);
+    }
+
     /// A nominal episode with u_RL ≡ 0 keeps e ≡ 0: the full paper reward 10 per step.
     #[test]
     fn nominal_episode_earns_full_reward() {
         let cfg = CaevEnvConfig::default();
-        let spec = EpisodeSpec { delta_a: 0.0, delta_i: 0.0, onset: 0.0, time_offset: 0.0 };
-        let mut env = CaevEnv::fixed(cfg, Params::default(), vec![spec], None);
+        let mut env = CaevEnv::fixed(cfg, Params::default(), vec![EpisodeSpec::steps(0.0, 0.0, 0.0, 0.0)], None);
         assert_eq!(env.run_episode(&|_| 0.0), 3000.0);
     }
 
@@ -447,9 +702,9 @@ mod tests {
     #[test]
     fn builtin_defenders_and_reproducibility() {
         let cfg = CaevEnvConfig::default();
-        let spec = EpisodeSpec { delta_a: 4.0, delta_i: -2.0, onset: 0.0, time_offset: 0.0 };
+        let spec = EpisodeSpec::steps(4.0, -2.0, 0.0, 0.0);
         let score = |mode| {
-            let mut env = CaevEnv::fixed(cfg.clone(), Params::default(), vec![spec; 2], Some(mode));
+            let mut env = CaevEnv::fixed(cfg.clone(), Params::default(), vec![spec.clone(); 2], Some(mode));
             (env.run_episode(&|_| 0.0), env.run_episode(&|_| 0.0))
         };
         let (off1, off2) = score(DefenderMode::Off);
@@ -457,6 +712,59 @@ mod tests {
         assert_eq!(off1, off2);
         assert!(off1 < 0.0, "undefended reward {off1}");
         assert!(or1 > off1, "oracle {or1} vs off {off1}");
+    }
+
+    /// Training sees what is deployed: a policy file of the incremental-odd structure run by
+    /// the core (as `defender.mode = "policy"`) and the same network driven through the env
+    /// (features tracked by the env, action composed in the model's defender call) give the
+    /// same u_RL at every sample, bit for bit, on an attack with a stop and a ramp.
+    #[test]
+    fn env_and_deployed_policy_agree_bitwise() {
+        let cfg = CaevEnvConfig {
+            episode_steps: 200,
+            structure: "incremental-odd".into(),
+            base: "baseline".into(),
+            observation: vec!["e".into(), "r_v".into(), "r_v_prev".into(), "u_prev".into()],
+            ..Default::default()
+        };
+        let mut rng = Stream::new(4, StreamId::Init);
+        let ppo = crate::PpoConfig { hidden: vec![8, 8], ..Default::default() };
+        let mut agent = crate::ppo::Agent::new(4, 10.0, &ppo, &mut rng);
+        agent.actor.w[2].apply(|w| *w *= 30.0);
+        agent.mirror = vec![false, true, true, false];
+        agent.clip = false;
+        let spec_s = cfg.structure_spec().unwrap();
+        let doc = crate::export::policy_json(&agent, &spec_s, -10.0, 10.0, serde_json::json!({}));
+        let (_, policy) = crate::export::policy_text(&doc).expect("valid");
+        let mut attack = Attack::steps(6.0, -8.0, 1.0);
+        attack.delta_a.push(Profile::Ramp { slope: 0.5, onset: 5.0, end: Some(15.0), limit: Some(4.0) });
+        let spec = EpisodeSpec { leader: Leader::Us06, time_offset: 20.0, attack: attack.clone() };
+        let mut env = CaevEnv::fixed(cfg.clone(), Params::default(), vec![spec], None);
+        let mut env_u = Vec::new();
+        let n = env.obs_dim();
+        let (mut obs, mut next) = (vec![0.0; n], vec![0.0; n]);
+        env.reset(&mut obs);
+        for _ in 0..200 {
+            env.step(agent.act_deterministic(&obs), &mut next);
+            env_u.push(next[3]);
+            obs.copy_from_slice(&next);
+        }
+        let mut p = Params::default();
+        p.leader.time_offset = 20.0;
+        p.defender.mode = DefenderMode::Policy;
+        p.solver.voltage_window = caev_core::model::WindowPolicy::Warn;
+        let mut m = Model::with_defender(p, Arc::new(policy)).unwrap();
+        let mut core_u = Vec::new();
+        for k in 0..200 {
+            let (da, di) = attack.value(k as f64 * 0.1);
+            m.set_inputs(Inputs::attack(da, di)).unwrap();
+            m.advance_to((k + 1) as f64 * 0.1).unwrap();
+            core_u.push(m.outputs().unwrap().u_rl);
+        }
+        assert!(env_u.iter().any(|u| u.abs() > 1.0), "the attack is defended");
+        for (k, (a, b)) in env_u.iter().zip(&core_u).enumerate() {
+            assert!((a - b).abs() <= 1e-9 * (1.0 + b.abs()), "sample {k}: env {a} vs core {b}");
+        }
     }
 
     #[test]
@@ -467,16 +775,85 @@ mod tests {
         let (mut nominal, mut zero_onset) = (0, 0);
         for _ in 0..n {
             let s = env.draw();
-            assert!(s.delta_a.abs() <= cfg.delta_a_max && s.delta_i.abs() <= cfg.delta_i_max);
-            assert!(s.onset >= 0.0 && s.onset <= cfg.onset_max + 1e-9);
-            let grid = s.onset / cfg.sample_time;
+            let (da, di) = s.attack.value(1e9);
+            assert!(da.abs() <= cfg.delta_a_max && di.abs() <= cfg.delta_i_max);
+            let onset = match s.attack.delta_a.first().or(s.attack.delta_i.first()) {
+                Some(Profile::Step { onset, .. }) => *onset,
+                None => 0.0,
+                Some(p) => panic!("only steps by default: {p:?}"),
+            };
+            assert!((0.0..=cfg.onset_max + 1e-9).contains(&onset));
+            let grid = onset / cfg.sample_time;
             assert!((grid - grid.round()).abs() < 1e-9);
-            nominal += (s.delta_a == 0.0 && s.delta_i == 0.0) as usize;
-            zero_onset += (s.onset == 0.0) as usize;
+            nominal += s.is_nominal() as usize;
+            zero_onset += (onset == 0.0 && !s.is_nominal()) as usize;
         }
         let f = nominal as f64 / n as f64;
         assert!((f - 0.1).abs() < 0.03, "nominal fraction {f}");
-        let f = zero_onset as f64 / n as f64;
+        let f = zero_onset as f64 / (n - nominal) as f64;
         assert!((f - 0.3).abs() < 0.04, "zero-onset fraction {f}");
+    }
+
+    /// The recommended distribution covers what the report tests: all three cycles, starts
+    /// anywhere (stops and cruise), every profile kind, magnitudes beyond the action bound of
+    /// both signs, attacks that end, nominal episodes.
+    #[test]
+    fn recommended_distribution_covers_the_tested_cases() {
+        let cfg = crate::TrainConfig::recommended().env;
+        let mut env = CaevEnv::new(cfg.clone(), Params::default(), Stream::new(5, StreamId::Env));
+        let mut leaders = std::collections::HashSet::new();
+        let mut kinds = std::collections::HashSet::new();
+        let (mut big_a, mut big_i, mut neg, mut ends, mut nominal, mut late_start) = (0, 0, 0, 0, 0, 0);
+        for _ in 0..2000 {
+            let s = env.draw();
+            leaders.insert(s.leader.name());
+            late_start += (s.time_offset > 300.0) as usize;
+            nominal += s.is_nominal() as usize;
+            for p in s.attack.delta_a.iter().chain(&s.attack.delta_i) {
+                kinds.insert(std::mem::discriminant(p));
+                let v = serde_json::to_value(p).unwrap();
+                ends += v.get("end").is_some() as usize;
+            }
+            for p in &s.attack.delta_a {
+                let m = serde_json::to_value(p).unwrap();
+                let m = ["magnitude", "amplitude", "limit"].iter().find_map(|k| m[k].as_f64()).unwrap_or(0.0);
+                big_a += (m.abs() > 10.0) as usize;
+                neg += (serde_json::to_value(p).unwrap().to_string().contains(":-")) as usize;
+            }
+            for p in &s.attack.delta_i {
+                let m = serde_json::to_value(p).unwrap();
+                let m = ["magnitude", "amplitude", "limit"].iter().find_map(|k| m[k].as_f64()).unwrap_or(0.0);
+                big_i += (m.abs() > 25.0) as usize;
+            }
+        }
+        assert_eq!(leaders.len(), 3, "{leaders:?}");
+        assert_eq!(kinds.len(), 4);
+        for (what, n) in [("|Δa| > 10", big_a), ("|ΔI| > 25 A", big_i), ("negative", neg), ("ending", ends)] {
+            assert!(n > 100, "{what}: {n} of 2000");
+        }
+        assert!((200..400).contains(&nominal), "nominal {nominal}");
+        assert!(late_start > 500, "starts past 300 s: {late_start}");
+    }
+
+    /// The validation set is fixed (same episodes every run), none starts at t = 0 of a cycle.
+    #[test]
+    fn validation_set_is_fixed_and_off_the_report_cases() {
+        let cfg = crate::TrainConfig::recommended().env;
+        let a = CaevEnv::validation_specs(&cfg, 48);
+        assert_eq!(a, CaevEnv::validation_specs(&cfg, 48));
+        assert!(a.iter().all(|s| s.time_offset >= 1.0));
+    }
+
+    /// A run-time policy file and the core agree with what the exporter wrote.
+    #[test]
+    fn exported_memoryless_policy_loads() {
+        let mut rng = Stream::new(6, StreamId::Init);
+        let agent = crate::ppo::Agent::new(2, 10.0, &crate::PpoConfig::default(), &mut rng);
+        let spec = CaevEnvConfig::default().structure_spec().unwrap();
+        let doc = crate::export::policy_json(&agent, &spec, -10.0, 10.0, serde_json::json!({}));
+        let text = serde_json::to_string(&doc).unwrap();
+        let p = Policy::from_json(&text).unwrap();
+        let o = Observation { e: 0.4, r_v: -1.0, ..Default::default() };
+        assert!((p.action(&o) - agent.act_deterministic(&[0.4, -1.0])).abs() < 1e-12);
     }
 }

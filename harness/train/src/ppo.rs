@@ -30,6 +30,15 @@ pub trait Env {
     fn reset(&mut self, obs: &mut [f64]);
     /// Apply a physical action; writes the next observation.
     fn step(&mut self, action: f64, obs: &mut [f64]) -> StepResult;
+    /// Inputs negated in the policy's mirrored evaluation: when non-empty the policy mean is
+    /// the odd network `μ(o) − μ(o′)` (o′ = o with these entries negated). Default: none.
+    fn mirror(&self) -> Vec<bool> {
+        Vec::new()
+    }
+    /// Whether the env gets `clip(a, −1, 1)·scale` (true, the SB3 convention) or `a·scale`.
+    fn clip_action(&self) -> bool {
+        true
+    }
 }
 
 /// Outcome of one environment step.
@@ -99,6 +108,10 @@ pub struct Agent {
     pub log_std: f64,
     pub obs_norm: ObsNorm,
     pub action_scale: f64,
+    /// Raw inputs negated in the odd mean `μ(o) − μ(o′)` (empty: the plain mean `μ(o)`).
+    pub mirror: Vec<bool>,
+    /// The env receives `clip(a, −1, 1)·scale` (else `a·scale`).
+    pub clip: bool,
 }
 
 /// Gradients of every parameter of an [`Agent`].
@@ -150,6 +163,26 @@ impl Agent {
                 eps: 1e-8,
             },
             action_scale,
+            mirror: Vec::new(),
+            clip: true,
+        }
+    }
+
+    /// The raw observation with the mirrored entries negated.
+    pub fn mirrored(&self, raw: &[f64]) -> Vec<f64> {
+        raw.iter().enumerate().map(|(k, &x)| if self.mirror.get(k) == Some(&true) { -x } else { x }).collect()
+    }
+
+    /// The policy mean (normalised action units) for a raw observation.
+    pub fn mean(&self, raw_obs: &[f64]) -> f64 {
+        let mut o = vec![0.0; raw_obs.len()];
+        self.obs_norm.apply(raw_obs, &mut o);
+        let mu = self.actor.eval(&o)[0];
+        if self.mirror.is_empty() {
+            mu
+        } else {
+            self.obs_norm.apply(&self.mirrored(raw_obs), &mut o);
+            mu - self.actor.eval(&o)[0]
         }
     }
 
@@ -160,11 +193,15 @@ impl Agent {
         v
     }
 
-    /// Deterministic physical action for a raw observation: `clip(μ, −1, 1)·scale`.
+    /// Deterministic physical action for a raw observation: `clip(μ, −1, 1)·scale` (or
+    /// `μ·scale` without clipping).
     pub fn act_deterministic(&self, raw_obs: &[f64]) -> f64 {
-        let mut o = vec![0.0; raw_obs.len()];
-        self.obs_norm.apply(raw_obs, &mut o);
-        self.actor.eval(&o)[0].clamp(-1.0, 1.0) * self.action_scale
+        let mu = self.mean(raw_obs);
+        if self.clip {
+            mu.clamp(-1.0, 1.0) * self.action_scale
+        } else {
+            mu * self.action_scale
+        }
     }
 }
 
@@ -179,6 +216,8 @@ fn log_prob(a: f64, mu: f64, log_std: f64) -> f64 {
 #[derive(Debug, Clone)]
 pub struct Minibatch {
     pub obs: DMatrix<f64>,
+    /// The mirrored observations, normalised (used only when the agent has a mirror).
+    pub obs_m: DMatrix<f64>,
     pub actions: Vec<f64>,
     pub old_log_prob: Vec<f64>,
     pub advantages: Vec<f64>,
@@ -202,7 +241,15 @@ pub struct LossStats {
 pub fn loss_and_grad(agent: &Agent, mb: &Minibatch, cfg: &PpoConfig, g: &mut AgentGrads) -> LossStats {
     let n = mb.actions.len();
     let nf = n as f64;
-    let (mu, a_cache) = agent.actor.forward(&mb.obs);
+    let (mut mu, a_cache) = agent.actor.forward(&mb.obs);
+    let odd = !agent.mirror.is_empty();
+    let m_cache = if odd {
+        let (mu_m, cache) = agent.actor.forward(&mb.obs_m);
+        mu -= mu_m;
+        Some(cache)
+    } else {
+        None
+    };
     let (v, c_cache) = agent.critic.forward(&mb.obs);
     let ls = agent.log_std;
     let var = (2.0 * ls).exp();
@@ -271,6 +318,9 @@ pub fn loss_and_grad(agent: &Agent, mb: &Minibatch, cfg: &PpoConfig, g: &mut Age
     st.loss = st.pg_loss - cfg.ent_coef * st.entropy + cfg.vf_coef * st.v_loss;
     d_ls -= cfg.ent_coef;
     agent.actor.backward(&a_cache, &d_mu, &mut g.actor);
+    if let Some(cache) = m_cache {
+        agent.actor.backward(&cache, &(-d_mu), &mut g.actor);
+    }
     agent.critic.backward(&c_cache, &d_v, &mut g.critic);
     g.log_std += d_ls;
     st
@@ -345,11 +395,12 @@ pub struct Outcome {
 }
 
 /// Train a fresh agent on `envs` (one per `cfg.n_envs`). `on_update` sees each update's
-/// statistics and the episodes finished so far (progress reporting).
+/// statistics, the episodes finished so far and the agent after the update (progress
+/// reporting, checkpoint selection).
 pub fn train<E: Env>(
     cfg: &PpoConfig,
     envs: &mut [E],
-    mut on_update: impl FnMut(&UpdateStats, &[EpisodeRecord]),
+    mut on_update: impl FnMut(&UpdateStats, &[EpisodeRecord], &Agent),
 ) -> Outcome {
     assert_eq!(envs.len(), cfg.n_envs, "one environment per n_envs");
     let obs_dim = envs[0].obs_dim();
@@ -358,6 +409,9 @@ pub fn train<E: Env>(
     let mut sample_rng = Stream::new(cfg.seed, StreamId::Sampling);
     let mut shuffle_rng = Stream::new(cfg.seed, StreamId::Shuffle);
     let mut agent = Agent::new(obs_dim, scale, cfg, &mut init_rng);
+    agent.mirror = envs[0].mirror();
+    agent.clip = envs[0].clip_action();
+    let odd = !agent.mirror.is_empty();
     let mut adam = Adam::new(&mut agent, cfg.adam_eps);
 
     let ne = cfg.n_envs;
@@ -379,6 +433,8 @@ pub fn train<E: Env>(
     let mut ep_len = vec![0usize; ne];
 
     let mut buf_obs = DMatrix::zeros(obs_dim, batch);
+    let mut buf_obs_m = DMatrix::zeros(if odd { obs_dim } else { 0 }, if odd { batch } else { 0 });
+    let mut norm_obs_m = vec![0.0; obs_dim];
     let mut buf_act = vec![0.0; batch];
     let mut buf_logp = vec![0.0; batch];
     let mut buf_val = vec![0.0; batch];
@@ -403,13 +459,19 @@ pub fn train<E: Env>(
                 let k = step * ne + e;
                 agent.obs_norm.apply(&raw_obs[e], &mut norm_obs);
                 buf_obs.column_mut(k).copy_from_slice(&norm_obs);
-                let mu = agent.actor.eval(&norm_obs)[0];
+                let mut mu = agent.actor.eval(&norm_obs)[0];
+                if odd {
+                    agent.obs_norm.apply(&agent.mirrored(&raw_obs[e]), &mut norm_obs_m);
+                    buf_obs_m.column_mut(k).copy_from_slice(&norm_obs_m);
+                    mu -= agent.actor.eval(&norm_obs_m)[0];
+                }
                 let val = agent.critic.eval(&norm_obs)[0];
                 let a = mu + agent.log_std.exp() * sample_rng.normal();
                 buf_act[k] = a;
                 buf_logp[k] = log_prob(a, mu, agent.log_std);
                 buf_val[k] = val;
-                let r = envs[e].step(a.clamp(-1.0, 1.0) * scale, &mut next_raw);
+                let sent = if agent.clip { a.clamp(-1.0, 1.0) } else { a };
+                let r = envs[e].step(sent * scale, &mut next_raw);
                 total += 1;
                 ep_reward[e] += r.reward;
                 ep_len[e] += 1;
@@ -472,6 +534,7 @@ pub fn train<E: Env>(
         let mut epochs_run = 0;
         let mut mb = Minibatch {
             obs: DMatrix::zeros(obs_dim, cfg.batch_size),
+            obs_m: DMatrix::zeros(if odd { obs_dim } else { 0 }, if odd { cfg.batch_size } else { 0 }),
             actions: Vec::new(),
             old_log_prob: Vec::new(),
             advantages: Vec::new(),
@@ -488,9 +551,15 @@ pub fn train<E: Env>(
                 let m = chunk.len();
                 if mb.obs.ncols() != m {
                     mb.obs = DMatrix::zeros(obs_dim, m);
+                    if odd {
+                        mb.obs_m = DMatrix::zeros(obs_dim, m);
+                    }
                 }
                 for (j, &i) in chunk.iter().enumerate() {
                     mb.obs.set_column(j, &buf_obs.column(i));
+                    if odd {
+                        mb.obs_m.set_column(j, &buf_obs_m.column(i));
+                    }
                 }
                 mb.actions.clear();
                 mb.actions.extend(chunk.iter().map(|&i| buf_act[i]));
@@ -530,7 +599,7 @@ pub fn train<E: Env>(
             epochs_run,
         };
         updates.push(st);
-        on_update(&st, &episodes);
+        on_update(&st, &episodes, &agent);
     }
     Outcome { agent, episodes, updates, total_steps: total }
 }
@@ -576,22 +645,31 @@ mod tests {
 
     /// Every gradient of the full PPO loss (policy, value, log σ; clipped and unclipped
     /// samples) against central finite differences.
-    fn check_loss_gradient(cfg: &PpoConfig) {
+    fn check_loss_gradient(cfg: &PpoConfig, mirror: Vec<bool>) {
         let mut rng = Stream::new(21, StreamId::Init);
         let small = PpoConfig { hidden: vec![6, 5], log_std_init: -0.3, ..cfg.clone() };
         let mut agent = Agent::new(3, 1.0, &small, &mut rng);
+        agent.mirror = mirror;
         // Larger heads than the 0.01 init so the ratios spread over both clip sides.
         agent.actor.w[2].apply(|w| *w *= 50.0);
         let n = 9;
         let obs = DMatrix::from_fn(3, n, |_, _| rng.normal());
-        let (mu, _) = agent.actor.forward(&obs);
+        let (mut mu, _) = agent.actor.forward(&obs);
         let (v, _) = agent.critic.forward(&obs);
+        let obs_m = if agent.mirror.is_empty() {
+            DMatrix::zeros(0, 0)
+        } else {
+            let m = DMatrix::from_fn(3, n, |i, j| if agent.mirror[i] { -obs[(i, j)] } else { obs[(i, j)] });
+            mu -= agent.actor.forward(&m).0;
+            m
+        };
         let actions: Vec<f64> = (0..n).map(|i| mu[(0, i)] + 0.8 * rng.normal()).collect();
         // Old log-probs perturbed by ±0.4 so some ratios are outside [1 − ε, 1 + ε].
         let old_log_prob: Vec<f64> =
             (0..n).map(|i| log_prob(actions[i], mu[(0, i)], agent.log_std) + 0.4 * rng.normal()).collect();
         let mb = Minibatch {
             obs,
+            obs_m,
             actions,
             old_log_prob,
             advantages: (0..n).map(|_| rng.normal()).collect(),
@@ -632,12 +710,21 @@ mod tests {
 
     #[test]
     fn ppo_loss_gradient_matches_finite_differences() {
-        check_loss_gradient(&PpoConfig { ent_coef: 0.01, ..PpoConfig::default() });
+        check_loss_gradient(&PpoConfig { ent_coef: 0.01, ..PpoConfig::default() }, Vec::new());
+    }
+
+    /// The odd mean μ(o) − μ(o′) (the incremental-odd defender): both evaluations' gradients.
+    #[test]
+    fn ppo_loss_gradient_with_odd_mean() {
+        check_loss_gradient(&PpoConfig { ent_coef: 0.01, ..PpoConfig::default() }, vec![true, true, false]);
     }
 
     #[test]
     fn ppo_loss_gradient_with_clipped_value_loss() {
-        check_loss_gradient(&PpoConfig { ent_coef: 0.0, clip_range_vf: Some(0.2), ..PpoConfig::default() });
+        check_loss_gradient(
+            &PpoConfig { ent_coef: 0.0, clip_range_vf: Some(0.2), ..PpoConfig::default() },
+            Vec::new(),
+        );
     }
 
     #[test]

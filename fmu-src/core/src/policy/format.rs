@@ -1,4 +1,4 @@
-//! The policy file format `caev-ppo-policy` v1 and its validation. This file is shared by
+//! The policy file format `caev-ppo-policy` (versions 1 and 2) and its validation. This file is shared by
 //! the crate (`Policy::from_json`) and `build.rs` (which embeds the deployed policy), so a
 //! file the build accepts is exactly a file the run-time loader accepts. It depends on
 //! `serde_json` and `std` only.
@@ -16,14 +16,73 @@
 //! ```
 //! Inference: `x = clip((o − mean)/√(var + eps), ±obs_clip)`, hidden layers `tanh(W x + b)`,
 //! linear output μ, action `clamp(action_scale·μ, action_min, action_max)`.
+//!
+//! Version 2 adds (all optional, defaults give version 1's meaning):
+//! - `"observation"`: any distinct subset of `["e", "r_v", "r_v_prev", "u_prev"]` (the
+//!   spacing error, the scalar motion residual now and at the previous agent sample, the
+//!   action held over the previous interval);
+//! - `"structure"`: `"memoryless"` (default: `u = clamp(s·μ(o))`) or `"incremental-odd"`:
+//!   `u_k = clamp(u_{k−1} + b(o) + s·(μ(o) − μ(o′)), action_min, action_max)`, where `o′` is
+//!   `o` with its residual entries (`r_v`, `r_v_prev`) negated. The increment is odd in the
+//!   residuals, so it is exactly 0 whenever they are 0 (zero at zero and no drift by
+//!   construction), whatever `e`, `u_{k−1}` and the weights are; the state is the saturated
+//!   held action, so there is no wind-up at the bound. The negated entries are exactly the
+//!   residual inputs present (at least one of them is required).
+//! - `"base"`: `"none"` (default, `b = 0`) or `"baseline"`: `b(o) = −(r_v − φ·r_v,prev)/((1 − φ)·g)`,
+//!   the model-based baseline's increment (residual policy learning on top of it);
+//! - `"gate"`: `null` (default) or a threshold ε ≥ 0: the paper's rule "if r_v = 0 the agent
+//!   takes u_RL = 0", read as `u = 0` whenever `|r_v| ≤ ε`.
 
 use serde_json::Value;
 use std::fmt;
 
 pub const FORMAT_TAG: &str = "caev-ppo-policy";
-pub const FORMAT_VERSION: u64 = 1;
-/// The observation the defender sees [paper §III]: spacing error and scalar motion residual.
+/// The version this build writes; it reads 1 and 2.
+pub const FORMAT_VERSION: u64 = 2;
+/// The paper's observation [paper §III]: spacing error and scalar motion residual (the
+/// version-1 observation and the default).
 pub const OBSERVATION: [&str; 2] = ["e", "r_v"];
+/// Every input a policy may read, by name; a policy's `features` index this list.
+pub const FEATURES: [&str; 4] = ["e", "r_v", "r_v_prev", "u_prev"];
+/// Feature indices of the residual inputs (negated in the odd structure).
+pub const RESIDUAL_FEATURES: [usize; 2] = [1, 2];
+/// Most inputs a policy may have.
+pub const MAX_INPUTS: usize = FEATURES.len();
+
+/// How the network's output becomes the action.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Structure {
+    /// `u = clamp(s·μ(o))` (the paper's).
+    Memoryless,
+    /// `u_k = clamp(u_{k−1} + b(o) + s·(μ(o) − μ(o′)))`, odd in the residual inputs.
+    IncrementalOdd,
+}
+
+impl Structure {
+    pub fn name(self) -> &'static str {
+        match self {
+            Structure::Memoryless => "memoryless",
+            Structure::IncrementalOdd => "incremental-odd",
+        }
+    }
+}
+
+/// The increment the network's correction is added to (incremental structure only).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Base {
+    None,
+    /// The model-based baseline's increment (residual policy learning).
+    Baseline,
+}
+
+impl Base {
+    pub fn name(self) -> &'static str {
+        match self {
+            Base::None => "none",
+            Base::Baseline => "baseline",
+        }
+    }
+}
 /// Widest layer the allocation-free inference supports.
 pub const MAX_WIDTH: usize = 128;
 /// Most layers (hidden + output) the inference supports.
@@ -74,10 +133,14 @@ impl fmt::Display for PolicyError {
                 write!(f, "field `format` is {found:?}, expected {FORMAT_TAG:?}")
             }
             PolicyError::Version { found } => {
-                write!(f, "field `version` is {found}, this build reads version {FORMAT_VERSION}")
+                write!(f, "field `version` is {found}, this build reads versions 1 and {FORMAT_VERSION}")
             }
             PolicyError::Observation { found } => {
-                write!(f, "field `observation` is {found}, expected [\"e\", \"r_v\"] (2 inputs)")
+                write!(
+                    f,
+                    "field `observation` is {found}, expected distinct names from {FEATURES:?} \
+                     (version 1: exactly [\"e\", \"r_v\"])"
+                )
             }
             PolicyError::Shape { field, why } => write!(f, "wrong shape at `{field}`: {why}"),
             PolicyError::NonFinite { field, value } => write!(f, "non-finite number {value} at `{field}`"),
@@ -92,13 +155,21 @@ impl std::error::Error for PolicyError {}
 /// observation normaliser.
 #[derive(Debug, Clone, PartialEq)]
 pub struct PolicyData {
+    pub structure: Structure,
+    pub base: Base,
+    /// The paper's gate threshold ε (`u = 0` when |r_v| ≤ ε), if enabled.
+    pub gate: Option<f64>,
+    /// Each input's index in [`FEATURES`].
+    pub features: Vec<usize>,
+    /// Whether each input is negated in `o′` (the residual inputs of the odd structure).
+    pub odd: Vec<bool>,
     /// `[inputs, hidden…, 1]`.
     pub widths: Vec<usize>,
     /// Per layer, `outputs × inputs`, row-major.
     pub weights: Vec<Vec<f64>>,
     pub biases: Vec<Vec<f64>>,
-    pub obs_mean: [f64; 2],
-    pub obs_var: [f64; 2],
+    pub obs_mean: Vec<f64>,
+    pub obs_var: Vec<f64>,
     pub obs_eps: f64,
     pub obs_clip: f64,
     pub action_scale: f64,
@@ -193,14 +264,70 @@ pub fn parse(text: &str) -> Result<PolicyData, PolicyError> {
     let version = get(&root, "version")?
         .as_u64()
         .ok_or_else(|| PolicyError::WrongType { field: "version".into(), expected: "an integer" })?;
-    if version != FORMAT_VERSION {
+    if version != 1 && version != FORMAT_VERSION {
         return Err(PolicyError::Version { found: version });
     }
     let obs = get(&root, "observation")?;
-    let names: Option<Vec<&str>> = obs.as_array().map(|a| a.iter().filter_map(|s| s.as_str()).collect());
-    if names.as_deref() != Some(&OBSERVATION[..]) {
-        return Err(PolicyError::Observation { found: obs.to_string() });
+    let names: Option<Vec<&str>> = obs
+        .as_array()
+        .and_then(|a| a.iter().map(|s| s.as_str()).collect::<Option<Vec<&str>>>());
+    let features: Option<Vec<usize>> = names
+        .as_ref()
+        .and_then(|n| n.iter().map(|s| FEATURES.iter().position(|f| f == s)).collect::<Option<Vec<_>>>());
+    let features = match features {
+        Some(f)
+            if !f.is_empty()
+                && (1..f.len()).all(|i| !f[..i].contains(&f[i]))
+                && (version == FORMAT_VERSION || names.as_deref() == Some(&OBSERVATION[..])) =>
+        {
+            f
+        }
+        _ => return Err(PolicyError::Observation { found: obs.to_string() }),
+    };
+    let n_inputs = features.len();
+    let word = |field: &str, allowed: &[&'static str]| -> Result<Option<&'static str>, PolicyError> {
+        match root.get(field) {
+            None | Some(Value::Null) => Ok(None),
+            Some(v) => match v.as_str().and_then(|s| allowed.iter().find(|a| **a == s)) {
+                Some(a) => Ok(Some(*a)),
+                None => Err(PolicyError::Range { field: field.into(), why: format!("is {v}, expected one of {allowed:?}") }),
+            },
+        }
+    };
+    let structure = match word("structure", &["memoryless", "incremental-odd"])? {
+        Some("incremental-odd") => Structure::IncrementalOdd,
+        _ => Structure::Memoryless,
+    };
+    let base = match word("base", &["none", "baseline"])? {
+        Some("baseline") => Base::Baseline,
+        _ => Base::None,
+    };
+    let odd: Vec<bool> = features
+        .iter()
+        .map(|f| structure == Structure::IncrementalOdd && RESIDUAL_FEATURES.contains(f))
+        .collect();
+    if structure == Structure::IncrementalOdd {
+        if !odd.iter().any(|o| *o) {
+            return Err(PolicyError::Observation {
+                found: format!("{obs} (the incremental-odd structure needs r_v or r_v_prev)"),
+            });
+        }
+    } else if base != Base::None {
+        return Err(PolicyError::Range {
+            field: "base".into(),
+            why: "a base increment needs \"structure\": \"incremental-odd\"".into(),
+        });
     }
+    let gate = match root.get("gate") {
+        None | Some(Value::Null) => None,
+        Some(v) => {
+            let g = finite(v, "gate")?;
+            if g < 0.0 {
+                return Err(PolicyError::Range { field: "gate".into(), why: format!("{g} must be ≥ 0") });
+            }
+            Some(g)
+        }
+    };
     for (field, want) in
         [("action", "u_rl"), ("hidden_activation", "tanh"), ("output_activation", "identity")]
     {
@@ -220,7 +347,7 @@ pub fn parse(text: &str) -> Result<PolicyData, PolicyError> {
             why: format!("{} layers, expected 2..={MAX_LAYERS} (hidden layers + output)", layers.len()),
         });
     }
-    let mut widths = vec![OBSERVATION.len()];
+    let mut widths = vec![n_inputs];
     let mut weights = Vec::new();
     let mut biases = Vec::new();
     for (l, layer) in layers.iter().enumerate() {
@@ -237,7 +364,7 @@ pub fn parse(text: &str) -> Result<PolicyData, PolicyError> {
         if n_in != prev {
             return Err(PolicyError::Shape {
                 field: format!("{p}.inputs"),
-                why: format!("{n_in}, but the previous layer (or the 2-element observation) gives {prev}"),
+                why: format!("{n_in}, but the previous layer (or the {n_inputs}-element observation) gives {prev}"),
             });
         }
         let last = l + 1 == layers.len();
@@ -277,8 +404,8 @@ pub fn parse(text: &str) -> Result<PolicyData, PolicyError> {
         biases.push(b);
     }
 
-    let obs_mean = vector(get(&root, "obs_mean")?, "obs_mean", 2)?;
-    let obs_var = vector(get(&root, "obs_var")?, "obs_var", 2)?;
+    let obs_mean = vector(get(&root, "obs_mean")?, "obs_mean", n_inputs)?;
+    let obs_var = vector(get(&root, "obs_var")?, "obs_var", n_inputs)?;
     if let Some(k) = obs_var.iter().position(|v| *v < 0.0) {
         return Err(PolicyError::Range {
             field: format!("obs_var[{k}]"),
@@ -307,11 +434,16 @@ pub fn parse(text: &str) -> Result<PolicyData, PolicyError> {
     }
     let provenance = root.get("provenance").map(|p| p.to_string()).unwrap_or_else(|| "{}".into());
     Ok(PolicyData {
+        structure,
+        base,
+        gate,
+        features,
+        odd,
         widths,
         weights,
         biases,
-        obs_mean: [obs_mean[0], obs_mean[1]],
-        obs_var: [obs_var[0], obs_var[1]],
+        obs_mean,
+        obs_var,
         obs_eps,
         obs_clip,
         action_scale,

@@ -6,16 +6,18 @@
 //! - [`Policy::from_json`]: a `caev-ppo-policy` v1 file read at run time (tests, the
 //!   trainer, `defender.mode = "policy"` callers); any defect is a [`PolicyError`] naming the
 //!   field, so a half-valid policy is never used.
-//! - [`Ppo::embedded`]: the deployed policy compiled into the crate (`defender.mode = "ppo"`).
-//!   `build.rs` reads `policy/ppo_defender.json` — or the file named by the environment
-//!   variable `CAEV_POLICY` at build time (`CAEV_POLICY=/path/file.json cargo build`) — runs
-//!   the same validation and generates constants; a corrupted or mismatched file fails the
+//! - [`Ppo::embedded`] / [`Ppo::paper`]: the deployed policies compiled into the crate
+//!   (`defender.mode = "ppo"`, FMU code 3, and `"ppo_paper"`, code 5). `build.rs` reads
+//!   `policy/ppo_defender.json` and `policy/ppo_paper.json` — or the files named by the
+//!   environment variables `CAEV_POLICY` and `CAEV_POLICY_PAPER` at build time — runs the
+//!   same validation and generates constants; a corrupted or mismatched file fails the
 //!   build with the validation message.
 
 mod format;
 
 pub use format::{
-    parse, PolicyData, PolicyError, FORMAT_TAG, FORMAT_VERSION, MAX_LAYERS, MAX_WIDTH, OBSERVATION,
+    parse, Base, PolicyData, PolicyError, Structure, FEATURES, FORMAT_TAG, FORMAT_VERSION, MAX_INPUTS,
+    MAX_LAYERS, MAX_WIDTH, OBSERVATION, RESIDUAL_FEATURES,
 };
 
 use crate::defender::{Defender, Observation};
@@ -76,16 +78,78 @@ fn exp_0_40(x: f64) -> f64 {
     p * f64::from_bits(kd.to_bits().wrapping_add(1023) << 52)
 }
 
+/// The value of every [`FEATURES`] entry in an observation.
+#[inline(always)]
+pub fn features(o: &Observation) -> [f64; MAX_INPUTS] {
+    [o.e, o.r_v, o.r_v_prev, o.u_prev]
+}
+
+/// The model-based baseline's increment `−(r_v − φ·r_v,prev)/((1 − φ)·g)` (exactly 0 when
+/// both residuals are 0): [`crate::defender::Baseline`] is `u_{k−1}` plus this.
+#[inline(always)]
+pub fn baseline_increment(o: &Observation) -> f64 {
+    -(o.r_v - o.residual_decay * o.r_v_prev) / ((1.0 - o.residual_decay) * o.residual_gain)
+}
+
+/// `x` with the entries flagged in `odd` negated (the odd structure's mirrored input).
+#[inline(always)]
+pub fn mirror(x: &[f64; MAX_INPUTS], odd: &[bool]) -> [f64; MAX_INPUTS] {
+    let mut m = *x;
+    for (k, &flip) in odd.iter().enumerate() {
+        if flip {
+            m[k] = -m[k];
+        }
+    }
+    m
+}
+
+/// The action from the network's scaled output `net` (`s·μ(o)`, or `s·(μ(o) − μ(o′))` for
+/// the odd structure), as `format.rs` defines it. The trainer's environment calls this same
+/// function, so what is trained is what is deployed.
+#[inline(always)]
+pub fn compose(
+    structure: Structure,
+    base: Base,
+    gate: Option<f64>,
+    o: &Observation,
+    net: f64,
+    action_min: f64,
+    action_max: f64,
+) -> f64 {
+    if let Some(g) = gate {
+        if o.r_v.abs() <= g {
+            return 0.0;
+        }
+    }
+    match structure {
+        Structure::Memoryless => net.clamp(action_min, action_max),
+        Structure::IncrementalOdd => {
+            let b = match base {
+                Base::None => 0.0,
+                Base::Baseline => baseline_increment(o),
+            };
+            (o.u_prev + (b + net)).clamp(action_min, action_max)
+        }
+    }
+}
+
 /// A borrowed view of a validated policy, in inference layout.
 #[derive(Debug, Clone, Copy)]
 pub struct PolicyRef<'a> {
-    /// `[2, hidden…, 1]`.
+    pub structure: Structure,
+    pub base: Base,
+    pub gate: Option<f64>,
+    /// Each input's index in [`FEATURES`].
+    pub features: &'a [usize],
+    /// Inputs negated in the odd structure's mirrored evaluation.
+    pub odd: &'a [bool],
+    /// `[inputs, hidden…, 1]`.
     pub widths: &'a [usize],
     /// Each layer's weights transposed (`inputs × outputs`, row-major), concatenated.
     pub weights_t: &'a [f64],
     pub biases: &'a [f64],
-    pub obs_mean: [f64; 2],
-    pub obs_var: [f64; 2],
+    pub obs_mean: &'a [f64],
+    pub obs_var: &'a [f64],
     pub obs_eps: f64,
     pub obs_clip: f64,
     pub action_scale: f64,
@@ -94,38 +158,61 @@ pub struct PolicyRef<'a> {
 }
 
 impl PolicyRef<'_> {
-    /// The deterministic action u_RL for the observation `[e, r_v]` (no allocation).
+    /// The deterministic action u_RL at an agent sample (no allocation): the structure of
+    /// `format.rs` around the network's mean output.
     ///
-    /// On x86-64 CPUs with AVX2 the same code runs in 4-wide vectors. The result is
+    /// On x86-64 CPUs with AVX2 the network runs in 4-wide vectors. The result is
     /// bit-identical to the baseline SSE2 build: only IEEE +, −, ×, ÷, min and sign/bit
     /// operations, each in the same order (Rust never fuses a multiply-add, and FMA is not
     /// enabled).
     #[inline]
-    pub fn action(&self, e: f64, r_v: f64) -> f64 {
+    pub fn action(&self, o: &Observation) -> f64 {
+        let x = self.inputs(o);
+        let net = match self.structure {
+            Structure::Memoryless => self.action_scale * self.mu(&x),
+            Structure::IncrementalOdd => self.action_scale * (self.mu(&x) - self.mu(&mirror(&x, self.odd))),
+        };
+        compose(self.structure, self.base, self.gate, o, net, self.action_min, self.action_max)
+    }
+
+    /// The network's raw inputs for an observation (first `widths[0]` entries used).
+    #[inline]
+    pub fn inputs(&self, o: &Observation) -> [f64; MAX_INPUTS] {
+        let f = features(o);
+        let mut x = [0.0; MAX_INPUTS];
+        for (k, &i) in self.features.iter().enumerate() {
+            x[k] = f[i];
+        }
+        x
+    }
+
+    /// The network's mean output μ for raw inputs `x` (first `widths[0]` entries).
+    #[inline]
+    pub fn mu(&self, x: &[f64; MAX_INPUTS]) -> f64 {
         #[cfg(target_arch = "x86_64")]
         {
             if std::arch::is_x86_feature_detected!("avx2") {
                 // SAFETY: the CPU supports AVX2 (checked just above), the only requirement
                 // of a `#[target_feature(enable = "avx2")]` function.
-                return unsafe { self.action_avx2(e, r_v) };
+                return unsafe { self.mu_avx2(x) };
             }
         }
-        self.action_portable(e, r_v)
+        self.mu_portable(x)
     }
 
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx2")]
-    unsafe fn action_avx2(&self, e: f64, r_v: f64) -> f64 {
-        self.action_portable(e, r_v)
+    unsafe fn mu_avx2(&self, x: &[f64; MAX_INPUTS]) -> f64 {
+        self.mu_portable(x)
     }
 
-    /// [`PolicyRef::action`] compiled for the build's baseline target.
+    /// [`PolicyRef::mu`] compiled for the build's baseline target.
     #[inline(always)]
-    pub fn action_portable(&self, e: f64, r_v: f64) -> f64 {
+    pub fn mu_portable(&self, x: &[f64; MAX_INPUTS]) -> f64 {
         // Two activation buffers used alternately (no copies between layers).
         let mut bufs = [[0.0f64; MAX_WIDTH]; 2];
-        for (k, o) in [e, r_v].into_iter().enumerate() {
-            bufs[0][k] = ((o - self.obs_mean[k]) / (self.obs_var[k] + self.obs_eps).sqrt())
+        for k in 0..self.widths[0] {
+            bufs[0][k] = ((x[k] - self.obs_mean[k]) / (self.obs_var[k] + self.obs_eps).sqrt())
                 .clamp(-self.obs_clip, self.obs_clip);
         }
         let n_layers = self.widths.len() - 1;
@@ -164,8 +251,7 @@ impl PolicyRef<'_> {
             wo += n_in * n_out;
             bo += n_out;
         }
-        let mu = bufs[n_layers % 2][0];
-        (self.action_scale * mu).clamp(self.action_min, self.action_max)
+        bufs[n_layers % 2][0]
     }
 }
 
@@ -205,11 +291,16 @@ impl Policy {
     pub fn as_ref(&self) -> PolicyRef<'_> {
         let d = &self.data;
         PolicyRef {
+            structure: d.structure,
+            base: d.base,
+            gate: d.gate,
+            features: &d.features,
+            odd: &d.odd,
             widths: &self.widths,
             weights_t: &self.weights_t,
             biases: &self.biases,
-            obs_mean: d.obs_mean,
-            obs_var: d.obs_var,
+            obs_mean: &d.obs_mean,
+            obs_var: &d.obs_var,
             obs_eps: d.obs_eps,
             obs_clip: d.obs_clip,
             action_scale: d.action_scale,
@@ -219,65 +310,102 @@ impl Policy {
     }
 
     #[inline]
-    pub fn action(&self, e: f64, r_v: f64) -> f64 {
-        self.as_ref().action(e, r_v)
+    pub fn action(&self, o: &Observation) -> f64 {
+        self.as_ref().action(o)
     }
 }
 
 impl Defender for Policy {
     fn act(&self, obs: &Observation) -> f64 {
-        self.action(obs.e, obs.r_v)
+        self.action(obs)
     }
 }
 
-/// The deployed policy's constants, generated by `build.rs`.
+/// The deployed policies' constants, generated by `build.rs` (one module per policy).
 mod embedded {
     include!(concat!(env!("OUT_DIR"), "/ppo_policy.rs"));
 }
 
-/// The PPO defender with the policy embedded at build time (`defender.mode = "ppo"`).
-/// Deterministic: the mean action for `[e, r_v]`, clipped to the policy's bounds (the model
-/// then saturates at [a_min, a_max]).
+/// Which embedded policy.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
-pub struct Ppo;
+pub enum Embedded {
+    /// `policy/ppo_defender.json` (`defender.mode = "ppo"`, FMU code 3): the recommended
+    /// structure.
+    #[default]
+    Recommended,
+    /// `policy/ppo_paper.json` (`defender.mode = "ppo_paper"`, FMU code 5): the paper-faithful
+    /// memoryless policy of `[e, r_v]`.
+    Paper,
+}
+
+macro_rules! policy_ref {
+    ($m:ident) => {
+        PolicyRef {
+            structure: embedded::$m::STRUCTURE,
+            base: embedded::$m::BASE,
+            gate: embedded::$m::GATE,
+            features: &embedded::$m::FEATURES,
+            odd: &embedded::$m::ODD,
+            widths: &embedded::$m::WIDTHS,
+            weights_t: &embedded::$m::WEIGHTS_T,
+            biases: &embedded::$m::BIASES,
+            obs_mean: &embedded::$m::OBS_MEAN,
+            obs_var: &embedded::$m::OBS_VAR,
+            obs_eps: embedded::$m::OBS_EPS,
+            obs_clip: embedded::$m::OBS_CLIP,
+            action_scale: embedded::$m::ACTION_SCALE,
+            action_min: embedded::$m::ACTION_MIN,
+            action_max: embedded::$m::ACTION_MAX,
+        }
+    };
+}
+
+/// A PPO defender with a policy embedded at build time (`defender.mode = "ppo"` or
+/// `"ppo_paper"`). Deterministic: the structure around the mean action (the model then
+/// saturates at [a_min, a_max]).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct Ppo(pub Embedded);
 
 impl Ppo {
+    /// The recommended policy (`defender.mode = "ppo"`).
     pub const fn embedded() -> Ppo {
-        Ppo
+        Ppo(Embedded::Recommended)
+    }
+    /// The paper-faithful policy (`defender.mode = "ppo_paper"`).
+    pub const fn paper() -> Ppo {
+        Ppo(Embedded::Paper)
     }
     /// The embedded policy in inference layout.
     pub fn policy(self) -> PolicyRef<'static> {
-        PolicyRef {
-            widths: &embedded::WIDTHS,
-            weights_t: &embedded::WEIGHTS_T,
-            biases: &embedded::BIASES,
-            obs_mean: embedded::OBS_MEAN,
-            obs_var: embedded::OBS_VAR,
-            obs_eps: embedded::OBS_EPS,
-            obs_clip: embedded::OBS_CLIP,
-            action_scale: embedded::ACTION_SCALE,
-            action_min: embedded::ACTION_MIN,
-            action_max: embedded::ACTION_MAX,
+        match self.0 {
+            Embedded::Recommended => policy_ref!(recommended),
+            Embedded::Paper => policy_ref!(paper),
         }
     }
     /// The file the policy was embedded from (build time).
     pub fn source(self) -> &'static str {
-        embedded::SOURCE
+        match self.0 {
+            Embedded::Recommended => embedded::recommended::SOURCE,
+            Embedded::Paper => embedded::paper::SOURCE,
+        }
     }
     /// The policy file's `provenance` object as JSON text (seed, config, steps, date).
     pub fn provenance(self) -> &'static str {
-        embedded::PROVENANCE
+        match self.0 {
+            Embedded::Recommended => embedded::recommended::PROVENANCE,
+            Embedded::Paper => embedded::paper::PROVENANCE,
+        }
     }
     #[inline]
-    pub fn action(self, e: f64, r_v: f64) -> f64 {
-        self.policy().action(e, r_v)
+    pub fn action(self, o: &Observation) -> f64 {
+        self.policy().action(o)
     }
 }
 
 impl Defender for Ppo {
     #[inline]
     fn act(&self, obs: &Observation) -> f64 {
-        self.action(obs.e, obs.r_v)
+        self.action(obs)
     }
 }
 
