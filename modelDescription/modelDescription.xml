@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="SecureCaev" guid="{e078320d-1474-abbf-8962-2b335223306d}" description="Ego follower of a CACC platoon with a single-particle-model battery behind a BMS power loop, under acceleration (Delta_a) and current-sensor (Delta_I) attacks, with motion and battery residuals and a defender adding u_RL" version="0.1.0" license="Apache-2.0" generationTool="caev-fmu 0.1.0" variableNamingConvention="structured" numberOfEventIndicators="0">
+<fmiModelDescription fmiVersion="2.0" modelName="SecureCaev" guid="{b3f7f2d9-698f-8a5c-990d-393a92b5ffdf}" description="Ego follower of a CACC platoon with a single-particle-model battery behind a BMS power loop, under acceleration (Delta_a) and current-sensor (Delta_I) attacks, with motion and battery residuals and a defender adding u_RL" version="0.1.0" license="Apache-2.0" generationTool="caev-fmu 0.1.0" variableNamingConvention="structured" numberOfEventIndicators="0">
   <CoSimulation modelIdentifier="SecureCaev" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>
   <UnitDefinitions>
     <Unit name="1"/>
@@ -206,8 +206,8 @@
       <Real unit="1/(V.s)" start="0.05" min="0.0"/>
     </ScalarVariable>
     <!-- index 35 -->
-    <ScalarVariable name="defender.mode" valueReference="35" description="Defender: 0 = off, 1 = model-based baseline, 2 = oracle (knows the attack), 3 = ppo (the learned policy embedded at build time), 4 = external (input defender.u_rl)" causality="parameter" variability="tunable" initial="exact">
-      <Integer start="0" min="0" max="4"/>
+    <ScalarVariable name="defender.mode" valueReference="35" description="Defender: 0 = off, 1 = model-based baseline, 2 = oracle (knows the attack), 3 = ppo (the recommended learned policy embedded at build time), 4 = external (input defender.u_rl), 5 = ppo_paper (the paper-faithful learned policy of [e, r_v], embedded)" causality="parameter" variability="tunable" initial="exact">
+      <Integer start="0" min="0" max="5"/>
     </ScalarVariable>
     <!-- index 36 -->
     <ScalarVariable name="defender.sample_time" valueReference="36" description="Agent sample time T_s" causality="parameter" variability="fixed" initial="exact">

@@ -75,7 +75,7 @@ enum Command {
         /// Output folder (sweep_points.csv, thresholds.csv/.md; map_points.csv with --map).
         #[arg(long, default_value = "out/sweep")]
         out: PathBuf,
-        /// Defenders (repeatable): off, baseline, oracle, ppo. Default: all built in.
+        /// Defenders (repeatable): off, baseline, oracle, ppo, ppo_paper. Default: off, baseline, oracle.
         #[arg(long = "defender")]
         defenders: Vec<String>,
         /// Channels (repeatable). Default: both.
@@ -87,6 +87,18 @@ enum Command {
         /// Start this far into the drive cycle [s] (a start at speed).
         #[arg(long, default_value_t = 0.0)]
         time_offset: f64,
+        /// End of the attack [s] (exclusive; default: it lasts to the end of the run).
+        #[arg(long)]
+        end: Option<f64>,
+        /// Length of each run [s].
+        #[arg(long, default_value_t = 600.0)]
+        stop_time: f64,
+        /// Leader: us06, udds, hwfet or constant.
+        #[arg(long, default_value = "us06")]
+        leader: String,
+        /// Speed added to the leader's cycle (the constant leader's speed) [m/s].
+        #[arg(long, default_value_t = 0.0)]
+        initial_speed: f64,
         /// Safety criterion.
         #[arg(long, value_enum, default_value = "margin")]
         criterion: caev_harness::sweep::Criterion,
@@ -171,8 +183,36 @@ fn run(cli: Cli) -> Result<ExitCode> {
             battery(&current, &out, cell, shells, dt, every, until, !no_cutoff)
         }
         Command::Case1 { out } => case1(out),
-        Command::Sweep { fmu, out, defenders, channels, onset, time_offset, criterion, map, grid } => {
-            sweep(&fmu, &out, &defenders, &channels, onset, time_offset, criterion, map, grid)
+        Command::Sweep {
+            fmu,
+            out,
+            defenders,
+            channels,
+            onset,
+            time_offset,
+            end,
+            stop_time,
+            leader,
+            initial_speed,
+            criterion,
+            map,
+            grid,
+        } => {
+            let profile = ["us06", "udds", "hwfet", "constant"]
+                .iter()
+                .position(|n| n.eq_ignore_ascii_case(&leader))
+                .ok_or_else(|| anyhow::anyhow!("--leader `{leader}`: allowed us06, udds, hwfet, constant"))?;
+            let s = caev_harness::sweep::Settings {
+                onset,
+                end,
+                time_offset,
+                stop_time,
+                profile: profile as i32,
+                initial_speed,
+                criterion,
+                ..Default::default()
+            };
+            sweep(&fmu, &out, &defenders, &channels, &s, map, grid)
         }
         Command::Train(args) => caev_train::cli_main(&args).map(|_| ExitCode::SUCCESS),
         Command::Verify { fmu, golden, regenerate, out } => {
@@ -214,35 +254,30 @@ fn sweep(
     out: &std::path::Path,
     defenders: &[String],
     channels: &[caev_harness::sweep::Channel],
-    onset: f64,
-    time_offset: f64,
-    criterion: caev_harness::sweep::Criterion,
+    s: &caev_harness::sweep::Settings,
     map: bool,
     grid: usize,
 ) -> Result<ExitCode> {
-    use caev_harness::sweep::{self as sw, Channel, Settings, DEFENDERS};
+    use caev_harness::sweep::{self as sw, Channel, DEFENDERS};
+    let criterion = s.criterion;
     let defs: Vec<usize> = if defenders.is_empty() {
         vec![0, 1, 2]
     } else {
         defenders
             .iter()
             .map(|d| {
-                DEFENDERS[..4].iter().position(|n| n.eq_ignore_ascii_case(d)).ok_or_else(|| {
-                    anyhow::anyhow!("unknown defender `{d}` (allowed: off, baseline, oracle, ppo)")
-                })
+                DEFENDERS
+                    .iter()
+                    .position(|n| n.eq_ignore_ascii_case(d) && *n != "external")
+                    .ok_or_else(|| anyhow::anyhow!("unknown defender `{d}` (allowed: off, baseline, oracle, ppo, ppo_paper)"))
             })
             .collect::<Result<_>>()?
     };
     let chans = if channels.is_empty() { vec![Channel::DeltaA, Channel::DeltaI] } else { channels.to_vec() };
-    for (name, v, lo) in [("--onset", onset, 0.0), ("--time-offset", time_offset, 0.0)] {
-        if !(v.is_finite() && v >= lo) {
-            bail!("{name} = {v}: must be finite and >= {lo}");
-        }
-    }
+    s.validate()?;
     if map && grid < 2 {
         bail!("--grid {grid}: needs at least 2 points per axis");
     }
-    let s = Settings { onset, time_offset, criterion, ..Settings::default() };
     std::fs::create_dir_all(out).with_context(|| format!("{}: cannot create", out.display()))?;
     let t0 = std::time::Instant::now();
     if map {

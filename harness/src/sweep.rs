@@ -1,8 +1,9 @@
 //! Attack-bound sweeps through an FMU (the paper's Case 2).
 //!
-//! A point is one run: US06 (or the chosen leader) from t = 0 with a step attack of the given
-//! magnitude on one channel from `onset` — Δa = +m, or ΔI = −m (the sign that pushes the ego
-//! forward) — and the chosen defender. It is **safe** when the criterion holds for the whole
+//! A point is one run: US06 (or the chosen leader, from `time_offset` into its cycle, with
+//! `initial_speed` added) with a step attack of the given magnitude on one channel on
+//! [`onset`, `end`) — Δa = +m, or ΔI = −m (the sign that pushes the ego forward) — and the
+//! chosen defender, for `stop_time` seconds. It is **safe** when the criterion holds for the whole
 //! run: d ≥ d_r (the FMU's running `min_margin` ≥ −1e-6 m, a round-off allowance) or, with
 //! `--criterion collision`, d > 0. A run stops as soon as it is decided unsafe.
 //! The threshold of a (defender, channel) pair is the largest safe magnitude, by bisection to
@@ -81,10 +82,14 @@ pub struct Settings {
     pub stop_time: f64,
     pub step: f64,
     pub onset: f64,
+    /// End of the attack [s] (exclusive); none: it lasts to the end of the run.
+    pub end: Option<f64>,
     /// Where in the cycle the run starts [s] (a start at speed).
     pub time_offset: f64,
-    /// leader.profile code (0 = US06).
+    /// leader.profile code (0 = US06, 1 = UDDS, 2 = HWFET, 3 = constant).
     pub profile: i32,
+    /// Speed added to the cycle (the constant leader's speed) [m/s] (`leader.initial_speed`).
+    pub initial_speed: f64,
     pub criterion: Criterion,
 }
 
@@ -94,8 +99,10 @@ impl Default for Settings {
             stop_time: 600.0,
             step: 0.01,
             onset: 0.0,
+            end: None,
             time_offset: 0.0,
             profile: 0,
+            initial_speed: 0.0,
             criterion: Criterion::Margin,
         }
     }
@@ -104,13 +111,18 @@ impl Default for Settings {
 impl Settings {
     pub fn describe(&self) -> String {
         format!(
-            "leader profile {} from t = {} s of the cycle, {} s run, communication step {} s, step attack from t = {} s, \
+            "leader profile {}{} from t = {} s of the cycle, {} s run, communication step {} s, step attack from t = {} s{}, \
              criterion {}",
-            ["US06", "UDDS", "HWFET", "constant", "external"].get(self.profile as usize).unwrap_or(&"?"),
+            LEADERS.get(self.profile as usize).unwrap_or(&"?"),
+            if self.initial_speed != 0.0 { format!(" + {} m/s", self.initial_speed) } else { String::new() },
             self.time_offset,
             self.stop_time,
             self.step,
             self.onset,
+            match self.end {
+                Some(e) => format!(" to t = {e} s"),
+                None => String::new(),
+            },
             match self.criterion {
                 Criterion::Margin => "d ≥ d_r for the whole run",
                 Criterion::Collision => "d > 0 for the whole run",
@@ -118,10 +130,71 @@ impl Settings {
         )
     }
     fn key(&self) -> String {
-        format!(
+        // Settings added later appear only when they differ from the default, so results
+        // files written before them still resume.
+        let mut k = format!(
             "{}|{}|{}|{}|{}|{:?}",
             self.stop_time, self.step, self.onset, self.time_offset, self.profile, self.criterion
-        )
+        );
+        if let Some(e) = self.end {
+            k += &format!("|end {e}");
+        }
+        if self.initial_speed != 0.0 {
+            k += &format!("|v0 {}", self.initial_speed);
+        }
+        k
+    }
+
+    /// Whether the attack is on at time `t`.
+    pub fn attacked(&self, t: f64) -> bool {
+        t >= self.onset && self.end.is_none_or(|e| t < e)
+    }
+}
+
+/// `leader.profile` names by code.
+pub const LEADERS: [&str; 5] = ["US06", "UDDS", "HWFET", "constant", "external"];
+
+/// The closed-form limit of a saturated canceller (issue 12): at steady cruise d − d_r =
+/// h·w − x/k_p with x the uncancelled net disturbance, so a canceller bounded by a_max holds
+/// d ≥ d_r up to Δa* = a_max + k_p·h·w_min, w_min the lowest leader speed while the attack
+/// lasts (cycle table, plus the added speed); ΔI* = κ·Δa*/V. Returns (w_min, Δa*).
+pub fn closed_form_delta_a(s: &Settings, a_max: f64, kp: f64, h: f64) -> Option<(f64, f64)> {
+    let profile = caev_core::leader::Profile::ALL.get(s.profile as usize)?;
+    let w_min = match profile.table() {
+        Some(t) => {
+            let lo = (s.time_offset + s.onset).floor() as usize;
+            let hi = (s.time_offset + s.end.unwrap_or(s.stop_time).min(s.stop_time)).ceil() as usize;
+            t.get(lo..=hi.min(t.len() - 1))?.iter().copied().fold(f64::INFINITY, f64::min)
+        }
+        None => 0.0,
+    } + s.initial_speed;
+    Some((w_min, a_max + kp * h * w_min))
+}
+
+impl Settings {
+    /// Check the settings; messages name the option and its allowed range.
+    pub fn validate(&self) -> Result<()> {
+        for (name, v) in [
+            ("--onset", self.onset),
+            ("--time-offset", self.time_offset),
+            ("--initial-speed", self.initial_speed),
+        ] {
+            if !(v.is_finite() && v >= 0.0) {
+                anyhow::bail!("{name} = {v}: must be finite and >= 0");
+            }
+        }
+        if !(self.stop_time.is_finite() && self.stop_time > 0.0) {
+            anyhow::bail!("--stop-time = {}: must be finite and > 0", self.stop_time);
+        }
+        if let Some(e) = self.end {
+            if !(e.is_finite() && e > self.onset) {
+                anyhow::bail!("--end = {e}: must be finite and > --onset ({})", self.onset);
+            }
+        }
+        if !(0..=3).contains(&self.profile) {
+            anyhow::bail!("leader profile code {}: allowed 0..=3 (us06, udds, hwfet, constant)", self.profile);
+        }
+        Ok(())
     }
 }
 
@@ -143,7 +216,7 @@ pub struct Point {
 }
 
 /// Defender names by `defender.mode` code.
-pub const DEFENDERS: [&str; 5] = ["off", "baseline", "oracle", "ppo", "external"];
+pub const DEFENDERS: [&str; 6] = ["off", "baseline", "oracle", "ppo", "external", "ppo_paper"];
 
 /// Run one point through a fresh instance of `fmu`.
 pub fn run_point(
@@ -157,9 +230,12 @@ pub fn run_point(
     slave.set("defender.mode", defender as f64)?;
     slave.set("leader.profile", s.profile as f64)?;
     slave.set("leader.time_offset", s.time_offset)?;
+    if s.initial_speed != 0.0 {
+        slave.set("leader.initial_speed", s.initial_speed)?;
+    }
     let inputs = slave.real_refs(&["attack.delta_a", "attack.delta_i"])?;
     let outs = slave.real_refs(&["min_margin", "d", "u_rl"])?;
-    let attack = |t: f64| if t >= s.onset { [delta_a, delta_i] } else { [0.0, 0.0] };
+    let attack = |t: f64| if s.attacked(t) { [delta_a, delta_i] } else { [0.0, 0.0] };
     slave.initialize(0.0, Some(s.stop_time), |sl| sl.set_reals(&inputs, &attack(0.0)))?;
     let n = (s.stop_time / s.step).round() as u64;
     let mut y = [0.0; 3];

@@ -41,7 +41,9 @@ static GLOBAL: Counting = Counting;
 #[test]
 fn step_loop_and_policy_allocate_nothing() {
     COUNTED.with(|c| c.set(true));
-    for mode in [DefenderMode::Off, DefenderMode::Baseline, DefenderMode::Oracle, DefenderMode::Ppo] {
+    for mode in
+        [DefenderMode::Off, DefenderMode::Baseline, DefenderMode::Oracle, DefenderMode::Ppo, DefenderMode::PpoPaper]
+    {
         let mut m = Model::new(Scenario::case1(mode).params()).unwrap();
         m.step(0.01, Inputs::attack(10.0, -2.0)).unwrap();
         let before = ALLOCS.load(Ordering::SeqCst);
@@ -61,7 +63,16 @@ fn step_loop_and_policy_allocate_nothing() {
     let mut acc = 0.0;
     for k in 0..100_000 {
         let x = k as f64 * 1e-4;
-        acc += ppo.action(x.sin() * 2.0, x.cos() * 5.0);
+        let o = caev_core::Observation {
+            e: x.sin() * 2.0,
+            r_v: x.cos() * 5.0,
+            r_v_prev: x.cos() * 4.0,
+            u_prev: x.sin(),
+            residual_decay: 0.85,
+            residual_gain: 0.6,
+            ..Default::default()
+        };
+        acc += ppo.action(&o);
     }
     assert!(acc.is_finite());
     assert_eq!(ALLOCS.load(Ordering::SeqCst) - before, 0, "allocations in PPO inference");

@@ -1,11 +1,15 @@
-//! The PPO defender [SPEC §7–8]: the policy file's validation (every defect is an error that
-//! names the field), the embedded policy equals its file, deterministic clipped inference,
-//! and the paper's Case-1 defender claims checked against the oracle (what is physically
+//! The PPO defenders [SPEC §7–8, issue 12]: the policy file's validation (every defect is an
+//! error that names the field), the embedded policies equal their files, deterministic clipped
+//! inference, the incremental-odd structure's zero-at-zero and no-drift properties (by
+//! construction, for any weights), the paper's gate, and the Case-1 / Case-2 claims of the
+//! deployed policy checked against the baseline and the oracle (what is physically
 //! achievable), never by loosening the model.
 
-use caev_core::policy::{Policy, PolicyError, Ppo};
+use caev_core::attack::Profile;
+use caev_core::leader::Profile as Leader;
+use caev_core::policy::{Policy, PolicyError, Ppo, Structure};
 use caev_core::scenario::{run, RunResult, Scenario};
-use caev_core::{Attack, Defender, DefenderMode, Outputs};
+use caev_core::{Attack, Defender, DefenderMode, Observation, Outputs};
 use rstest::rstest;
 use serde_json::{json, Value};
 use std::sync::Arc;
@@ -33,23 +37,140 @@ fn tiny(out_bias: f64) -> Value {
     })
 }
 
+/// An observation as the model builds one (its residual constants φ = e^{−λT_s}, g = 1/(λτ)).
+fn obs(e: f64, r_v: f64, r_v_prev: f64, u_prev: f64) -> Observation {
+    Observation { e, r_v, r_v_prev, u_prev, residual_decay: 0.846, residual_gain: 0.6, ..Default::default() }
+}
+
 #[test]
-fn embedded_policy_equals_its_file() {
-    let p = Policy::from_json(&committed()).expect("committed policy is valid");
-    let d = p.data();
-    assert_eq!(d.widths, vec![2, 64, 64, 1]);
-    let ppo = Ppo::embedded();
-    for e in [-3.0, -1.0, -0.2, 0.0, 0.3, 1.5, 4.0] {
-        for r in [-12.0, -5.0, -0.5, 0.0, 0.7, 3.0, 11.0] {
-            let (a, b) = (ppo.action(e, r), p.action(e, r));
-            assert_eq!(a.to_bits(), b.to_bits(), "e={e} r_v={r}: embedded {a} vs file {b}");
-            assert!((-10.0..=10.0).contains(&a));
+fn embedded_policies_equal_their_files() {
+    for (ppo, structure, n_in) in
+        [(Ppo::embedded(), Structure::IncrementalOdd, 4), (Ppo::paper(), Structure::Memoryless, 2)]
+    {
+        let text = std::fs::read_to_string(ppo.source()).expect("source readable");
+        let p = Policy::from_json(&text).expect("committed policy is valid");
+        let d = p.data();
+        assert_eq!(d.widths, vec![n_in, 64, 64, 1]);
+        assert_eq!(d.structure, structure);
+        for e in [-3.0, -1.0, -0.2, 0.0, 0.3, 1.5, 4.0] {
+            for r in [-12.0, -5.0, -0.5, 0.0, 0.7, 3.0, 11.0] {
+                for u in [-10.0, -2.0, 0.0, 7.0] {
+                    let o = obs(e, r, 0.6 * r - 0.1, u);
+                    let (a, b) = (ppo.action(&o), p.action(&o));
+                    assert_eq!(a.to_bits(), b.to_bits(), "{o:?}: embedded {a} vs file {b}");
+                    assert!((-10.0..=10.0).contains(&a));
+                }
+            }
+        }
+        // Provenance travels with the weights.
+        let prov: Value = serde_json::from_str(ppo.provenance()).expect("provenance is JSON");
+        assert!(prov["seed"].is_u64() && prov["total_steps"].as_u64().unwrap_or(0) >= 150_000, "{prov}");
+        assert!(prov["date_utc"].is_string() && prov["config"].is_object(), "{prov}");
+    }
+}
+
+/// A random incremental-odd policy of [e, r_v, r_v_prev, u_prev] with large biases and output
+/// bias (so nothing is zero by luck of the weights), optionally with the paper's gate.
+fn random_incremental(seed: u64, base: &str, gate: Option<f64>) -> Policy {
+    let mut z = seed;
+    let mut rnd = move || {
+        z = z.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+        ((z >> 11) as f64 / (1u64 << 53) as f64) * 4.0 - 2.0
+    };
+    let mut layer = |n_in: usize, n_out: usize| {
+        let w: Vec<Vec<f64>> = (0..n_out).map(|_| (0..n_in).map(|_| rnd()).collect()).collect();
+        let b: Vec<f64> = (0..n_out).map(|_| rnd()).collect();
+        json!({"inputs": n_in, "outputs": n_out, "weights": w, "biases": b})
+    };
+    let layers = vec![layer(4, 7), layer(7, 5), layer(5, 1)];
+    let v = json!({
+        "format": "caev-ppo-policy", "version": 2,
+        "observation": ["e", "r_v", "r_v_prev", "u_prev"], "action": "u_rl",
+        "structure": "incremental-odd", "base": base, "gate": gate,
+        "hidden_activation": "tanh", "output_activation": "identity",
+        "layers": layers,
+        "obs_mean": [0.3, -0.2, 0.1, 0.5], "obs_var": [2.0, 3.0, 3.0, 20.0], "obs_eps": 1e-8, "obs_clip": 10.0,
+        "action_scale": 10.0, "action_min": -10.0, "action_max": 10.0
+    });
+    Policy::from_json(&v.to_string()).expect("valid")
+}
+
+/// Zero at zero by construction: with both residuals 0 the incremental-odd action is exactly
+/// the held action u_{k−1} (so exactly 0 without an attack), whatever e, u_{k−1}, the weights
+/// and the base are; and the increment is odd in the residuals.
+#[test]
+fn incremental_odd_is_zero_at_zero_residual_for_any_weights() {
+    for seed in 1..=5 {
+        for base in ["none", "baseline"] {
+            let p = random_incremental(seed, base, None);
+            for e in [-7.0, -1.0, 0.0, 0.4, 3.0] {
+                for u in [-10.0, -3.3, 0.0, 0.031, 9.9] {
+                    let a = p.action(&obs(e, 0.0, 0.0, u));
+                    assert_eq!(a.to_bits(), u.to_bits(), "seed {seed} base {base} e={e} u={u}: {a}");
+                }
+            }
+            assert!(p.action(&obs(0.5, 1.0, 0.5, 0.0)) != 0.0, "the policy acts on a residual");
+            for (r, rp) in [(0.3, 0.1), (-2.0, 1.0), (0.01, -0.02)] {
+                let up = p.action(&obs(0.7, r, rp, 0.0));
+                let down = p.action(&obs(0.7, -r, -rp, 0.0));
+                assert!((up + down).abs() <= 1e-12 * (1.0 + up.abs()), "odd: {up} vs {down}");
+            }
         }
     }
-    // Provenance travels with the weights.
-    let prov: Value = serde_json::from_str(ppo.provenance()).expect("provenance is JSON");
-    assert!(prov["seed"].is_u64() && prov["total_steps"].as_u64().unwrap_or(0) >= 150_000, "{prov}");
-    assert!(prov["date_utc"].is_string() && prov["config"].is_object(), "{prov}");
+    // The deployed policy too.
+    for e in [-2.0, 0.0, 1.0] {
+        for u in [-10.0, 0.0, 4.5] {
+            assert_eq!(Ppo::embedded().action(&obs(e, 0.0, 0.0, u)).to_bits(), u.to_bits());
+        }
+    }
+}
+
+/// No drift: without an attack the deployed policy's u_RL stays at round-off (< 1e-12 m/s²,
+/// the nominal residual being ≤ ~3e-15) for 600 s on every built-in leader (and the cycle +
+/// 5 m/s), like the baseline's, and d ≥ d_r throughout (safe at zero attack).
+#[rstest]
+#[case(Leader::Us06, 0.0)]
+#[case(Leader::Udds, 0.0)]
+#[case(Leader::Hwfet, 0.0)]
+#[case(Leader::Constant, 20.0)]
+#[case(Leader::Us06, 5.0)]
+fn deployed_policy_does_not_drift_and_is_safe_without_attack(#[case] leader: Leader, #[case] v0: f64) {
+    for mode in [DefenderMode::Ppo, DefenderMode::Baseline] {
+        let mut sc = Scenario::nominal();
+        sc.defender.mode = mode;
+        sc.leader.profile = leader;
+        sc.leader.initial_speed = v0;
+        sc.output_interval = 0.1;
+        let (rows, r) = trace_with(&sc, None);
+        let max_u = rows.iter().map(|o| o.u_rl.abs()).fold(0.0, f64::max);
+        let max_r = rows.iter().map(|o| o.r_v.abs()).fold(0.0, f64::max);
+        // The nominal residual is round-off (≤ ~3e-15 m/s²); the held action follows it at
+        // round-off level and never accumulates it.
+        assert!(max_r < 1e-13, "{mode:?} on {leader:?}: nominal |r_v| {max_r:e}");
+        assert!(max_u < 1e-12, "{mode:?} on {leader:?}: u_RL drifted to {max_u:e}");
+        assert!(r.metrics.min_margin >= -1e-9, "{mode:?} on {leader:?}: min(d − d_r) = {}", r.metrics.min_margin);
+    }
+}
+
+/// The paper's gate ("if r_v = 0 the agent takes u_RL = 0") as an option: u = 0 whenever
+/// |r_v| ≤ ε, even while the held action cancels an attack (r_v ≈ 0 is then the success of the
+/// cancellation, which the gate switches off).
+#[test]
+fn paper_gate_switches_the_action_off_at_small_residual() {
+    let p = random_incremental(3, "baseline", Some(0.05));
+    assert_eq!(p.action(&obs(0.2, 0.01, 0.0, -9.0)), 0.0);
+    assert_eq!(p.action(&obs(0.2, -0.05, 0.3, 5.0)), 0.0);
+    assert!(p.action(&obs(0.2, 0.5, 0.3, 5.0)) != 0.0);
+    let e = Policy::from_json(&doc_with(&[("gate", json!(-1.0))])).expect_err("negative gate");
+    assert!(e.to_string().contains("gate"), "{e}");
+}
+
+fn doc_with(fields: &[(&str, Value)]) -> String {
+    let mut v = doc();
+    for (k, x) in fields {
+        v[*k] = x.clone();
+    }
+    v.to_string()
 }
 
 #[test]
@@ -67,7 +188,8 @@ fn inference_matches_a_direct_evaluation() {
         let h: Vec<f64> = (0..3).map(|i| (w1[i][0] * x[0] + w1[i][1] * x[1] + b1[i]).tanh()).collect();
         let mu = h[0] - h[1] + 0.5 * h[2] + 0.05;
         let want = (10.0 * mu).clamp(-10.0, 10.0);
-        assert!((p.action(e, r) - want).abs() < 1e-14, "({e}, {r}): {} vs {want}", p.action(e, r));
+        let got = p.action(&obs(e, r, 0.0, 0.0));
+        assert!((got - want).abs() < 1e-14, "({e}, {r}): {got} vs {want}");
     }
 }
 
@@ -75,10 +197,12 @@ fn inference_matches_a_direct_evaluation() {
 fn mean_action_is_clipped_to_the_bounds() {
     let hi = Policy::from_json(&tiny(100.0).to_string()).expect("valid");
     let lo = Policy::from_json(&tiny(-100.0).to_string()).expect("valid");
-    assert_eq!(hi.action(0.0, 0.0), 10.0);
-    assert_eq!(lo.action(0.0, 0.0), -10.0);
+    assert_eq!(hi.action(&obs(0.0, 0.0, 0.0, 0.0)), 10.0);
+    assert_eq!(lo.action(&obs(0.0, 0.0, 0.0, 0.0)), -10.0);
     // Observations far outside the training range are clipped, never NaN.
-    assert!(hi.action(1e300, -1e300).is_finite());
+    assert!(hi.action(&obs(1e300, -1e300, 0.0, 0.0)).is_finite());
+    let p = random_incremental(2, "baseline", None);
+    assert!(p.action(&obs(1e300, -1e300, 1e300, 5.0)).abs() <= 10.0);
 }
 
 fn set(v: &mut Value, path: &[&str], x: Value) {
@@ -99,7 +223,10 @@ fn set(v: &mut Value, path: &[&str], x: Value) {
 /// Each defect gives an error whose message names what is wrong.
 #[rstest]
 #[case::wrong_tag(&["format"], json!("onnx"), "format")]
-#[case::wrong_version(&["version"], json!(2), "version")]
+#[case::wrong_version(&["version"], json!(3), "version")]
+#[case::unknown_structure(&["structure"], json!("recurrent"), "structure")]
+#[case::unknown_base(&["base"], json!("oracle"), "base")]
+#[case::repeated_input(&["observation"], json!(["e", "r_v", "r_v", "u_prev"]), "observation")]
 #[case::three_observations(&["observation"], json!(["e", "r_v", "r_b"]), "observation")]
 #[case::wrong_activation(&["hidden_activation"], json!("relu"), "hidden_activation")]
 #[case::nan_weight(&["layers", "0", "weights", "3", "1"], json!("NaN"), "layers[0].weights[3][1]")]
@@ -108,6 +235,7 @@ fn set(v: &mut Value, path: &[&str], x: Value) {
 #[case::missing_rows(&["layers", "0", "weights"], json!([[0.1, 0.2]]), "layers[0].weights")]
 #[case::inputs_mismatch(&["layers", "0", "inputs"], json!(3), "layers[0].inputs")]
 #[case::two_outputs(&["layers", "2", "outputs"], json!(2), "layers[2].outputs")]
+#[case::no_residual_input(&["observation"], json!(["e", "u_prev", "u_prev", "e"]), "observation")]
 #[case::bias_length(&["layers", "0", "biases"], json!([0.0]), "layers[0].biases")]
 #[case::obs_mean_size(&["obs_mean"], json!([0.0, 0.0, 0.0]), "obs_mean")]
 #[case::negative_var(&["obs_var", "1"], json!(-1.0), "obs_var[1]")]
@@ -134,6 +262,12 @@ fn rejects_missing_fields_and_non_json() {
     // A literal NaN is not JSON.
     let text = committed().replacen("\"obs_clip\": 10.0", "\"obs_clip\": NaN", 1);
     assert!(Policy::from_json(&text).is_err());
+    // A base increment needs the incremental structure.
+    let mut v = tiny(0.0);
+    v["version"] = json!(2);
+    v["base"] = json!("baseline");
+    let e = Policy::from_json(&v.to_string()).expect_err("base without incremental");
+    assert!(e.to_string().contains("base"), "{e}");
 }
 
 fn trace_with(sc: &Scenario, policy: Option<Arc<dyn Defender>>) -> (Vec<Outputs>, RunResult) {
@@ -255,14 +389,16 @@ fn ppo_nominal_keeps_full_reward() {
 /// The AVX2 path (where the CPU has it) and the baseline-target path agree to the bit.
 #[test]
 fn vector_and_portable_inference_agree_bitwise() {
-    let p = Ppo::embedded().policy();
     let mut k = 0u64;
-    for i in 0..200 {
-        for j in 0..200 {
-            let (e, r) = (-4.0 + 0.04 * i as f64, -12.0 + 0.12 * j as f64);
-            let (a, b) = (p.action(e, r), p.action_portable(e, r));
-            assert_eq!(a.to_bits(), b.to_bits(), "({e}, {r}): {a} vs {b}");
-            k += 1;
+    for p in [Ppo::embedded().policy(), Ppo::paper().policy()] {
+        for i in 0..200 {
+            for j in 0..100 {
+                let (e, r) = (-4.0 + 0.04 * i as f64, -12.0 + 0.24 * j as f64);
+                let x = [e, r, 0.5 * r, -0.3 * e];
+                let (a, b) = (p.mu(&x), p.mu_portable(&x));
+                assert_eq!(a.to_bits(), b.to_bits(), "({e}, {r}): {a} vs {b}");
+                k += 1;
+            }
         }
     }
     assert_eq!(k, 40_000);

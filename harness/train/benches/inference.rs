@@ -14,7 +14,14 @@ fn inference(c: &mut Criterion) {
         b.iter(|| {
             k = k.wrapping_add(1);
             let x = (k % 1000) as f64 * 1e-3;
-            let o = Observation { e: x - 0.5, r_v: 2.0 * x, ..Default::default() };
+            let o = Observation {
+                e: x - 0.5,
+                r_v: 2.0 * x,
+                r_v_prev: 1.5 * x,
+                residual_decay: 0.85,
+                residual_gain: 0.6,
+                ..Default::default()
+            };
             black_box(ppo.act(black_box(&o)))
         })
     });
@@ -24,7 +31,15 @@ fn inference(c: &mut Criterion) {
         b.iter(|| {
             k = k.wrapping_add(1);
             let x = (k % 1000) as f64 * 1e-3;
-            black_box(p.action(black_box(x - 0.5), black_box(2.0 * x)))
+            let o = Observation {
+                e: x - 0.5,
+                r_v: 2.0 * x,
+                r_v_prev: 1.5 * x,
+                residual_decay: 0.85,
+                residual_gain: 0.6,
+                ..Default::default()
+            };
+            black_box(p.action(black_box(&o)))
         })
     });
     g.bench_function("tanh_64", |b| {

@@ -55,8 +55,40 @@ fn same_seed_gives_identical_weights_caev() {
     let p = Policy::from_json(&a.policy_text).expect("valid policy");
     for (e, r) in [(0.0, 0.0), (0.7, -2.0), (-1.5, 4.0)] {
         let want = a.outcome.agent.act_deterministic(&[e, r]);
-        assert!((p.action(e, r) - want).abs() < 1e-9, "({e}, {r}): {} vs {want}", p.action(e, r));
+        let got = p.action(&caev_core::Observation { e, r_v: r, ..Default::default() });
+        assert!((got - want).abs() < 1e-9, "({e}, {r}): {got} vs {want}");
     }
+}
+
+/// Determinism per seed for the recommended (incremental-odd, checkpoint-selected) trainer:
+/// the same seed gives the same selected checkpoint and bit-identical policy files; another
+/// seed differs.
+#[test]
+fn same_seed_gives_identical_policy_recommended() {
+    let mut cfg = TrainConfig::recommended();
+    cfg.env.episodes = 6;
+    cfg.env.episode_steps = 100;
+    cfg.ppo.total_steps = 600;
+    cfg.ppo.n_steps = 200;
+    cfg.ppo.batch_size = 50;
+    cfg.ppo.n_epochs = 2;
+    cfg.select.episodes = 3;
+    cfg.select.every = 1;
+    let a = train_caev(&cfg, ProgressBar::hidden()).expect("trains");
+    let b = train_caev(&cfg, ProgressBar::hidden()).expect("trains");
+    assert_eq!(weights(&a.outcome.agent), weights(&b.outcome.agent));
+    assert_eq!(a.summary["selected_update"], b.summary["selected_update"]);
+    let strip = |t: &str| {
+        let mut v: serde_json::Value = serde_json::from_str(t).unwrap();
+        v["provenance"] = serde_json::Value::Null;
+        v
+    };
+    assert_eq!(strip(&a.policy_text), strip(&b.policy_text));
+    cfg.ppo.seed = 2;
+    let c = train_caev(&cfg, ProgressBar::hidden()).expect("trains");
+    assert_ne!(weights(&a.outcome.agent), weights(&c.outcome.agent));
+    let p = Policy::from_json(&a.policy_text).expect("valid policy");
+    assert_eq!(p.data().structure, caev_core::policy::Structure::IncrementalOdd);
 }
 
 #[test]
@@ -65,7 +97,7 @@ fn same_seed_gives_identical_weights_pendulum_multi_env() {
     let run = |seed: u64| {
         let mut envs: Vec<Pendulum> =
             (0..2).map(|k| Pendulum::new(Stream::from_u64(seed * 10 + k))).collect();
-        train(&PpoConfig { seed, ..cfg.clone() }, &mut envs, |_, _| {}).agent
+        train(&PpoConfig { seed, ..cfg.clone() }, &mut envs, |_, _, _| {}).agent
     };
     assert_eq!(weights(&run(5)), weights(&run(5)));
     assert_ne!(weights(&run(5)), weights(&run(6)));
@@ -90,7 +122,7 @@ fn training_episodes_randomise_attacks() {
     let mut seen = std::collections::HashSet::new();
     for _ in 0..20 {
         env.run_episode(&|_| 0.0);
-        seen.insert((env.spec.delta_a.to_bits(), env.spec.delta_i.to_bits(), env.spec.onset.to_bits()));
+        seen.insert(format!("{:?}", env.spec.attack));
     }
     assert!(seen.len() >= 18, "only {} distinct attacks in 20 episodes", seen.len());
 }
