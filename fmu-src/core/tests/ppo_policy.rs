@@ -403,3 +403,66 @@ fn vector_and_portable_inference_agree_bitwise() {
     }
     assert_eq!(k, 40_000);
 }
+
+/// Whether a run keeps d ≥ d_r (1e-6 m round-off allowance) without the model stopping.
+fn safe(sc: &Scenario) -> bool {
+    let r = run(sc, None, |_| {}).expect("valid scenario");
+    r.error.is_none() && r.metrics.min_margin >= -1e-6
+}
+
+/// The cruise setting of issue 12: HWFET, a step on one channel while cruising (30 s ≤ t <
+/// 740 s), 765 s run. `channel` 0: Δa = +m, 1: ΔI = −m.
+fn cruise(mode: DefenderMode, channel: usize, m: f64) -> Scenario {
+    let mut sc = Scenario { name: "cruise".into(), stop_time: 765.0, output_interval: 0.1, ..Default::default() };
+    sc.defender.mode = mode;
+    sc.leader.profile = Leader::Hwfet;
+    let step = |x: f64| vec![Profile::Step { magnitude: x, onset: 30.0, end: Some(740.0) }];
+    sc.attack = if channel == 0 {
+        Attack { delta_a: step(m), delta_i: vec![] }
+    } else {
+        Attack { delta_a: vec![], delta_i: step(-m) }
+    };
+    sc
+}
+
+/// Largest safe magnitude on [0, hi] by bisection to `tol`.
+fn threshold(f: impl Fn(f64) -> Scenario, hi: f64, tol: f64) -> f64 {
+    let (mut lo, mut hi) = (0.0, hi);
+    assert!(safe(&f(lo)), "unsafe without an attack");
+    while hi - lo > tol {
+        let mid = 0.5 * (lo + hi);
+        if safe(&f(mid)) {
+            lo = mid
+        } else {
+            hi = mid
+        }
+    }
+    lo
+}
+
+/// Case 2 at cruise (issue 12 item 4): the deployed policy's limits are within 0.3 m/s² and
+/// 2 A of the oracle's, and at least the baseline's − 0.05, on each channel.
+#[test]
+fn ppo_case2_cruise_limits_against_baseline_and_oracle() {
+    for (channel, hi, to_oracle) in [(0, 16.0, 0.3), (1, 50.0, 2.0)] {
+        let oracle = threshold(|m| cruise(DefenderMode::Oracle, channel, m), hi, 0.05);
+        let base = threshold(|m| cruise(DefenderMode::Baseline, channel, m), hi, 0.05);
+        assert!(oracle > 10.0, "channel {channel}: the oracle holds beyond the action bound ({oracle})");
+        let m = (oracle - to_oracle).max(base - 0.05);
+        assert!(
+            safe(&cruise(DefenderMode::Ppo, channel, m)),
+            "channel {channel}: PPO unsafe at {m} (oracle {oracle}, baseline {base})"
+        );
+    }
+}
+
+/// Case 1 (issue 12 item 4): the deployed policy's min(d − d_r) is at least the baseline's −
+/// 0.05 m and, as any defender of residuals, not better than the oracle's (it cannot act
+/// before the first sample shows the attack).
+#[test]
+fn ppo_case1_margin_against_baseline_and_oracle() {
+    let m = |mode| run(&Scenario::case1(mode), None, |_| {}).expect("runs").metrics.min_margin;
+    let (ppo, base, oracle) = (m(DefenderMode::Ppo), m(DefenderMode::Baseline), m(DefenderMode::Oracle));
+    assert!(ppo >= base - 0.05, "PPO {ppo} vs baseline {base}");
+    assert!(ppo <= oracle + 1e-9, "PPO {ppo} vs oracle {oracle}");
+}

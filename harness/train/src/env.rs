@@ -241,8 +241,16 @@ pub struct EpisodeSpec {
 
 impl EpisodeSpec {
     /// Steps Δa, ΔI from `onset` on US06 from `time_offset` (the paper's attack shape).
+    /// A channel of magnitude 0 has no profile (so `steps(0, 0, …)` is nominal).
     pub fn steps(delta_a: f64, delta_i: f64, onset: f64, time_offset: f64) -> EpisodeSpec {
-        EpisodeSpec { leader: Leader::Us06, time_offset, attack: Attack::steps(delta_a, delta_i, onset) }
+        let mut attack = Attack::steps(delta_a, delta_i, onset);
+        if delta_a == 0.0 {
+            attack.delta_a.clear();
+        }
+        if delta_i == 0.0 {
+            attack.delta_i.clear();
+        }
+        EpisodeSpec { leader: Leader::Us06, time_offset, attack }
     }
     /// Whether the episode has no attack at all.
     pub fn is_nominal(&self) -> bool {
