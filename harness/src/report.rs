@@ -104,7 +104,7 @@ fn input_table(rows: &[[f64; 3]]) -> Table {
     t
 }
 
-/// Attacks and leaders the learned policy never trained on (it trained on US06 steps).
+/// Attacks and leaders the learned policies never trained or were validated on.
 fn generalisation(fmu: &Fmu, defenders: &[usize]) -> Result<String> {
     let mut sine = input_table(&[]);
     for k in 0..=6000 {
@@ -143,22 +143,28 @@ fn generalisation(fmu: &Fmu, defenders: &[usize]) -> Result<String> {
         ),
     ];
     let mut md = String::from(
-        "| scenario | defender | min(d − d_r) [m] | max \\|e\\| [m] | \\|e\\| ≤ 1 m | paper reward |\n|---|---|---|---|---|---|\n",
+        "| scenario | defender | min(d − d_r) [m] | max \\|e\\| [m] | \\|e\\| ≤ 1 m | paper reward | regret to oracle | peak \\|I\\| [A] |\n|---|---|---|---|---|---|---|---|\n",
     );
     for (label, profile, inputs) in &cases {
+        let mut rows = Vec::new();
         for &d in defenders {
             let start =
                 vec![("defender.mode".to_string(), d as f64), ("leader.profile".to_string(), *profile)];
             let t = trace(fmu, &start, inputs, 600.0)?;
-            let m = metrics(&t, 5.0);
+            rows.push((d, metrics(&t, 5.0)));
+        }
+        let oracle = rows.iter().find(|(d, _)| *d == 2).map_or(f64::NAN, |(_, m)| m.reward);
+        for (d, m) in &rows {
             writeln!(
                 md,
-                "| {label} | {} | {:.3} | {:.3} | {:.1} % | {:.0} |",
-                DEFENDERS[d],
+                "| {label} | {} | {:.3} | {:.3} | {:.1} % | {:.0} | {:.0} | {:.2} |",
+                DEFENDERS[*d],
                 m.min_margin,
                 m.max_abs_e,
                 100.0 * m.frac_e_1m,
-                m.reward
+                m.reward,
+                oracle - m.reward,
+                m.peak_current
             )?;
         }
     }
@@ -177,6 +183,12 @@ fn panel(ylabel: &str, runs: &[(String, Table)], name: &str, shade: Option<f64>)
     }
 }
 
+/// The terminal voltage at t = 0 of an attack-free run (for ΔI* = κ·Δa*/V).
+fn first_voltage(fmu: &Fmu) -> Result<f64> {
+    let t = run(fmu, None, 0.0, 0.0, 1.0)?;
+    col(&t, "voltage").first().copied().context("no voltage sample")
+}
+
 /// Whether the FMU offers defender mode `code` (its range includes it).
 fn has_defender(fmu: &Fmu, code: usize) -> bool {
     fmu.instantiate("probe", false).and_then(|mut s| s.set("defender.mode", code as f64)).is_ok()
@@ -190,6 +202,10 @@ pub fn reproduce(fmu_path: &Path, out: &Path, map_grid: usize) -> Result<()> {
     let mut defenders = vec![0usize, 1, 2];
     if has_defender(&fmu, 3) {
         defenders.insert(2, 3);
+    }
+    if has_defender(&fmu, 5) {
+        let k = defenders.len() - 1;
+        defenders.insert(k, 5);
     }
     // Case 1.
     let mut runs: Vec<(String, Table)> = vec![("nominal".into(), run(&fmu, None, 0.0, 0.0, 600.0)?)];
@@ -253,13 +269,25 @@ pub fn reproduce(fmu_path: &Path, out: &Path, map_grid: usize) -> Result<()> {
     )?;
     // Case 2: thresholds under the paper's settings and the ones that move them.
     let variants = [
-        ("paper settings (attack from t = 0 at standstill, d ≥ d_r)", Settings::default()),
-        ("attack onset at t = 120 s (at speed), d ≥ d_r", Settings { onset: 120.0, ..Settings::default() }),
+        ("paper settings (US06, attack from t = 0 at standstill, d ≥ d_r)", Settings::default()),
+        (
+            "cruise (HWFET, attack only while cruising, 30 s ≤ t < 740 s, run to 765 s, d ≥ d_r)",
+            Settings { profile: 2, onset: 30.0, end: Some(740.0), stop_time: 765.0, ..Settings::default() },
+        ),
+        (
+            "\"modified US06\" (cycle + 5 m/s, the platoon never stops; attack from t = 0, d ≥ d_r)",
+            Settings { initial_speed: 5.0, ..Settings::default() },
+        ),
+        (
+            "attack onset at t = 120 s (at speed; the run still contains US06's stop at 128 s), d ≥ d_r",
+            Settings { onset: 120.0, ..Settings::default() },
+        ),
         (
             "attack from t = 0, criterion d > 0 (no collision)",
             Settings { criterion: Criterion::Collision, ..Settings::default() },
         ),
     ];
+    let v_onset = first_voltage(&fmu)?;
     let mut th_md = String::new();
     for (k, (label, s)) in variants.iter().enumerate() {
         let (th, _) = sweep::sweep_1d(
@@ -270,6 +298,34 @@ pub fn reproduce(fmu_path: &Path, out: &Path, map_grid: usize) -> Result<()> {
             s,
         )?;
         writeln!(th_md, "### {label}\n\n{}", sweep::thresholds_markdown(&th, s))?;
+        if let (Criterion::Margin, Some((w_min, da))) = (s.criterion, sweep::closed_form_delta_a(s, 10.0, 0.7, 0.6)) {
+            writeln!(
+                th_md,
+                "Closed form of a saturated canceller: w_min = {w_min:.2} m/s while the attack lasts, Δa* = a_max + k_p·h·w_min = \
+                 {da:.2} m/s², ΔI* = κ·Δa*/V = {:.1} A (V = {v_onset:.3} V at t = 0); the paper reports 15 m/s² and 40 A.\n",
+                10.0 * da / v_onset
+            )?;
+        }
+    }
+    // Case 1 in the "modified US06" reading (cycle + 5 m/s).
+    let mut case1_mod = String::from(
+        "| defender | min(d − d_r) [m] | collision | max \\|e\\| [m] | peak \\|I\\| [A] |\n|---|---|---|---|---|\n",
+    );
+    for &d in &defenders {
+        let mut inputs = Table::new(vec!["time".into(), "attack.delta_a".into(), "attack.delta_i".into()]);
+        inputs.push(&[0.0, 10.0, -2.0]);
+        inputs.push(&[600.0, 10.0, -2.0]);
+        let start = vec![("defender.mode".to_string(), d as f64), ("leader.initial_speed".to_string(), 5.0)];
+        let m = metrics(&trace(&fmu, &start, &inputs, 600.0)?, dr);
+        writeln!(
+            case1_mod,
+            "| {} | {:.3} | {} | {:.3} | {:.2} |",
+            DEFENDERS[d],
+            m.min_margin,
+            if m.collision { "yes" } else { "no" },
+            m.max_abs_e,
+            m.peak_current
+        )?;
     }
     // Case-2 figures: u_RL and d for the paper's attack grids, with the strongest defender.
     let best = *defenders.last().unwrap_or(&2);
@@ -327,13 +383,18 @@ pub fn reproduce(fmu_path: &Path, out: &Path, map_grid: usize) -> Result<()> {
     md += "\nWhy we differ from the paper's 15 m/s² / 40 A: with u_RL bounded at ±10 m/s², a canceller can at most offset a net \
            disturbance of 10 m/s² (Δa = 10, or |ΔI| = 10κ/V ≈ 25 A). Started at standstill with d = d_r, any disturbance left \
            uncancelled — the one-sample delay of a residual-based defender, or the oracle's zero-order hold of V — puts d below \
-           d_r at once, which is why the paper's criterion gives 0 for residual-based defenders there (and \
-           \"unsafe at 0\" for the learned policy, whose action without an attack is small but not exactly 0). A start at speed lets \
-           the oracle reach its bound; the no-collision criterion tolerates the overshoot beyond it.\n\n";
-    md += "![Δa sweep](case2_delta_a.png)\n![ΔI sweep](case2_delta_i.png)\n\n";
+           d_r at once, which is why the paper's criterion gives 0 for the residual-based baseline and the recommended PPO policy \
+           there (both exactly 0 without an attack, one sample late with one). The paper-faithful PPO policy (memoryless on \
+           [e, r_v]) brakes at t = 0 and then holds a small negative bias without an attack, so it builds its own margin at the \
+           start; it acts without an attack. Where the ego does not stop during the attack (cruise, cycle + 5 m/s) the time-headway \
+           part of the gap absorbs what the saturated action leaves, so the thresholds reach the closed form Δa* = a_max + k_p·h·w_min; \
+           the no-collision criterion tolerates the overshoot beyond the bound.\n\n";
+    md += "Case 1 (Δa = 10, ΔI = −2 A from t = 0) in the \"modified US06\" reading (cycle + 5 m/s):\n\n";
+    md += &case1_mod;
+    md += "\n![Δa sweep](case2_delta_a.png)\n![ΔI sweep](case2_delta_i.png)\n\n";
     md += "## Generalisation: attacks and leaders the PPO policy never trained on\n\n";
-    md += "The policy trained on US06 with step attacks; these runs use ramps, sines, an onset at speed and the UDDS and \
-           HWFET leaders, through the FMU.\n\n";
+    md += "These 600-s runs are not in any training or validation set (those are 30-s windows at random points of the \
+           cycles); regret is the paper reward's shortfall from the oracle on the same run (0 = as good as the oracle).\n\n";
     md += &general;
     md += "\n";
     if !maps.is_empty() {
