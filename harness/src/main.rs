@@ -266,10 +266,13 @@ fn sweep(
         defenders
             .iter()
             .map(|d| {
-                DEFENDERS
-                    .iter()
-                    .position(|n| n.eq_ignore_ascii_case(d) && *n != "external")
-                    .ok_or_else(|| anyhow::anyhow!("unknown defender `{d}` (allowed: off, baseline, oracle, ppo, ppo_paper)"))
+                DEFENDERS.iter().position(|n| n.eq_ignore_ascii_case(d) && *n != "external").ok_or_else(
+                    || {
+                        anyhow::anyhow!(
+                            "unknown defender `{d}` (allowed: off, baseline, oracle, ppo, ppo_paper)"
+                        )
+                    },
+                )
             })
             .collect::<Result<_>>()?
     };
@@ -281,7 +284,7 @@ fn sweep(
     std::fs::create_dir_all(out).with_context(|| format!("{}: cannot create", out.display()))?;
     let t0 = std::time::Instant::now();
     if map {
-        let pts = sw::sweep_map(fmu, out, &defs, grid, &s)?;
+        let pts = sw::sweep_map(fmu, out, &defs, grid, s)?;
         for d in &defs {
             let mine: Vec<(f64, f64, bool, bool)> = pts
                 .iter()
@@ -304,8 +307,8 @@ fn sweep(
             println!("figure: {}", png.display());
         }
     } else {
-        let (th, _) = sw::sweep_1d(fmu, out, &defs, &chans, &s)?;
-        print!("{}", sw::thresholds_markdown(&th, &s));
+        let (th, _) = sw::sweep_1d(fmu, out, &defs, &chans, s)?;
+        print!("{}", sw::thresholds_markdown(&th, s));
         // Figures like the paper's Fig. cs2a / cs2I, for the last defender named.
         let f = caev_harness::importer::Fmu::open(fmu)?;
         let best = *defs.last().unwrap_or(&2);

@@ -298,7 +298,9 @@ pub fn reproduce(fmu_path: &Path, out: &Path, map_grid: usize) -> Result<()> {
             s,
         )?;
         writeln!(th_md, "### {label}\n\n{}", sweep::thresholds_markdown(&th, s))?;
-        if let (Criterion::Margin, Some((w_min, da))) = (s.criterion, sweep::closed_form_delta_a(s, 10.0, 0.7, 0.6)) {
+        if let (Criterion::Margin, Some((w_min, da))) =
+            (s.criterion, sweep::closed_form_delta_a(s, 10.0, 0.7, 0.6))
+        {
             writeln!(
                 th_md,
                 "Closed form of a saturated canceller: w_min = {w_min:.2} m/s while the attack lasts, Δa* = a_max + k_p·h·w_min = \

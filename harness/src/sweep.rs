@@ -192,7 +192,10 @@ impl Settings {
             }
         }
         if !(0..=3).contains(&self.profile) {
-            anyhow::bail!("leader profile code {}: allowed 0..=3 (us06, udds, hwfet, constant)", self.profile);
+            anyhow::bail!(
+                "leader profile code {}: allowed 0..=3 (us06, udds, hwfet, constant)",
+                self.profile
+            );
         }
         Ok(())
     }

@@ -41,9 +41,13 @@ static GLOBAL: Counting = Counting;
 #[test]
 fn step_loop_and_policy_allocate_nothing() {
     COUNTED.with(|c| c.set(true));
-    for mode in
-        [DefenderMode::Off, DefenderMode::Baseline, DefenderMode::Oracle, DefenderMode::Ppo, DefenderMode::PpoPaper]
-    {
+    for mode in [
+        DefenderMode::Off,
+        DefenderMode::Baseline,
+        DefenderMode::Oracle,
+        DefenderMode::Ppo,
+        DefenderMode::PpoPaper,
+    ] {
         let mut m = Model::new(Scenario::case1(mode).params()).unwrap();
         m.step(0.01, Inputs::attack(10.0, -2.0)).unwrap();
         let before = ALLOCS.load(Ordering::SeqCst);

@@ -148,7 +148,11 @@ fn deployed_policy_does_not_drift_and_is_safe_without_attack(#[case] leader: Lea
         // round-off level and never accumulates it.
         assert!(max_r < 1e-13, "{mode:?} on {leader:?}: nominal |r_v| {max_r:e}");
         assert!(max_u < 1e-12, "{mode:?} on {leader:?}: u_RL drifted to {max_u:e}");
-        assert!(r.metrics.min_margin >= -1e-9, "{mode:?} on {leader:?}: min(d − d_r) = {}", r.metrics.min_margin);
+        assert!(
+            r.metrics.min_margin >= -1e-9,
+            "{mode:?} on {leader:?}: min(d − d_r) = {}",
+            r.metrics.min_margin
+        );
     }
 }
 
@@ -413,7 +417,8 @@ fn safe(sc: &Scenario) -> bool {
 /// The cruise setting of issue 12: HWFET, a step on one channel while cruising (30 s ≤ t <
 /// 740 s), 765 s run. `channel` 0: Δa = +m, 1: ΔI = −m.
 fn cruise(mode: DefenderMode, channel: usize, m: f64) -> Scenario {
-    let mut sc = Scenario { name: "cruise".into(), stop_time: 765.0, output_interval: 0.1, ..Default::default() };
+    let mut sc =
+        Scenario { name: "cruise".into(), stop_time: 765.0, output_interval: 0.1, ..Default::default() };
     sc.defender.mode = mode;
     sc.leader.profile = Leader::Hwfet;
     let step = |x: f64| vec![Profile::Step { magnitude: x, onset: 30.0, end: Some(740.0) }];

@@ -399,7 +399,12 @@ pub fn train_caev(cfg: &TrainConfig, pb: ProgressBar) -> Result<CaevResult> {
         for r in &val_rows {
             report += &format!(
                 "\n  {:8} | {:9.1} | {:7.3} | {:6.2} | {:7.3} | {:6.1}",
-                r.defender, r.paper_reward, r.max_abs_e_m, r.unsafe_time_s, r.min_margin_m, r.mean_peak_current
+                r.defender,
+                r.paper_reward,
+                r.max_abs_e_m,
+                r.unsafe_time_s,
+                r.min_margin_m,
+                r.mean_peak_current
             );
         }
     }

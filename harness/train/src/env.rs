@@ -174,7 +174,10 @@ impl CaevEnvConfig {
         }
         for l in &self.leaders {
             if Leader::from_name(l).and_then(|p| p.table()).is_none() {
-                return bad("env.leaders", format!("`{l}` is not a drive cycle (allowed: us06, udds, hwfet)"));
+                return bad(
+                    "env.leaders",
+                    format!("`{l}` is not a drive cycle (allowed: us06, udds, hwfet)"),
+                );
             }
         }
         self.structure_spec().map(|_| ())
@@ -199,7 +202,10 @@ impl CaevEnvConfig {
             s => return Err(Field { field: "env.base", why: format!("`{s}` (allowed: none, baseline)") }),
         };
         if base == Base::Baseline && structure != Structure::IncrementalOdd {
-            return Err(Field { field: "env.base", why: "`baseline` needs structure = incremental-odd".into() });
+            return Err(Field {
+                field: "env.base",
+                why: "`baseline` needs structure = incremental-odd".into(),
+            });
         }
         let mut features = Vec::new();
         for name in &self.observation {
@@ -408,7 +414,7 @@ impl CaevEnv {
     pub fn validation_specs(cfg: &CaevEnvConfig, n: usize) -> Vec<EpisodeSpec> {
         let mut cfg = cfg.clone();
         cfg.time_offset_max = cfg.time_offset_max.max(10_000.0);
-        let mut env = CaevEnv::new(cfg, Params::default(), Stream::from_u64(0x5EED_0F_7A11D));
+        let mut env = CaevEnv::new(cfg, Params::default(), Stream::from_u64(0x05EE_D0F7_A11D));
         (0..n)
             .map(|_| {
                 let mut s = env.draw();
@@ -423,14 +429,18 @@ impl CaevEnv {
         match &mut self.source {
             Source::Fixed(list, k) => {
                 // An empty list plays nominal episodes.
-                let s = list.get(*k % list.len().max(1)).cloned().unwrap_or(EpisodeSpec::steps(0.0, 0.0, 0.0, 0.0));
+                let s = list
+                    .get(*k % list.len().max(1))
+                    .cloned()
+                    .unwrap_or(EpisodeSpec::steps(0.0, 0.0, 0.0, 0.0));
                 *k += 1;
                 s
             }
             Source::Random(rng) => {
                 let ts = c.sample_time;
                 let duration = c.episode_steps as f64 * ts;
-                let leader = Leader::from_name(&c.leaders[rng.below(c.leaders.len())]).unwrap_or(Leader::Us06);
+                let leader =
+                    Leader::from_name(&c.leaders[rng.below(c.leaders.len())]).unwrap_or(Leader::Us06);
                 let cycle = leader.table().map_or(0.0, |t| t.len() as f64 - 1.0);
                 let max_offset = c.time_offset_max.min(cycle - duration).max(0.0);
                 let time_offset = if max_offset > 0.0 { rng.range(0.0, max_offset).floor() } else { 0.0 };
@@ -626,7 +636,9 @@ impl Env for CaevEnv {
                 self.peak_current = self.peak_current.max(o.current.abs());
                 let (e, margin) = self.observe(&o, obs);
                 let c = &self.cfg;
-                let shaping = -c.shaping_u2 * u * u - c.shaping_du2 * du * du - c.shaping_e2 * e * e
+                let shaping = -c.shaping_u2 * u * u
+                    - c.shaping_du2 * du * du
+                    - c.shaping_e2 * e * e
                     - c.shaping_margin2 * margin.min(0.0).powi(2);
                 StepResult { reward: paper_reward(e), shaping, terminated: false, truncated }
             }
@@ -659,7 +671,8 @@ mod tests {
     #[test]
     fn action_reaches_the_model_as_u_rl() {
         let cfg = CaevEnvConfig { episode_steps: 100, ..Default::default() };
-        let mut env = CaevEnv::fixed(cfg, Params::default(), vec![EpisodeSpec::steps(0.0, 0.0, 0.0, 0.0)], None);
+        let mut env =
+            CaevEnv::fixed(cfg, Params::default(), vec![EpisodeSpec::steps(0.0, 0.0, 0.0, 0.0)], None);
         let mut o = [0.0; 2];
         env.reset(&mut o);
         assert_eq!(o, [0.0, 0.0]);
@@ -682,7 +695,8 @@ mod tests {
             observation: vec!["r_v".into(), "u_prev".into()],
             ..Default::default()
         };
-        let mut env = CaevEnv::fixed(cfg, Params::default(), vec![EpisodeSpec::steps(0.0, 0.0, 0.0, 0.0)], None);
+        let mut env =
+            CaevEnv::fixed(cfg, Params::default(), vec![EpisodeSpec::steps(0.0, 0.0, 0.0, 0.0)], None);
         assert_eq!(env.mirror(), vec![true, false]);
         assert!(!env.clip_action());
         let mut o = [0.0; 2];
@@ -701,7 +715,8 @@ mod tests {
     #[test]
     fn nominal_episode_earns_full_reward() {
         let cfg = CaevEnvConfig::default();
-        let mut env = CaevEnv::fixed(cfg, Params::default(), vec![EpisodeSpec::steps(0.0, 0.0, 0.0, 0.0)], None);
+        let mut env =
+            CaevEnv::fixed(cfg, Params::default(), vec![EpisodeSpec::steps(0.0, 0.0, 0.0, 0.0)], None);
         assert_eq!(env.run_episode(&|_| 0.0), 3000.0);
     }
 
@@ -836,7 +851,8 @@ mod tests {
         }
         assert_eq!(leaders.len(), 3, "{leaders:?}");
         assert_eq!(kinds.len(), 4);
-        for (what, n) in [("|Δa| > 10", big_a), ("|ΔI| > 25 A", big_i), ("negative", neg), ("ending", ends)] {
+        for (what, n) in [("|Δa| > 10", big_a), ("|ΔI| > 25 A", big_i), ("negative", neg), ("ending", ends)]
+        {
             assert!(n > 100, "{what}: {n} of 2000");
         }
         assert!((200..400).contains(&nominal), "nominal {nominal}");

@@ -21,7 +21,7 @@ fn small_caev() -> TrainConfig {
         reward_scale: 1e-3,
         ..PpoConfig::default()
     };
-    TrainConfig { ppo, env }
+    TrainConfig { ppo, env, select: Default::default() }
 }
 
 fn weights(a: &Agent) -> Vec<u64> {

@@ -268,9 +268,8 @@ pub fn parse(text: &str) -> Result<PolicyData, PolicyError> {
         return Err(PolicyError::Version { found: version });
     }
     let obs = get(&root, "observation")?;
-    let names: Option<Vec<&str>> = obs
-        .as_array()
-        .and_then(|a| a.iter().map(|s| s.as_str()).collect::<Option<Vec<&str>>>());
+    let names: Option<Vec<&str>> =
+        obs.as_array().and_then(|a| a.iter().map(|s| s.as_str()).collect::<Option<Vec<&str>>>());
     let features: Option<Vec<usize>> = names
         .as_ref()
         .and_then(|n| n.iter().map(|s| FEATURES.iter().position(|f| f == s)).collect::<Option<Vec<_>>>());
@@ -290,7 +289,10 @@ pub fn parse(text: &str) -> Result<PolicyData, PolicyError> {
             None | Some(Value::Null) => Ok(None),
             Some(v) => match v.as_str().and_then(|s| allowed.iter().find(|a| **a == s)) {
                 Some(a) => Ok(Some(*a)),
-                None => Err(PolicyError::Range { field: field.into(), why: format!("is {v}, expected one of {allowed:?}") }),
+                None => Err(PolicyError::Range {
+                    field: field.into(),
+                    why: format!("is {v}, expected one of {allowed:?}"),
+                }),
             },
         }
     };
@@ -364,7 +366,9 @@ pub fn parse(text: &str) -> Result<PolicyData, PolicyError> {
         if n_in != prev {
             return Err(PolicyError::Shape {
                 field: format!("{p}.inputs"),
-                why: format!("{n_in}, but the previous layer (or the {n_inputs}-element observation) gives {prev}"),
+                why: format!(
+                    "{n_in}, but the previous layer (or the {n_inputs}-element observation) gives {prev}"
+                ),
             });
         }
         let last = l + 1 == layers.len();
