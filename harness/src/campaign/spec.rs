@@ -22,7 +22,7 @@
 //! kind = ["step", "ramp", "sine", "pulse"]
 //! leader = ["us06", "udds", "hwfet", "constant"]
 //! time_offset = [0.0]      # s into the drive cycle
-//! defender = ["off", "baseline", "oracle", "ppo"]
+//! defender = ["off", "baseline", "oracle", "ppo", "ppo_paper"]
 //!
 //! [axes.params]            # any FMU parameter by name, e.g. a noise seed
 //! "cacc.kp" = [0.45, 0.5]
@@ -60,8 +60,8 @@ impl Kind {
 
 /// Leader names by `leader.profile` code.
 pub const LEADERS: [&str; 4] = ["us06", "udds", "hwfet", "constant"];
-/// Defender names by `defender.mode` code.
-pub const DEFENDERS: [&str; 4] = ["off", "baseline", "oracle", "ppo"];
+/// Defender names by `defender.mode` code (the sweep's table; `external` needs an agent and is refused).
+pub use crate::sweep::DEFENDERS;
 
 /// The safety criterion.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -433,7 +433,8 @@ impl Spec {
             None => vec![0],
             Some(v) => cx.names(v, "axes.leader", &leaders)?,
         };
-        let defs: Vec<(&str, usize)> = DEFENDERS.iter().enumerate().map(|(k, n)| (*n, k)).collect();
+        let defs: Vec<(&str, usize)> =
+            DEFENDERS.iter().enumerate().filter(|(_, n)| **n != "external").map(|(k, n)| (*n, k)).collect();
         let defender = match &ax.defender {
             None => vec![2],
             Some(v) => cx.names(v, "axes.defender", &defs)?,

@@ -57,6 +57,7 @@ pub fn defender_code(m: DefenderMode) -> Result<i64> {
         DefenderMode::Oracle => 2,
         DefenderMode::Ppo => 3,
         DefenderMode::External => 4,
+        DefenderMode::PpoPaper => 5,
         DefenderMode::Policy => {
             bail!("defender `policy` (an in-process policy) cannot be set through the FMU")
         }
