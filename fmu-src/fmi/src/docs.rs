@@ -31,19 +31,25 @@ const SUMMARY: &[&str] = &[
     "The request passes the u/P converter (P_req = kappa*u_cmd, u_cmd = u_req' + u_RL) and a \
      BMS current loop into a single-particle-model lithium-ion cell (finite-volume radial \
      diffusion in both electrodes, Butler-Volmer overpotentials, Ramadass 2004 parameters); \
-     the delivered power P = V*I drives the vehicle (u = P/kappa).",
+     the delivered power P = V*I drives the vehicle (u = P/kappa). The BMS keeps the current \
+     inside its window (bms.i_discharge_max, bms.i_charge_max and the cell's voltage window; \
+     output bms_limit, log category logBmsLimit) and the brakes hold the car at standstill \
+     (vehicle.brake_hold); optional seeded measurement noise (noise.*) acts on what the \
+     residual generators and defenders read.",
     "Attacks: Delta_a on the communicated predecessor acceleration, Delta_I on the battery \
      current sensor (inputs attack.delta_a, attack.delta_i). Residuals: a motion estimator \
      (r_v = a - a_hat) and a battery observer (r_b = V - V_hat). Defenders (defender.mode), \
      sampled every defender.sample_time and saturated at [a_min, a_max]: 0 off, 1 baseline \
      (model-based: cancels the disturbance estimated from r_v), 2 oracle (the bound: knows \
-     the attack), 3 ppo (the learned policy embedded at build time), 4 external (the input \
-     defender.u_rl from an outside agent).",
+     the attack), 3 ppo (the recommended learned policy embedded at build time: an \
+     incremental residual policy on the baseline, zero at zero residual by construction), 4 \
+     external (the input defender.u_rl from an outside agent), 5 ppo_paper (the paper-faithful \
+     learned policy of [e, r_v], embedded too).",
     "The leader follows US06, UDDS, HWFET, a constant speed, or the inputs leader.w_c and \
      leader.a_c (profile 4), so followers can be chained into a platoon.",
     "The model integrates with fixed-step RK4 at solver.internal_step, independent of the \
-     communication step; a model failure (no root of the power equation, a stoichiometry or \
-     voltage-window violation) makes fmi2DoStep return fmi2Discard with the reason, and \
+     communication step; a model failure (with bms.current_limit = 0: no root of the power \
+     equation, a stoichiometry or voltage-window violation) makes fmi2DoStep return fmi2Discard with the reason, and \
      fmi2GetRealStatus(fmi2LastSuccessfulTime) tells where it stopped.",
 ];
 
