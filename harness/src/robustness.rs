@@ -48,13 +48,14 @@ fn run(
     slave.set("defender.mode", defender as f64)?;
     slave.set("leader.profile", s.profile as f64)?;
     slave.set("leader.time_offset", s.time_offset)?;
+    slave.set("leader.initial_speed", s.initial_speed)?;
     slave.set("noise.seed", seed as f64)?;
     for (name, sigma) in CHANNEL_PARAMS.iter().zip(TYPICAL_SIGMA) {
         slave.set(&format!("noise.{name}.sigma"), k * sigma)?;
     }
     let inputs = slave.real_refs(&["attack.delta_a", "attack.delta_i"])?;
     let outs = slave.real_refs(&["min_margin", "d", "e", "r_v", "r_b"])?;
-    let attack = |t: f64| if t >= s.onset { [da, di] } else { [0.0, 0.0] };
+    let attack = |t: f64| if s.attacked(t) { [da, di] } else { [0.0, 0.0] };
     slave.initialize(0.0, Some(s.stop_time), |sl| sl.set_reals(&inputs, &attack(0.0)))?;
     let n = (s.stop_time / s.step).round() as u64;
     let per_sample = (0.1 / s.step).round().max(1.0) as u64;
@@ -101,8 +102,9 @@ fn magnitude(ch: Channel, m: f64) -> (f64, f64) {
     }
 }
 
-/// Largest safe magnitude by bisection to [`TOL`] on [0, upper]; NaN when unsafe at 0.
-fn threshold(fmu: &Fmu, defender: usize, ch: Channel, s: &Settings, k: f64, seed: i32) -> Result<f64> {
+/// Largest safe magnitude by bisection to [`TOL`] on [0, upper] at noise level `k` (× the
+/// typical σ) and `seed`; NaN when unsafe at 0.
+pub fn threshold(fmu: &Fmu, defender: usize, ch: Channel, s: &Settings, k: f64, seed: i32) -> Result<f64> {
     let at = |m: f64| -> Result<bool> {
         Ok(run(fmu, defender, magnitude(ch, m), s, k, seed, true, |_, _| {})?.safe)
     };
