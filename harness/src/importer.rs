@@ -469,12 +469,14 @@ impl Slave<'_> {
         &self,
         function: &'static str,
         status: fmi2Status,
-        mut context: String,
+        context: impl FnOnce() -> String,
     ) -> Result<(), ImportError> {
         let msg = self.log.last.borrow_mut().take();
         match status {
             0 | 1 => Ok(()),
             _ => {
+                // Built only on failure: the context costs a format per call otherwise.
+                let mut context = context();
                 if let Some(m) = msg {
                     context.push_str(&format!(" (FMU: {m})"));
                 }
@@ -491,7 +493,7 @@ impl Slave<'_> {
     /// Set a parameter or input by name (Real, Integer or Boolean, given as f64).
     pub fn set(&mut self, name: &str, value: f64) -> Result<(), ImportError> {
         let v = self.fmu.variable(name)?.clone();
-        let ctx = format!(" setting `{name}` = {value}");
+        let ctx = || format!(" setting `{name}` = {value}");
         let vr = [v.value_reference];
         let api = &self.fmu.api;
         // SAFETY (all three): one value reference and one value, both valid for the call.
@@ -535,7 +537,7 @@ impl Slave<'_> {
         self.check_len("fmi2SetReal", vrs.len(), values.len())?;
         // SAFETY: both slices hold vrs.len() elements.
         let s = unsafe { (self.fmu.api.set_real)(self.component, vrs.as_ptr(), vrs.len(), values.as_ptr()) };
-        self.call("fmi2SetReal", s, String::new())
+        self.call("fmi2SetReal", s, String::new)
     }
 
     /// Get Real variables by value reference.
@@ -543,7 +545,7 @@ impl Slave<'_> {
         self.check_len("fmi2GetReal", vrs.len(), out.len())?;
         // SAFETY: both slices hold vrs.len() elements.
         let s = unsafe { (self.fmu.api.get_real)(self.component, vrs.as_ptr(), vrs.len(), out.as_mut_ptr()) };
-        self.call("fmi2GetReal", s, String::new())
+        self.call("fmi2GetReal", s, String::new)
     }
 
     /// Value references of Real variables by name.
@@ -575,14 +577,14 @@ impl Slave<'_> {
         let (defined, stop) = (fmi2::fmi2Bool(stop.is_some()), stop.unwrap_or(0.0));
         // SAFETY: a live component; scalar arguments only.
         let s = unsafe { (api.setup_experiment)(self.component, fmi2::fmi2False, 0.0, start, defined, stop) };
-        self.call("fmi2SetupExperiment", s, String::new())?;
+        self.call("fmi2SetupExperiment", s, String::new)?;
         // SAFETY: as above.
         let s = unsafe { (api.enter_initialization_mode)(self.component) };
-        self.call("fmi2EnterInitializationMode", s, String::new())?;
+        self.call("fmi2EnterInitializationMode", s, String::new)?;
         before_exit(self)?;
         // SAFETY: as above.
         let s = unsafe { (api.exit_initialization_mode)(self.component) };
-        self.call("fmi2ExitInitializationMode", s, String::new())?;
+        self.call("fmi2ExitInitializationMode", s, String::new)?;
         self.time = start;
         Ok(())
     }
@@ -591,7 +593,7 @@ impl Slave<'_> {
     pub fn do_step(&mut self, h: f64) -> Result<(), ImportError> {
         // SAFETY: a live component; scalar arguments only.
         let s = unsafe { (self.fmu.api.do_step)(self.component, self.time, h, fmi2::fmi2True) };
-        self.call("fmi2DoStep", s, format!(" at t = {} with h = {h}", self.time))
+        self.call("fmi2DoStep", s, || format!(" at t = {} with h = {h}", self.time))
     }
 
     /// One communication step from `t` (a master that keeps t = t₀ + n·h itself).
@@ -605,13 +607,13 @@ impl Slave<'_> {
     pub fn terminate(&mut self) -> Result<(), ImportError> {
         // SAFETY: a live component.
         let s = unsafe { (self.fmu.api.terminate)(self.component) };
-        self.call("fmi2Terminate", s, String::new())
+        self.call("fmi2Terminate", s, String::new)
     }
 
     pub fn reset(&mut self) -> Result<(), ImportError> {
         // SAFETY: a live component.
         let s = unsafe { (self.fmu.api.reset)(self.component) };
-        self.call("fmi2Reset", s, String::new())
+        self.call("fmi2Reset", s, String::new)
     }
 
     pub fn fmu(&self) -> &Fmu {
