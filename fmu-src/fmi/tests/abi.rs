@@ -87,9 +87,10 @@ fn parameter_errors_name_the_variable_and_its_range() {
     assert_eq!(f.set_int("defender.mode", 3), OK);
     assert_eq!(f.set_int("defender.mode", -1), ERROR);
     let m = f.last_message();
-    assert!(m.contains("`defender.mode`") && m.contains("{0..4}") && m.contains("3=ppo"), "{m}");
+    assert!(m.contains("`defender.mode`") && m.contains("{0..5}") && m.contains("3=ppo"), "{m}");
     let f = Fmu::new("p2b");
-    assert_eq!(f.set_int("defender.mode", 5), ERROR);
+    assert_eq!(f.set_int("defender.mode", 5), OK, "mode 5 is the paper-faithful PPO");
+    assert_eq!(f.set_int("defender.mode", 6), ERROR);
 
     // Mode 4: u_RL comes from the input defender.u_rl, sampled every T_s, saturated.
     let f = Fmu::new("external-defender");
