@@ -18,7 +18,7 @@ SCENARIOS = ROOT / "harness" / "scenarios"
 
 def test_codes_come_from_the_fmu(fmu_path):
     codes = integer_codes(fmu_path)
-    assert codes["defender.mode"] == ["off", "baseline", "oracle", "ppo", "external"]
+    assert codes["defender.mode"] == ["off", "baseline", "oracle", "ppo", "external", "ppo_paper"]
     assert codes["leader.profile"][:3] == ["us06", "udds", "hwfet"]
     assert codes["bms.mode"] == ["ideal", "literal"]
 
