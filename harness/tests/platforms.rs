@@ -287,12 +287,20 @@ fn darwin64_is_a_relocatable_macos_10_12_dylib_needing_only_libsystem() {
 fn caev_verify_passes_on_the_multi_platform_fmu_and_names_the_binary_it_ran() {
     let Some(w) = work() else { return };
     let golden = Path::new(ROOT).join("tests/golden");
+    let references = Path::new(ROOT).join("tests/reference");
     let out = run(
-        Command::new(env!("CARGO_BIN_EXE_caev")).arg("verify").arg(&w.fmu).arg("--golden").arg(golden),
+        Command::new(env!("CARGO_BIN_EXE_caev"))
+            .arg("verify")
+            .arg(&w.fmu)
+            .arg("--golden")
+            .arg(golden)
+            .arg("--references")
+            .arg(references),
         "caev verify",
     );
     assert!(out.contains(": running binaries/linux64/SecureCaev.so"), "{out}");
-    assert!(out.contains("verify: all cases pass"), "{out}");
+    assert!(out.contains("verify: all regression cases pass"), "{out}");
+    assert!(out.contains("closed loop vs independent solver pass"), "{out}");
 }
 
 /// `caev pack` with a PATH holding only what a Rust-only machine has (cargo, rustc, rustup, the
