@@ -9,33 +9,9 @@ use caev_harness::importer::Fmu;
 use caev_harness::sweep::{self, Criterion, Settings};
 use std::collections::HashSet;
 use std::path::{Path, PathBuf};
-use std::process::Command;
-use std::sync::OnceLock;
 
-fn caev() -> Command {
-    Command::new(env!("CARGO_BIN_EXE_caev"))
-}
-
-/// `$CAEV_FMU`, or one FMU packed by this test binary.
-fn fmu() -> &'static Path {
-    static FMU: OnceLock<PathBuf> = OnceLock::new();
-    FMU.get_or_init(|| {
-        if let Some(p) = std::env::var_os("CAEV_FMU") {
-            return PathBuf::from(p);
-        }
-        let out = std::env::temp_dir().join(format!("caev-campaign-{}", std::process::id()));
-        let st = caev().args(["pack", "--out"]).arg(&out).status().expect("running caev pack");
-        assert!(st.success(), "caev pack failed");
-        out.join("SecureCaev.fmu")
-    })
-}
-
-fn tmp(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("caev-c-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
-}
+mod common;
+use common::{caev, fmu, tmp};
 
 fn spec_file(dir: &Path, text: &str) -> PathBuf {
     let p = dir.join("spec.toml");

@@ -1,31 +1,12 @@
 //! The robustness study's runner agrees with `caev sweep` where they overlap: without noise its
 //! Case-2 threshold in a setting with an attack end and an added cycle speed is the sweep's.
 
-use std::path::{Path, PathBuf};
-use std::process::Command;
-use std::sync::OnceLock;
-
 use caev_harness::importer::Fmu;
 use caev_harness::robustness;
 use caev_harness::sweep::{self, Channel, Settings};
 
-/// `$CAEV_FMU`, or one FMU packed by this test binary.
-fn fmu() -> &'static Path {
-    static FMU: OnceLock<PathBuf> = OnceLock::new();
-    FMU.get_or_init(|| {
-        if let Some(p) = std::env::var_os("CAEV_FMU") {
-            return PathBuf::from(p);
-        }
-        let out = std::env::temp_dir().join(format!("caev-robust-{}", std::process::id()));
-        let st = Command::new(env!("CARGO_BIN_EXE_caev"))
-            .args(["pack", "--platforms", "linux64", "--out"])
-            .arg(&out)
-            .status()
-            .expect("running caev pack");
-        assert!(st.success(), "caev pack failed");
-        out.join("SecureCaev.fmu")
-    })
-}
+mod common;
+use common::fmu;
 
 #[test]
 fn noise_free_thresholds_equal_the_sweep_in_settings_with_an_end_and_a_speed() {
