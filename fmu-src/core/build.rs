@@ -9,6 +9,14 @@
 //! file (not JSON, wrong format tag or version, wrong observation size, wrong layer shapes,
 //! NaN/inf) fails the build with a message naming the file and what is wrong.
 
+#[path = "src/enumeration.rs"]
+#[allow(dead_code)]
+mod enumeration;
+/// The build script needs no `clap::ValueEnum` (see `src/enumeration_clap.rs`).
+#[macro_export]
+macro_rules! __enumeration_clap {
+    ($($t:tt)*) => {};
+}
 #[path = "src/policy/format.rs"]
 #[allow(dead_code)]
 mod format;

@@ -159,7 +159,7 @@ pub const LEADERS: [&str; 5] = ["US06", "UDDS", "HWFET", "constant", "external"]
 /// d ≥ d_r up to Δa* = a_max + k_p·h·w_min, w_min the lowest leader speed while the attack
 /// lasts (cycle table, plus the added speed); ΔI* = κ·Δa*/V. Returns (w_min, Δa*).
 pub fn closed_form_delta_a(s: &Settings, a_max: f64, kp: f64, h: f64) -> Option<(f64, f64)> {
-    let profile = caev_core::leader::Profile::ALL.get(s.profile as usize)?;
+    let profile = <caev_core::leader::LeaderProfile as caev_core::enumeration::Enumeration>::from_code(s.profile as i64)?;
     let w_min = match profile.table() {
         Some(t) => {
             let lo = (s.time_offset + s.onset).floor() as usize;

@@ -17,27 +17,13 @@ use crate::battery::{Cell, VoltageEval};
 use crate::error::{check, ParamError, Range};
 use serde::{Deserialize, Serialize};
 
-/// How the BMS closes its power loop.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
-#[serde(rename_all = "lowercase")]
-pub enum PowerLoop {
-    /// The BMS drives the *sensed* power to the request (K_b → ∞). The default: it keeps the
-    /// attack mechanism and reproduces the paper's nominal e ≡ 0 [SPEC §3].
-    #[default]
-    Ideal,
-    /// Paper Eq. 10 with the literal K_b: u ≈ 0.29·u_cmd, so the attack-free follower collides.
-    Literal,
-}
-
-impl PowerLoop {
-    pub fn name(self) -> &'static str {
-        match self {
-            PowerLoop::Ideal => "ideal",
-            PowerLoop::Literal => "literal",
-        }
-    }
-    pub fn from_name(s: &str) -> Option<PowerLoop> {
-        [PowerLoop::Ideal, PowerLoop::Literal].into_iter().find(|p| p.name().eq_ignore_ascii_case(s))
+crate::enumeration! {
+    /// How the BMS closes its power loop [SPEC §3]. The codes are the FMU's `bms.mode` codes.
+    pub enum PowerLoop: "power loop" {
+        /// The default: it keeps the attack mechanism and reproduces the paper's nominal e = 0.
+        #[default]
+        Ideal = "ideal": "The BMS drives the sensed power to the request (K_b -> infinity).",
+        Literal = "literal": "Paper Eq. 10 with the literal K_b (u = 0.29 u_cmd: the attack-free follower collides).",
     }
 }
 

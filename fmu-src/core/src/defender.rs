@@ -10,54 +10,18 @@ use crate::error::{check, ParamError, Range};
 use serde::{Deserialize, Serialize};
 use std::sync::Arc;
 
-/// Which defender acts.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
-#[serde(rename_all = "lowercase")]
-pub enum DefenderMode {
-    /// u_RL ≡ 0.
-    #[default]
-    Off,
-    /// Cancels the net disturbance estimated from the motion residual.
-    Baseline,
-    /// Knows Δa and ΔI exactly: the bound on what any defender can do.
-    Oracle,
-    /// A learned policy supplied by the caller (see [`crate::Model::with_defender`]).
-    Policy,
-    /// u_RL from the `u_rl` input (an external agent, e.g. a Python RL loop over the FMU),
-    /// sampled at the agent sample times like every other defender.
-    External,
-    /// The recommended learned PPO policy embedded at build time ([`crate::policy::Ppo`];
-    /// the policy file is `policy/ppo_defender.json` or `$CAEV_POLICY`).
-    Ppo,
-    /// The paper-faithful PPO policy (memoryless on `[e, r_v]`), embedded at build time
-    /// (`policy/ppo_paper.json` or `$CAEV_POLICY_PAPER`).
-    #[serde(rename = "ppo_paper")]
-    PpoPaper,
-}
-
-impl DefenderMode {
-    pub const ALL: [DefenderMode; 7] = [
-        DefenderMode::Off,
-        DefenderMode::Baseline,
-        DefenderMode::Oracle,
-        DefenderMode::Policy,
-        DefenderMode::External,
-        DefenderMode::Ppo,
-        DefenderMode::PpoPaper,
-    ];
-    pub fn name(self) -> &'static str {
-        match self {
-            DefenderMode::Off => "off",
-            DefenderMode::Baseline => "baseline",
-            DefenderMode::Oracle => "oracle",
-            DefenderMode::Policy => "policy",
-            DefenderMode::External => "external",
-            DefenderMode::Ppo => "ppo",
-            DefenderMode::PpoPaper => "ppo_paper",
-        }
-    }
-    pub fn from_name(s: &str) -> Option<DefenderMode> {
-        DefenderMode::ALL.into_iter().find(|p| p.name().eq_ignore_ascii_case(s))
+crate::enumeration! {
+    /// Which defender acts. The coded modes are the FMU's `defender.mode` codes.
+    pub enum DefenderMode: "defender mode" {
+        #[default]
+        Off = "off": "u_RL = 0 (no defender).",
+        Baseline = "baseline": "Model-based baseline: cancels the net disturbance estimated from the motion residual.",
+        Oracle = "oracle": "Oracle bound: knows the attack exactly (what no defender can beat).",
+        Ppo = "ppo": "The recommended embedded PPO policy (incremental, odd in the residuals, on the baseline).",
+        External = "external": "u_RL from the u_rl input (an external agent), sampled at the agent sample times.",
+        PpoPaper = "ppo_paper": "The paper-faithful embedded PPO policy (memoryless on [e, r_v]).",
+        ;
+        Policy = "policy": "A learned policy supplied by the caller of the model core (not selectable in the FMU).",
     }
 }
 

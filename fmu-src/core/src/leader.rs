@@ -11,51 +11,28 @@ use crate::error::{check, ParamError, Range};
 use serde::{Deserialize, Serialize};
 use std::sync::OnceLock;
 
-/// The leader's speed source.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
-#[serde(rename_all = "lowercase")]
-pub enum Profile {
-    /// EPA US06 Supplemental FTP (600 s) — the paper's profile.
-    #[default]
-    Us06,
-    /// EPA Urban Dynamometer Driving Schedule (1369 s).
-    Udds,
-    /// EPA Highway Fuel Economy Test (765 s).
-    Hwfet,
-    /// Constant speed `initial_speed`.
-    Constant,
-    /// `w_c`, `a_c` supplied by the caller every step.
-    External,
+crate::enumeration! {
+    /// The leader's speed source. The coded ones are the FMU's `leader.profile` codes.
+    pub enum LeaderProfile: "leader profile" {
+        #[default]
+        Us06 = "us06": "EPA US06 Supplemental FTP (600 s), the paper's profile.",
+        Udds = "udds": "EPA Urban Dynamometer Driving Schedule (1369 s).",
+        Hwfet = "hwfet": "EPA Highway Fuel Economy Test (765 s).",
+        Constant = "constant": "Constant speed leader.initial_speed.",
+        External = "external": "w_c and a_c supplied by the caller every step (platoon chaining).",
+    }
 }
 
-impl Profile {
-    pub const ALL: [Profile; 5] =
-        [Profile::Us06, Profile::Udds, Profile::Hwfet, Profile::Constant, Profile::External];
-
-    pub fn name(self) -> &'static str {
-        match self {
-            Profile::Us06 => "us06",
-            Profile::Udds => "udds",
-            Profile::Hwfet => "hwfet",
-            Profile::Constant => "constant",
-            Profile::External => "external",
-        }
-    }
-
-    /// Parse a profile name (case-insensitive).
-    pub fn from_name(s: &str) -> Option<Profile> {
-        Profile::ALL.into_iter().find(|p| p.name().eq_ignore_ascii_case(s))
-    }
-
+impl LeaderProfile {
     /// The embedded 1-Hz speed table [m/s], if this is a drive cycle.
     pub fn table(self) -> Option<&'static [f64]> {
         static US06: OnceLock<Vec<f64>> = OnceLock::new();
         static UDDS: OnceLock<Vec<f64>> = OnceLock::new();
         static HWFET: OnceLock<Vec<f64>> = OnceLock::new();
         let (cell, text) = match self {
-            Profile::Us06 => (&US06, include_str!("cycles/us06.csv")),
-            Profile::Udds => (&UDDS, include_str!("cycles/udds.csv")),
-            Profile::Hwfet => (&HWFET, include_str!("cycles/hwfet.csv")),
+            LeaderProfile::Us06 => (&US06, include_str!("cycles/us06.csv")),
+            LeaderProfile::Udds => (&UDDS, include_str!("cycles/udds.csv")),
+            LeaderProfile::Hwfet => (&HWFET, include_str!("cycles/hwfet.csv")),
             _ => return None,
         };
         Some(cell.get_or_init(|| parse_cycle(text)).as_slice())
@@ -81,7 +58,7 @@ fn parse_cycle(text: &str) -> Vec<f64> {
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct LeaderParams {
-    pub profile: Profile,
+    pub profile: LeaderProfile,
     /// Where in the cycle the run starts [s]: w_c(t) = v₀ + cycle(t + offset).
     pub time_offset: f64,
     /// Speed v₀ [m/s] added to the cycle (the constant leader's speed); the platoon starts
@@ -91,7 +68,7 @@ pub struct LeaderParams {
 
 impl Default for LeaderParams {
     fn default() -> Self {
-        LeaderParams { profile: Profile::Us06, time_offset: 0.0, initial_speed: 0.0 }
+        LeaderParams { profile: LeaderProfile::Us06, time_offset: 0.0, initial_speed: 0.0 }
     }
 }
 
@@ -137,7 +114,7 @@ impl Leader {
     }
 
     pub fn is_external(&self) -> bool {
-        self.params.profile == Profile::External
+        self.params.profile == LeaderProfile::External
     }
 
     /// Segment valid at absolute time `t`; for the external mode `(w_c, a_c)` at `t` are given.

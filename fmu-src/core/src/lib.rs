@@ -15,6 +15,8 @@ pub mod battery;
 pub mod bms;
 pub mod cacc;
 pub mod defender;
+pub mod enumeration;
+mod enumeration_clap;
 pub mod error;
 pub mod leader;
 pub mod metrics;
@@ -27,6 +29,7 @@ pub mod vehicle;
 
 pub use attack::Attack;
 pub use defender::{Defender, DefenderMode, Observation};
+pub use enumeration::Enumeration;
 pub use error::{ModelError, ParamError, Range};
 pub use metrics::Metrics;
 pub use model::{Inputs, Model, Outputs, Params, State, SIGNALS};

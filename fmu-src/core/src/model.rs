@@ -19,15 +19,14 @@ use crate::vehicle::{self, VehicleParams, VehicleState};
 use serde::{Deserialize, Serialize};
 use std::sync::Arc;
 
-/// What happens when the terminal voltage leaves [v_min, v_max].
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
-#[serde(rename_all = "lowercase")]
-pub enum WindowPolicy {
-    /// Stop the run with [`ModelError::VoltageWindow`].
-    #[default]
-    Error,
-    /// Keep going; the `window_violation` output flags it.
-    Warn,
+crate::enumeration! {
+    /// What happens when the terminal voltage leaves [v_min, v_max]. The codes are the FMU's
+    /// `solver.voltage_window` codes.
+    pub enum WindowPolicy: "voltage-window policy" {
+        #[default]
+        Error = "error": "Stop the run with a voltage-window error.",
+        Warn = "warn": "Keep going; the window_violation output counts the violations.",
+    }
 }
 
 /// Integration settings.

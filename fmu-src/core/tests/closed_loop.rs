@@ -280,7 +280,7 @@ fn internal_step_convergence() {
             }],
             delta_i: vec![],
         };
-        sc.leader.profile = caev_core::leader::Profile::Constant;
+        sc.leader.profile = caev_core::leader::LeaderProfile::Constant;
         sc.leader.initial_speed = 20.0;
         sc.stop_time = 20.0;
         sc.output_interval = 0.02;
@@ -302,7 +302,7 @@ fn internal_step_convergence() {
 fn external_leader_matches_drive_cycle() {
     let p = Scenario::nominal().params();
     let mut q = p;
-    q.leader.profile = caev_core::leader::Profile::External;
+    q.leader.profile = caev_core::leader::LeaderProfile::External;
     let leader = caev_core::leader::Leader::new(p.leader, 0.0);
     let mut a = Model::new(p).unwrap();
     let mut b = Model::new(q).unwrap();
@@ -358,7 +358,7 @@ fn battery_residual_is_exactly_zero_without_current_attack() {
 #[test]
 fn external_leader_reanchors_on_repeated_inputs() {
     let mut p = Scenario::nominal().params();
-    p.leader.profile = caev_core::leader::Profile::External;
+    p.leader.profile = caev_core::leader::LeaderProfile::External;
     let inp = Inputs { w_c: 10.0, a_c: 0.5, ..Default::default() };
     let mut a = Model::new(p).unwrap();
     let mut b = Model::new(p).unwrap();

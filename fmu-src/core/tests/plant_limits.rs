@@ -4,7 +4,7 @@ mod common;
 
 use caev_core::battery::{Cell, CellParams, FARADAY};
 use caev_core::bms::{solve_limited, CurrentWindow};
-use caev_core::leader::Profile;
+use caev_core::leader::LeaderProfile as Profile;
 use caev_core::noise::NoiseParams;
 use caev_core::scenario::Scenario;
 use caev_core::{Attack, DefenderMode, ModelError};

@@ -6,7 +6,7 @@
 //! achievable), never by loosening the model.
 
 use caev_core::attack::Profile;
-use caev_core::leader::Profile as Leader;
+use caev_core::leader::LeaderProfile as Leader;
 use caev_core::policy::{Policy, PolicyError, Ppo, Structure};
 use caev_core::scenario::{run, RunResult, Scenario};
 use caev_core::{Attack, Defender, DefenderMode, Observation, Outputs};

@@ -15,9 +15,9 @@
 //! - Outputs are every signal of [`caev_core::SIGNALS`] except `time`.
 
 use caev_core::defender::DefenderMode;
-use caev_core::leader::Profile;
+use caev_core::leader::LeaderProfile as Profile;
 use caev_core::model::WindowPolicy;
-use caev_core::{bms::PowerLoop, Inputs, Outputs, Params, Range, SIGNALS};
+use caev_core::{bms::PowerLoop, Enumeration, Inputs, Outputs, Params, Range, SIGNALS};
 use std::sync::LazyLock;
 
 /// FMI base type of a variable.
@@ -181,9 +181,6 @@ impl Variable {
         if self.ty == Type::Integer && v.fract() != 0.0 {
             return false;
         }
-        if self.codes.get(v as usize) == Some(&RESERVED) {
-            return false;
-        }
         match self.range {
             Some(r) => r.contains(v),
             None => true,
@@ -280,13 +277,7 @@ impl ParamDecl {
     }
 }
 
-/// Codes of the enumeration-like Integer parameters, in code order.
-pub const DEFENDER_CODES: &[&str] = &["off", "baseline", "oracle", "ppo", "external", "ppo_paper"];
-/// The name of an integer code that is declared but not available.
-pub const RESERVED: &str = "reserved";
-pub const POWER_LOOP_CODES: &[&str] = &["ideal", "literal"];
-pub const PROFILE_CODES: &[&str] = &["us06", "udds", "hwfet", "constant", "external"];
-pub const WINDOW_CODES: &[&str] = &["error", "warn"];
+/// Codes of the on/off Integer parameters (booleans of the model).
 pub const SWITCH_CODES: &[&str] = &["off", "on"];
 pub const BRAKE_CODES: &[&str] = &["linear", "hold"];
 
@@ -294,35 +285,15 @@ fn code_range(codes: &[&str]) -> Option<Range> {
     Some(Range::closed(0.0, (codes.len() - 1) as f64))
 }
 
-fn defender_code(m: DefenderMode) -> f64 {
-    match m {
-        DefenderMode::Off => 0.0,
-        DefenderMode::Baseline => 1.0,
-        DefenderMode::Oracle => 2.0,
-        // A caller-supplied policy cannot be selected through the FMU; the embedded one is 3.
-        DefenderMode::Ppo | DefenderMode::Policy => 3.0,
-        DefenderMode::External => 4.0,
-        DefenderMode::PpoPaper => 5.0,
-    }
+/// The FMU code of an enumeration value (a caller-supplied policy, which has none, cannot be
+/// selected through the FMU and reads as the embedded policy's code).
+fn code_of<T: Enumeration>(v: T) -> f64 {
+    v.code().or(DefenderMode::Ppo.code()).unwrap_or(0) as f64
 }
 
-fn defender_from_code(v: f64) -> DefenderMode {
-    match v as i64 {
-        1 => DefenderMode::Baseline,
-        2 => DefenderMode::Oracle,
-        3 => DefenderMode::Ppo,
-        4 => DefenderMode::External,
-        5 => DefenderMode::PpoPaper,
-        _ => DefenderMode::Off,
-    }
-}
-
-fn profile_code(p: Profile) -> f64 {
-    Profile::ALL.iter().position(|q| *q == p).unwrap_or(0) as f64
-}
-
-fn profile_from_code(v: f64) -> Profile {
-    Profile::ALL.get(v as usize).copied().unwrap_or(Profile::Us06)
+/// The enumeration value of an FMU code (the range check has already accepted it).
+fn from_code<T: Enumeration>(v: f64) -> T {
+    T::from_code(v as i64).unwrap_or_default()
 }
 
 #[rustfmt::skip]
@@ -382,10 +353,10 @@ fn param_decls() -> Vec<ParamDecl> {
             variability: Variability::Fixed,
             unit: "",
             description: "Power-loop mode: 0 = ideal (sensed power = request), 1 = literal (paper Eq. 10 with K_b)",
-            range: code_range(POWER_LOOP_CODES),
-            codes: POWER_LOOP_CODES,
-            get: |p| match p.bms.mode { PowerLoop::Ideal => 0.0, PowerLoop::Literal => 1.0 },
-            set: |p, v| p.bms.mode = if v == 1.0 { PowerLoop::Literal } else { PowerLoop::Ideal },
+            range: code_range(PowerLoop::CODE_NAMES),
+            codes: PowerLoop::CODE_NAMES,
+            get: |p| code_of(p.bms.mode),
+            set: |p, v| p.bms.mode = from_code(v),
         },
         real!(bms.kappa, "W.s2/m", POSITIVE, "u/P converter gain kappa"),
         real!(bms.kb, "A/W", POSITIVE, "BMS proportional gain K_b (literal power loop)"),
@@ -408,10 +379,10 @@ fn param_decls() -> Vec<ParamDecl> {
             variability: Variability::Fixed,
             unit: "",
             description: "Leader speed source: 0 = US06, 1 = UDDS, 2 = HWFET, 3 = constant, 4 = external (inputs leader.w_c, leader.a_c)",
-            range: code_range(PROFILE_CODES),
-            codes: PROFILE_CODES,
-            get: |p| profile_code(p.leader.profile),
-            set: |p, v| p.leader.profile = profile_from_code(v),
+            range: code_range(Profile::CODE_NAMES),
+            codes: Profile::CODE_NAMES,
+            get: |p| code_of(p.leader.profile),
+            set: |p, v| p.leader.profile = from_code(v),
         },
         real!(leader.time_offset, "s", NON_NEGATIVE, "Where in the drive cycle the run starts"),
         real!(leader.initial_speed, "m/s", NON_NEGATIVE, "Speed added to the cycle (the constant leader's speed)"),
@@ -425,10 +396,10 @@ fn param_decls() -> Vec<ParamDecl> {
             description: "Defender: 0 = off, 1 = model-based baseline, 2 = oracle (knows the attack), \
                           3 = ppo (the recommended learned policy embedded at build time), 4 = external (input defender.u_rl), \
                           5 = ppo_paper (the paper-faithful learned policy of [e, r_v], embedded)",
-            range: code_range(DEFENDER_CODES),
-            codes: DEFENDER_CODES,
-            get: |p| defender_code(p.defender.mode),
-            set: |p, v| p.defender.mode = defender_from_code(v),
+            range: code_range(DefenderMode::CODE_NAMES),
+            codes: DefenderMode::CODE_NAMES,
+            get: |p| code_of(p.defender.mode),
+            set: |p, v| p.defender.mode = from_code(v),
         },
         real!(defender.sample_time, "s", POSITIVE, "Agent sample time T_s"),
         real!(defender.a_min, "m/s2", Some(Range::non_positive()), "Lower action bound a_min of u_RL").tunable(),
@@ -465,10 +436,10 @@ fn param_decls() -> Vec<ParamDecl> {
             variability: Variability::Fixed,
             unit: "",
             description: "When V leaves [v_min, v_max]: 0 = error (the step fails), 1 = warn (keep going)",
-            range: code_range(WINDOW_CODES),
-            codes: WINDOW_CODES,
-            get: |p| match p.solver.voltage_window { WindowPolicy::Error => 0.0, WindowPolicy::Warn => 1.0 },
-            set: |p, v| p.solver.voltage_window = if v == 1.0 { WindowPolicy::Warn } else { WindowPolicy::Error },
+            range: code_range(WindowPolicy::CODE_NAMES),
+            codes: WindowPolicy::CODE_NAMES,
+            get: |p| code_of(p.solver.voltage_window),
+            set: |p, v| p.solver.voltage_window = from_code(v),
         },
     ]
 }

@@ -110,7 +110,7 @@ fn outputs_are_all_of_signals_except_time_and_all_classified() {
 
 #[test]
 fn declared_output_dependencies_are_exactly_the_observed_feedthrough() {
-    use caev_core::leader::Profile;
+    use caev_core::leader::LeaderProfile as Profile;
     use caev_core::{Inputs, Model};
     use secure_caev::variables::{IN_A_C, IN_DELTA_A, IN_DELTA_I, IN_U_RL, IN_W_C};
     let mut p = Params::default();
@@ -185,7 +185,7 @@ fn declared_output_dependencies_are_exactly_the_observed_feedthrough() {
 #[test]
 fn declared_initial_dependencies_are_exactly_the_observed_ones() {
     use caev_core::bms::PowerLoop;
-    use caev_core::leader::Profile;
+    use caev_core::leader::LeaderProfile as Profile;
     use caev_core::{Inputs, Model};
     use std::collections::BTreeMap;
     let initial = |p: &Params, i: Inputs| -> Vec<f64> {

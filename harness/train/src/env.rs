@@ -21,7 +21,7 @@ use crate::ppo::{Env, StepResult};
 use crate::rng::Stream;
 use caev_core::attack::{Attack, Profile};
 use caev_core::defender::paper_reward;
-use caev_core::leader::Profile as Leader;
+use caev_core::leader::LeaderProfile as Leader;
 use caev_core::policy::{compose, Base, Structure, FEATURES, RESIDUAL_FEATURES};
 use caev_core::{Defender, DefenderMode, Inputs, Model, Observation, Params};
 use serde::{Deserialize, Serialize};

@@ -33,6 +33,7 @@
 //! - `"gate"`: `null` (default) or a threshold ε ≥ 0: the paper's rule "if r_v = 0 the agent
 //!   takes u_RL = 0", read as `u = 0` whenever `|r_v| ≤ ε`.
 
+use crate::enumeration::Enumeration;
 use serde_json::Value;
 use std::fmt;
 
@@ -49,40 +50,25 @@ pub const RESIDUAL_FEATURES: [usize; 2] = [1, 2];
 /// Most inputs a policy may have.
 pub const MAX_INPUTS: usize = FEATURES.len();
 
-/// How the network's output becomes the action.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Structure {
-    /// `u = clamp(s·μ(o))` (the paper's).
-    Memoryless,
-    /// `u_k = clamp(u_{k−1} + b(o) + s·(μ(o) − μ(o′)))`, odd in the residual inputs.
-    IncrementalOdd,
-}
-
-impl Structure {
-    pub fn name(self) -> &'static str {
-        match self {
-            Structure::Memoryless => "memoryless",
-            Structure::IncrementalOdd => "incremental-odd",
-        }
+crate::enumeration! {
+    /// How the network's output becomes the action (the policy file's `"structure"`).
+    pub enum Structure: "policy structure" {
+        #[default]
+        Memoryless = "memoryless": "u = clamp(s mu(o)), the paper's.",
+        IncrementalOdd = "incremental-odd": "u_k = clamp(u_{k-1} + b(o) + s (mu(o) - mu(o'))), odd in the residual inputs.",
     }
 }
 
-/// The increment the network's correction is added to (incremental structure only).
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Base {
-    None,
-    /// The model-based baseline's increment (residual policy learning).
-    Baseline,
-}
-
-impl Base {
-    pub fn name(self) -> &'static str {
-        match self {
-            Base::None => "none",
-            Base::Baseline => "baseline",
-        }
+crate::enumeration! {
+    /// The increment the network's correction is added to (the policy file's `"base"`,
+    /// incremental structure only).
+    pub enum Base: "policy base" {
+        #[default]
+        None = "none": "No base increment (b = 0).",
+        Baseline = "baseline": "The model-based baseline's increment (residual policy learning).",
     }
 }
+
 /// Widest layer the allocation-free inference supports.
 pub const MAX_WIDTH: usize = 128;
 /// Most layers (hidden + output) the inference supports.
@@ -284,26 +270,20 @@ pub fn parse(text: &str) -> Result<PolicyData, PolicyError> {
         _ => return Err(PolicyError::Observation { found: obs.to_string() }),
     };
     let n_inputs = features.len();
-    let word = |field: &str, allowed: &[&'static str]| -> Result<Option<&'static str>, PolicyError> {
+    fn word<T: Enumeration>(root: &Value, field: &str) -> Result<T, PolicyError> {
         match root.get(field) {
-            None | Some(Value::Null) => Ok(None),
-            Some(v) => match v.as_str().and_then(|s| allowed.iter().find(|a| **a == s)) {
-                Some(a) => Ok(Some(*a)),
+            None | Some(Value::Null) => Ok(T::default()),
+            Some(v) => match v.as_str().and_then(|s| T::VARIANTS.iter().find(|a| a.name == s)) {
+                Some(a) => Ok(a.value),
                 None => Err(PolicyError::Range {
                     field: field.into(),
-                    why: format!("is {v}, expected one of {allowed:?}"),
+                    why: format!("is {v}, expected one of {:?}", T::NAMES),
                 }),
             },
         }
-    };
-    let structure = match word("structure", &["memoryless", "incremental-odd"])? {
-        Some("incremental-odd") => Structure::IncrementalOdd,
-        _ => Structure::Memoryless,
-    };
-    let base = match word("base", &["none", "baseline"])? {
-        Some("baseline") => Base::Baseline,
-        _ => Base::None,
-    };
+    }
+    let structure: Structure = word(&root, "structure")?;
+    let base: Base = word(&root, "base")?;
     let odd: Vec<bool> = features
         .iter()
         .map(|f| structure == Structure::IncrementalOdd && RESIDUAL_FEATURES.contains(f))
