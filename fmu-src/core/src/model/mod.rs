@@ -1,0 +1,4 @@
+//! The closed loop; split into one-concern files in the next commit.
+
+mod step;
+pub use step::*;
