@@ -1,4 +1,22 @@
-//! The closed loop; split into one-concern files in the next commit.
+//! The closed loop: leader → CACC → u/P → BMS ⇄ battery → P/u → vehicle, with the attack
+//! inputs, the residual generators and the defender, integrated by fixed-step RK4.
+//!
+//! The whole model state is the plain-data [`State`] (`Copy`, fixed-size arrays), so a run can
+//! be snapshotted and restored exactly. The internal step is independent of the caller's step:
+//! [`Model::advance_to`] splits its interval at the internal step, at every leader breakpoint
+//! (so RK4 never integrates across a kink of w_c) and at every agent sample time.
+//!
+//! One concern per file (`README.md` lists them and the order of one step); the public items
+//! are re-exported here (`model::Params`, `model::State`, …).
 
+mod closed_loop;
+mod instance;
+mod outputs;
+mod params;
+mod state;
 mod step;
-pub use step::*;
+
+pub use instance::Model;
+pub use outputs::{Outputs, Signal, SIGNALS};
+pub use params::{Inputs, Params, SolverParams, WindowPolicy};
+pub use state::{Aux, State, FAST, STATE_LEN};

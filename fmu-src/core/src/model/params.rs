@@ -1,0 +1,104 @@
+//! What a model is built from and driven by: [`Params`] (every block's parameters),
+//! [`SolverParams`] and the [`WindowPolicy`], and the per-step [`Inputs`].
+
+use crate::battery::CellParams;
+use crate::bms::BmsParams;
+use crate::cacc::CaccParams;
+use crate::defender::DefenderParams;
+use crate::error::{check, ModelError, ParamError, Range};
+use crate::leader::LeaderParams;
+use crate::noise::NoiseParams;
+use crate::residual::ResidualParams;
+use crate::vehicle::VehicleParams;
+use serde::{Deserialize, Serialize};
+
+crate::enumeration! {
+    /// What happens when the terminal voltage leaves [v_min, v_max]. The codes are the FMU's
+    /// `solver.voltage_window` codes.
+    pub enum WindowPolicy: "voltage-window policy" {
+        #[default]
+        Error = "error": "Stop the run with a voltage-window error.",
+        Warn = "warn": "Keep going; the window_violation output counts the violations.",
+    }
+}
+
+/// Integration settings.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct SolverParams {
+    /// Internal RK4 step [s] (independent of the caller's communication step).
+    pub internal_step: f64,
+    pub voltage_window: WindowPolicy,
+}
+
+impl Default for SolverParams {
+    fn default() -> Self {
+        SolverParams { internal_step: 0.01, voltage_window: WindowPolicy::Error }
+    }
+}
+
+/// Every parameter of the model, grouped by paper block.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, Default)]
+#[serde(default, deny_unknown_fields)]
+pub struct Params {
+    pub cacc: CaccParams,
+    pub vehicle: VehicleParams,
+    pub battery: CellParams,
+    pub bms: BmsParams,
+    pub leader: LeaderParams,
+    pub residual: ResidualParams,
+    pub defender: DefenderParams,
+    pub solver: SolverParams,
+    pub noise: NoiseParams,
+}
+
+impl Params {
+    /// Check every parameter against its physical range.
+    pub fn validate(&self) -> Result<(), ParamError> {
+        self.cacc.validate()?;
+        self.vehicle.validate()?;
+        self.battery.validate()?;
+        self.bms.validate()?;
+        self.leader.validate()?;
+        self.residual.validate()?;
+        self.defender.validate()?;
+        self.noise.validate()?;
+        check("solver.internal_step", self.solver.internal_step, Range::left_open(0.0, 1.0))?;
+        Ok(())
+    }
+}
+
+/// Inputs of a step, held constant over it.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+pub struct Inputs {
+    /// Δa [m/s²]: added to the communicated acceleration a_c.
+    pub delta_a: f64,
+    /// ΔI [A]: added to the battery current-sensor reading.
+    pub delta_i: f64,
+    /// Predecessor speed w_c [m/s] (external leader mode only).
+    pub w_c: f64,
+    /// Predecessor acceleration a_c [m/s²] (external leader mode only).
+    pub a_c: f64,
+    /// Defender action u_RL [m/s²] (external defender mode only; sampled every T_s).
+    pub u_rl: f64,
+}
+
+impl Inputs {
+    pub fn attack(delta_a: f64, delta_i: f64) -> Inputs {
+        Inputs { delta_a, delta_i, ..Default::default() }
+    }
+    pub(super) fn validate(&self) -> Result<(), ModelError> {
+        for (name, v) in [
+            ("delta_a", self.delta_a),
+            ("delta_i", self.delta_i),
+            ("w_c", self.w_c),
+            ("a_c", self.a_c),
+            ("u_rl", self.u_rl),
+        ] {
+            if !v.is_finite() {
+                return Err(ModelError::NonFiniteInput { name, value: v });
+            }
+        }
+        Ok(())
+    }
+}
