@@ -2,6 +2,7 @@
 //! profile's breakpoints and the voltage cut-off located by bisection.
 
 use super::cell::Cell;
+use super::params::MAX_SHELLS;
 use super::profile::CurrentProfile;
 use crate::error::ModelError;
 use serde::Serialize;
@@ -24,6 +25,49 @@ pub enum CellRunEnd {
     Completed { time: f64 },
     /// The terminal voltage reached v_min (discharge) or v_max (charge); `time` located to 1e-6 s.
     CutOff { time: f64, voltage: f64 },
+}
+
+/// Length of a run's state vector for the largest radial resolution: both particles' shells
+/// and ∫I dt.
+const RUN_LEN: usize = 2 * MAX_SHELLS + 1;
+
+/// Scratch of a run's RK4 steps, on the stack for the whole run: the stage derivatives, the
+/// stage state, and the step's result `x1` (a trial until the run commits it).
+struct Scratch {
+    k1: [f64; RUN_LEN],
+    k2: [f64; RUN_LEN],
+    k3: [f64; RUN_LEN],
+    k4: [f64; RUN_LEN],
+    xs: [f64; RUN_LEN],
+    x1: [f64; RUN_LEN],
+}
+
+impl Scratch {
+    fn new() -> Scratch {
+        let z = [0.0; RUN_LEN];
+        Scratch { k1: z, k2: z, k3: z, k4: z, xs: z, x1: z }
+    }
+}
+
+/// The sample of the run's state `x` (anode shells, cathode shells, ∫I dt) at time `t` for
+/// current `i`.
+fn sample_at(cell: &Cell, t: f64, x: &[f64], i: f64) -> Result<CellSample, ModelError> {
+    let m = cell.params.shells;
+    let (n, p) = (&x[..m], &x[m..2 * m]);
+    let bases = cell.surface_bases(n, p);
+    let ev = cell.voltage(bases, i).map_err(|(electrode, theta)| ModelError::Stoichiometry {
+        time: t,
+        electrode,
+        theta,
+    })?;
+    Ok(CellSample {
+        time: t,
+        current: i,
+        voltage: ev.v,
+        cs_anode: ev.cs_n,
+        cs_cathode: ev.cs_p,
+        soc: cell.soc(n),
+    })
 }
 
 /// The cell driven by a current profile, integrated by RK4 with steps split at the
@@ -63,20 +107,7 @@ impl CellRun {
 
     /// Voltage and surface values at the current state for current `i`.
     pub fn sample(&self, i: f64) -> Result<CellSample, ModelError> {
-        let bases = self.cell.surface_bases(self.anode(), self.cathode());
-        let ev = self.cell.voltage(bases, i).map_err(|(electrode, theta)| ModelError::Stoichiometry {
-            time: self.t,
-            electrode,
-            theta,
-        })?;
-        Ok(CellSample {
-            time: self.t,
-            current: i,
-            voltage: ev.v,
-            cs_anode: ev.cs_n,
-            cs_cathode: ev.cs_p,
-            soc: self.cell.soc(self.anode()),
-        })
+        sample_at(&self.cell, self.t, &self.x, i)
     }
 
     fn deriv(&self, x: &[f64], i: f64, dx: &mut [f64]) {
@@ -88,25 +119,27 @@ impl CellRun {
         dq[0] = i;
     }
 
-    fn rk4(&self, x0: &[f64], t: f64, h: f64, prof: &CurrentProfile, k: usize) -> Vec<f64> {
+    /// One RK4 step of length `h` from the current state, written into `w.x1`.
+    fn rk4(&self, t: f64, h: f64, prof: &CurrentProfile, k: usize, w: &mut Scratch) {
+        let x0 = &self.x[..];
         let n = x0.len();
-        let mut k1 = vec![0.0; n];
-        let mut k2 = vec![0.0; n];
-        let mut k3 = vec![0.0; n];
-        let mut k4 = vec![0.0; n];
-        let mut xs = vec![0.0; n];
-        self.deriv(x0, prof.on_piece(k, t), &mut k1);
-        xs.iter_mut().zip(x0).zip(&k1).for_each(|((s, x), d)| *s = x + 0.5 * h * d);
-        self.deriv(&xs, prof.on_piece(k, t + 0.5 * h), &mut k2);
-        xs.iter_mut().zip(x0).zip(&k2).for_each(|((s, x), d)| *s = x + 0.5 * h * d);
-        self.deriv(&xs, prof.on_piece(k, t + 0.5 * h), &mut k3);
-        xs.iter_mut().zip(x0).zip(&k3).for_each(|((s, x), d)| *s = x + h * d);
-        self.deriv(&xs, prof.on_piece(k, t + h), &mut k4);
-        (0..n).map(|j| x0[j] + h / 6.0 * (k1[j] + 2.0 * (k2[j] + k3[j]) + k4[j])).collect()
+        let Scratch { k1, k2, k3, k4, xs, x1 } = w;
+        let (k1, k2, k3, k4, xs) = (&mut k1[..n], &mut k2[..n], &mut k3[..n], &mut k4[..n], &mut xs[..n]);
+        self.deriv(x0, prof.on_piece(k, t), k1);
+        xs.iter_mut().zip(x0).zip(&*k1).for_each(|((s, x), d)| *s = x + 0.5 * h * d);
+        self.deriv(xs, prof.on_piece(k, t + 0.5 * h), k2);
+        xs.iter_mut().zip(x0).zip(&*k2).for_each(|((s, x), d)| *s = x + 0.5 * h * d);
+        self.deriv(xs, prof.on_piece(k, t + 0.5 * h), k3);
+        xs.iter_mut().zip(x0).zip(&*k3).for_each(|((s, x), d)| *s = x + h * d);
+        self.deriv(xs, prof.on_piece(k, t + h), k4);
+        for (j, o) in x1[..n].iter_mut().enumerate() {
+            *o = x0[j] + h / 6.0 * (k1[j] + 2.0 * (k2[j] + k3[j]) + k4[j]);
+        }
     }
 
     /// Run to `t_end` with internal step `dt`, calling `sink` at t = 0 and after every
-    /// `output_every`-th step; stop at the voltage window (the cut-off) if `cutoff`.
+    /// `output_every`-th step; stop at the voltage window (the cut-off) if `cutoff`. Allocates
+    /// nothing: trial steps and the cut-off bisection share one scratch on the stack.
     pub fn run(
         &mut self,
         prof: &CurrentProfile,
@@ -123,14 +156,15 @@ impl CellRun {
         // Explicit RK4 on the diffusion operator: never exceed the stability limit.
         let dt = dt.min(self.cell.max_stable_step());
         sink(&self.sample(prof.at(self.t))?);
+        let n = self.x.len();
+        let mut w = Scratch::new();
         let mut steps = 0usize;
         while t_end - self.t > 1e-12 * (1.0 + t_end.abs()) {
             let k = prof.piece(self.t);
             let t_next = (self.t + dt).min(prof.next_break(self.t)).min(t_end);
             let h = t_next - self.t;
-            let x1 = self.rk4(&self.x, self.t, h, prof, k);
-            let trial = CellRun { cell: self.cell, t: t_next, x: x1 };
-            let s1 = trial.sample(prof.on_piece(k, t_next));
+            self.rk4(self.t, h, prof, k, &mut w);
+            let s1 = sample_at(&self.cell, t_next, &w.x1[..n], prof.on_piece(k, t_next));
             let crossed = match &s1 {
                 Ok(s) => cutoff && (s.voltage < v_min || s.voltage > v_max),
                 Err(_) => cutoff,
@@ -142,9 +176,10 @@ impl CellRun {
                 let (mut lo, mut hi) = (0.0, h);
                 while hi - lo > 1e-7 {
                     let mid = 0.5 * (lo + hi);
-                    let xm = self.rk4(&self.x, self.t, mid, prof, k);
-                    let probe = CellRun { cell: self.cell, t: self.t + mid, x: xm };
-                    let outside = match probe.sample(prof.on_piece(k, self.t + mid)) {
+                    self.rk4(self.t, mid, prof, k, &mut w);
+                    let probe =
+                        sample_at(&self.cell, self.t + mid, &w.x1[..n], prof.on_piece(k, self.t + mid));
+                    let outside = match probe {
                         Ok(s) => {
                             (s.voltage < v_min && target == v_min) || (s.voltage > v_max && target == v_max)
                         }
@@ -156,14 +191,15 @@ impl CellRun {
                         lo = mid
                     }
                 }
-                self.x = self.rk4(&self.x, self.t, lo, prof, k);
+                self.rk4(self.t, lo, prof, k, &mut w);
+                self.x.copy_from_slice(&w.x1[..n]);
                 self.t += lo;
                 let s = self.sample(prof.on_piece(k, self.t))?;
                 sink(&s);
                 return Ok(CellRunEnd::CutOff { time: self.t, voltage: s.voltage });
             }
             let s1 = s1?;
-            self.x = trial.x;
+            self.x.copy_from_slice(&w.x1[..n]);
             self.t = t_next;
             steps += 1;
             if output_every > 0 && steps.is_multiple_of(output_every) {
