@@ -224,19 +224,8 @@ pub struct OperatingPoint {
 
 const MAX_EVALS: u32 = 200;
 
-/// Solve F(I) = α·I + V(I)(I + ΔI) − P_req = 0 on the physical branch, starting from `guess`.
-pub fn solve_current(
-    cell: &Cell,
-    bases: (f64, f64),
-    p_req: f64,
-    delta_i: f64,
-    alpha: f64,
-    guess: f64,
-) -> Result<OperatingPoint, SolveFailure> {
-    solve_current_in(cell, bases, cell.current_domain(bases), p_req, delta_i, alpha, guess)
-}
-
-/// [`solve_current`] with the stoichiometry domain of I already computed.
+/// Solve F(I) = α·I + V(I)(I + ΔI) − P_req = 0 on the physical branch, starting from `guess`,
+/// inside the stoichiometry domain of I (`Cell::current_domain` of the surface `bases`).
 #[inline]
 pub fn solve_current_in(
     cell: &Cell,

@@ -129,6 +129,11 @@ pub enum ModelError {
     NonFiniteInput { name: &'static str, value: f64 },
     #[error("step size {dt} s must be finite and > 0")]
     BadStep { dt: f64 },
+    #[error(
+        "`defender.mode` = \"policy\" but no policy is attached (a caller-supplied policy needs \
+         Model::with_defender)"
+    )]
+    NoPolicyAttached,
 }
 
 impl ModelError {

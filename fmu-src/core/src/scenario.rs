@@ -158,12 +158,13 @@ pub struct RunResult {
 }
 
 /// Run a scenario, calling `sink` with the outputs at t = 0 and after every output interval.
-/// A learned policy may be supplied for `defender.mode = "policy"`.
+/// A learned policy may be supplied for `defender.mode = "policy"` (without one that mode is
+/// [`ModelError::NoPolicyAttached`]).
 pub fn run(
     sc: &Scenario,
     policy: Option<Arc<dyn Defender>>,
     mut sink: impl FnMut(&Outputs),
-) -> Result<RunResult, ParamError> {
+) -> Result<RunResult, ModelError> {
     sc.validate()?;
     let mut model = Model::with_start(sc.params(), 0.0, policy)?;
     let dt = sc.output_interval;

@@ -33,6 +33,23 @@ fn out_of_range_parameters_are_named(#[case] edit: fn(&mut Params), #[case] name
     assert!(msg.contains("allowed range"), "{msg}");
 }
 
+/// `defender.mode = "policy"` without a policy is its own error naming the mode (not a
+/// parameter out of range); with a policy attached the same parameters build.
+#[test]
+fn policy_mode_without_a_policy_is_named() {
+    let mut p = Params::default();
+    p.defender.mode = DefenderMode::Policy;
+    let e = Model::new(p).unwrap_err();
+    assert_eq!(e, ModelError::NoPolicyAttached);
+    let msg = e.to_string();
+    assert!(msg.contains("`defender.mode` = \"policy\"") && msg.contains("no policy is attached"), "{msg}");
+    let e = run(&Scenario::case1(DefenderMode::Policy), None, |_| {}).unwrap_err();
+    assert_eq!(e, ModelError::NoPolicyAttached);
+    let policy = std::sync::Arc::new(caev_core::defender::Baseline);
+    let mut m = Model::with_defender(p, policy).expect("a policy is attached");
+    m.step(0.1, Inputs::default()).unwrap();
+}
+
 #[test]
 fn range_is_printed() {
     let mut p = Params::default();

@@ -118,6 +118,13 @@ impl From<ParamError> for Failure {
     }
 }
 
+/// Building a model fails on its parameters (or a policy mode without a policy): an error.
+impl From<ModelError> for Failure {
+    fn from(e: ModelError) -> Failure {
+        Failure::error(e.to_string())
+    }
+}
+
 pub type Res<T = Status> = Result<T, Failure>;
 
 /// Drift-free communication time: `t = base + n·h` while the step size stays the same; a new

@@ -78,7 +78,6 @@ pub struct Cell {
     pub(super) c_max: [f64; 2],
     pub(super) x_per_amp: [f64; 2],
     pub(super) cs_per_amp: [f64; 2],
-    pub(super) sqrt_ce: f64,
     /// Anode stoichiometries at 0 % and 100 % state of charge (OCV = v_min, v_max along the
     /// cell's lithium-inventory line through the initial state).
     pub theta_n_empty: f64,
@@ -99,7 +98,6 @@ impl Cell {
             c_max: [anode.params.c_max, cathode.params.c_max],
             x_per_amp: [anode.x_per_amp, cathode.x_per_amp],
             cs_per_amp: [anode.cs_per_amp, cathode.cs_per_amp],
-            sqrt_ce: params.c_electrolyte.sqrt(),
             theta_n_empty: 0.0,
             theta_n_full: 1.0,
         };

@@ -34,4 +34,4 @@ pub use particle::Particle;
 pub use profile::{CurrentProfile, ProfileError};
 pub use rk4_map::{CellStep, Rk4Map, StageSurfaces, SHELL_PAD};
 pub use run::{CellRun, CellRunEnd, CellSample};
-pub use voltage::{asinh, asinh_with_slope, VoltageEval};
+pub use voltage::VoltageEval;

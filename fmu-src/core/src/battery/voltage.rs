@@ -20,17 +20,9 @@ pub struct VoltageEval {
     pub ocv: f64,
 }
 
-/// asinh(x) and 1/√(1 + x²) (= d asinh/dx): ln(|x| + √(x²+1)) with a series near 0, where
-/// the logarithm would lose relative accuracy. Cheaper than `f64::asinh` (no hypot, no log1p).
-#[inline]
-pub fn asinh_with_slope(x: f64) -> (f64, f64) {
-    let a = x.abs();
-    let r = (a * a + 1.0).sqrt();
-    (asinh_of_abs(a, r).copysign(x), 1.0 / r)
-}
-
 /// asinh(a) for a = |x| ≥ 0 given r = √(1 + a²): ln(a + r), or its series below 10⁻³ where the
-/// logarithm would lose relative accuracy.
+/// logarithm would lose relative accuracy. Cheaper than `f64::asinh` (no hypot, no log1p), and
+/// the overpotentials already have r.
 #[inline(always)]
 fn asinh_of_abs(a: f64, r: f64) -> f64 {
     if a < 1e-3 {
@@ -41,21 +33,7 @@ fn asinh_of_abs(a: f64, r: f64) -> f64 {
     }
 }
 
-/// asinh(x) (see [`asinh_with_slope`]).
-#[inline]
-pub fn asinh(x: f64) -> f64 {
-    asinh_with_slope(x).0
-}
-
 impl Cell {
-    /// Whether both surface stoichiometries stay inside (0, 1) at current `i`.
-    #[inline]
-    pub fn current_in_domain(&self, bases: (f64, f64), i: f64) -> bool {
-        let cn = bases.0 + self.anode.cs_per_amp * i;
-        let cp = bases.1 + self.cathode.cs_per_amp * i;
-        cn > 0.0 && cn < self.params.anode.c_max && cp > 0.0 && cp < self.params.cathode.c_max
-    }
-
     /// The open interval of currents for which both surface stoichiometries stay in (0, 1).
     #[inline]
     pub fn current_domain(&self, bases: (f64, f64)) -> (f64, f64) {

@@ -8,7 +8,7 @@ use super::state::{
 use crate::battery::{Cell, CellStep};
 use crate::bms::CurrentWindow;
 use crate::defender::{DefenderImpl, DefenderMode};
-use crate::error::{check, ModelError, ParamError, Range};
+use crate::error::{check, ModelError, Range};
 use crate::leader::Leader;
 use crate::metrics::Metrics;
 use crate::noise::NoiseState;
@@ -57,12 +57,12 @@ pub struct Model {
 
 impl Model {
     /// A model at t = 0 with the built-in defender selected by `params.defender.mode`.
-    pub fn new(params: Params) -> Result<Model, ParamError> {
+    pub fn new(params: Params) -> Result<Model, ModelError> {
         Model::with_start(params, 0.0, None)
     }
 
     /// A model with a caller-supplied defender (used for learned policies).
-    pub fn with_defender(params: Params, defender: Arc<dyn crate::Defender>) -> Result<Model, ParamError> {
+    pub fn with_defender(params: Params, defender: Arc<dyn crate::Defender>) -> Result<Model, ModelError> {
         Model::with_start(params, 0.0, Some(defender))
     }
 
@@ -71,7 +71,7 @@ impl Model {
         params: Params,
         t_start: f64,
         policy: Option<Arc<dyn crate::Defender>>,
-    ) -> Result<Model, ParamError> {
+    ) -> Result<Model, ModelError> {
         params.validate()?;
         check("start_time", t_start, Range::finite())?;
         let cell = Cell::new(params.battery)?;
@@ -91,11 +91,7 @@ impl Model {
             (DefenderMode::PpoPaper, None) => DefenderImpl::Ppo(crate::policy::Ppo::paper()),
             (DefenderMode::Policy, None) => {
                 // A caller-supplied policy mode without a policy: nothing to run.
-                return Err(ParamError {
-                    name: "defender.mode (policy needs a defender from Model::with_defender)".into(),
-                    value: f64::NAN,
-                    range: Range::closed(0.0, 2.0),
-                });
+                return Err(ModelError::NoPolicyAttached);
             }
         };
         let tau = params.vehicle.tau;

@@ -3,7 +3,7 @@
 //! stage, particles by their closed-form map) and its commit.
 
 use super::closed_loop::Loop;
-use super::instance::{Model, System};
+use super::instance::Model;
 use super::params::{Inputs, WindowPolicy};
 use super::state::{padded, residual_vec, shells, shells_mut, FAST, OBS_N, OBS_P, PLANT_N, PLANT_P, VEH};
 use crate::defender::{paper_reward, Observation};
@@ -219,7 +219,7 @@ impl Model {
         sys.cell.clamp_observer(new_on, new_op);
         // Algebraic values at the new point: outputs, metrics, and the next step's k1.
         let seg_next =
-            if self_is_external(sys) { *seg } else { sys.leader.segment(t_next, (inp.w_c, inp.a_c)) };
+            if sys.leader.is_external() { *seg } else { sys.leader.segment(t_next, (inp.w_c, inp.a_c)) };
         let mut k1_next = [0.0; FAST];
         let hold_next = vehicle::holds(&sys.p.vehicle, &VehicleState::from_slice(&xs[VEH..VEH + 3]));
         let at = Loop { seg: seg_next, hold: hold_next, ..lp };
@@ -254,11 +254,6 @@ impl Model {
         s.metrics.record(t_next, t_next - t, d - sys.p.cacc.dr, d, aux.e, aux.current, aux.limit);
         Ok(None)
     }
-}
-
-#[inline]
-fn self_is_external(sys: &System) -> bool {
-    sys.leader.is_external()
 }
 
 /// out = x + h·k
