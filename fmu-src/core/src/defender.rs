@@ -3,12 +3,16 @@
 //! The model calls a [`Defender`] at every agent sample `t_k = t₀ + k·T_s` and holds its
 //! action constant until the next sample (zero-order hold). The action is saturated at
 //! `[a_min, a_max]`. Implementations here: [`Off`], the model-based [`Baseline`] and the
-//! [`Oracle`] bound; the learned PPO policy ([`crate::policy::Ppo`], embedded at build time)
-//! implements the same trait.
+//! [`Oracle`] bound.
+//!
+//! Dependencies run one way: this module defines the interface ([`Defender`], [`Observation`],
+//! [`DefenderMode`]) and imports no implementation. The learned policies (`policy/`, embedded
+//! at build time or loaded at run time) import it and implement [`Defender`]; the model
+//! (`model/`) imports both and picks the defender that runs. So `defender` ← `policy` ←
+//! `model`, never back.
 
 use crate::error::{check, ParamError, Range};
 use serde::{Deserialize, Serialize};
-use std::sync::Arc;
 
 crate::enumeration! {
     /// Which defender acts. The coded modes are the FMU's `defender.mode` codes.
@@ -124,31 +128,6 @@ pub struct Oracle;
 impl Defender for Oracle {
     fn act(&self, o: &Observation) -> f64 {
         -(o.delta_a - o.voltage / o.kappa * o.delta_i)
-    }
-}
-
-/// The defender a model runs; cheap to clone (policies are shared).
-#[derive(Debug, Clone)]
-pub enum DefenderImpl {
-    Off,
-    Baseline,
-    Oracle,
-    External,
-    Policy(Arc<dyn Defender>),
-    Ppo(crate::policy::Ppo),
-}
-
-impl DefenderImpl {
-    #[inline]
-    pub fn act(&self, obs: &Observation) -> f64 {
-        match self {
-            DefenderImpl::Off => Off.act(obs),
-            DefenderImpl::Baseline => Baseline.act(obs),
-            DefenderImpl::Oracle => Oracle.act(obs),
-            DefenderImpl::External => obs.u_external,
-            DefenderImpl::Policy(p) => p.act(obs),
-            DefenderImpl::Ppo(p) => p.act(obs),
-        }
     }
 }
 

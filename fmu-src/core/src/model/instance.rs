@@ -7,14 +7,42 @@ use super::state::{
 };
 use crate::battery::{Cell, CellStep};
 use crate::bms::CurrentWindow;
-use crate::defender::{DefenderImpl, DefenderMode};
+use crate::defender::{Baseline, Defender, DefenderMode, Observation, Off, Oracle};
 use crate::error::{check, ModelError, Range};
 use crate::leader::Leader;
 use crate::metrics::Metrics;
 use crate::noise::NoiseState;
+use crate::policy::Ppo;
 use crate::residual::MotionEstimator;
 use crate::vehicle::VehicleState;
 use std::sync::Arc;
+
+/// The defender a model runs (chosen by `defender.mode`, or the caller's policy); cheap to
+/// clone (policies are shared). Here, not in `defender.rs`, so that the defender interface does
+/// not depend on the policies that implement it.
+#[derive(Debug, Clone)]
+pub(super) enum DefenderImpl {
+    Off,
+    Baseline,
+    Oracle,
+    External,
+    Policy(Arc<dyn Defender>),
+    Ppo(Ppo),
+}
+
+impl DefenderImpl {
+    #[inline]
+    pub(super) fn act(&self, obs: &Observation) -> f64 {
+        match self {
+            DefenderImpl::Off => Off.act(obs),
+            DefenderImpl::Baseline => Baseline.act(obs),
+            DefenderImpl::Oracle => Oracle.act(obs),
+            DefenderImpl::External => obs.u_external,
+            DefenderImpl::Policy(p) => p.act(obs),
+            DefenderImpl::Ppo(p) => p.act(obs),
+        }
+    }
+}
 
 /// Derived, immutable constants of a model instance.
 #[derive(Debug, Clone)]
@@ -62,7 +90,7 @@ impl Model {
     }
 
     /// A model with a caller-supplied defender (used for learned policies).
-    pub fn with_defender(params: Params, defender: Arc<dyn crate::Defender>) -> Result<Model, ModelError> {
+    pub fn with_defender(params: Params, defender: Arc<dyn Defender>) -> Result<Model, ModelError> {
         Model::with_start(params, 0.0, Some(defender))
     }
 
@@ -70,7 +98,7 @@ impl Model {
     pub fn with_start(
         params: Params,
         t_start: f64,
-        policy: Option<Arc<dyn crate::Defender>>,
+        policy: Option<Arc<dyn Defender>>,
     ) -> Result<Model, ModelError> {
         params.validate()?;
         check("start_time", t_start, Range::finite())?;
@@ -87,8 +115,8 @@ impl Model {
             (DefenderMode::Baseline, None) => DefenderImpl::Baseline,
             (DefenderMode::Oracle, None) => DefenderImpl::Oracle,
             (DefenderMode::External, None) => DefenderImpl::External,
-            (DefenderMode::Ppo, None) => DefenderImpl::Ppo(crate::policy::Ppo::embedded()),
-            (DefenderMode::PpoPaper, None) => DefenderImpl::Ppo(crate::policy::Ppo::paper()),
+            (DefenderMode::Ppo, None) => DefenderImpl::Ppo(Ppo::embedded()),
+            (DefenderMode::PpoPaper, None) => DefenderImpl::Ppo(Ppo::paper()),
             (DefenderMode::Policy, None) => {
                 // A caller-supplied policy mode without a policy: nothing to run.
                 return Err(ModelError::NoPolicyAttached);
