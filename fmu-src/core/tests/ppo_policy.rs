@@ -390,9 +390,18 @@ fn ppo_nominal_keeps_full_reward() {
     assert!(!r.metrics.collision);
 }
 
-/// The AVX2 path (where the CPU has it) and the baseline-target path agree to the bit.
+/// The AVX2 path and the baseline-target path agree to the bit. `mu` takes the AVX2 path
+/// wherever the CPU has it; elsewhere the test says it is skipped and checks nothing.
 #[test]
 fn vector_and_portable_inference_agree_bitwise() {
+    #[cfg(target_arch = "x86_64")]
+    let avx2 = std::arch::is_x86_feature_detected!("avx2");
+    #[cfg(not(target_arch = "x86_64"))]
+    let avx2 = false;
+    if !avx2 {
+        eprintln!("skipped: no AVX2 on this CPU");
+        return;
+    }
     let mut k = 0u64;
     for p in [Ppo::embedded().policy(), Ppo::paper().policy()] {
         for i in 0..200 {

@@ -305,10 +305,15 @@ mod tests {
     use super::*;
     use crate::battery::{Cell, CellParams};
 
-    /// The dispatched kernel (AVX2 where the CPU has it) and the baseline build give the same
-    /// bits, so results do not depend on the machine the FMU runs on.
+    /// The AVX2 kernel and the baseline build give the same bits, so results do not depend on
+    /// the machine the FMU runs on. Says so, and checks nothing, where the CPU lacks AVX2.
+    #[cfg(target_arch = "x86_64")]
     #[test]
     fn rk4_map_paths_agree_bitwise() {
+        if !std::arch::is_x86_feature_detected!("avx2") {
+            eprintln!("skipped: no AVX2 on this CPU");
+            return;
+        }
         for m in [3, 4, 7, 20, 33, 64] {
             let cell = Cell::new(CellParams { shells: m, ..Default::default() }).unwrap();
             let map = cell.anode.step_map(0.7 * cell.max_stable_step());
@@ -317,11 +322,20 @@ mod tests {
                 *v = 1.0e4 + 37.0 * ((i * 13 % 7) as f64) - 0.5 * i as f64;
             }
             let u = [2.0, -3.5, 7.25, 0.125];
-            let (mut a, mut b) = (vec![0.0; m], vec![0.0; m]);
-            map.advance(&padded, &u, 0.3, &mut a);
+            let (mut a, mut b, mut c) = (vec![0.0; m], vec![0.0; m], vec![0.0; m]);
+            // SAFETY: the CPU has AVX2 (checked above).
+            unsafe { map.advance_avx2(&padded, &u, 0.3, &mut a) };
             map.advance_in(&padded, &u, 0.3, &mut b);
+            map.advance(&padded, &u, 0.3, &mut c);
             let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
-            assert_eq!(bits(&a), bits(&b), "M = {m}");
+            assert_eq!(bits(&a), bits(&b), "M = {m}: AVX2 vs baseline");
+            assert_eq!(bits(&c), bits(&b), "M = {m}: dispatched vs baseline");
         }
+    }
+
+    #[cfg(not(target_arch = "x86_64"))]
+    #[test]
+    fn rk4_map_paths_agree_bitwise() {
+        eprintln!("skipped: no AVX2 on this CPU");
     }
 }
