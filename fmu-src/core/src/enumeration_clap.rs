@@ -26,4 +26,3 @@ macro_rules! __enumeration_clap {
 macro_rules! __enumeration_clap {
     ($T:ident; $( $V:ident )+) => {};
 }
-

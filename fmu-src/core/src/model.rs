@@ -19,6 +19,8 @@ use crate::vehicle::{self, VehicleParams, VehicleState};
 use serde::{Deserialize, Serialize};
 use std::sync::Arc;
 
+pub mod codec;
+
 crate::enumeration! {
     /// What happens when the terminal voltage leaves [v_min, v_max]. The codes are the FMU's
     /// `solver.voltage_window` codes.

@@ -170,5 +170,8 @@ fn voltage_window() {
 #[test]
 fn unknown_cycle_name() {
     assert!(caev_core::leader::LeaderProfile::from_name("wltp").is_none());
-    assert_eq!(caev_core::leader::LeaderProfile::from_name("US06"), Some(caev_core::leader::LeaderProfile::Us06));
+    assert_eq!(
+        caev_core::leader::LeaderProfile::from_name("US06"),
+        Some(caev_core::leader::LeaderProfile::Us06)
+    );
 }

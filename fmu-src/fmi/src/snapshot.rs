@@ -11,18 +11,17 @@
 //! | 4 | format version ([`VERSION`]) |
 //! | 8 | payload length |
 //! | 8 | checksum: FNV-1a 64 of the tag, version, length and payload |
-//! | … | payload: interface GUID, FMI phase, host and model parameters, clock, model state |
+//! | … | payload: interface GUID, FMI phase, flags, times, clock, host parameters and inputs, model parameters, model start time, model state |
 //!
-//! A blob is untrusted input: [`deserialize`] checks the tag, version, exact length and
-//! checksum, then bounds every field (phase code, flags, each parameter against its range,
-//! times, the agent-sample counter against the time) before anything is used.
+//! This module owns the envelope; the inputs and the model state are written and bounded by
+//! the core's codec ([`caev_core::model::codec`]). A blob is untrusted input: [`deserialize`]
+//! checks the tag, version, exact length and checksum, then bounds every field (phase code,
+//! flags, each parameter against its range, times, the model state) before anything is used.
 
 use crate::instance::{time_tolerance, Clock, Phase};
 use crate::variables::{Access, Type, TABLE};
-use caev_core::battery::VoltageEval;
-use caev_core::model::Aux;
-use caev_core::noise::NoiseState;
-use caev_core::{Inputs, Metrics, Params, State};
+use caev_core::model::codec::{self, Reader, Writer};
+use caev_core::{Inputs, Params, State};
 
 pub const TAG: &[u8; 8] = b"SCAEVST\0";
 pub const VERSION: u32 = 4;
@@ -88,132 +87,29 @@ pub fn fnv1a64(chunks: &[&[u8]]) -> u64 {
     h
 }
 
-struct Writer(Vec<u8>);
-
-impl Writer {
-    fn f64(&mut self, v: f64) {
-        self.0.extend_from_slice(&v.to_le_bytes());
-    }
-    fn u64(&mut self, v: u64) {
-        self.0.extend_from_slice(&v.to_le_bytes());
-    }
-    fn u8(&mut self, v: u8) {
-        self.0.push(v);
-    }
-    fn bool(&mut self, v: bool) {
-        self.0.push(v as u8);
-    }
-    fn f64s(&mut self, v: &[f64]) {
-        v.iter().for_each(|x| self.f64(*x));
-    }
-    fn params(&mut self, p: &Params) {
-        for v in TABLE.params() {
-            if let Access::Param { get, .. } = v.access {
-                self.f64(get(p));
-            }
+fn write_params(w: &mut Writer, p: &Params) {
+    for v in TABLE.params() {
+        if let Access::Param { get, .. } = v.access {
+            w.f64(get(p));
         }
-    }
-    fn inputs(&mut self, i: &Inputs) {
-        let Inputs { delta_a, delta_i, w_c, a_c, u_rl } = *i;
-        self.f64s(&[delta_a, delta_i, w_c, a_c, u_rl]);
-    }
-    fn state(&mut self, s: &State) {
-        // Exhaustive destructuring: a new field in the core's State fails to compile here.
-        let State {
-            t,
-            x,
-            inputs,
-            t_inputs,
-            u_rl,
-            r_v_prev,
-            next_sample,
-            i_guess,
-            i_rate,
-            k1,
-            aux,
-            aux_valid,
-            window_violations,
-            noise,
-            metrics,
-        } = s;
-        self.f64(*t);
-        self.f64s(x);
-        self.inputs(inputs);
-        self.f64s(&[*t_inputs, *u_rl, *r_v_prev]);
-        self.u64(*next_sample);
-        self.f64s(&[*i_guess, *i_rate]);
-        self.f64s(k1);
-        let Aux {
-            w_c,
-            a_c,
-            e,
-            e_dot,
-            u_req,
-            u_cmd,
-            p_req,
-            current,
-            current_sensed,
-            cell,
-            power,
-            u,
-            v_hat,
-            injection,
-            a_real,
-            limit,
-        } = aux;
-        self.f64s(&[*w_c, *a_c, *e, *e_dot, *u_req, *u_cmd, *p_req, *current, *current_sensed]);
-        let VoltageEval { v, dv_di, cs_n, cs_p, ocv } = cell;
-        self.f64s(&[*v, *dv_di, *cs_n, *cs_p, *ocv, *power, *u, *v_hat, *injection, *a_real, *limit]);
-        self.bool(*aux_valid);
-        self.u64(*window_violations);
-        let NoiseState { rng, held } = noise;
-        rng.iter().for_each(|r| self.u64(*r));
-        self.f64s(held);
-        let Metrics {
-            min_margin,
-            min_margin_time,
-            unsafe_time,
-            collision,
-            collision_time,
-            max_abs_e,
-            time_e_within_1m,
-            duration,
-            reward,
-            agent_steps,
-            peak_abs_current,
-            limit_time,
-            limit_engagements,
-            limit_side,
-            stops,
-        } = metrics;
-        self.f64s(&[*min_margin, *min_margin_time, *unsafe_time]);
-        self.bool(*collision);
-        self.bool(collision_time.is_some());
-        self.f64s(&[collision_time.unwrap_or(0.0), *max_abs_e, *time_e_within_1m, *duration, *reward]);
-        self.u64(*agent_steps);
-        self.f64(*peak_abs_current);
-        self.f64(*limit_time);
-        self.u64(*limit_engagements);
-        self.f64(*limit_side);
-        self.u64(*stops);
     }
 }
 
 /// The serialized form of `s`.
 pub fn serialize(s: &Snapshot) -> Vec<u8> {
-    let mut w = Writer(Vec::with_capacity(10_000));
-    w.0.extend_from_slice(&crate::xml::guid_bytes());
+    let mut payload = Vec::with_capacity(10_000);
+    let w = &mut Writer(&mut payload);
+    w.bytes(&crate::xml::guid_bytes());
     w.u8(s.phase.code());
     w.u8(s.stop_time.is_some() as u8 | (s.model_stale as u8) << 1 | (s.inputs_pending as u8) << 2);
     w.f64s(&[s.t_start, s.stop_time.unwrap_or(0.0), s.clock.base, s.clock.h]);
     w.u64(s.clock.n);
     w.f64(s.last_successful_time);
-    w.params(&s.params);
-    w.inputs(&s.inputs);
-    w.params(&s.model_params);
+    write_params(w, &s.params);
+    codec::encode_inputs(&s.inputs, w);
+    write_params(w, &s.model_params);
     w.f64(s.model_t_start);
-    w.state(&s.model_state);
-    let payload = w.0;
+    codec::encode(&s.model_state, w);
     let len = (payload.len() as u64).to_le_bytes();
     let ver = VERSION.to_le_bytes();
     let sum = fnv1a64(&[TAG, &ver, &len, &payload]).to_le_bytes();
@@ -242,170 +138,30 @@ pub fn serialized_len() -> usize {
             inputs_pending: false,
             model_params: Params::default(),
             model_t_start: 0.0,
-            model_state: zero_state(),
+            model_state: State::zeroed(0.0),
         };
         serialize(&s).len()
     })
 }
 
-fn zero_state() -> State {
-    State::zeroed(0.0)
-}
-
-struct Reader<'a> {
-    b: &'a [u8],
-    pos: usize,
-}
-
-impl<'a> Reader<'a> {
-    fn take(&mut self, n: usize) -> Result<&'a [u8], String> {
-        let end = self.pos.checked_add(n).filter(|e| *e <= self.b.len());
-        match end {
-            Some(e) => {
-                let s = &self.b[self.pos..e];
-                self.pos = e;
-                Ok(s)
-            }
-            None => Err(format!("the payload ends at byte {} inside a field", self.b.len())),
+fn read_params(r: &mut Reader, which: &str) -> Result<Params, codec::CodecError> {
+    let mut p = Params::default();
+    for v in TABLE.params() {
+        let x = r.f64()?;
+        if !v.accepts(x) {
+            return Err(format!(
+                "{which} parameter `{}` = {x} is outside its allowed range {}",
+                v.name,
+                v.range_text()
+            )
+            .into());
         }
-    }
-    fn arr8(&mut self) -> Result<[u8; 8], String> {
-        let mut a = [0u8; 8];
-        a.copy_from_slice(self.take(8)?);
-        Ok(a)
-    }
-    fn f64(&mut self) -> Result<f64, String> {
-        Ok(f64::from_le_bytes(self.arr8()?))
-    }
-    fn u64(&mut self) -> Result<u64, String> {
-        Ok(u64::from_le_bytes(self.arr8()?))
-    }
-    fn u8(&mut self) -> Result<u8, String> {
-        Ok(self.take(1)?[0])
-    }
-    fn bool(&mut self, what: &str) -> Result<bool, String> {
-        match self.u8()? {
-            0 => Ok(false),
-            1 => Ok(true),
-            b => Err(format!("{what} is {b}, not a boolean 0 or 1")),
+        if let Access::Param { set, .. } = v.access {
+            set(&mut p, x);
         }
+        debug_assert!(v.ty == Type::Real || x.fract() == 0.0);
     }
-    fn finite(&mut self, what: &str) -> Result<f64, String> {
-        let v = self.f64()?;
-        if v.is_finite() {
-            Ok(v)
-        } else {
-            Err(format!("{what} = {v} is not finite"))
-        }
-    }
-    fn f64s(&mut self, out: &mut [f64]) -> Result<(), String> {
-        for v in out.iter_mut() {
-            *v = self.f64()?;
-        }
-        Ok(())
-    }
-    fn params(&mut self, which: &str) -> Result<Params, String> {
-        let mut p = Params::default();
-        for v in TABLE.params() {
-            let x = self.f64()?;
-            if !v.accepts(x) {
-                return Err(format!(
-                    "{which} parameter `{}` = {x} is outside its allowed range {}",
-                    v.name,
-                    v.range_text()
-                ));
-            }
-            if let Access::Param { set, .. } = v.access {
-                set(&mut p, x);
-            }
-            debug_assert!(v.ty == Type::Real || x.fract() == 0.0);
-        }
-        Ok(p)
-    }
-    fn inputs(&mut self) -> Result<Inputs, String> {
-        let mut i = Inputs::default();
-        for (name, slot) in [
-            ("delta_a", &mut i.delta_a),
-            ("delta_i", &mut i.delta_i),
-            ("w_c", &mut i.w_c),
-            ("a_c", &mut i.a_c),
-            ("u_rl", &mut i.u_rl),
-        ] {
-            *slot = self.finite(&format!("input {name}"))?;
-        }
-        Ok(i)
-    }
-    fn state(&mut self) -> Result<State, String> {
-        let mut s = zero_state();
-        s.t = self.finite("model time")?;
-        self.f64s(&mut s.x)?;
-        s.inputs = self.inputs()?;
-        s.t_inputs = self.finite("input time")?;
-        s.u_rl = self.f64()?;
-        s.r_v_prev = self.f64()?;
-        s.next_sample = self.u64()?;
-        s.i_guess = self.f64()?;
-        s.i_rate = self.f64()?;
-        self.f64s(&mut s.k1)?;
-        let a = &mut s.aux;
-        for slot in [
-            &mut a.w_c,
-            &mut a.a_c,
-            &mut a.e,
-            &mut a.e_dot,
-            &mut a.u_req,
-            &mut a.u_cmd,
-            &mut a.p_req,
-            &mut a.current,
-            &mut a.current_sensed,
-            &mut a.cell.v,
-            &mut a.cell.dv_di,
-            &mut a.cell.cs_n,
-            &mut a.cell.cs_p,
-            &mut a.cell.ocv,
-            &mut a.power,
-            &mut a.u,
-            &mut a.v_hat,
-            &mut a.injection,
-            &mut a.a_real,
-            &mut a.limit,
-        ] {
-            *slot = self.f64()?;
-        }
-        s.aux_valid = self.bool("aux_valid")?;
-        s.window_violations = self.u64()?;
-        for r in s.noise.rng.iter_mut() {
-            *r = self.u64()?;
-        }
-        if !s.noise.valid() {
-            return Err("the noise generator's state is all zero (not a state xoshiro256** can reach)".into());
-        }
-        for (k, h) in s.noise.held.iter_mut().enumerate() {
-            *h = self.finite(&format!("held noise of channel {k}"))?;
-        }
-        let m = &mut s.metrics;
-        m.min_margin = self.f64()?;
-        m.min_margin_time = self.f64()?;
-        m.unsafe_time = self.f64()?;
-        m.collision = self.bool("collision")?;
-        let has_time = self.bool("collision_time flag")?;
-        let time = self.f64()?;
-        m.collision_time = has_time.then_some(time);
-        m.max_abs_e = self.f64()?;
-        m.time_e_within_1m = self.f64()?;
-        m.duration = self.f64()?;
-        m.reward = self.f64()?;
-        m.agent_steps = self.u64()?;
-        m.peak_abs_current = self.f64()?;
-        m.limit_time = self.f64()?;
-        m.limit_engagements = self.u64()?;
-        m.limit_side = self.f64()?;
-        if ![0.0, 1.0, -1.0].contains(&m.limit_side) || ![0.0, 1.0, -1.0].contains(&s.aux.limit) {
-            return Err(format!("BMS limit side {} / {} is not -1, 0 or 1", m.limit_side, s.aux.limit));
-        }
-        m.stops = self.u64()?;
-        Ok(s)
-    }
+    Ok(p)
 }
 
 /// Parse and validate a serialized state. Never panics, whatever the bytes.
@@ -458,14 +214,19 @@ pub fn deserialize(bytes: &[u8]) -> Result<Snapshot, String> {
             "checksum mismatch (stored {stored:016x}, computed {actual:016x}): the state is corrupted"
         ));
     }
-    let mut r = Reader { b: payload, pos: 0 };
+    decode_payload(payload).map_err(|e| e.0)
+}
+
+fn decode_payload(payload: &[u8]) -> Result<Snapshot, codec::CodecError> {
+    let mut r = Reader::new(payload);
     let guid = r.take(16)?;
     if guid != crate::xml::guid_bytes() {
         return Err(format!(
             "the state was saved by an FMU with another interface (GUID {}), not {}",
             crate::xml::format_guid(guid),
             crate::xml::guid()
-        ));
+        )
+        .into());
     }
     let code = r.u8()?;
     let phase = Phase::from_code(code)
@@ -473,50 +234,38 @@ pub fn deserialize(bytes: &[u8]) -> Result<Snapshot, String> {
         .ok_or_else(|| format!("FMI state code {code} is not a state an FMU state can hold"))?;
     let flags = r.u8()?;
     if flags > 7 {
-        return Err(format!("flag byte {flags:#04x} has unknown bits"));
+        return Err(format!("flag byte {flags:#04x} has unknown bits").into());
     }
     let t_start = r.finite("start time")?;
     let stop = r.finite("stop time")?;
     let stop_time = (flags & 1 != 0).then_some(stop);
     if stop_time.is_some_and(|s| s < t_start) {
-        return Err(format!("stop time {stop} s is before the start time {t_start} s"));
+        return Err(format!("stop time {stop} s is before the start time {t_start} s").into());
     }
     let clock = Clock { base: r.finite("clock base")?, h: r.finite("clock step")?, n: r.u64()? };
     if clock.h < 0.0 || (clock.n > 0 && clock.h == 0.0) {
-        return Err(format!("clock step {} s is not > 0", clock.h));
+        return Err(format!("clock step {} s is not > 0", clock.h).into());
     }
     let now = clock.now();
     if !now.is_finite() || now < t_start - time_tolerance(t_start, 0.0) {
-        return Err(format!("clock time {now} s is not finite or before the start {t_start} s"));
+        return Err(format!("clock time {now} s is not finite or before the start {t_start} s").into());
     }
     let last_successful_time = r.finite("last successful time")?;
-    let params = r.params("host")?;
-    let inputs = r.inputs()?;
-    let model_params = r.params("model")?;
+    let params = read_params(&mut r, "host")?;
+    let inputs = codec::decode_inputs(&mut r)?;
+    let model_params = read_params(&mut r, "model")?;
     let model_t_start = r.finite("model start time")?;
     // The full check is building the model (it adds e.g. the RK4 stability limit).
     caev_core::Model::with_start(model_params, model_t_start, None)
         .map_err(|e| format!("the model's parameters are inconsistent: {e}"))?;
-    let model_state = r.state()?;
-    if r.pos != payload.len() {
+    let model_state = codec::decode(&mut r)?;
+    if !r.is_done() {
         return Err("trailing bytes after the model state".into());
     }
+    codec::check_consistent(&model_state, &model_params, model_t_start)?;
     let t = model_state.t;
-    if t < model_t_start {
-        return Err(format!("model time {t} s is before its start {model_t_start} s"));
-    }
     if phase == Phase::StepComplete && (t - now).abs() > time_tolerance(now, clock.h) {
-        return Err(format!("model time {t} s does not match the clock's {now} s"));
-    }
-    // The agent-sample counter sizes a loop in the model: it must agree with the time.
-    let ts = model_params.defender.sample_time;
-    let due = (t - model_t_start) / ts;
-    let k = model_state.next_sample as f64;
-    if !(k <= due + 2.0 && k + 2.0 >= due) {
-        return Err(format!(
-            "agent-sample counter {} does not match the time {t} s (about {due:.0} samples)",
-            model_state.next_sample
-        ));
+        return Err(format!("model time {t} s does not match the clock's {now} s").into());
     }
     Ok(Snapshot {
         phase,

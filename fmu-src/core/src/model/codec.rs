@@ -1,0 +1,395 @@
+//! The serialized form of the model's plain-data [`State`] (and its [`Inputs`]): what an FMU
+//! state blob carries for the model, field by field, little endian.
+//!
+//! [`encode`] writes every field of the state (in declaration order, nested types inline);
+//! [`decode`] reads them back and bounds what the model relies on (finite times, inputs and
+//! held noise, booleans 0 or 1, a reachable noise-generator state, BMS limit sides in
+//! {−1, 0, 1}); [`check_consistent`] then checks the state against the model it is restored
+//! into (its start time and agent sample time). A blob is untrusted input: decoding never
+//! panics, whatever the bytes. The layout is fixed: every encoded state is [`ENCODED_LEN`]
+//! bytes long, and a change of it is a new format version of whoever embeds it.
+
+use super::{Aux, Inputs, State, FAST, STATE_LEN};
+use crate::battery::VoltageEval;
+use crate::metrics::Metrics;
+use crate::noise::{NoiseState, CHANNELS};
+use crate::Params;
+
+/// Why bytes were not accepted as a state.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[error("{0}")]
+pub struct CodecError(pub String);
+
+impl From<String> for CodecError {
+    fn from(s: String) -> Self {
+        CodecError(s)
+    }
+}
+
+impl From<&str> for CodecError {
+    fn from(s: &str) -> Self {
+        CodecError(s.to_string())
+    }
+}
+
+/// Length of every encoded [`State`] [bytes].
+pub const ENCODED_LEN: usize = {
+    // t, x, inputs, t_inputs, u_rl, r_v_prev, i_guess, i_rate, k1, 20 aux values.
+    let f64s_state = 1 + STATE_LEN + INPUTS_LEN / 8 + 3 + 2 + FAST + 20;
+    // Held noise; metrics: margins and unsafe time, collision time, max |e| … reward,
+    // peak |I|, limit time, limit side.
+    let f64s_rest = CHANNELS + 3 + 1 + 4 + 1 + 1 + 1;
+    // next_sample, window_violations, the generator, agent steps, engagements, stops.
+    let u64s = 1 + 1 + 4 + 1 + 1 + 1;
+    // aux_valid, collision, collision-time flag.
+    let bools = 3;
+    8 * (f64s_state + f64s_rest + u64s) + bools
+};
+
+/// Length of encoded [`Inputs`] [bytes].
+pub const INPUTS_LEN: usize = 5 * 8;
+
+/// Appends little-endian fields to a byte buffer.
+pub struct Writer<'a>(pub &'a mut Vec<u8>);
+
+impl Writer<'_> {
+    pub fn f64(&mut self, v: f64) {
+        self.0.extend_from_slice(&v.to_le_bytes());
+    }
+    pub fn u64(&mut self, v: u64) {
+        self.0.extend_from_slice(&v.to_le_bytes());
+    }
+    pub fn u8(&mut self, v: u8) {
+        self.0.push(v);
+    }
+    pub fn bool(&mut self, v: bool) {
+        self.0.push(v as u8);
+    }
+    pub fn f64s(&mut self, v: &[f64]) {
+        v.iter().for_each(|x| self.f64(*x));
+    }
+    pub fn bytes(&mut self, v: &[u8]) {
+        self.0.extend_from_slice(v);
+    }
+}
+
+/// Reads little-endian fields from a byte slice, failing (never panicking) where it ends.
+pub struct Reader<'a> {
+    b: &'a [u8],
+    pos: usize,
+}
+
+impl<'a> Reader<'a> {
+    pub fn new(b: &'a [u8]) -> Reader<'a> {
+        Reader { b, pos: 0 }
+    }
+    /// Bytes read so far.
+    pub fn pos(&self) -> usize {
+        self.pos
+    }
+    /// Whether every byte has been read.
+    pub fn is_done(&self) -> bool {
+        self.pos == self.b.len()
+    }
+    pub fn take(&mut self, n: usize) -> Result<&'a [u8], CodecError> {
+        let end = self.pos.checked_add(n).filter(|e| *e <= self.b.len());
+        match end {
+            Some(e) => {
+                let s = &self.b[self.pos..e];
+                self.pos = e;
+                Ok(s)
+            }
+            None => Err(format!("the payload ends at byte {} inside a field", self.b.len()).into()),
+        }
+    }
+    fn arr8(&mut self) -> Result<[u8; 8], CodecError> {
+        let mut a = [0u8; 8];
+        a.copy_from_slice(self.take(8)?);
+        Ok(a)
+    }
+    pub fn f64(&mut self) -> Result<f64, CodecError> {
+        Ok(f64::from_le_bytes(self.arr8()?))
+    }
+    pub fn u64(&mut self) -> Result<u64, CodecError> {
+        Ok(u64::from_le_bytes(self.arr8()?))
+    }
+    pub fn u8(&mut self) -> Result<u8, CodecError> {
+        Ok(self.take(1)?[0])
+    }
+    /// A boolean written as 0 or 1; `what` names it in the error.
+    pub fn bool(&mut self, what: &str) -> Result<bool, CodecError> {
+        match self.u8()? {
+            0 => Ok(false),
+            1 => Ok(true),
+            b => Err(format!("{what} is {b}, not a boolean 0 or 1").into()),
+        }
+    }
+    /// A finite value; `what` names it in the error.
+    pub fn finite(&mut self, what: &str) -> Result<f64, CodecError> {
+        let v = self.f64()?;
+        if v.is_finite() {
+            Ok(v)
+        } else {
+            Err(format!("{what} = {v} is not finite").into())
+        }
+    }
+    pub fn f64s(&mut self, out: &mut [f64]) -> Result<(), CodecError> {
+        for v in out.iter_mut() {
+            *v = self.f64()?;
+        }
+        Ok(())
+    }
+}
+
+/// Append the inputs ([`INPUTS_LEN`] bytes).
+pub fn encode_inputs(i: &Inputs, w: &mut Writer) {
+    let Inputs { delta_a, delta_i, w_c, a_c, u_rl } = *i;
+    w.f64s(&[delta_a, delta_i, w_c, a_c, u_rl]);
+}
+
+/// Read inputs; each must be finite.
+pub fn decode_inputs(r: &mut Reader) -> Result<Inputs, CodecError> {
+    let mut i = Inputs::default();
+    for (name, slot) in [
+        ("delta_a", &mut i.delta_a),
+        ("delta_i", &mut i.delta_i),
+        ("w_c", &mut i.w_c),
+        ("a_c", &mut i.a_c),
+        ("u_rl", &mut i.u_rl),
+    ] {
+        *slot = r.finite(&format!("input {name}"))?;
+    }
+    Ok(i)
+}
+
+/// Append the state ([`ENCODED_LEN`] bytes).
+pub fn encode(s: &State, w: &mut Writer) {
+    // Exhaustive destructuring: a new field in State fails to compile here.
+    let State {
+        t,
+        x,
+        inputs,
+        t_inputs,
+        u_rl,
+        r_v_prev,
+        next_sample,
+        i_guess,
+        i_rate,
+        k1,
+        aux,
+        aux_valid,
+        window_violations,
+        noise,
+        metrics,
+    } = s;
+    w.f64(*t);
+    w.f64s(x);
+    encode_inputs(inputs, w);
+    w.f64s(&[*t_inputs, *u_rl, *r_v_prev]);
+    w.u64(*next_sample);
+    w.f64s(&[*i_guess, *i_rate]);
+    w.f64s(k1);
+    let Aux {
+        w_c,
+        a_c,
+        e,
+        e_dot,
+        u_req,
+        u_cmd,
+        p_req,
+        current,
+        current_sensed,
+        cell,
+        power,
+        u,
+        v_hat,
+        injection,
+        a_real,
+        limit,
+    } = aux;
+    w.f64s(&[*w_c, *a_c, *e, *e_dot, *u_req, *u_cmd, *p_req, *current, *current_sensed]);
+    let VoltageEval { v, dv_di, cs_n, cs_p, ocv } = cell;
+    w.f64s(&[*v, *dv_di, *cs_n, *cs_p, *ocv, *power, *u, *v_hat, *injection, *a_real, *limit]);
+    w.bool(*aux_valid);
+    w.u64(*window_violations);
+    let NoiseState { rng, held } = noise;
+    rng.iter().for_each(|r| w.u64(*r));
+    w.f64s(held);
+    let Metrics {
+        min_margin,
+        min_margin_time,
+        unsafe_time,
+        collision,
+        collision_time,
+        max_abs_e,
+        time_e_within_1m,
+        duration,
+        reward,
+        agent_steps,
+        peak_abs_current,
+        limit_time,
+        limit_engagements,
+        limit_side,
+        stops,
+    } = metrics;
+    w.f64s(&[*min_margin, *min_margin_time, *unsafe_time]);
+    w.bool(*collision);
+    w.bool(collision_time.is_some());
+    w.f64s(&[collision_time.unwrap_or(0.0), *max_abs_e, *time_e_within_1m, *duration, *reward]);
+    w.u64(*agent_steps);
+    w.f64(*peak_abs_current);
+    w.f64(*limit_time);
+    w.u64(*limit_engagements);
+    w.f64(*limit_side);
+    w.u64(*stops);
+}
+
+/// Read a state written by [`encode`], bounding each field the model relies on.
+pub fn decode(r: &mut Reader) -> Result<State, CodecError> {
+    let mut s = State::zeroed(0.0);
+    s.t = r.finite("model time")?;
+    r.f64s(&mut s.x)?;
+    s.inputs = decode_inputs(r)?;
+    s.t_inputs = r.finite("input time")?;
+    s.u_rl = r.f64()?;
+    s.r_v_prev = r.f64()?;
+    s.next_sample = r.u64()?;
+    s.i_guess = r.f64()?;
+    s.i_rate = r.f64()?;
+    r.f64s(&mut s.k1)?;
+    let a = &mut s.aux;
+    for slot in [
+        &mut a.w_c,
+        &mut a.a_c,
+        &mut a.e,
+        &mut a.e_dot,
+        &mut a.u_req,
+        &mut a.u_cmd,
+        &mut a.p_req,
+        &mut a.current,
+        &mut a.current_sensed,
+        &mut a.cell.v,
+        &mut a.cell.dv_di,
+        &mut a.cell.cs_n,
+        &mut a.cell.cs_p,
+        &mut a.cell.ocv,
+        &mut a.power,
+        &mut a.u,
+        &mut a.v_hat,
+        &mut a.injection,
+        &mut a.a_real,
+        &mut a.limit,
+    ] {
+        *slot = r.f64()?;
+    }
+    s.aux_valid = r.bool("aux_valid")?;
+    s.window_violations = r.u64()?;
+    for g in s.noise.rng.iter_mut() {
+        *g = r.u64()?;
+    }
+    if !s.noise.valid() {
+        return Err("the noise generator's state is all zero (not a state xoshiro256** can reach)".into());
+    }
+    for (k, h) in s.noise.held.iter_mut().enumerate() {
+        *h = r.finite(&format!("held noise of channel {k}"))?;
+    }
+    let m = &mut s.metrics;
+    m.min_margin = r.f64()?;
+    m.min_margin_time = r.f64()?;
+    m.unsafe_time = r.f64()?;
+    m.collision = r.bool("collision")?;
+    let has_time = r.bool("collision_time flag")?;
+    let time = r.f64()?;
+    m.collision_time = has_time.then_some(time);
+    m.max_abs_e = r.f64()?;
+    m.time_e_within_1m = r.f64()?;
+    m.duration = r.f64()?;
+    m.reward = r.f64()?;
+    m.agent_steps = r.u64()?;
+    m.peak_abs_current = r.f64()?;
+    m.limit_time = r.f64()?;
+    m.limit_engagements = r.u64()?;
+    m.limit_side = r.f64()?;
+    if ![0.0, 1.0, -1.0].contains(&m.limit_side) || ![0.0, 1.0, -1.0].contains(&s.aux.limit) {
+        return Err(format!("BMS limit side {} / {} is not -1, 0 or 1", m.limit_side, s.aux.limit).into());
+    }
+    m.stops = r.u64()?;
+    Ok(s)
+}
+
+/// Check a decoded state against the model it is to be restored into (built with `params`
+/// from `t_start`): not before the start, and the agent-sample counter, which sizes a loop in
+/// the model, in agreement with the time.
+pub fn check_consistent(s: &State, params: &Params, t_start: f64) -> Result<(), CodecError> {
+    let t = s.t;
+    if t < t_start {
+        return Err(format!("model time {t} s is before its start {t_start} s").into());
+    }
+    let ts = params.defender.sample_time;
+    let due = (t - t_start) / ts;
+    let k = s.next_sample as f64;
+    if !(k <= due + 2.0 && k + 2.0 >= due) {
+        return Err(format!(
+            "agent-sample counter {} does not match the time {t} s (about {due:.0} samples)",
+            s.next_sample
+        )
+        .into());
+    }
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::Model;
+
+    fn encoded(s: &State) -> Vec<u8> {
+        let mut b = Vec::new();
+        encode(s, &mut Writer(&mut b));
+        b
+    }
+
+    fn under_way() -> Model {
+        let mut m = Model::new(Params::default()).unwrap();
+        m.set_inputs(Inputs::attack(10.0, -2.0)).unwrap();
+        m.advance_to(3.0).unwrap();
+        m
+    }
+
+    #[test]
+    fn a_state_round_trips_bit_for_bit_at_the_declared_length() {
+        let m = under_way();
+        let s = m.snapshot();
+        let b = encoded(&s);
+        assert_eq!(b.len(), ENCODED_LEN);
+        let mut r = Reader::new(&b);
+        let back = decode(&mut r).unwrap();
+        assert!(r.is_done());
+        assert_eq!(encoded(&back), b);
+        assert_eq!(back, s);
+        check_consistent(&back, m.params(), 0.0).unwrap();
+        assert!(check_consistent(&back, m.params(), 5.0).is_err(), "before the start");
+        let mut far = back;
+        far.next_sample += 10;
+        assert!(check_consistent(&far, m.params(), 0.0).is_err(), "sample counter off");
+    }
+
+    #[test]
+    fn every_prefix_fails_and_bad_fields_are_named() {
+        let b = encoded(&under_way().snapshot());
+        for n in 0..b.len() {
+            let e = decode(&mut Reader::new(&b[..n])).unwrap_err();
+            assert!(e.0.contains("ends at byte"), "prefix of {n} bytes: {e}");
+        }
+        let e = decode(&mut Reader::new(&encoded(&State::zeroed(0.0)))).unwrap_err();
+        assert!(e.0.contains("all zero"), "{e}");
+        let mut s = under_way().snapshot();
+        s.metrics.limit_side = 0.5;
+        let e = decode(&mut Reader::new(&encoded(&s))).unwrap_err();
+        assert!(e.0.contains("BMS limit side 0.5"), "{e}");
+        s.metrics.limit_side = 0.0;
+        s.t = f64::NAN;
+        let e = decode(&mut Reader::new(&encoded(&s))).unwrap_err();
+        assert!(e.0.contains("model time"), "{e}");
+    }
+}
