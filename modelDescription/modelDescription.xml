@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="SecureCaev" guid="{a5901e38-b05c-99a0-37ef-cb65e9a0b0e7}" description="Ego follower of a CACC platoon with a single-particle-model battery behind a BMS power loop, under acceleration (Delta_a) and current-sensor (Delta_I) attacks, with motion and battery residuals and a defender adding u_RL" version="0.1.0" license="Apache-2.0" generationTool="caev-fmu 0.1.0" variableNamingConvention="structured" numberOfEventIndicators="0">
+<fmiModelDescription fmiVersion="2.0" modelName="SecureCaev" guid="{d22fab1b-7e97-84eb-6a80-5ea8e5350b93}" description="Ego follower of a CACC platoon with a single-particle-model battery behind a BMS power loop, under acceleration (Delta_a) and current-sensor (Delta_I) attacks, with motion and battery residuals and a defender adding u_RL" version="0.1.0" license="Apache-2.0" generationTool="caev-fmu 0.1.0" variableNamingConvention="structured" numberOfEventIndicators="0">
   <CoSimulation modelIdentifier="SecureCaev" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>
   <UnitDefinitions>
     <Unit name="1"/>
@@ -179,7 +179,7 @@
       <Integer start="20" min="3" max="64"/>
     </ScalarVariable>
     <!-- index 28 -->
-    <ScalarVariable name="bms.mode" valueReference="28" description="Power-loop mode: 0 = ideal (sensed power = request), 1 = literal (paper Eq. 10 with K_b)" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="bms.mode" valueReference="28" description="Power-loop mode (0=ideal, 1=literal). ideal: The BMS drives the sensed power to the request (K_b -&gt; infinity). literal: Paper Eq. 10 with the literal K_b (u = 0.29 u_cmd: the attack-free follower collides)." causality="parameter" variability="fixed" initial="exact">
       <Integer start="0" min="0" max="1"/>
     </ScalarVariable>
     <!-- index 29 -->
@@ -203,7 +203,7 @@
       <Real unit="A" start="15.0" min="0.0"/>
     </ScalarVariable>
     <!-- index 34 -->
-    <ScalarVariable name="leader.profile" valueReference="34" description="Leader speed source: 0 = US06, 1 = UDDS, 2 = HWFET, 3 = constant, 4 = external (inputs leader.w_c, leader.a_c)" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="leader.profile" valueReference="34" description="Leader speed source (0=us06, 1=udds, 2=hwfet, 3=constant, 4=external). us06: EPA US06 Supplemental FTP (600 s), the paper&apos;s profile. udds: EPA Urban Dynamometer Driving Schedule (1369 s). hwfet: EPA Highway Fuel Economy Test (765 s). constant: Constant speed leader.initial_speed. external: w_c and a_c supplied by the caller every step (platoon chaining)." causality="parameter" variability="fixed" initial="exact">
       <Integer start="0" min="0" max="4"/>
     </ScalarVariable>
     <!-- index 35 -->
@@ -223,7 +223,7 @@
       <Real unit="1/(V.s)" start="0.05" min="0.0"/>
     </ScalarVariable>
     <!-- index 39 -->
-    <ScalarVariable name="defender.mode" valueReference="39" description="Defender: 0 = off, 1 = model-based baseline, 2 = oracle (knows the attack), 3 = ppo (the recommended learned policy embedded at build time), 4 = external (input defender.u_rl), 5 = ppo_paper (the paper-faithful learned policy of [e, r_v], embedded)" causality="parameter" variability="tunable" initial="exact">
+    <ScalarVariable name="defender.mode" valueReference="39" description="Defender (0=off, 1=baseline, 2=oracle, 3=ppo, 4=external, 5=ppo_paper). off: u_RL = 0 (no defender). baseline: Model-based baseline: cancels the net disturbance estimated from the motion residual. oracle: Oracle bound: knows the attack exactly (what no defender can beat). ppo: The recommended embedded PPO policy (incremental, odd in the residuals, on the baseline). external: u_RL from the u_rl input (an external agent), sampled at the agent sample times. ppo_paper: The paper-faithful embedded PPO policy (memoryless on [e, r_v])." causality="parameter" variability="tunable" initial="exact">
       <Integer start="0" min="0" max="5"/>
     </ScalarVariable>
     <!-- index 40 -->
@@ -303,7 +303,7 @@
       <Real unit="s" start="0.01" min="0.0" max="1.0"/>
     </ScalarVariable>
     <!-- index 59 -->
-    <ScalarVariable name="solver.voltage_window" valueReference="59" description="When V leaves [v_min, v_max]: 0 = error (the step fails), 1 = warn (keep going)" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="solver.voltage_window" valueReference="59" description="When V leaves [v_min, v_max] (0=error, 1=warn). error: Stop the run with a voltage-window error. warn: Keep going (the model counts the internal steps where V left the window)." causality="parameter" variability="fixed" initial="exact">
       <Integer start="0" min="0" max="1"/>
     </ScalarVariable>
     <!-- index 60 -->

@@ -74,15 +74,9 @@ impl ElectrodeParams {
         3.0 * self.active_fraction / self.radius
     }
 
-    fn validate(&self, which: &str) -> Result<(), ParamError> {
-        check(&format!("{which}.radius"), self.radius, Range::positive())?;
-        check(&format!("{which}.diffusivity"), self.diffusivity, Range::positive())?;
-        check(&format!("{which}.c_max"), self.c_max, Range::positive())?;
-        check(&format!("{which}.thickness"), self.thickness, Range::positive())?;
-        check(&format!("{which}.active_fraction"), self.active_fraction, Range::left_open(0.0, 1.0))?;
-        check(&format!("{which}.c_init"), self.c_init, Range::open(0.0, self.c_max))?;
-        check(&format!("{which}.m_ref"), self.m_ref, Range::positive())?;
-        Ok(())
+    /// The cross-field check (the per-field ranges are in [`crate::parameters`]).
+    fn check_consistency(&self, which: &str) -> Result<(), ParamError> {
+        check(&format!("{which}.c_init"), self.c_init, Range::open(0.0, self.c_max))
     }
 }
 
@@ -125,17 +119,19 @@ impl Default for CellParams {
 }
 
 impl CellParams {
+    /// Check every cell parameter: its range ([`crate::parameters`]), then the cross-field
+    /// constraints.
     pub fn validate(&self) -> Result<(), ParamError> {
-        self.anode.validate("battery.anode")?;
-        self.cathode.validate("battery.cathode")?;
-        check("battery.area", self.area, Range::positive())?;
-        check("battery.c_electrolyte", self.c_electrolyte, Range::positive())?;
-        check("battery.temperature", self.temperature, Range::positive())?;
-        check("battery.contact_resistance", self.contact_resistance, Range::non_negative())?;
-        check("battery.v_min", self.v_min, Range::non_negative())?;
-        check("battery.v_max", self.v_max, Range::open(self.v_min, f64::INFINITY))?;
-        check("battery.shells", self.shells as f64, Range::closed(MIN_SHELLS as f64, MAX_SHELLS as f64))?;
-        Ok(())
+        let p = crate::Params { battery: *self, ..Default::default() };
+        crate::parameters::check_ranges_of(&p, "battery.")?;
+        self.check_consistency()
+    }
+
+    /// The cross-field constraints: c_init < c_max in each electrode, v_max > v_min.
+    pub fn check_consistency(&self) -> Result<(), ParamError> {
+        self.anode.check_consistency("battery.anode")?;
+        self.cathode.check_consistency("battery.cathode")?;
+        check("battery.v_max", self.v_max, Range::open(self.v_min, f64::INFINITY))
     }
 }
 

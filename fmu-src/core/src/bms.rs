@@ -14,7 +14,6 @@
 //! the maximum of `F` when no bracket exists — which proves there is no real root.
 
 use crate::battery::{Cell, VoltageEval};
-use crate::error::{check, ParamError, Range};
 use serde::{Deserialize, Serialize};
 
 crate::enumeration! {
@@ -59,14 +58,6 @@ impl Default for BmsParams {
 }
 
 impl BmsParams {
-    pub fn validate(&self) -> Result<(), ParamError> {
-        check("bms.kappa", self.kappa, Range::positive())?;
-        check("bms.kb", self.kb, Range::positive())?;
-        check("bms.i_discharge_max", self.i_discharge_max, Range::positive())?;
-        check("bms.i_charge_max", self.i_charge_max, Range::positive())?;
-        Ok(())
-    }
-
     /// α in F(I) = α·I + V(I)(I + ΔI) − P_req.
     #[inline]
     pub fn alpha(&self) -> f64 {

@@ -5,7 +5,6 @@
 //! `u_req' = k_p e + k_d ė + a_c + Δa`, where `a_c + Δa` is the (possibly attacked)
 //! communicated predecessor acceleration.
 
-use crate::error::{check, ParamError, Range};
 use crate::vehicle::VehicleState;
 use serde::{Deserialize, Serialize};
 
@@ -30,14 +29,6 @@ impl Default for CaccParams {
 }
 
 impl CaccParams {
-    pub fn validate(&self) -> Result<(), ParamError> {
-        check("cacc.h", self.h, Range::positive())?;
-        check("cacc.kp", self.kp, Range::non_negative())?;
-        check("cacc.kd", self.kd, Range::non_negative())?;
-        check("cacc.dr", self.dr, Range::non_negative())?;
-        Ok(())
-    }
-
     /// Spacing error e = d − h·w − d_r.
     #[inline]
     pub fn spacing_error(&self, x: &VehicleState) -> f64 {

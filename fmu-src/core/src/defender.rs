@@ -6,7 +6,6 @@
 //! [`Oracle`] bound; the learned PPO policy ([`crate::policy::Ppo`], embedded at build time)
 //! implements the same trait.
 
-use crate::error::{check, ParamError, Range};
 use serde::{Deserialize, Serialize};
 use std::sync::Arc;
 
@@ -41,15 +40,6 @@ pub struct DefenderParams {
 impl Default for DefenderParams {
     fn default() -> Self {
         DefenderParams { mode: DefenderMode::Off, sample_time: 0.1, a_min: -10.0, a_max: 10.0 }
-    }
-}
-
-impl DefenderParams {
-    pub fn validate(&self) -> Result<(), ParamError> {
-        check("defender.sample_time", self.sample_time, Range::positive())?;
-        check("defender.a_min", self.a_min, Range::non_positive())?;
-        check("defender.a_max", self.a_max, Range::non_negative())?;
-        Ok(())
     }
 }
 

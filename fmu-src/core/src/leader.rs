@@ -7,7 +7,6 @@
 //! In the external mode the caller provides `w_c` and `a_c` at each step (platoon chaining);
 //! the model then extrapolates `w_c(t) = w_c + a_c·(t − t_k)` over the step.
 
-use crate::error::{check, ParamError, Range};
 use serde::{Deserialize, Serialize};
 use std::sync::OnceLock;
 
@@ -69,14 +68,6 @@ pub struct LeaderParams {
 impl Default for LeaderParams {
     fn default() -> Self {
         LeaderParams { profile: LeaderProfile::Us06, time_offset: 0.0, initial_speed: 0.0 }
-    }
-}
-
-impl LeaderParams {
-    pub fn validate(&self) -> Result<(), ParamError> {
-        check("leader.time_offset", self.time_offset, Range::non_negative())?;
-        check("leader.initial_speed", self.initial_speed, Range::non_negative())?;
-        Ok(())
     }
 }
 

@@ -22,6 +22,7 @@ pub mod leader;
 pub mod metrics;
 pub mod model;
 pub mod noise;
+pub mod parameters;
 pub mod policy;
 pub mod residual;
 pub mod scenario;

@@ -27,7 +27,7 @@ crate::enumeration! {
     pub enum WindowPolicy: "voltage-window policy" {
         #[default]
         Error = "error": "Stop the run with a voltage-window error.",
-        Warn = "warn": "Keep going; the window_violation output counts the violations.",
+        Warn = "warn": "Keep going (the model counts the internal steps where V left the window).",
     }
 }
 
@@ -62,18 +62,11 @@ pub struct Params {
 }
 
 impl Params {
-    /// Check every parameter against its physical range.
+    /// Check every parameter against its range ([`crate::parameters`]), then the cross-field
+    /// constraints of the blocks.
     pub fn validate(&self) -> Result<(), ParamError> {
-        self.cacc.validate()?;
-        self.vehicle.validate()?;
-        self.battery.validate()?;
-        self.bms.validate()?;
-        self.leader.validate()?;
-        self.residual.validate()?;
-        self.defender.validate()?;
-        self.noise.validate()?;
-        check("solver.internal_step", self.solver.internal_step, Range::left_open(0.0, 1.0))?;
-        Ok(())
+        crate::parameters::check_ranges(self)?;
+        self.battery.check_consistency()
     }
 }
 

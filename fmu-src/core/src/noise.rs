@@ -9,7 +9,6 @@
 //! normals from the Box–Muller transform; its whole state is four `u64`, part of the model's
 //! plain-data state, so a snapshot reproduces the continuation of a noisy run bitwise.
 
-use crate::error::{check, ParamError, Range};
 use serde::{Deserialize, Serialize};
 
 /// One measured channel: standard deviation and constant bias, in the channel's unit.
@@ -98,15 +97,6 @@ impl NoiseParams {
             voltage: ch(TYPICAL_SIGMA[VOLTAGE]),
             current: ch(TYPICAL_SIGMA[CURRENT]),
         }
-    }
-
-    pub fn validate(&self) -> Result<(), ParamError> {
-        check("noise.seed", self.seed as f64, Range::closed(0.0, MAX_SEED as f64))?;
-        for (name, c) in self.channels() {
-            check(&format!("{name}.sigma"), c.sigma, Range::non_negative())?;
-            check(&format!("{name}.bias"), c.bias, Range::finite())?;
-        }
-        Ok(())
     }
 
     /// Whether any channel draws random numbers.

@@ -12,7 +12,6 @@
 //! output injection: `ĉ̇ = f(ĉ, I + ΔI) + ℓ·(V − V̂)·[c_max,n; −c_max,p]`, `r_b = V − V̂`.
 
 use crate::cacc::CaccParams;
-use crate::error::{check, ParamError, Range};
 use nalgebra::Matrix3;
 use serde::{Deserialize, Serialize};
 
@@ -33,12 +32,6 @@ impl Default for ResidualParams {
 }
 
 impl ResidualParams {
-    pub fn validate(&self) -> Result<(), ParamError> {
-        check("residual.lambda", self.lambda, Range::non_negative())?;
-        check("residual.observer_gain", self.observer_gain, Range::non_negative())?;
-        Ok(())
-    }
-
     /// The estimator pole actually used: λ, or 1/τ when λ = 0.
     pub fn effective_lambda(&self, tau: f64) -> f64 {
         if self.lambda > 0.0 {

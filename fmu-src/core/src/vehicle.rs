@@ -11,7 +11,6 @@
 //! soon as the actuator pushes forward. The integrator takes the mode at the start of each step
 //! ([`holds`]) and splits a step at the located crossing of w = 0 (see `Model::advance_to`).
 
-use crate::error::{check, ParamError, Range};
 use serde::{Deserialize, Serialize};
 
 /// Vehicle parameters.
@@ -27,12 +26,6 @@ pub struct VehicleParams {
 impl Default for VehicleParams {
     fn default() -> Self {
         VehicleParams { tau: 0.6, brake_hold: true }
-    }
-}
-
-impl VehicleParams {
-    pub fn validate(&self) -> Result<(), ParamError> {
-        check("vehicle.tau", self.tau, Range::positive())
     }
 }
 

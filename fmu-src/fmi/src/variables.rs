@@ -6,18 +6,17 @@
 //! ([`crate::xml`]), the documentation ([`crate::docs`]), the GUID and the FMU-state format
 //! all come from this table, so value references can never drift between them.
 //!
-//! - Parameters are named by the dotted path of the field of [`caev_core::Params`] they set
-//!   (`cacc.h`, `battery.anode.radius`, …), which is also the name the core's
-//!   [`caev_core::ParamError`] uses, so messages line up. Their start values are
-//!   `Params::default()` and their ranges those of `Params::validate`.
+//! - Parameters are the core's parameter table ([`caev_core::parameters`]), in its order:
+//!   named by the dotted path of the field of [`caev_core::Params`] they set (`cacc.h`,
+//!   `battery.anode.radius`, …), with its units, ranges and descriptions; this table adds the
+//!   FMI side (value reference, Real or Integer, fixed or tunable). Their start values are
+//!   `Params::default()`.
 //! - Inputs are the attack signals, for `leader.profile = 4` (external) the predecessor's
 //!   speed and acceleration, and for `defender.mode = 4` (external) the agent's action u_RL.
 //! - Outputs are every signal of [`caev_core::SIGNALS`] except `time`.
 
-use caev_core::defender::DefenderMode;
-use caev_core::leader::LeaderProfile as Profile;
-use caev_core::model::WindowPolicy;
-use caev_core::{bms::PowerLoop, Enumeration, Inputs, Outputs, Params, Range, SIGNALS};
+use caev_core::parameters::parameters;
+use caev_core::{Inputs, Outputs, Params, Range, SIGNALS};
 use std::sync::LazyLock;
 
 /// FMI base type of a variable.
@@ -238,212 +237,6 @@ const ALL_INPUTS: &[&str] = &[IN_DELTA_A, IN_DELTA_I, IN_W_C, IN_A_C, IN_U_RL];
 /// only acts through the next agent sample).
 const LOOP_INPUTS: &[&str] = &[IN_DELTA_A, IN_DELTA_I, IN_W_C, IN_A_C];
 
-const POSITIVE: Option<Range> = Some(Range::positive());
-const NON_NEGATIVE: Option<Range> = Some(Range::non_negative());
-const FINITE: Option<Range> = Some(Range::finite());
-
-macro_rules! real {
-    ($($field:ident).+, $unit:expr, $range:expr, $desc:expr) => {
-        ParamDecl {
-            name: stringify!($($field).+),
-            ty: Type::Real,
-            variability: Variability::Fixed,
-            unit: $unit,
-            description: $desc,
-            range: $range,
-            codes: &[],
-            get: |p: &Params| p.$($field).+,
-            set: |p: &mut Params, v: f64| p.$($field).+ = v,
-        }
-    };
-}
-
-struct ParamDecl {
-    name: &'static str,
-    ty: Type,
-    variability: Variability,
-    unit: &'static str,
-    description: &'static str,
-    range: Option<Range>,
-    codes: &'static [&'static str],
-    get: fn(&Params) -> f64,
-    set: fn(&mut Params, f64),
-}
-
-impl ParamDecl {
-    fn tunable(mut self) -> Self {
-        self.variability = Variability::Tunable;
-        self
-    }
-}
-
-/// Codes of the on/off Integer parameters (booleans of the model).
-pub const SWITCH_CODES: &[&str] = &["off", "on"];
-pub const BRAKE_CODES: &[&str] = &["linear", "hold"];
-
-fn code_range(codes: &[&str]) -> Option<Range> {
-    Some(Range::closed(0.0, (codes.len() - 1) as f64))
-}
-
-/// The FMU code of an enumeration value (a caller-supplied policy, which has none, cannot be
-/// selected through the FMU and reads as the embedded policy's code).
-fn code_of<T: Enumeration>(v: T) -> f64 {
-    v.code().or(DefenderMode::Ppo.code()).unwrap_or(0) as f64
-}
-
-/// The enumeration value of an FMU code (the range check has already accepted it).
-fn from_code<T: Enumeration>(v: f64) -> T {
-    T::from_code(v as i64).unwrap_or_default()
-}
-
-#[rustfmt::skip]
-fn param_decls() -> Vec<ParamDecl> {
-    use caev_core::battery::{MAX_SHELLS, MIN_SHELLS};
-    vec![
-        real!(cacc.h, "s", POSITIVE, "Time headway h"),
-        real!(cacc.kp, "1/s2", NON_NEGATIVE, "CACC proportional gain k_p"),
-        real!(cacc.kd, "1/s", NON_NEGATIVE, "CACC derivative gain k_d"),
-        real!(cacc.dr, "m", NON_NEGATIVE, "Standstill distance d_r (unsafe region d < d_r)"),
-        real!(vehicle.tau, "s", POSITIVE, "Powertrain lag tau (the paper uses tau = h)"),
-        ParamDecl {
-            name: "vehicle.brake_hold",
-            ty: Type::Integer,
-            variability: Variability::Fixed,
-            unit: "",
-            description: "Brakes at standstill: 0 = linear (the paper's model, brakes through zero into reverse), 1 = hold (w >= 0)",
-            range: code_range(BRAKE_CODES),
-            codes: BRAKE_CODES,
-            get: |p| p.vehicle.brake_hold as u8 as f64,
-            set: |p, v| p.vehicle.brake_hold = v == 1.0,
-        },
-        real!(battery.anode.radius, "m", POSITIVE, "Anode particle radius R_p,n"),
-        real!(battery.anode.diffusivity, "m2/s", POSITIVE, "Anode solid diffusivity D_n"),
-        real!(battery.anode.c_max, "mol/m3", POSITIVE, "Anode maximum concentration c_max,n"),
-        real!(battery.anode.thickness, "m", POSITIVE, "Anode thickness L_n"),
-        real!(battery.anode.active_fraction, "1", Some(Range::left_open(0.0, 1.0)), "Anode active volume fraction eps_s,n"),
-        real!(battery.anode.c_init, "mol/m3", POSITIVE, "Anode initial concentration (must be < c_max,n)"),
-        real!(battery.anode.m_ref, "A.m2.5/mol1.5", POSITIVE, "Anode exchange-current constant m_ref,n [(A/m2)(m3/mol)^1.5]"),
-        real!(battery.cathode.radius, "m", POSITIVE, "Cathode particle radius R_p,p"),
-        real!(battery.cathode.diffusivity, "m2/s", POSITIVE, "Cathode solid diffusivity D_p"),
-        real!(battery.cathode.c_max, "mol/m3", POSITIVE, "Cathode maximum concentration c_max,p"),
-        real!(battery.cathode.thickness, "m", POSITIVE, "Cathode thickness L_p"),
-        real!(battery.cathode.active_fraction, "1", Some(Range::left_open(0.0, 1.0)), "Cathode active volume fraction eps_s,p"),
-        real!(battery.cathode.c_init, "mol/m3", POSITIVE, "Cathode initial concentration (must be < c_max,p)"),
-        real!(battery.cathode.m_ref, "A.m2.5/mol1.5", POSITIVE, "Cathode exchange-current constant m_ref,p [(A/m2)(m3/mol)^1.5]"),
-        real!(battery.area, "m2", POSITIVE, "Electrode plate area A"),
-        real!(battery.c_electrolyte, "mol/m3", POSITIVE, "Electrolyte concentration c_e"),
-        real!(battery.temperature, "K", POSITIVE, "Cell temperature T (isothermal)"),
-        real!(battery.contact_resistance, "Ohm", NON_NEGATIVE, "Contact (film) resistance R_f"),
-        real!(battery.v_min, "V", NON_NEGATIVE, "Lower end of the voltage window"),
-        real!(battery.v_max, "V", POSITIVE, "Upper end of the voltage window (must be > v_min)"),
-        ParamDecl {
-            name: "battery.shells",
-            ty: Type::Integer,
-            variability: Variability::Fixed,
-            unit: "",
-            description: "Radial resolution M: finite-volume shells per particle",
-            range: Some(Range::closed(MIN_SHELLS as f64, MAX_SHELLS as f64)),
-            codes: &[],
-            get: |p| p.battery.shells as f64,
-            set: |p, v| p.battery.shells = v as usize,
-        },
-        ParamDecl {
-            name: "bms.mode",
-            ty: Type::Integer,
-            variability: Variability::Fixed,
-            unit: "",
-            description: "Power-loop mode: 0 = ideal (sensed power = request), 1 = literal (paper Eq. 10 with K_b)",
-            range: code_range(PowerLoop::CODE_NAMES),
-            codes: PowerLoop::CODE_NAMES,
-            get: |p| code_of(p.bms.mode),
-            set: |p, v| p.bms.mode = from_code(v),
-        },
-        real!(bms.kappa, "W.s2/m", POSITIVE, "u/P converter gain kappa"),
-        real!(bms.kb, "A/W", POSITIVE, "BMS proportional gain K_b (literal power loop)"),
-        ParamDecl {
-            name: "bms.current_limit",
-            ty: Type::Integer,
-            variability: Variability::Fixed,
-            unit: "",
-            description: "BMS current window [-I_ch, I_dis] and [v_min, v_max]: 0 = off (an infeasible request or V outside the window fails the step), 1 = on (the current saturates at the window's edge)",
-            range: code_range(SWITCH_CODES),
-            codes: SWITCH_CODES,
-            get: |p| p.bms.current_limit as u8 as f64,
-            set: |p, v| p.bms.current_limit = v == 1.0,
-        },
-        real!(bms.i_discharge_max, "A", POSITIVE, "BMS discharge current limit I_dis"),
-        real!(bms.i_charge_max, "A", POSITIVE, "BMS charge (regeneration) current limit I_ch: I >= -I_ch"),
-        ParamDecl {
-            name: "leader.profile",
-            ty: Type::Integer,
-            variability: Variability::Fixed,
-            unit: "",
-            description: "Leader speed source: 0 = US06, 1 = UDDS, 2 = HWFET, 3 = constant, 4 = external (inputs leader.w_c, leader.a_c)",
-            range: code_range(Profile::CODE_NAMES),
-            codes: Profile::CODE_NAMES,
-            get: |p| code_of(p.leader.profile),
-            set: |p, v| p.leader.profile = from_code(v),
-        },
-        real!(leader.time_offset, "s", NON_NEGATIVE, "Where in the drive cycle the run starts"),
-        real!(leader.initial_speed, "m/s", NON_NEGATIVE, "Speed added to the cycle (the constant leader's speed)"),
-        real!(residual.lambda, "1/s", NON_NEGATIVE, "Motion-estimator pole lambda (0 selects 1/tau)"),
-        real!(residual.observer_gain, "1/(V.s)", NON_NEGATIVE, "Battery-observer voltage-injection gain"),
-        ParamDecl {
-            name: "defender.mode",
-            ty: Type::Integer,
-            variability: Variability::Tunable,
-            unit: "",
-            description: "Defender: 0 = off, 1 = model-based baseline, 2 = oracle (knows the attack), \
-                          3 = ppo (the recommended learned policy embedded at build time), 4 = external (input defender.u_rl), \
-                          5 = ppo_paper (the paper-faithful learned policy of [e, r_v], embedded)",
-            range: code_range(DefenderMode::CODE_NAMES),
-            codes: DefenderMode::CODE_NAMES,
-            get: |p| code_of(p.defender.mode),
-            set: |p, v| p.defender.mode = from_code(v),
-        },
-        real!(defender.sample_time, "s", POSITIVE, "Agent sample time T_s"),
-        real!(defender.a_min, "m/s2", Some(Range::non_positive()), "Lower action bound a_min of u_RL").tunable(),
-        real!(defender.a_max, "m/s2", NON_NEGATIVE, "Upper action bound a_max of u_RL").tunable(),
-        ParamDecl {
-            name: "noise.seed",
-            ty: Type::Integer,
-            variability: Variability::Fixed,
-            unit: "",
-            description: "Seed of the measurement-noise generator (xoshiro256**)",
-            range: Some(Range::closed(0.0, caev_core::noise::MAX_SEED as f64)),
-            codes: &[],
-            get: |p| p.noise.seed as f64,
-            set: |p, v| p.noise.seed = v as u64,
-        },
-        real!(noise.gap.sigma, "m", NON_NEGATIVE, "Measurement noise: standard deviation on the gap d"),
-        real!(noise.gap.bias, "m", FINITE, "Measurement noise: constant bias on the gap d"),
-        real!(noise.speed.sigma, "m/s", NON_NEGATIVE, "Measurement noise: standard deviation on the ego speed w"),
-        real!(noise.speed.bias, "m/s", FINITE, "Measurement noise: constant bias on the ego speed w"),
-        real!(noise.accel.sigma, "m/s2", NON_NEGATIVE, "Measurement noise: standard deviation on the ego acceleration a"),
-        real!(noise.accel.bias, "m/s2", FINITE, "Measurement noise: constant bias on the ego acceleration a"),
-        real!(noise.pred_speed.sigma, "m/s", NON_NEGATIVE, "Measurement noise: standard deviation on the received predecessor speed w_c"),
-        real!(noise.pred_speed.bias, "m/s", FINITE, "Measurement noise: constant bias on the received predecessor speed w_c"),
-        real!(noise.pred_accel.sigma, "m/s2", NON_NEGATIVE, "Measurement noise: standard deviation on the received predecessor acceleration a_c"),
-        real!(noise.pred_accel.bias, "m/s2", FINITE, "Measurement noise: constant bias on the received predecessor acceleration a_c"),
-        real!(noise.voltage.sigma, "V", NON_NEGATIVE, "Measurement noise: standard deviation on the terminal voltage V"),
-        real!(noise.voltage.bias, "V", FINITE, "Measurement noise: constant bias on the terminal voltage V"),
-        real!(noise.current.sigma, "A", NON_NEGATIVE, "Measurement noise: standard deviation on the current sensor (observer input)"),
-        real!(noise.current.bias, "A", FINITE, "Measurement noise: constant bias on the current sensor (observer input)"),
-        real!(solver.internal_step, "s", Some(Range::left_open(0.0, 1.0)), "Internal RK4 step (independent of the communication step)"),
-        ParamDecl {
-            name: "solver.voltage_window",
-            ty: Type::Integer,
-            variability: Variability::Fixed,
-            unit: "",
-            description: "When V leaves [v_min, v_max]: 0 = error (the step fails), 1 = warn (keep going)",
-            range: code_range(WindowPolicy::CODE_NAMES),
-            codes: WindowPolicy::CODE_NAMES,
-            get: |p| code_of(p.solver.voltage_window),
-            set: |p, v| p.solver.voltage_window = from_code(v),
-        },
-    ]
-}
-
 /// Direct feedthrough of each output signal: which inputs change it at the same instant,
 /// given the state. `None` for a signal this table does not know (treated as depending on
 /// every input; a test fails until it is classified).
@@ -574,19 +367,19 @@ fn is_discrete_signal(signal: &str) -> bool {
 fn build() -> Table {
     let defaults = Params::default();
     let mut vars = Vec::new();
-    for (k, d) in param_decls().into_iter().enumerate() {
+    for (k, d) in parameters().iter().enumerate() {
         vars.push(Variable {
             name: d.name,
             vr: VR_PARAMS + k as u32,
-            ty: d.ty,
+            ty: if d.is_integer() { Type::Integer } else { Type::Real },
             causality: Causality::Parameter,
-            variability: d.variability,
+            variability: if d.tunable { Variability::Tunable } else { Variability::Fixed },
             initial: Initial::Exact,
             start: Some((d.get)(&defaults)),
             unit: d.unit,
-            description: d.description,
-            range: d.range,
-            codes: d.codes,
+            description: &d.description,
+            range: Some(d.range),
+            codes: d.codes(),
             access: Access::Param { get: d.get, set: d.set },
         });
     }
