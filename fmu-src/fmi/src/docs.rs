@@ -3,6 +3,8 @@
 
 use crate::variables::{Causality, Variable, TABLE};
 use crate::xml::{self, MODEL_IDENTIFIER};
+use caev_core::leader::LeaderProfile;
+use caev_core::{DefenderMode, Enumeration};
 
 fn start_text(v: &Variable) -> String {
     match (v.start, v.ty) {
@@ -24,34 +26,50 @@ fn esc(s: &str) -> String {
     s.replace('&', "&amp;").replace('<', "&lt;").replace('>', "&gt;").replace('"', "&quot;")
 }
 
-const SUMMARY: &[&str] = &[
-    "The ego vehicle (first follower) of a CACC platoon: third-order longitudinal dynamics \
-     with powertrain lag tau, constant time-headway spacing e = d - h*w - d_r and the request \
-     u_req' = kp*e + kd*de/dt + a_c + Delta_a.",
-    "The request passes the u/P converter (P_req = kappa*u_cmd, u_cmd = u_req' + u_RL) and a \
-     BMS current loop into a single-particle-model lithium-ion cell (finite-volume radial \
-     diffusion in both electrodes, Butler-Volmer overpotentials, Ramadass 2004 parameters); \
-     the delivered power P = V*I drives the vehicle (u = P/kappa). The BMS keeps the current \
-     inside its window (bms.i_discharge_max, bms.i_charge_max and the cell's voltage window; \
-     output bms_limit, log category logBmsLimit) and the brakes hold the car at standstill \
-     (vehicle.brake_hold); optional seeded measurement noise (noise.*) acts on what the \
-     residual generators and defenders read.",
-    "Attacks: Delta_a on the communicated predecessor acceleration, Delta_I on the battery \
-     current sensor (inputs attack.delta_a, attack.delta_i). Residuals: a motion estimator \
-     (r_v = a - a_hat) and a battery observer (r_b = V - V_hat). Defenders (defender.mode), \
-     sampled every defender.sample_time and saturated at [a_min, a_max]: 0 off, 1 baseline \
-     (model-based: cancels the disturbance estimated from r_v), 2 oracle (the bound: knows \
-     the attack), 3 ppo (the recommended learned policy embedded at build time: an \
-     incremental residual policy on the baseline, zero at zero residual by construction), 4 \
-     external (the input defender.u_rl from an outside agent), 5 ppo_paper (the paper-faithful \
-     learned policy of [e, r_v], embedded too).",
-    "The leader follows US06, UDDS, HWFET, a constant speed, or the inputs leader.w_c and \
-     leader.a_c (profile 4), so followers can be chained into a platoon.",
-    "The model integrates with fixed-step RK4 at solver.internal_step, independent of the \
-     communication step; a model failure (with bms.current_limit = 0: no root of the power \
-     equation, a stoichiometry or voltage-window violation) makes fmi2DoStep return fmi2Discard with the reason, and \
-     fmi2GetRealStatus(fmi2LastSuccessfulTime) tells where it stopped.",
-];
+/// `"0 off: …. 1 baseline: …."`: an enumeration's coded variants with their descriptions, from
+/// the core's table.
+fn coded_variants<T: Enumeration>() -> String {
+    let each: Vec<String> =
+        T::all().filter_map(|v| v.code().map(|k| format!("{k} {}: {}", v.name(), v.description()))).collect();
+    each.join(" ")
+}
+
+/// The model summary: one paragraph each.
+fn summary() -> Vec<String> {
+    vec![
+        "The ego vehicle (first follower) of a CACC platoon: third-order longitudinal dynamics \
+         with powertrain lag tau, constant time-headway spacing e = d - h*w - d_r and the request \
+         u_req' = kp*e + kd*de/dt + a_c + Delta_a."
+            .into(),
+        "The request passes the u/P converter (P_req = kappa*u_cmd, u_cmd = u_req' + u_RL) and a \
+         BMS current loop into a single-particle-model lithium-ion cell (finite-volume radial \
+         diffusion in both electrodes, Butler-Volmer overpotentials, Ramadass 2004 parameters); \
+         the delivered power P = V*I drives the vehicle (u = P/kappa). The BMS keeps the current \
+         inside its window (bms.i_discharge_max, bms.i_charge_max and the cell's voltage window; \
+         output bms_limit, log category logBmsLimit) and the brakes hold the car at standstill \
+         (vehicle.brake_hold); optional seeded measurement noise (noise.*) acts on what the \
+         residual generators and defenders read."
+            .into(),
+        format!(
+            "Attacks: Delta_a on the communicated predecessor acceleration, Delta_I on the battery \
+             current sensor (inputs attack.delta_a, attack.delta_i). Residuals: a motion estimator \
+             (r_v = a - a_hat) and a battery observer (r_b = V - V_hat). Defenders (defender.mode), \
+             sampled every defender.sample_time and saturated at [a_min, a_max]: {} The external \
+             defender reads the input defender.u_rl.",
+            coded_variants::<DefenderMode>()
+        ),
+        format!(
+            "The leader (leader.profile): {} The external leader reads the inputs leader.w_c and \
+             leader.a_c, so followers can be chained into a platoon.",
+            coded_variants::<LeaderProfile>()
+        ),
+        "The model integrates with fixed-step RK4 at solver.internal_step, independent of the \
+         communication step; a model failure (with bms.current_limit = 0: no root of the power \
+         equation, a stoichiometry or voltage-window violation) makes fmi2DoStep return fmi2Discard with the reason, and \
+         fmi2GetRealStatus(fmi2LastSuccessfulTime) tells where it stopped."
+            .into(),
+    ]
+}
 
 /// `documentation/index.html`.
 pub fn index_html() -> String {
@@ -71,8 +89,8 @@ pub fn index_html() -> String {
         xml::DEFAULT_STEP
     ));
     h.push_str("<h2>Model</h2>\n");
-    for p in SUMMARY {
-        h.push_str(&format!("<p>{}</p>\n", esc(p)));
+    for p in summary() {
+        h.push_str(&format!("<p>{}</p>\n", esc(&p)));
     }
     h.push_str(
         "<h2>Variables</h2>\n<table>\n<tr><th>name</th><th>vr</th><th>causality</th>\
@@ -129,14 +147,25 @@ pub fn variables_markdown() -> String {
 mod tests {
     use super::*;
 
-    /// The model summary names every defender mode with its code, as the variable table has them.
+    /// The documentation page lists every coded defender mode and leader profile with its code
+    /// and description, as the core's enumeration tables and the variable table have them.
     #[test]
-    fn summary_lists_every_defender_mode() {
+    fn the_page_lists_every_defender_mode_and_leader_profile() {
+        let page = index_html();
         let mode = TABLE.vars.iter().find(|v| v.name == "defender.mode").expect("defender.mode");
-        assert!(mode.codes.len() >= 5, "{:?}", mode.codes);
-        let summary = SUMMARY.join(" ");
-        for (k, name) in mode.codes.iter().enumerate() {
-            assert!(summary.contains(&format!("{k} {name}")), "mode {k} = {name} missing from the summary");
+        assert_eq!(mode.codes, DefenderMode::CODE_NAMES);
+        let mut listed = 0;
+        for v in DefenderMode::all() {
+            let Some(k) = v.code() else { continue };
+            let entry = format!("{k} {}: {}", v.name(), v.description());
+            assert!(page.contains(&esc(&entry)), "mode {k} = {} missing from the page", v.name());
+            listed += 1;
+        }
+        assert_eq!(listed, mode.codes.len());
+        assert!(listed >= 6, "{listed}");
+        for v in LeaderProfile::all() {
+            let entry = format!("{} {}: {}", v.code().unwrap(), v.name(), v.description());
+            assert!(page.contains(&esc(&entry)), "profile {} missing from the page", v.name());
         }
     }
 }

@@ -10,8 +10,9 @@
 #![allow(non_snake_case, clippy::missing_safety_doc)]
 
 use crate::fmi2::*;
-use crate::instance::{mask, Failure, Instance, Phase, Res};
+use crate::instance::{Failure, Instance, Res};
 use crate::logging::{self, Category, Logger};
+use crate::phase::{mask, Phase};
 use crate::snapshot::{self, FmuState};
 use crate::variables::Type;
 use crate::xml;

@@ -1,97 +1,18 @@
-//! One FMU instance: the FMI state machine, time bookkeeping and the get/set dispatch over
-//! the variable table. No physics here: every number comes from [`caev_core::Model`].
+//! One FMU instance: its calls checked against the state machine ([`crate::phase`]), time
+//! bookkeeping ([`crate::clock`]) and the get/set dispatch over the variable table. No physics here: every number comes from [`caev_core::Model`].
 
+use crate::clock::{time_tolerance, Clock};
 use crate::fmi2::Status;
 use crate::logging::{Category, Logger};
+use crate::phase::Phase;
 use crate::variables::{Access, Causality, Type, Variable, TABLE};
 use caev_core::{Inputs, Model, ModelError, Outputs, ParamError, Params};
-use std::fmt;
 
 /// Marks a live instance (first field, checked on every call).
 pub const INSTANCE_MAGIC: u64 = 0x5345_4355_5245_4341; // "SECURECA"
 
 /// Bound on the work of one `fmi2DoStep`: internal steps plus agent samples.
 pub const MAX_WORK_PER_STEP: f64 = 1e7;
-
-/// States of the FMI 2.0 Co-Simulation state machine (bit flags, as the Reference FMUs' masks).
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-#[repr(u32)]
-pub enum Phase {
-    Instantiated = 1 << 0,
-    InitializationMode = 1 << 1,
-    StepComplete = 1 << 2,
-    StepInProgress = 1 << 3,
-    StepFailed = 1 << 4,
-    StepCanceled = 1 << 5,
-    Terminated = 1 << 6,
-    Error = 1 << 7,
-    Fatal = 1 << 8,
-}
-
-impl Phase {
-    pub const ALL: [Phase; 9] = [
-        Phase::Instantiated,
-        Phase::InitializationMode,
-        Phase::StepComplete,
-        Phase::StepInProgress,
-        Phase::StepFailed,
-        Phase::StepCanceled,
-        Phase::Terminated,
-        Phase::Error,
-        Phase::Fatal,
-    ];
-    #[inline]
-    pub fn bit(self) -> u32 {
-        self as u32
-    }
-    /// Whether `fmi2ExitInitializationMode` has happened (the model then runs).
-    pub fn initialized(self) -> bool {
-        !matches!(self, Phase::Instantiated | Phase::InitializationMode)
-    }
-    pub fn code(self) -> u8 {
-        Phase::ALL.iter().position(|p| *p == self).unwrap_or(0) as u8
-    }
-    pub fn from_code(c: u8) -> Option<Phase> {
-        Phase::ALL.get(c as usize).copied()
-    }
-}
-
-impl fmt::Display for Phase {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        fmt::Debug::fmt(self, f)
-    }
-}
-
-/// Allowed-state masks (the Reference FMUs' `MASK_fmi2…`, Co-Simulation subset).
-pub mod mask {
-    use super::Phase::*;
-    const fn m(p: &[super::Phase]) -> u32 {
-        let mut x = 0;
-        let mut k = 0;
-        while k < p.len() {
-            x |= p[k] as u32;
-            k += 1;
-        }
-        x
-    }
-    pub const ANY_LIVE: u32 =
-        m(&[Instantiated, InitializationMode, StepComplete, StepFailed, StepCanceled, Terminated, Error]);
-    pub const SET_DEBUG_LOGGING: u32 = ANY_LIVE;
-    pub const RESET: u32 = ANY_LIVE;
-    pub const FMU_STATE: u32 = ANY_LIVE;
-    pub const SETUP_EXPERIMENT: u32 = m(&[Instantiated]);
-    pub const ENTER_INIT: u32 = m(&[Instantiated]);
-    pub const EXIT_INIT: u32 = m(&[InitializationMode]);
-    pub const TERMINATE: u32 = m(&[StepComplete, StepFailed]);
-    pub const GET: u32 = m(&[InitializationMode, StepComplete, StepFailed, StepCanceled, Terminated, Error]);
-    pub const SET: u32 = m(&[Instantiated, InitializationMode, StepComplete]);
-    pub const DO_STEP: u32 = m(&[StepComplete]);
-    pub const GET_STATUS: u32 = m(&[StepComplete, StepInProgress, StepFailed, Terminated]);
-    pub const DIRECTIONAL_DERIVATIVE: u32 = GET;
-    pub const SET_INPUT_DERIVATIVES: u32 = m(&[Instantiated, InitializationMode, StepComplete]);
-    pub const GET_OUTPUT_DERIVATIVES: u32 = m(&[StepComplete, StepFailed, StepCanceled, Terminated, Error]);
-    pub const CANCEL_STEP: u32 = m(&[StepInProgress]);
-}
 
 /// Why a call failed: the status to return and the message to log.
 #[derive(Debug, Clone, PartialEq)]
@@ -119,45 +40,6 @@ impl From<ParamError> for Failure {
 }
 
 pub type Res<T = Status> = Result<T, Failure>;
-
-/// Drift-free communication time: `t = base + n·h` while the step size stays the same; a new
-/// step size starts a new run of steps at the current time.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Clock {
-    pub base: f64,
-    pub h: f64,
-    pub n: u64,
-}
-
-impl Clock {
-    pub fn new(t: f64) -> Clock {
-        Clock { base: t, h: 0.0, n: 0 }
-    }
-    #[inline]
-    pub fn now(&self) -> f64 {
-        if self.n == 0 {
-            self.base
-        } else {
-            self.base + self.n as f64 * self.h
-        }
-    }
-    /// The clock after one more step of `h`.
-    #[inline]
-    pub fn advanced(&self, h: f64) -> Clock {
-        if h == self.h {
-            Clock { n: self.n + 1, ..*self }
-        } else {
-            Clock { base: self.now(), h, n: 1 }
-        }
-    }
-}
-
-/// How far `currentCommunicationPoint` may be from the FMU's own time: importers compute time
-/// as `t₀ + n·h` or as `t += h`, which differ by round-off only.
-#[inline]
-pub fn time_tolerance(t: f64, h: f64) -> f64 {
-    1e-6 * h.min(1.0) + 1e-9 * (1.0 + t.abs())
-}
 
 /// A live FMU instance. `#[repr(C)]` so that `magic` is the first word behind the handle.
 #[repr(C)]

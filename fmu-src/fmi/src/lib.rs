@@ -4,7 +4,8 @@
 //!
 //! - [`variables`]: the one variable table (names, value references, causality, start,
 //!   units, ranges) from which everything else is generated;
-//! - [`instance`]: an instance's state machine, time bookkeeping and get/set dispatch;
+//! - [`phase`], [`clock`]: the FMI state machine and the communication clock;
+//! - [`instance`]: an instance: its calls, time bookkeeping and get/set dispatch;
 //! - [`snapshot`]: FMU states and their checked serialized form;
 //! - [`exports`]: the 34 `fmi2…` functions of the C ABI;
 //! - [`xml`], [`docs`]: `modelDescription.xml`, the GUID and the documentation.
@@ -12,11 +13,13 @@
 //! Instances share nothing mutable: the only process-wide data are the immutable variable
 //! table, the GUID and the core's embedded drive cycles.
 
+pub mod clock;
 pub mod docs;
 pub mod exports;
 pub mod fmi2;
 pub mod instance;
 pub mod logging;
+pub mod phase;
 pub mod snapshot;
 pub mod variables;
 pub mod xml;
@@ -83,7 +86,7 @@ mod panic_tests {
             assert_eq!(fmi2DoStep(c, 0.01, 0.01, 0), Status::Fatal as i32);
             // The instance is fatal now: every call but FreeInstance is refused.
             let inst = crate::instance::Instance::from_handle(c).unwrap();
-            assert_eq!(inst.phase, crate::instance::Phase::Fatal);
+            assert_eq!(inst.phase, crate::phase::Phase::Fatal);
             assert_eq!(fmi2DoStep(c, 0.01, 0.01, 0), Status::Error as i32);
             assert_eq!(fmi2Reset(c), Status::Error as i32);
             fmi2FreeInstance(c);

@@ -18,7 +18,8 @@
 //! checks the tag, version, exact length and checksum, then bounds every field (phase code,
 //! flags, each parameter against its range, times, the model state) before anything is used.
 
-use crate::instance::{time_tolerance, Clock, Phase};
+use crate::clock::{time_tolerance, Clock};
+use crate::phase::Phase;
 use crate::variables::{Access, Type, TABLE};
 use caev_core::model::codec::{self, Reader, Writer};
 use caev_core::{Inputs, Params, State};
@@ -281,4 +282,49 @@ fn decode_payload(payload: &[u8]) -> Result<Snapshot, codec::CodecError> {
         model_t_start,
         model_state,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn blob(phase: Phase) -> Vec<u8> {
+        let mut model = caev_core::Model::new(Params::default()).unwrap();
+        model.initialize();
+        serialize(&Snapshot {
+            phase,
+            params: Params::default(),
+            inputs: Inputs::default(),
+            t_start: 0.0,
+            stop_time: None,
+            clock: Clock::new(0.0),
+            last_successful_time: 0.0,
+            model_stale: false,
+            inputs_pending: false,
+            model_params: Params::default(),
+            model_t_start: 0.0,
+            model_state: model.snapshot(),
+        })
+    }
+
+    /// Set the phase byte (after the 16-byte GUID) and fix the checksum.
+    fn with_phase_code(mut b: Vec<u8>, code: u8) -> Vec<u8> {
+        b[HEADER_LEN + 16] = code;
+        let sum = fnv1a64(&[&b[..20], &b[HEADER_LEN..]]);
+        b[20..28].copy_from_slice(&sum.to_le_bytes());
+        b
+    }
+
+    #[test]
+    fn only_the_phases_a_state_can_hold_are_accepted() {
+        let good = blob(Phase::StepComplete);
+        assert_eq!(deserialize(&good).unwrap().phase, Phase::StepComplete);
+        for p in [Phase::Instantiated, Phase::InitializationMode, Phase::StepFailed, Phase::Terminated] {
+            assert_eq!(deserialize(&with_phase_code(good.clone(), p.code())).unwrap().phase, p);
+        }
+        for code in [Phase::StepInProgress.code(), Phase::Fatal.code(), Phase::ALL.len() as u8, 255] {
+            let e = deserialize(&with_phase_code(good.clone(), code)).unwrap_err();
+            assert!(e.contains(&format!("FMI state code {code}")), "{e}");
+        }
+    }
 }
