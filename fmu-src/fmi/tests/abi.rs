@@ -101,9 +101,9 @@ fn parameter_errors_name_the_variable_and_its_range() {
         assert_eq!(f.step(n as f64 * 0.01, 0.01), OK, "{:?}", f.messages());
     }
     assert_eq!(f.get_real("u_rl"), (OK, -3.0));
-    f.set_real("defender.u_rl", 25.0);
+    assert_eq!(f.set_real("defender.u_rl", 25.0), OK);
     for n in 20..40 {
-        f.step(n as f64 * 0.01, 0.01);
+        assert_eq!(f.step(n as f64 * 0.01, 0.01), OK, "{:?}", f.messages());
     }
     assert_eq!(f.get_real("u_rl"), (OK, 10.0), "saturated at a_max");
 
@@ -658,7 +658,9 @@ fn get_types_platform_and_version() {
     let v = unsafe { std::ffi::CStr::from_ptr(fmi2GetVersion()) };
     assert_eq!(p.to_str().unwrap(), "default");
     assert_eq!(v.to_str().unwrap(), "2.0");
-    let _: *const c_char = fmi2GetVersion();
+    // Both are static strings (the host may keep the pointers): the same pointer every call.
+    assert_eq!(fmi2GetVersion(), fmi2GetVersion());
+    assert_eq!(fmi2GetTypesPlatform(), fmi2GetTypesPlatform());
 }
 
 #[test]

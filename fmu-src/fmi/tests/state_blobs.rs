@@ -19,6 +19,7 @@ fn valid_blob() -> &'static [u8] {
         for n in 0..200 {
             assert_eq!(f.step(n as f64 * 0.01, 0.01), OK);
         }
+        assert_eq!(f.last_successful_time(), (OK, T_SAVED));
         let s = f.get_state();
         let b = f.serialize(s);
         f.free_state(s);
@@ -61,11 +62,24 @@ fn apply(b: &mut Vec<u8>, m: &Mutation) {
     }
 }
 
+/// After a restored state, a step may fail in an orderly way (a model failure is a discard, an
+/// illegal call an error) but never with fmi2Fatal, which is also what a panic inside comes back
+/// as.
+fn assert_orderly(status: i32, f: &Fmu) {
+    assert!([OK, WARNING, DISCARD, ERROR].contains(&status), "step status {status}: {:?}", f.messages());
+}
+
+/// The time the valid blob was saved at (200 steps of 0.01 s).
+const T_SAVED: f64 = 2.0;
+
 fn check(bytes: &[u8]) {
     let f = Fmu::new("dst");
     let (st, s) = f.deserialize(bytes);
     if bytes == valid_blob() {
+        // The intact blob is accepted, restores and steps on normally.
         assert_eq!(st, OK);
+        assert_eq!(f.set_state(s), OK, "{:?}", f.messages());
+        assert_eq!(f.step(T_SAVED, 0.01), OK, "{:?}", f.messages());
         f.free_state(s);
         return;
     }
@@ -73,6 +87,11 @@ fn check(bytes: &[u8]) {
     assert!(s.is_null());
     let m = f.last_message();
     assert!(m.contains("rejected serialized FMU state"), "{m}");
+}
+
+#[test]
+fn the_intact_blob_is_accepted_and_steps_on() {
+    check(valid_blob());
 }
 
 proptest! {
@@ -106,9 +125,14 @@ proptest! {
         let f = Fmu::new("forged");
         let (st, s) = f.deserialize(&b);
         if st == OK {
-            // Accepted: it must then also be usable without crashing or hanging.
+            // Accepted: it must then also be usable without crashing or hanging, and the
+            // unchanged blob (the byte written was the one there) steps normally.
             prop_assert_eq!(f.set_state(s), OK, "{:?}", f.messages());
-            let _ = f.step(2.0, 0.01);
+            let status = f.step(T_SAVED, 0.01);
+            assert_orderly(status, &f);
+            if b == valid_blob() {
+                prop_assert_eq!(status, OK, "{:?}", f.messages());
+            }
             f.free_state(s);
         } else {
             prop_assert_eq!(st, ERROR);

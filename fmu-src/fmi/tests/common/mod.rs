@@ -67,6 +67,7 @@ pub fn callbacks(log: &Log) -> fmi2CallbackFunctions {
 }
 
 pub const OK: i32 = 0;
+pub const WARNING: i32 = 1;
 pub const DISCARD: i32 = 2;
 pub const ERROR: i32 = 3;
 pub const FATAL: i32 = 4;
