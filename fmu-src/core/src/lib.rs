@@ -18,6 +18,7 @@ pub mod defender;
 pub mod enumeration;
 mod enumeration_clap;
 pub mod error;
+pub mod inputs;
 pub mod leader;
 pub mod metrics;
 pub mod model;

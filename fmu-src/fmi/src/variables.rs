@@ -11,10 +11,12 @@
 //!   `battery.anode.radius`, …), with its units, ranges and descriptions; this table adds the
 //!   FMI side (value reference, Real or Integer, fixed or tunable). Their start values are
 //!   `Params::default()`.
-//! - Inputs are the attack signals, for `leader.profile = 4` (external) the predecessor's
-//!   speed and acceleration, and for `defender.mode = 4` (external) the agent's action u_RL.
+//! - Inputs are the core's input table ([`caev_core::inputs`]): the attack signals, for the
+//!   external leader the predecessor's speed and acceleration, and for the external defender
+//!   the agent's action u_RL.
 //! - Outputs are every signal of [`caev_core::SIGNALS`] except `time`.
 
+use caev_core::inputs::inputs;
 use caev_core::parameters::parameters;
 use caev_core::{Inputs, Outputs, Params, Range, SIGNALS};
 use std::sync::LazyLock;
@@ -227,11 +229,11 @@ pub const VR_INPUTS: u32 = 100;
 pub const VR_OUTPUTS: u32 = 1000;
 
 /// Input names (also the names used in `depends_on`).
-pub const IN_DELTA_A: &str = "attack.delta_a";
-pub const IN_DELTA_I: &str = "attack.delta_i";
-pub const IN_W_C: &str = "leader.w_c";
-pub const IN_A_C: &str = "leader.a_c";
-pub const IN_U_RL: &str = "defender.u_rl";
+pub const IN_DELTA_A: &str = caev_core::inputs::DELTA_A;
+pub const IN_DELTA_I: &str = caev_core::inputs::DELTA_I;
+pub const IN_W_C: &str = caev_core::inputs::W_C;
+pub const IN_A_C: &str = caev_core::inputs::A_C;
+pub const IN_U_RL: &str = caev_core::inputs::U_RL;
 const ALL_INPUTS: &[&str] = &[IN_DELTA_A, IN_DELTA_I, IN_W_C, IN_A_C, IN_U_RL];
 /// The inputs that reach the algebraic power loop at the same instant (u_RL from the input
 /// only acts through the next agent sample).
@@ -383,59 +385,21 @@ fn build() -> Table {
             access: Access::Param { get: d.get, set: d.set },
         });
     }
-    type InputDecl = (&'static str, &'static str, &'static str, fn(&Inputs) -> f64, fn(&mut Inputs, f64));
-    let inputs: [InputDecl; 5] = [
-        (
-            IN_DELTA_A,
-            "m/s2",
-            "Acceleration attack Delta_a, added to the communicated a_c",
-            |i| i.delta_a,
-            |i, v| i.delta_a = v,
-        ),
-        (
-            IN_DELTA_I,
-            "A",
-            "Current-sensor attack Delta_I, added to the sensed battery current",
-            |i| i.delta_i,
-            |i, v| i.delta_i = v,
-        ),
-        (
-            IN_W_C,
-            "m/s",
-            "Predecessor speed w_c (used when leader.profile = 4, external)",
-            |i| i.w_c,
-            |i, v| i.w_c = v,
-        ),
-        (
-            IN_A_C,
-            "m/s2",
-            "Predecessor acceleration a_c (used when leader.profile = 4, external)",
-            |i| i.a_c,
-            |i, v| i.a_c = v,
-        ),
-        (
-            IN_U_RL,
-            "m/s2",
-            "Defender action u_RL from an external agent (used when defender.mode = 4, sampled every T_s)",
-            |i| i.u_rl,
-            |i, v| i.u_rl = v,
-        ),
-    ];
     let start_inputs = Inputs::default();
-    for (k, (name, unit, description, get, set)) in inputs.into_iter().enumerate() {
+    for (k, d) in inputs().iter().enumerate() {
         vars.push(Variable {
-            name,
+            name: d.name,
             vr: VR_INPUTS + k as u32,
             ty: Type::Real,
             causality: Causality::Input,
             variability: Variability::Continuous,
             initial: Initial::Unspecified,
-            start: Some(get(&start_inputs)),
-            unit,
-            description,
+            start: Some((d.get)(&start_inputs)),
+            unit: d.unit,
+            description: &d.description,
             range: Some(Range::finite()),
             codes: &[],
-            access: Access::Input { get, set },
+            access: Access::Input { get: d.get, set: d.set },
         });
     }
     for (k, s) in SIGNALS.iter().filter(|s| s.name != "time").enumerate() {
