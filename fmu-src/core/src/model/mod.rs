@@ -10,6 +10,7 @@
 //! are re-exported here (`model::Params`, `model::State`, …).
 
 mod closed_loop;
+pub mod codec;
 mod instance;
 mod outputs;
 mod params;
