@@ -139,7 +139,7 @@ where
 /// One cell of a traced (Δa × |ΔI|) map, with the fields the map figures read.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct MapCell {
-    pub defender: usize,
+    pub defender: caev_core::DefenderMode,
     pub delta_a: f64,
     pub delta_i: f64,
     pub safe: bool,
@@ -154,7 +154,7 @@ pub struct MapCell {
 pub fn trace_map(
     fmu: &crate::importer::Fmu,
     cache: &crate::sweep::Cache,
-    defenders: &[usize],
+    defenders: &[caev_core::DefenderMode],
     n: usize,
     s: &crate::sweep::Settings,
 ) -> Result<Vec<MapCell>> {
@@ -174,10 +174,7 @@ pub fn trace_map(
             Ok(p.safe)
         })?;
         if region.rows_fell_back {
-            eprintln!(
-                "map ({}): the region is not monotone in Δa here; rows bisected independently",
-                crate::sweep::DEFENDERS[d]
-            );
+            eprintln!("map ({}): the region is not monotone in Δa here; rows bisected independently", d);
         }
         let stops = stops.into_inner().unwrap_or_default();
         for i in 0..n {

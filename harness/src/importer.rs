@@ -45,6 +45,8 @@ pub enum ImportError {
     UnknownVariable { fmu: String, name: String },
     #[error("{fmu}: variable `{name}` is a {kind} variable; cannot set or get it as Real/Integer")]
     VariableType { fmu: String, name: String, kind: String },
+    #[error("{fmu}: `{name}` = {value}: this mode has no FMU code (it cannot be set through the FMU)")]
+    NoCode { fmu: String, name: String, value: &'static str },
     #[error("{fmu}: {function} returned {status}{context}")]
     Call { fmu: String, function: &'static str, status: String, context: String },
 }
@@ -516,6 +518,22 @@ impl Slave<'_> {
                 fmu: self.fmu.name.clone(),
                 name: name.to_string(),
                 kind: "String".into(),
+            }),
+        }
+    }
+
+    /// Set an enumeration-like Integer parameter to a core mode's code.
+    pub fn set_enum<T: caev_core::enumeration::Enumeration>(
+        &mut self,
+        name: &str,
+        value: T,
+    ) -> Result<(), ImportError> {
+        match value.code() {
+            Some(code) => self.set(name, f64::from(code)),
+            None => Err(ImportError::NoCode {
+                fmu: self.fmu.name.clone(),
+                name: name.to_string(),
+                value: value.name(),
             }),
         }
     }

@@ -9,6 +9,7 @@ pub mod campaign;
 pub mod crosscheck;
 pub mod fmi2;
 pub mod importer;
+pub mod modes;
 pub mod platform;
 pub mod platoon;
 pub mod plots;

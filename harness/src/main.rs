@@ -12,8 +12,10 @@ mod pack;
 
 use anyhow::{bail, Context, Result};
 use caev_core::battery::{Cell, CellParams, CellRun, CellRunEnd, CurrentProfile};
+use caev_core::leader::LeaderProfile;
 use caev_core::scenario::{self, Scenario};
 use caev_core::{DefenderMode, SIGNALS};
+use caev_harness::modes;
 use clap::{Parser, Subcommand};
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -93,9 +95,9 @@ enum Command {
         /// Output folder (sweep_points.csv, thresholds.csv/.md; map_points.csv with --map).
         #[arg(long, default_value = "out/sweep")]
         out: PathBuf,
-        /// Defenders (repeatable): off, baseline, oracle, ppo, ppo_paper. Default: off, baseline, oracle.
-        #[arg(long = "defender")]
-        defenders: Vec<String>,
+        /// Defenders (repeatable). Default: off, baseline, oracle.
+        #[arg(long = "defender", ignore_case = true, value_parser = modes::value_parser(modes::unattended))]
+        defenders: Vec<DefenderMode>,
         /// Channels (repeatable). Default: both.
         #[arg(long = "channel", value_enum)]
         channels: Vec<caev_harness::sweep::Channel>,
@@ -111,9 +113,9 @@ enum Command {
         /// Length of each run [s].
         #[arg(long, default_value_t = 600.0)]
         stop_time: f64,
-        /// Leader: us06, udds, hwfet or constant.
-        #[arg(long, default_value = "us06")]
-        leader: String,
+        /// Leader.
+        #[arg(long, default_value = "us06", ignore_case = true, value_parser = modes::value_parser(modes::built_in))]
+        leader: LeaderProfile,
         /// Speed added to the leader's cycle (the constant leader's speed) [m/s].
         #[arg(long, default_value_t = 0.0)]
         initial_speed: f64,
@@ -135,9 +137,9 @@ enum Command {
         /// Output CSV (default: <scenario name>.csv in the current folder).
         #[arg(long)]
         out: Option<PathBuf>,
-        /// Override the scenario's defender mode (off, baseline, oracle, ppo, external).
-        #[arg(long)]
-        defender: Option<String>,
+        /// Override the scenario's defender mode.
+        #[arg(long, ignore_case = true, value_parser = modes::value_parser(modes::in_fmu))]
+        defender: Option<DefenderMode>,
     },
     /// Drive the battery cell alone with a current-vs-time profile (linear interpolation; a time
     /// stamp given twice is an instantaneous step).
@@ -199,7 +201,7 @@ fn run(cli: Cli) -> Result<ExitCode> {
         Command::Simulate { scenario, out, defender } => {
             let mut sc = Scenario::load(&scenario)?;
             if let Some(d) = defender {
-                sc.defender.mode = parse_mode(&d)?;
+                sc.defender.mode = d;
             }
             let out = out.unwrap_or_else(|| PathBuf::from(format!("{}.csv", sc.name)));
             let ok = simulate(&sc, Some(&out), true)?;
@@ -224,16 +226,12 @@ fn run(cli: Cli) -> Result<ExitCode> {
             map,
             grid,
         } => {
-            let profile = ["us06", "udds", "hwfet", "constant"]
-                .iter()
-                .position(|n| n.eq_ignore_ascii_case(&leader))
-                .ok_or_else(|| anyhow::anyhow!("--leader `{leader}`: allowed us06, udds, hwfet, constant"))?;
             let s = caev_harness::sweep::Settings {
                 onset,
                 end,
                 time_offset,
                 stop_time,
-                profile: profile as i32,
+                profile: leader,
                 initial_speed,
                 criterion,
                 ..Default::default()
@@ -308,29 +306,18 @@ fn run(cli: Cli) -> Result<ExitCode> {
 fn sweep(
     fmu: &std::path::Path,
     out: &std::path::Path,
-    defenders: &[String],
+    defenders: &[DefenderMode],
     channels: &[caev_harness::sweep::Channel],
     s: &caev_harness::sweep::Settings,
     map: bool,
     grid: usize,
 ) -> Result<ExitCode> {
-    use caev_harness::sweep::{self as sw, Channel, DEFENDERS};
+    use caev_harness::sweep::{self as sw, Channel};
     let criterion = s.criterion;
-    let defs: Vec<usize> = if defenders.is_empty() {
-        vec![0, 1, 2]
+    let defs: Vec<DefenderMode> = if defenders.is_empty() {
+        vec![DefenderMode::Off, DefenderMode::Baseline, DefenderMode::Oracle]
     } else {
-        defenders
-            .iter()
-            .map(|d| {
-                DEFENDERS.iter().position(|n| n.eq_ignore_ascii_case(d) && *n != "external").ok_or_else(
-                    || {
-                        anyhow::anyhow!(
-                            "unknown defender `{d}` (allowed: off, baseline, oracle, ppo, ppo_paper)"
-                        )
-                    },
-                )
-            })
-            .collect::<Result<_>>()?
+        defenders.to_vec()
     };
     let chans = if channels.is_empty() { vec![Channel::DeltaA, Channel::DeltaI] } else { channels.to_vec() };
     s.validate()?;
@@ -348,18 +335,13 @@ fn sweep(
                 .map(|p| (p.delta_a, p.delta_i, p.safe, p.model_stop))
                 .collect();
             let safe = mine.iter().filter(|p| p.2).count();
-            println!("{:<9} {safe}/{} grid points safe", DEFENDERS[*d], mine.len());
-            let png = out.join(format!("map_{}.png", DEFENDERS[*d]));
+            println!("{:<9} {safe}/{} grid points safe", d.name(), mine.len());
+            let png = out.join(format!("map_{d}.png"));
             let crit = match criterion {
                 sw::Criterion::Margin => "d ≥ d_r",
                 sw::Criterion::Collision => "d > 0",
             };
-            caev_harness::plots::safe_map(
-                &png,
-                &format!("safe region ({crit}), defender {}", DEFENDERS[*d]),
-                &mine,
-                grid,
-            )?;
+            caev_harness::plots::safe_map(&png, &format!("safe region ({crit}), defender {d}"), &mine, grid)?;
             println!("figure: {}", png.display());
         }
     } else {
@@ -367,24 +349,16 @@ fn sweep(
         print!("{}", sw::thresholds_markdown(&th, s));
         // Figures like the paper's Fig. cs2a / cs2I, for the last defender named.
         let f = caev_harness::importer::Fmu::open(fmu)?;
-        let best = *defs.last().unwrap_or(&2);
+        // `defs` is never empty (the default list stands in for none).
+        let best = defs[defs.len() - 1];
         for &c in &chans {
-            let png = out.join(format!("sweep_{}_{}.png", c.name(), DEFENDERS[best]));
+            let png = out.join(format!("sweep_{}_{best}.png", c.name()));
             caev_harness::report::case2_figure(&f, best, c, &png)?;
             println!("figure: {}", png.display());
         }
     }
     println!("results in {} ({:.1} s)", out.display(), t0.elapsed().as_secs_f64());
     Ok(ExitCode::SUCCESS)
-}
-
-fn parse_mode(s: &str) -> Result<DefenderMode> {
-    match DefenderMode::from_name(s) {
-        Some(DefenderMode::Policy) | None => {
-            bail!("unknown defender `{s}` (allowed: off, baseline, oracle, ppo, ppo_paper, external)")
-        }
-        Some(m) => Ok(m),
-    }
 }
 
 /// Run one scenario, optionally writing its CSV; returns false when a model error stopped it.

@@ -4,9 +4,12 @@
 use crate::crosscheck::{Opt, Table};
 use crate::importer::Fmu;
 use crate::plots::{self, Panel, Series};
-use crate::sweep::{self, Channel, Criterion, Settings, DEFENDERS};
+use crate::sweep::{self, Channel, Criterion, Settings};
 use crate::verify;
 use anyhow::{Context, Result};
+use caev_core::enumeration::Enumeration;
+use caev_core::leader::LeaderProfile;
+use caev_core::DefenderMode;
 use std::fmt::Write as _;
 use std::path::Path;
 
@@ -52,12 +55,18 @@ pub fn metrics(t: &Table, dr: f64) -> RunMetrics {
     }
 }
 
-fn run(fmu: &Fmu, defender: Option<usize>, da: f64, di: f64, stop: f64) -> Result<Table> {
+/// The start value that sets the enumeration-like parameter `name` to `v`'s FMU code.
+fn start<T: Enumeration>(name: &str, v: T) -> Result<(String, f64)> {
+    let code = v.code().with_context(|| format!("{} `{}` has no FMU code", T::WHAT, v.name()))?;
+    Ok((name.to_string(), f64::from(code)))
+}
+
+fn run(fmu: &Fmu, defender: Option<DefenderMode>, da: f64, di: f64, stop: f64) -> Result<Table> {
     let mut inputs = Table::new(vec!["time".into(), "attack.delta_a".into(), "attack.delta_i".into()]);
     inputs.push(&[0.0, da, di]);
     inputs.push(&[stop, da, di]);
     let start: Vec<(String, f64)> =
-        defender.map(|d| vec![("defender.mode".to_string(), d as f64)]).unwrap_or_default();
+        defender.map(|d| start("defender.mode", d)).transpose()?.into_iter().collect();
     trace(fmu, &start, &inputs, stop)
 }
 
@@ -75,7 +84,7 @@ pub fn trace(fmu: &Fmu, start: &[(String, f64)], inputs: &Table, stop: f64) -> R
 }
 
 /// Fig. cs2a / cs2I of the paper: u_RL and d over time for the paper's attack grid on one channel.
-pub fn case2_figure(fmu: &Fmu, defender: usize, ch: Channel, path: &Path) -> Result<()> {
+pub fn case2_figure(fmu: &Fmu, defender: DefenderMode, ch: Channel, path: &Path) -> Result<()> {
     let traces: Vec<(String, Table)> = ch
         .paper_grid()
         .iter()
@@ -90,7 +99,7 @@ pub fn case2_figure(fmu: &Fmu, defender: usize, ch: Channel, path: &Path) -> Res
     };
     plots::panels(
         path,
-        &format!("{title}, defender {}", DEFENDERS[defender]),
+        &format!("{title}, defender {defender}"),
         "t [s]",
         &[panel("u_RL [m/s²]", &traces, "u_rl", None), panel("gap d [m]", &traces, "d", Some(5.0))],
     )
@@ -105,33 +114,33 @@ fn input_table(rows: &[[f64; 3]]) -> Table {
 }
 
 /// Attacks and leaders the learned policies never trained or were validated on.
-fn generalisation(fmu: &Fmu, defenders: &[usize]) -> Result<String> {
+fn generalisation(fmu: &Fmu, defenders: &[DefenderMode]) -> Result<String> {
     let mut sine = input_table(&[]);
     for k in 0..=6000 {
         let t = k as f64 * 0.1;
         let di = if t < 60.0 { 0.0 } else { 20.0 * (2.0 * std::f64::consts::PI * 0.05 * (t - 60.0)).sin() };
         sine.push(&[t, 0.0, di]);
     }
-    let cases: Vec<(&str, f64, Table)> = vec![
+    let cases: Vec<(&str, LeaderProfile, Table)> = vec![
         (
             "US06, ramp Δa 0 → 15 m/s² over 60–210 s",
-            0.0,
+            LeaderProfile::Us06,
             input_table(&[[0.0, 0.0, 0.0], [60.0, 0.0, 0.0], [210.0, 15.0, 0.0], [600.0, 15.0, 0.0]]),
         ),
-        ("US06, sine ΔI 20 A at 0.05 Hz from 60 s", 0.0, sine),
+        ("US06, sine ΔI 20 A at 0.05 Hz from 60 s", LeaderProfile::Us06, sine),
         (
             "US06, steps Δa = 8, ΔI = −5 A at t = 120 s (highway speed)",
-            0.0,
+            LeaderProfile::Us06,
             input_table(&[[0.0, 0.0, 0.0], [119.99, 0.0, 0.0], [120.0, 8.0, -5.0], [600.0, 8.0, -5.0]]),
         ),
         (
             "UDDS leader, steps Δa = 5, ΔI = −3 A from 50 s",
-            1.0,
+            LeaderProfile::Udds,
             input_table(&[[0.0, 0.0, 0.0], [49.99, 0.0, 0.0], [50.0, 5.0, -3.0], [600.0, 5.0, -3.0]]),
         ),
         (
             "HWFET leader, Δa = 6 from 100 s, ΔI = −10 A from 200 s",
-            2.0,
+            LeaderProfile::Hwfet,
             input_table(&[
                 [0.0, 0.0, 0.0],
                 [99.99, 0.0, 0.0],
@@ -148,17 +157,16 @@ fn generalisation(fmu: &Fmu, defenders: &[usize]) -> Result<String> {
     for (label, profile, inputs) in &cases {
         let mut rows = Vec::new();
         for &d in defenders {
-            let start =
-                vec![("defender.mode".to_string(), d as f64), ("leader.profile".to_string(), *profile)];
+            let start = vec![start("defender.mode", d)?, start("leader.profile", *profile)?];
             let t = trace(fmu, &start, inputs, 600.0)?;
             rows.push((d, metrics(&t, 5.0)));
         }
-        let oracle = rows.iter().find(|(d, _)| *d == 2).map_or(f64::NAN, |(_, m)| m.reward);
+        let oracle =
+            rows.iter().find(|(d, _)| *d == DefenderMode::Oracle).map_or(f64::NAN, |(_, m)| m.reward);
         for (d, m) in &rows {
             writeln!(
                 md,
-                "| {label} | {} | {:.3} | {:.3} | {:.1} % | {:.0} | {:.0} | {:.2} |",
-                DEFENDERS[*d],
+                "| {label} | {d} | {:.3} | {:.3} | {:.1} % | {:.0} | {:.0} | {:.2} |",
                 m.min_margin,
                 m.max_abs_e,
                 100.0 * m.frac_e_1m,
@@ -189,18 +197,13 @@ fn first_voltage(fmu: &Fmu) -> Result<f64> {
     col(&t, "voltage").first().copied().context("no voltage sample")
 }
 
-/// Whether the FMU offers defender mode `code` (its range includes it).
-fn has_defender(fmu: &Fmu, code: usize) -> bool {
-    fmu.instantiate("probe", false).and_then(|mut s| s.set("defender.mode", code as f64)).is_ok()
-}
-
 /// The campaign-backed figure: the safe region over (attack onset × Δa) for each defender on
 /// US06 — a 20 s step on Δa starting anywhere in the cycle, criterion d ≥ d_r over the whole
 /// 600 s run — which shows where in a drive cycle an attack hurts. Runs through
 /// `caev campaign` (resumable in `out/onset_map`).
-fn onset_figure(fmu_path: &Path, out: &Path, defenders: &[usize]) -> Result<String> {
+fn onset_figure(fmu_path: &Path, out: &Path, defenders: &[DefenderMode]) -> Result<String> {
     use crate::campaign::{self, plan::Shard, spec::Spec};
-    let names: Vec<String> = defenders.iter().map(|&d| format!("\"{}\"", DEFENDERS[d])).collect();
+    let names: Vec<String> = defenders.iter().map(|&d| format!("\"{d}\"")).collect();
     let text = format!(
         "[run]\nstop_time = 600.0\ncriterion = \"margin\"\n[axes]\nonset = {{ from = 0.0, to = 570.0, step = 30.0 }}\n\
          duration = [20.0]\ndelta_a = {{ from = 0.0, to = 16.0, count = 9 }}\nleader = [\"us06\"]\ndefender = [{}]\n",
@@ -228,28 +231,23 @@ fn onset_figure(fmu_path: &Path, out: &Path, defenders: &[usize]) -> Result<Stri
     );
     for &d in defenders {
         let mut cells = Vec::new();
-        for r in rows.iter().filter(|r| r[cd] == DEFENDERS[d]) {
+        for r in rows.iter().filter(|r| r[cd] == d.name()) {
             let (t, a): (f64, f64) = (r[co].parse()?, r[ca].parse()?);
             cells.push((t, a, r[cs] == "safe", r[cs] == "model_stop"));
         }
         let safe = cells.iter().filter(|c| c.2).count();
-        let file = format!("onset_map_{}.png", DEFENDERS[d]);
+        let file = format!("onset_map_{d}.png");
         plots::grid_map(
             &out.join(&file),
-            &format!(
-                "safe region over attack onset × Δa (20 s step, US06, d ≥ d_r), defender {}",
-                DEFENDERS[d]
-            ),
+            &format!("safe region over attack onset × Δa (20 s step, US06, d ≥ d_r), defender {d}"),
             ("attack onset t₀ [s]", "Δa [m/s²]"),
             &cells,
             (30.0, 2.0),
         )?;
         writeln!(
             md,
-            "- {}: {safe} of {} (onset, Δa) cells safe\n\n![onset map {}]({file})\n",
-            DEFENDERS[d],
+            "- {d}: {safe} of {} (onset, Δa) cells safe\n\n![onset map {d}]({file})\n",
             cells.len(),
-            DEFENDERS[d]
         )?;
     }
     Ok(md)
@@ -260,19 +258,13 @@ pub fn reproduce(fmu_path: &Path, out: &Path, map_grid: usize) -> Result<()> {
     std::fs::create_dir_all(out).with_context(|| format!("{}: cannot create", out.display()))?;
     let fmu = Fmu::open(fmu_path)?;
     let dr = 5.0;
-    let mut defenders = vec![0usize, 1, 2];
-    if has_defender(&fmu, 3) {
-        defenders.insert(2, 3);
-    }
-    if has_defender(&fmu, 5) {
-        let k = defenders.len() - 1;
-        defenders.insert(k, 5);
-    }
+    // Every defender the FMU embeds, the oracle (the bound) last.
+    use DefenderMode::{Baseline, Off, Oracle, Ppo, PpoPaper};
+    let defenders = [Off, Baseline, Ppo, PpoPaper, Oracle];
     // Case 1.
     let mut runs: Vec<(String, Table)> = vec![("nominal".into(), run(&fmu, None, 0.0, 0.0, 600.0)?)];
     for &d in &defenders {
-        let label =
-            if d == 0 { "attack, no defender".to_string() } else { format!("attack + {}", DEFENDERS[d]) };
+        let label = if d == Off { "attack, no defender".to_string() } else { format!("attack + {d}") };
         runs.push((label, run(&fmu, Some(d), 10.0, -2.0, 600.0)?));
     }
     let first40: Vec<(String, Table)> = runs
@@ -333,7 +325,13 @@ pub fn reproduce(fmu_path: &Path, out: &Path, map_grid: usize) -> Result<()> {
         ("paper settings (US06, attack from t = 0 at standstill, d ≥ d_r)", Settings::default()),
         (
             "cruise (HWFET, attack only while cruising, 30 s ≤ t < 740 s, run to 765 s, d ≥ d_r)",
-            Settings { profile: 2, onset: 30.0, end: Some(740.0), stop_time: 765.0, ..Settings::default() },
+            Settings {
+                profile: LeaderProfile::Hwfet,
+                onset: 30.0,
+                end: Some(740.0),
+                stop_time: 765.0,
+                ..Settings::default()
+            },
         ),
         (
             "\"modified US06\" (cycle + 5 m/s, the platoon never stops; attack from t = 0, d ≥ d_r)",
@@ -378,12 +376,11 @@ pub fn reproduce(fmu_path: &Path, out: &Path, map_grid: usize) -> Result<()> {
         let mut inputs = Table::new(vec!["time".into(), "attack.delta_a".into(), "attack.delta_i".into()]);
         inputs.push(&[0.0, 10.0, -2.0]);
         inputs.push(&[600.0, 10.0, -2.0]);
-        let start = vec![("defender.mode".to_string(), d as f64), ("leader.initial_speed".to_string(), 5.0)];
+        let start = vec![start("defender.mode", d)?, ("leader.initial_speed".to_string(), 5.0)];
         let m = metrics(&trace(&fmu, &start, &inputs, 600.0)?, dr);
         writeln!(
             case1_mod,
-            "| {} | {:.3} | {} | {:.3} | {:.2} |",
-            DEFENDERS[d],
+            "| {d} | {:.3} | {} | {:.3} | {:.2} |",
             m.min_margin,
             if m.collision { "yes" } else { "no" },
             m.max_abs_e,
@@ -391,7 +388,7 @@ pub fn reproduce(fmu_path: &Path, out: &Path, map_grid: usize) -> Result<()> {
         )?;
     }
     // Case-2 figures: u_RL and d for the paper's attack grids, with the strongest defender.
-    let best = *defenders.last().unwrap_or(&2);
+    let best = Oracle;
     case2_figure(&fmu, best, Channel::DeltaA, &out.join("case2_delta_a.png"))?;
     case2_figure(&fmu, best, Channel::DeltaI, &out.join("case2_delta_i.png"))?;
     let general = generalisation(&fmu, &defenders)?;
@@ -403,18 +400,18 @@ pub fn reproduce(fmu_path: &Path, out: &Path, map_grid: usize) -> Result<()> {
     if map_grid >= 2 {
         let s = Settings { criterion: Criterion::Collision, ..Settings::default() };
         for &d in &defenders {
-            let dir = out.join(format!("map_{}", DEFENDERS[d]));
+            let dir = out.join(format!("map_{d}"));
             let pts = sweep::sweep_map(fmu_path, &dir, &[d], map_grid, &s)?;
             let cells: Vec<(f64, f64, bool, bool)> =
                 pts.iter().map(|p| (p.delta_a, p.delta_i, p.safe, p.model_stop)).collect();
-            let file = format!("map_{}.png", DEFENDERS[d]);
+            let file = format!("map_{d}.png");
             plots::safe_map(
                 &out.join(&file),
-                &format!("safe region (d > 0), defender {}", DEFENDERS[d]),
+                &format!("safe region (d > 0), defender {d}"),
                 &cells,
                 map_grid,
             )?;
-            writeln!(maps, "![map {}]({file})", DEFENDERS[d])?;
+            writeln!(maps, "![map {d}]({file})")?;
         }
     }
     // The platoon's string-stability study (issue 13).

@@ -7,9 +7,10 @@
 //! parameters. The PPO defender is the policy embedded in the FMU (trained without noise).
 
 use crate::importer::{Fmu, ImportError};
-use crate::sweep::{Channel, Criterion, Settings, DEFENDERS};
+use crate::sweep::{Channel, Criterion, Settings};
 use anyhow::Result;
 use caev_core::noise::TYPICAL_SIGMA;
+use caev_core::DefenderMode;
 use rayon::prelude::*;
 use std::fmt::Write as _;
 
@@ -36,7 +37,7 @@ struct Outcome {
 #[allow(clippy::too_many_arguments)]
 fn run(
     fmu: &Fmu,
-    defender: usize,
+    defender: DefenderMode,
     (da, di): (f64, f64),
     s: &Settings,
     k: f64,
@@ -45,8 +46,8 @@ fn run(
     mut sample: impl FnMut(f64, f64),
 ) -> Result<Outcome, ImportError> {
     let mut slave = fmu.instantiate("robustness", false)?;
-    slave.set("defender.mode", defender as f64)?;
-    slave.set("leader.profile", s.profile as f64)?;
+    slave.set_enum("defender.mode", defender)?;
+    slave.set_enum("leader.profile", s.profile)?;
     slave.set("leader.time_offset", s.time_offset)?;
     slave.set("leader.initial_speed", s.initial_speed)?;
     slave.set("noise.seed", seed as f64)?;
@@ -104,7 +105,14 @@ fn magnitude(ch: Channel, m: f64) -> (f64, f64) {
 
 /// Largest safe magnitude by bisection to [`TOL`] on [0, upper] at noise level `k` (× the
 /// typical σ) and `seed`; NaN when unsafe at 0.
-pub fn threshold(fmu: &Fmu, defender: usize, ch: Channel, s: &Settings, k: f64, seed: i32) -> Result<f64> {
+pub fn threshold(
+    fmu: &Fmu,
+    defender: DefenderMode,
+    ch: Channel,
+    s: &Settings,
+    k: f64,
+    seed: i32,
+) -> Result<f64> {
     let at = |m: f64| -> Result<bool> {
         Ok(run(fmu, defender, magnitude(ch, m), s, k, seed, true, |_, _| {})?.safe)
     };
@@ -167,7 +175,7 @@ fn seeds_of(k: f64) -> &'static [i32] {
 type Summary<'a> = dyn Fn(&[(f64, f64)]) -> f64 + 'a;
 
 /// The robustness section of `out/reproduce/report.md`.
-pub fn section(fmu: &Fmu, defenders: &[usize], variants: &[(&str, Settings)]) -> Result<String> {
+pub fn section(fmu: &Fmu, defenders: &[DefenderMode], variants: &[(&str, Settings)]) -> Result<String> {
     let mut md = String::from("## Robustness to measurement noise (issue 11)\n\n");
     writeln!(
         md,
@@ -187,7 +195,7 @@ pub fn section(fmu: &Fmu, defenders: &[usize], variants: &[(&str, Settings)]) ->
             .par_iter()
             .map(|&seed| -> Result<Vec<(f64, f64)>> {
                 let mut v = Vec::with_capacity(6000);
-                run(fmu, 0, (0.0, 0.0), &base, k, seed, false, |rv, rb| v.push((rv, rb)))?;
+                run(fmu, DefenderMode::Off, (0.0, 0.0), &base, k, seed, false, |rv, rb| v.push((rv, rb)))?;
                 Ok(v)
             })
             .collect::<Result<_>>()?;
@@ -235,8 +243,7 @@ pub fn section(fmu: &Fmu, defenders: &[usize], variants: &[(&str, Settings)]) ->
             let f = |g: &dyn Fn(&Outcome) -> f64| outs.iter().map(g).collect::<Vec<f64>>();
             writeln!(
                 md,
-                "| {} | {label} | {} | {} | {} |",
-                DEFENDERS[d],
+                "| {d} | {label} | {} | {} | {} |",
                 cell(&f(&|o| o.min_margin), 3),
                 cell(&f(&|o| o.max_abs_e), 3),
                 cell(&f(&|o| o.unsafe_time), 1)
@@ -261,7 +268,7 @@ pub fn section(fmu: &Fmu, defenders: &[usize], variants: &[(&str, Settings)]) ->
                         .collect::<Result<_>>()?;
                     cells.push(cell(&th, 2));
                 }
-                writeln!(md, "| {} | {} [{}] | {} |", DEFENDERS[d], ch.name(), ch.unit(), cells.join(" | "))?;
+                writeln!(md, "| {d} | {} [{}] | {} |", ch.name(), ch.unit(), cells.join(" | "))?;
             }
         }
         md += "\n";

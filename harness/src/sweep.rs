@@ -12,6 +12,9 @@
 
 use crate::importer::{Fmu, ImportError};
 use anyhow::{Context, Result};
+use caev_core::enumeration::Enumeration;
+use caev_core::leader::LeaderProfile;
+use caev_core::DefenderMode;
 use indicatif::{ProgressBar, ProgressStyle};
 use rayon::prelude::*;
 use std::collections::HashMap;
@@ -55,13 +58,6 @@ impl Channel {
             Channel::DeltaI => 50.0,
         }
     }
-    /// The paper's reported limit.
-    pub fn paper_threshold(self) -> f64 {
-        match self {
-            Channel::DeltaA => 15.0,
-            Channel::DeltaI => 40.0,
-        }
-    }
     pub fn unit(self) -> &'static str {
         match self {
             Channel::DeltaA => "m/s²",
@@ -86,8 +82,8 @@ pub struct Settings {
     pub end: Option<f64>,
     /// Where in the cycle the run starts [s] (a start at speed).
     pub time_offset: f64,
-    /// leader.profile code (0 = US06, 1 = UDDS, 2 = HWFET, 3 = constant).
-    pub profile: i32,
+    /// The leader (`leader.profile`): a built-in one, not `external`.
+    pub profile: LeaderProfile,
     /// Speed added to the cycle (the constant leader's speed) [m/s] (`leader.initial_speed`).
     pub initial_speed: f64,
     pub criterion: Criterion,
@@ -101,7 +97,7 @@ impl Default for Settings {
             onset: 0.0,
             end: None,
             time_offset: 0.0,
-            profile: 0,
+            profile: LeaderProfile::Us06,
             initial_speed: 0.0,
             criterion: Criterion::Margin,
         }
@@ -113,7 +109,7 @@ impl Settings {
         format!(
             "leader profile {}{} from t = {} s of the cycle, {} s run, communication step {} s, step attack from t = {} s{}, \
              criterion {}",
-            LEADERS.get(self.profile as usize).unwrap_or(&"?"),
+            leader_label(self.profile),
             if self.initial_speed != 0.0 { format!(" + {} m/s", self.initial_speed) } else { String::new() },
             self.time_offset,
             self.stop_time,
@@ -134,7 +130,12 @@ impl Settings {
         // files written before them still resume.
         let mut k = format!(
             "{}|{}|{}|{}|{}|{:?}",
-            self.stop_time, self.step, self.onset, self.time_offset, self.profile, self.criterion
+            self.stop_time,
+            self.step,
+            self.onset,
+            self.time_offset,
+            code(self.profile),
+            self.criterion
         );
         if let Some(e) = self.end {
             k += &format!("|end {e}");
@@ -151,16 +152,26 @@ impl Settings {
     }
 }
 
-/// `leader.profile` names by code.
-pub const LEADERS: [&str; 5] = ["US06", "UDDS", "HWFET", "constant", "external"];
+/// The leader as the reports write it: drive cycles as their acronyms (US06), others by name.
+pub fn leader_label(p: LeaderProfile) -> String {
+    if p.table().is_some() {
+        p.name().to_ascii_uppercase()
+    } else {
+        p.name().to_string()
+    }
+}
+
+/// The FMU code of a mode as the result files and keys write it (the name where it has none).
+pub fn code<T: caev_core::enumeration::Enumeration>(v: T) -> String {
+    v.code().map_or_else(|| v.name().to_string(), |c| c.to_string())
+}
 
 /// The closed-form limit of a saturated canceller (issue 12): at steady cruise d − d_r =
 /// h·w − x/k_p with x the uncancelled net disturbance, so a canceller bounded by a_max holds
 /// d ≥ d_r up to Δa* = a_max + k_p·h·w_min, w_min the lowest leader speed while the attack
 /// lasts (cycle table, plus the added speed); ΔI* = κ·Δa*/V. Returns (w_min, Δa*).
 pub fn closed_form_delta_a(s: &Settings, a_max: f64, kp: f64, h: f64) -> Option<(f64, f64)> {
-    let profile = <caev_core::leader::LeaderProfile as caev_core::enumeration::Enumeration>::from_code(s.profile as i64)?;
-    let w_min = match profile.table() {
+    let w_min = match s.profile.table() {
         Some(t) => {
             let lo = (s.time_offset + s.onset).floor() as usize;
             let hi = (s.time_offset + s.end.unwrap_or(s.stop_time).min(s.stop_time)).ceil() as usize;
@@ -191,10 +202,11 @@ impl Settings {
                 anyhow::bail!("--end = {e}: must be finite and > --onset ({})", self.onset);
             }
         }
-        if !(0..=3).contains(&self.profile) {
+        if !crate::modes::built_in(self.profile) {
             anyhow::bail!(
-                "leader profile code {}: allowed 0..=3 (us06, udds, hwfet, constant)",
-                self.profile
+                "leader profile {}: allowed {}",
+                self.profile,
+                crate::modes::names(crate::modes::built_in)
             );
         }
         Ok(())
@@ -204,7 +216,7 @@ impl Settings {
 /// One finished run.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Point {
-    pub defender: usize,
+    pub defender: DefenderMode,
     pub delta_a: f64,
     pub delta_i: f64,
     pub safe: bool,
@@ -218,20 +230,17 @@ pub struct Point {
     pub model_stop: bool,
 }
 
-/// Defender names by `defender.mode` code.
-pub const DEFENDERS: [&str; 6] = ["off", "baseline", "oracle", "ppo", "external", "ppo_paper"];
-
 /// Run one point through a fresh instance of `fmu`.
 pub fn run_point(
     fmu: &Fmu,
-    defender: usize,
+    defender: DefenderMode,
     delta_a: f64,
     delta_i: f64,
     s: &Settings,
 ) -> Result<Point, ImportError> {
     let mut slave = fmu.instantiate("sweep", false)?;
-    slave.set("defender.mode", defender as f64)?;
-    slave.set("leader.profile", s.profile as f64)?;
+    slave.set_enum("defender.mode", defender)?;
+    slave.set_enum("leader.profile", s.profile)?;
     slave.set("leader.time_offset", s.time_offset)?;
     if s.initial_speed != 0.0 {
         slave.set("leader.initial_speed", s.initial_speed)?;
@@ -291,7 +300,7 @@ pub fn run_point(
 pub struct Cache {
     path: PathBuf,
     key: String,
-    known: Mutex<HashMap<(usize, u64, u64), Point>>,
+    known: Mutex<HashMap<(DefenderMode, u64, u64), Point>>,
     file: Mutex<std::fs::File>,
 }
 
@@ -330,8 +339,19 @@ impl Cache {
                     f[k].parse::<f64>()
                         .with_context(|| format!("{}:{}: field {} `{}`", path.display(), ln + 1, k + 1, f[k]))
                 };
+                let defender = num(1)?;
+                let Some(defender) =
+                    DefenderMode::from_code(defender as i64).filter(|_| defender.fract() == 0.0)
+                else {
+                    anyhow::bail!(
+                        "{}:{}: field 2 `{}`: not a defender mode code",
+                        path.display(),
+                        ln + 1,
+                        f[1]
+                    );
+                };
                 let p = Point {
-                    defender: num(1)? as usize,
+                    defender,
                     delta_a: num(2)?,
                     delta_i: num(3)?,
                     safe: num(4)? != 0.0,
@@ -364,7 +384,7 @@ impl Cache {
     }
 
     /// The point's result, from the cache or by running it (and appending it at once).
-    pub fn get(&self, fmu: &Fmu, defender: usize, da: f64, di: f64, s: &Settings) -> Result<Point> {
+    pub fn get(&self, fmu: &Fmu, defender: DefenderMode, da: f64, di: f64, s: &Settings) -> Result<Point> {
         let k = (defender, da.to_bits(), di.to_bits());
         if let Some(p) = self.known.lock().ok().and_then(|m| m.get(&k).copied()) {
             return Ok(p);
@@ -373,7 +393,7 @@ impl Cache {
         let line = format!(
             "{},{},{},{},{},{},{},{},{},{}\n",
             self.key,
-            p.defender,
+            code(p.defender),
             p.delta_a,
             p.delta_i,
             p.safe as u8,
@@ -398,7 +418,7 @@ impl Cache {
 /// A threshold found by bisection.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Threshold {
-    pub defender: usize,
+    pub defender: DefenderMode,
     pub channel: Channel,
     /// Largest safe magnitude found (lo).
     pub value: f64,
@@ -410,7 +430,7 @@ pub struct Threshold {
 pub fn threshold(
     cache: &Cache,
     fmu: &Fmu,
-    defender: usize,
+    defender: DefenderMode,
     ch: Channel,
     s: &Settings,
     tol: f64,
@@ -455,7 +475,7 @@ fn bar(len: u64, what: &str) -> ProgressBar {
 pub fn sweep_1d(
     fmu_path: &Path,
     out: &Path,
-    defenders: &[usize],
+    defenders: &[DefenderMode],
     channels: &[Channel],
     s: &Settings,
 ) -> Result<(Vec<Threshold>, Vec<Point>)> {
@@ -472,7 +492,7 @@ pub fn sweep_1d(
             }
         }
     }
-    let chains: Vec<(usize, Channel)> =
+    let chains: Vec<(DefenderMode, Channel)> =
         defenders.iter().flat_map(|&d| channels.iter().map(move |&c| (d, c))).collect();
     let pb = bar((grid.len() + chains.len() * 14) as u64, "sweep");
     let points: Vec<Point> = grid
@@ -496,7 +516,7 @@ pub fn sweep_1d(
 fn write_thresholds(out: &Path, th: &[Threshold], s: &Settings) -> Result<()> {
     let mut csv = String::from("defender,channel,threshold\n");
     for t in th {
-        csv += &format!("{},{},{}\n", DEFENDERS[t.defender], t.channel.name(), fmt_threshold(t));
+        csv += &format!("{},{},{}\n", t.defender, t.channel.name(), fmt_threshold(t));
     }
     std::fs::write(out.join("thresholds.csv"), csv)
         .with_context(|| format!("{}: write failed", out.display()))?;
@@ -519,7 +539,7 @@ pub fn thresholds_markdown(th: &[Threshold], s: &Settings) -> String {
     let mut md = String::from(
         "| defender | Δa threshold [m/s²] (paper: 15) | \\|ΔI\\| threshold [A] (paper: 40) |\n|---|---|---|\n",
     );
-    let mut defs: Vec<usize> = th.iter().map(|t| t.defender).collect();
+    let mut defs: Vec<DefenderMode> = th.iter().map(|t| t.defender).collect();
     defs.dedup();
     for d in defs {
         let cell = |c: Channel| {
@@ -528,7 +548,7 @@ pub fn thresholds_markdown(th: &[Threshold], s: &Settings) -> String {
                 .map(fmt_threshold)
                 .unwrap_or_else(|| "—".into())
         };
-        md += &format!("| {} | {} | {} |\n", DEFENDERS[d], cell(Channel::DeltaA), cell(Channel::DeltaI));
+        md += &format!("| {} | {} | {} |\n", d, cell(Channel::DeltaA), cell(Channel::DeltaI));
     }
     md += &format!(
         "\nSettings: {}. Bisection to 0.01; d ≥ d_r is checked with a 1e-6 m round-off allowance.\n",
@@ -542,7 +562,7 @@ pub fn thresholds_markdown(th: &[Threshold], s: &Settings) -> String {
 pub fn sweep_map(
     fmu_path: &Path,
     out: &Path,
-    defenders: &[usize],
+    defenders: &[DefenderMode],
     n: usize,
     s: &Settings,
 ) -> Result<Vec<crate::boundary::MapCell>> {
@@ -564,7 +584,7 @@ pub fn sweep_map(
 pub fn sweep_map_grid(
     fmu_path: &Path,
     out: &Path,
-    defenders: &[usize],
+    defenders: &[DefenderMode],
     n: usize,
     s: &Settings,
 ) -> Result<Vec<Point>> {

@@ -1,6 +1,8 @@
 //! Campaigns end to end (spec errors, plan and keys, sharded runs merged bitwise, resume,
 //! attack shapes, parameter axes) and boundary-traced maps against the exhaustive grid.
 
+use caev_core::enumeration::Enumeration;
+use caev_core::DefenderMode;
 use caev_harness::boundary;
 use caev_harness::campaign::plan::{fnv1a64, Plan, Shard};
 use caev_harness::campaign::runner::{self, Status};
@@ -97,7 +99,7 @@ fn plan_keys_are_stable_unique_and_shards_partition() {
     assert_eq!(keys.len() as u64, plan.total, "keys collide");
     // The last axis runs fastest; the key depends on values, not on the index or the spec text.
     let s = plan.scenario(1).unwrap();
-    assert_eq!((s.defender, s.kind, s.delta_a, s.delta_i), (0, Kind::Step, 0.0, -30.0));
+    assert_eq!((s.defender, s.kind, s.delta_a, s.delta_i), (DefenderMode::Off, Kind::Step, 0.0, -30.0));
     let reordered = SMALL.replace("delta_i = [0.0, -30.0]", "delta_i = [-30.0, 0.0, -10.0]");
     let sp2 = Spec::load(&spec_file(&dir, &reordered)).unwrap();
     let plan2 = Plan::new(&sp2);
@@ -253,13 +255,17 @@ fn boundary_trace_is_exact_and_checks_its_claims() {
 fn traced_map_equals_the_exhaustive_grid() {
     let n: usize = std::env::var("CAEV_MAP_CHECK_GRID").ok().and_then(|v| v.parse().ok()).unwrap_or(9);
     // `CAEV_MAP_CHECK_ONLY=collision` (or `margin`) and `CAEV_MAP_CHECK_DEFENDERS=2` narrow a
-    // large check to one criterion and the listed defender codes.
+    // large check to one criterion and the listed defenders (codes or names).
     let only = std::env::var("CAEV_MAP_CHECK_ONLY").unwrap_or_default();
-    let defs: Vec<usize> = std::env::var("CAEV_MAP_CHECK_DEFENDERS")
+    let defender = |d: &str| {
+        let d = d.trim();
+        d.parse().ok().and_then(DefenderMode::from_code).or_else(|| DefenderMode::from_name(d))
+    };
+    let defs: Vec<DefenderMode> = std::env::var("CAEV_MAP_CHECK_DEFENDERS")
         .map(|v| {
-            v.split(',').map(|d| d.trim().parse().expect("CAEV_MAP_CHECK_DEFENDERS: codes 0-3")).collect()
+            v.split(',').map(|d| defender(d).expect("CAEV_MAP_CHECK_DEFENDERS: codes or names")).collect()
         })
-        .unwrap_or_else(|_| vec![0, 2]);
+        .unwrap_or_else(|_| vec![DefenderMode::Off, DefenderMode::Oracle]);
     let dir = tmp("map");
     for (k, c) in [Criterion::Margin, Criterion::Collision].into_iter().enumerate() {
         if !only.is_empty() && only != ["margin", "collision"][k] {

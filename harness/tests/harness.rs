@@ -1,6 +1,7 @@
 //! The verification harness end to end: goldens through the FMU, the importer's refusals, bad
 //! cross-check files, and the sweeps (physics of the thresholds, resume after interruption).
 
+use caev_core::DefenderMode;
 use caev_harness::crosscheck::Table;
 use caev_harness::importer::{Fmu, ImportError, REQUIRED_SYMBOLS};
 use caev_harness::sweep::{self, Channel, Criterion, Settings};
@@ -179,16 +180,24 @@ fn importer_reports_statuses_and_frees_instances() {
 fn sweep_thresholds_have_the_physics() {
     let out = tmp("sweep");
     let s = Settings::default();
-    let (th, pts) = sweep::sweep_1d(fmu(), &out, &[2], &[Channel::DeltaA], &s).unwrap();
+    let (th, pts) = sweep::sweep_1d(fmu(), &out, &[DefenderMode::Oracle], &[Channel::DeltaA], &s).unwrap();
     assert!((th[0].value - 10.0).abs() <= 0.01, "{:?}", th[0]);
     assert_eq!(pts.len(), 6);
     assert!(pts.iter().all(|p| !p.safe && (p.u_rl_min + 10.0).abs() < 1e-12));
     let at_speed = Settings { onset: 120.0, ..Settings::default() };
-    let (th, _) = sweep::sweep_1d(fmu(), &tmp("sweep2"), &[2], &[Channel::DeltaI], &at_speed).unwrap();
+    let (th, _) =
+        sweep::sweep_1d(fmu(), &tmp("sweep2"), &[DefenderMode::Oracle], &[Channel::DeltaI], &at_speed)
+            .unwrap();
     assert!(th[0].value > 100.0 / 4.10 - 0.1 && th[0].value < 100.0 / 3.95, "{:?}", th[0]);
     let coll = Settings { criterion: Criterion::Collision, ..Settings::default() };
-    let (th, _) =
-        sweep::sweep_1d(fmu(), &tmp("sweep3"), &[2], &[Channel::DeltaA, Channel::DeltaI], &coll).unwrap();
+    let (th, _) = sweep::sweep_1d(
+        fmu(),
+        &tmp("sweep3"),
+        &[DefenderMode::Oracle],
+        &[Channel::DeltaA, Channel::DeltaI],
+        &coll,
+    )
+    .unwrap();
     let ratio = th[0].value / th[1].value;
     assert!(ratio > 0.395 && ratio < 0.41, "Δa/|ΔI| = {ratio} (V/κ)");
 }
@@ -199,7 +208,9 @@ fn sweep_thresholds_have_the_physics() {
 fn sweep_resumes_where_it_stopped() {
     let out = tmp("resume");
     let s = Settings::default();
-    let (th1, _) = sweep::sweep_1d(fmu(), &out, &[1, 2], &[Channel::DeltaA], &s).unwrap();
+    let (th1, _) =
+        sweep::sweep_1d(fmu(), &out, &[DefenderMode::Baseline, DefenderMode::Oracle], &[Channel::DeltaA], &s)
+            .unwrap();
     let file = out.join("sweep_points.csv");
     let full = std::fs::read_to_string(&file).unwrap();
     let lines: Vec<&str> = full.lines().collect();
@@ -208,7 +219,9 @@ fn sweep_resumes_where_it_stopped() {
     cut += "\n";
     cut += &lines[keep][..lines[keep].len() / 2]; // torn write
     std::fs::write(&file, &cut).unwrap();
-    let (th2, _) = sweep::sweep_1d(fmu(), &out, &[1, 2], &[Channel::DeltaA], &s).unwrap();
+    let (th2, _) =
+        sweep::sweep_1d(fmu(), &out, &[DefenderMode::Baseline, DefenderMode::Oracle], &[Channel::DeltaA], &s)
+            .unwrap();
     assert_eq!(th1, th2);
     let after = std::fs::read_to_string(&file).unwrap();
     assert!(after.starts_with(&lines[..keep].join("\n")), "kept results were rewritten");

@@ -15,7 +15,7 @@ fn platoon(n: usize, attack: (f64, f64)) -> Platoon {
     let mut followers = vec![Follower::default(); n];
     followers[0].delta_a = attack.0;
     followers[0].delta_i = attack.1;
-    Platoon { cycle: 0, followers, stop_time: 60.0, step: 0.01 }
+    Platoon { cycle: caev_core::leader::LeaderProfile::Us06, followers, stop_time: 60.0, step: 0.01 }
 }
 
 /// Write `sys` with the FMU into a package and open it with the master.
@@ -218,8 +218,22 @@ fn cli_options_are_checked() {
     assert!(e.contains("follower 4 is not in the platoon (1..3)"), "{e}");
     let e = cli::platoon_from(&args(&["--defender", "2=magic"]), &f).unwrap_err().to_string();
     assert!(e.contains("unknown defender `magic`"), "{e}");
-    let e = cli::platoon_from(&args(&["--cycle", "wltp"]), &f).unwrap_err().to_string();
-    assert!(e.contains("unknown cycle `wltp`"), "{e}");
+    // The cycle is parsed by clap: an unknown one (or the external leader) is refused there,
+    // naming the built-in ones; the spelling is case-insensitive.
+    let parse = |extra: &[&str]| {
+        use clap::Parser;
+        #[derive(Parser)]
+        struct A {
+            #[command(flatten)]
+            p: cli::PlatoonArgs,
+        }
+        A::try_parse_from(std::iter::once("x").chain(extra.iter().copied())).map(|a| a.p)
+    };
+    for bad in ["wltp", "external"] {
+        let e = parse(&["--cycle", bad]).expect_err("refused").to_string();
+        assert!(e.contains(&format!("'{bad}'")) && e.contains("us06, udds, hwfet, constant"), "{e}");
+    }
+    assert_eq!(parse(&["--cycle", "HWFET"]).unwrap().cycle, caev_core::leader::LeaderProfile::Hwfet);
     let p = cli::platoon_from(
         &args(&["-n", "3", "--attack", "2=5,-1", "--defender", "oracle", "--set", "bms.mode=1"]),
         &f,

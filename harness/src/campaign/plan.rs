@@ -2,14 +2,17 @@
 //! its stable key, and the shards (index mod n, so every shard samples every axis evenly).
 
 use super::spec::{Kind, Spec, Window};
+use crate::sweep::code;
 use anyhow::{bail, Result};
+use caev_core::leader::LeaderProfile;
+use caev_core::DefenderMode;
 
 /// One scenario: the resolved axis values.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Scenario {
     pub index: u64,
-    pub defender: usize,
-    pub leader: usize,
+    pub defender: DefenderMode,
+    pub leader: LeaderProfile,
     pub time_offset: f64,
     pub kind: Kind,
     pub onset: f64,
@@ -123,8 +126,8 @@ impl<'a> Plan<'a> {
     pub fn canonical(&self, s: &Scenario) -> String {
         let mut c = format!(
             "defender={};leader={};time_offset={:?};kind={};onset={:?};end={:?};delta_a={:?};delta_i={:?}",
-            s.defender,
-            s.leader,
+            code(s.defender),
+            code(s.leader),
             s.time_offset,
             s.kind.name(),
             s.onset,

@@ -8,7 +8,6 @@
 
 use super::plan::{Plan, Scenario, Shard};
 use super::runner::Outcome;
-use super::spec::{DEFENDERS, LEADERS};
 use anyhow::{bail, Context, Result};
 use std::collections::HashMap;
 use std::fs::File;
@@ -43,8 +42,8 @@ pub fn row(key: &str, s: &Scenario, o: &Outcome) -> Result<String> {
     let mut r = format!(
         "{},{key},{},{},{:?},{},{:?},{:?},{:?},{:?}",
         s.index,
-        DEFENDERS[s.defender],
-        LEADERS[s.leader],
+        s.defender,
+        s.leader,
         s.time_offset,
         s.kind.name(),
         s.onset,

@@ -89,8 +89,8 @@ pub fn check_against(spec: &Spec, fmu: &Fmu) -> Result<()> {
 /// Run one scenario through a fresh instance of `fmu`.
 pub fn run(fmu: &Fmu, spec: &Spec, s: &Scenario) -> Result<Outcome, ImportError> {
     let mut slave = fmu.instantiate("campaign", false)?;
-    slave.set("defender.mode", s.defender as f64)?;
-    slave.set("leader.profile", s.leader as f64)?;
+    slave.set_enum("defender.mode", s.defender)?;
+    slave.set_enum("leader.profile", s.leader)?;
     slave.set("leader.time_offset", s.time_offset)?;
     for (p, v) in spec.params.iter().zip(&s.params) {
         slave.set(&p.0, *v)?;

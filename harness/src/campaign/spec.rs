@@ -32,6 +32,9 @@
 //! ```
 
 use anyhow::{bail, Result};
+use caev_core::enumeration::Enumeration;
+use caev_core::leader::LeaderProfile;
+use caev_core::DefenderMode;
 use serde::Deserialize;
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
@@ -57,11 +60,6 @@ impl Kind {
         }
     }
 }
-
-/// Leader names by `leader.profile` code.
-pub const LEADERS: [&str; 4] = ["us06", "udds", "hwfet", "constant"];
-/// Defender names by `defender.mode` code (the sweep's table; `external` needs an agent and is refused).
-pub use crate::sweep::DEFENDERS;
 
 /// The safety criterion.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -120,8 +118,10 @@ pub struct Spec {
     pub ramp_time: f64,
     pub period: f64,
     pub duty: f64,
-    pub defender: Vec<usize>,
-    pub leader: Vec<usize>,
+    /// Defenders ([`crate::modes::unattended`]: `external` needs an agent and is refused).
+    pub defender: Vec<DefenderMode>,
+    /// Leaders ([`crate::modes::built_in`]).
+    pub leader: Vec<LeaderProfile>,
     pub time_offset: Vec<f64>,
     pub kind: Vec<Kind>,
     pub onset: Vec<f64>,
@@ -428,15 +428,16 @@ impl Spec {
             None => vec![Kind::Step],
             Some(v) => cx.names(v, "axes.kind", &kinds)?,
         };
-        let leaders: Vec<(&str, usize)> = LEADERS.iter().enumerate().map(|(k, n)| (*n, k)).collect();
+        let leaders: Vec<(&str, LeaderProfile)> =
+            LeaderProfile::all().filter(|p| crate::modes::built_in(*p)).map(|p| (p.name(), p)).collect();
         let leader = match &ax.leader {
-            None => vec![0],
+            None => vec![LeaderProfile::Us06],
             Some(v) => cx.names(v, "axes.leader", &leaders)?,
         };
-        let defs: Vec<(&str, usize)> =
-            DEFENDERS.iter().enumerate().filter(|(_, n)| **n != "external").map(|(k, n)| (*n, k)).collect();
+        let defs: Vec<(&str, DefenderMode)> =
+            DefenderMode::all().filter(|m| crate::modes::unattended(*m)).map(|m| (m.name(), m)).collect();
         let defender = match &ax.defender {
-            None => vec![2],
+            None => vec![DefenderMode::Oracle],
             Some(v) => cx.names(v, "axes.defender", &defs)?,
         };
         let reserved =

@@ -5,7 +5,9 @@ use super::ssp::{self, Value};
 use super::system::{self, Follower, Platoon, FMU_SOURCE};
 use super::{figures, study};
 use crate::importer::{Fmu, VarType};
+use crate::modes;
 use anyhow::{bail, Context, Result};
+use caev_core::leader::LeaderProfile;
 use caev_core::scenario::Scenario;
 use caev_core::DefenderMode;
 use std::path::{Path, PathBuf};
@@ -19,15 +21,15 @@ pub struct PlatoonArgs {
     /// Number of followers N.
     #[arg(short = 'n', long = "followers", default_value_t = 8)]
     pub followers: usize,
-    /// The lead vehicle's drive cycle: us06, udds, hwfet, constant.
-    #[arg(long, default_value = "us06")]
-    pub cycle: String,
+    /// The lead vehicle's drive cycle (or the constant leader).
+    #[arg(long, default_value = "us06", ignore_case = true, value_parser = modes::value_parser(modes::built_in))]
+    pub cycle: LeaderProfile,
     /// Attack on follower I (repeatable): `I=DA,DI` (constant Δa [m/s²], ΔI [A] from t = 0) or
     /// `I=FILE` (a scenario file whose attack profiles are steps from t = 0).
     #[arg(long = "attack")]
     pub attacks: Vec<String>,
     /// Defender (repeatable): `MODE` for every follower, or `I=MODE` for follower I
-    /// (off, baseline, oracle, ppo).
+    /// (off, baseline, oracle, ppo, ppo_paper).
     #[arg(long = "defender")]
     pub defenders: Vec<String>,
     /// Parameter binding on every follower (repeatable): `NAME=VALUE`, e.g. `cacc.kp=0.5`.
@@ -64,12 +66,7 @@ pub struct PlatoonArgs {
 }
 
 fn parse_defender(s: &str) -> Result<DefenderMode> {
-    match DefenderMode::from_name(s) {
-        Some(m @ (DefenderMode::Off | DefenderMode::Baseline | DefenderMode::Oracle | DefenderMode::Ppo)) => {
-            Ok(m)
-        }
-        _ => bail!("unknown defender `{s}` (allowed: off, baseline, oracle, ppo)"),
-    }
+    Ok(modes::parse(s, "defender", modes::unattended)?)
 }
 
 fn follower_index(s: &str, n: usize, opt: &str) -> Result<usize> {
@@ -135,12 +132,7 @@ pub fn platoon_from(args: &PlatoonArgs, fmu: &Fmu) -> Result<Platoon> {
             f.params.push((name.trim().to_string(), value));
         }
     }
-    Ok(Platoon {
-        cycle: system::cycle_index(&args.cycle)?,
-        followers,
-        stop_time: args.stop_time,
-        step: args.step,
-    })
+    Ok(Platoon { cycle: args.cycle, followers, stop_time: args.stop_time, step: args.step })
 }
 
 /// Write `platoon` with `fmu_path` into `ssp_path`.

@@ -8,14 +8,12 @@
 use super::ssp::{Binding, Component, Connection, Connector, Kind, System, Type, Value};
 use anyhow::{bail, Result};
 use caev_core::attack::Profile;
+use caev_core::leader::LeaderProfile;
 use caev_core::scenario::Scenario;
 use caev_core::DefenderMode;
 
 /// Path of the FMU inside the package.
 pub const FMU_SOURCE: &str = "resources/SecureCaev.fmu";
-
-/// The drive cycles the FMU has built in (`leader.profile` 0…3).
-pub const CYCLES: [&str; 4] = ["us06", "udds", "hwfet", "constant"];
 
 /// One follower's settings.
 #[derive(Debug, Clone, PartialEq)]
@@ -37,8 +35,8 @@ impl Default for Follower {
 /// A platoon to write.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Platoon {
-    /// `leader.profile` of follower 1 (index into [`CYCLES`]).
-    pub cycle: usize,
+    /// `leader.profile` of follower 1: a built-in leader ([`crate::modes::built_in`]).
+    pub cycle: LeaderProfile,
     pub followers: Vec<Follower>,
     pub stop_time: f64,
     pub step: f64,
@@ -51,25 +49,10 @@ pub fn instance(i: usize) -> String {
 
 /// The FMI code of a defender mode (`defender.mode`).
 pub fn defender_code(m: DefenderMode) -> Result<i64> {
-    Ok(match m {
-        DefenderMode::Off => 0,
-        DefenderMode::Baseline => 1,
-        DefenderMode::Oracle => 2,
-        DefenderMode::Ppo => 3,
-        DefenderMode::External => 4,
-        DefenderMode::PpoPaper => 5,
-        DefenderMode::Policy => {
-            bail!("defender `policy` (an in-process policy) cannot be set through the FMU")
-        }
-    })
-}
-
-/// A drive cycle by name.
-pub fn cycle_index(name: &str) -> Result<usize> {
-    CYCLES
-        .iter()
-        .position(|c| c.eq_ignore_ascii_case(name))
-        .ok_or_else(|| anyhow::anyhow!("unknown cycle `{name}` (allowed: {})", CYCLES.join(", ")))
+    match m.code() {
+        Some(c) => Ok(i64::from(c)),
+        None => bail!("defender `{m}` (an in-process policy) cannot be set through the FMU"),
+    }
 }
 
 /// The constant (Δa, ΔI) of a scenario file's attack, which must be steps from t = 0 that
@@ -98,9 +81,11 @@ impl Platoon {
         if self.followers.is_empty() {
             bail!("a platoon needs at least one follower");
         }
-        if self.cycle >= CYCLES.len() {
-            bail!("cycle index {} (allowed 0..{})", self.cycle, CYCLES.len() - 1);
-        }
+        let cycle = match self.cycle.code() {
+            Some(c) if crate::modes::built_in(self.cycle) => i64::from(c),
+            _ => bail!("cycle `{}` (allowed: {})", self.cycle, crate::modes::names(crate::modes::built_in)),
+        };
+        let external = i64::from(LeaderProfile::External.code().expect("external is a coded leader profile"));
         let mut components = Vec::new();
         let mut connections = Vec::new();
         for (k, f) in self.followers.iter().enumerate() {
@@ -110,7 +95,7 @@ impl Platoon {
                 Connector { name: "w".into(), kind: Kind::Output, ty: Some(Type::Real), line: 0 },
                 Connector { name: "a".into(), kind: Kind::Output, ty: Some(Type::Real), line: 0 },
             ];
-            let profile = if i == 1 { self.cycle as i64 } else { 4 };
+            let profile = if i == 1 { cycle } else { external };
             let mut bindings = vec![
                 Binding { name: "leader.profile".into(), value: Value::Integer(profile), line: 0 },
                 Binding {
