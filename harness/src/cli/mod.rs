@@ -1,0 +1,28 @@
+//! The `caev` subcommands that live in the binary: each module holds one subcommand's options
+//! (a `clap::Args` struct) and its `run`. Platoon, campaign and train keep theirs beside their
+//! library code (`caev_harness::platoon::cli`, `caev_harness::campaign::cli`, `caev_train`).
+
+pub mod battery;
+pub mod case1;
+pub mod pack;
+pub mod reproduce;
+pub mod simulate;
+pub mod sweep;
+pub mod verify;
+
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+/// The workspace this binary was built from.
+pub fn workspace_root() -> PathBuf {
+    PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/.."))
+}
+
+/// Success or failure as the process's exit status.
+pub fn exit(ok: bool) -> ExitCode {
+    if ok {
+        ExitCode::SUCCESS
+    } else {
+        ExitCode::FAILURE
+    }
+}

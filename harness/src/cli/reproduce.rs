@@ -1,0 +1,32 @@
+//! `caev reproduce`: pack the FMU into dist/, run Case 1 and the report's studies through it.
+
+use anyhow::Result;
+use caev_harness::pack;
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+#[derive(Debug, clap::Args)]
+pub struct Args {
+    /// Output folder.
+    #[arg(long, default_value = "out/reproduce")]
+    pub out: PathBuf,
+    /// Grid points per axis of the 2-D safe-region maps (0: skip them).
+    #[arg(long, default_value_t = 20)]
+    pub map_grid: usize,
+}
+
+pub fn run(args: &Args) -> Result<ExitCode> {
+    let root = super::workspace_root();
+    let packed = pack::pack(&root, &root.join("dist/SecureCaev.fmu"), &pack::Selection::Auto)?;
+    let fmu = packed.path.clone();
+    print!("FMU written to {}\n{}", fmu.display(), packed.summary());
+    super::case1::run(&super::case1::Args { out: None })?;
+    let t0 = std::time::Instant::now();
+    caev_harness::report::reproduce(&fmu, &args.out, args.map_grid)?;
+    println!(
+        "\nfigures, sweeps and report written to {} ({:.1} s)",
+        args.out.join("report.md").display(),
+        t0.elapsed().as_secs_f64()
+    );
+    Ok(ExitCode::SUCCESS)
+}
