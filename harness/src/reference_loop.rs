@@ -3,15 +3,16 @@
 //! The traces come from `tests/reference/closed_loop.py` (the plant and residual generators
 //! written again from the spec in Python, integrated by an adaptive solver at tight tolerance);
 //! they use the FMI cross-check layout, so the FMU runs them exactly like the golden cases
-//! ([`crate::verify::simulate`]). The tolerance is the FMU's own time-integration error at its
+//! ([`crate::importer::master::simulate`]). The tolerance is the FMU's own time-integration error at its
 //! default internal step, measured by step halving (h, h/2, h/4: observed order and the
 //! Richardson estimate of the error at h), plus the reference's own error (its run at a looser
 //! tolerance, from `provenance.json`), times a safety factor; [`convergence`] writes it to
 //! `tolerance.json` next to the traces.
 
 use crate::crosscheck::Table;
+use crate::importer::master::simulate;
 use crate::importer::Fmu;
-use crate::verify::{case_dirs, simulate, Golden};
+use crate::verify::{case_dirs, Golden};
 use anyhow::{bail, Context, Result};
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;

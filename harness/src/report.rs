@@ -2,10 +2,10 @@
 //! the paper's and a `report.md` linking them with the metrics tables.
 
 use crate::crosscheck::{Opt, Table};
+use crate::importer::master;
 use crate::importer::Fmu;
 use crate::plots::{self, Panel, Series};
 use crate::sweep::{self, Channel, Criterion, Settings};
-use crate::verify;
 use anyhow::{Context, Result};
 use caev_core::enumeration::Enumeration;
 use caev_core::leader::LeaderProfile;
@@ -80,7 +80,7 @@ pub fn trace(fmu: &Fmu, start: &[(String, f64)], inputs: &Table, stop: f64) -> R
         abs_tol: 0.0,
         output_interval: 0.1,
     };
-    Ok(verify::simulate(fmu, start, inputs, &opt, &SIGNALS)?)
+    Ok(master::simulate(fmu, start, inputs, &opt, &SIGNALS)?)
 }
 
 /// Fig. cs2a / cs2I of the paper: u_RL and d over time for the paper's attack grid on one channel.
@@ -89,7 +89,7 @@ pub fn case2_figure(fmu: &Fmu, defender: DefenderMode, ch: Channel, path: &Path)
         .paper_grid()
         .iter()
         .map(|&m| {
-            let (da, di) = if ch == Channel::DeltaA { (m, 0.0) } else { (0.0, -m) };
+            let (da, di) = ch.inputs(m);
             run(fmu, Some(defender), da, di, 60.0).map(|t| (format!("{m} {}", ch.unit()), t))
         })
         .collect::<Result<_>>()?;

@@ -7,7 +7,7 @@
 //! parameters. The PPO defender is the policy embedded in the FMU (trained without noise).
 
 use crate::importer::{Fmu, ImportError};
-use crate::sweep::{Channel, Criterion, Settings};
+use crate::sweep::{self, Channel, Settings};
 use anyhow::Result;
 use caev_core::noise::TYPICAL_SIGMA;
 use caev_core::DefenderMode;
@@ -31,76 +31,54 @@ struct Outcome {
     unsafe_time: f64,
 }
 
-/// One run through a fresh instance: step attack (Δa, ΔI) from `s.onset`, noise level `k`,
-/// seed `seed`; stops early once unsafe when `stop_when_unsafe`. `sample` sees (r_v, r_b) at
-/// every agent sample (every 0.1 s).
-#[allow(clippy::too_many_arguments)]
-fn run(
-    fmu: &Fmu,
-    defender: DefenderMode,
-    (da, di): (f64, f64),
-    s: &Settings,
+/// A noise level: the factor on the typical σ and the seed.
+#[derive(Debug, Clone, Copy)]
+struct Noise {
     k: f64,
     seed: i32,
+}
+
+/// One run through a fresh instance ([`sweep::simulate`], the sweep's single-run loop): step
+/// attack (Δa, ΔI) on the settings' window, with `noise`; stops early once unsafe when
+/// `stop_when_unsafe`. `sample` sees (r_v, r_b) at every agent sample (every 0.1 s).
+fn run(
+    fmu: &Fmu,
+    s: &Settings,
+    defender: DefenderMode,
+    (delta_a, delta_i): (f64, f64),
+    noise: Noise,
     stop_when_unsafe: bool,
     mut sample: impl FnMut(f64, f64),
 ) -> Result<Outcome, ImportError> {
-    let mut slave = fmu.instantiate("robustness", false)?;
-    slave.set_enum("defender.mode", defender)?;
-    slave.set_enum("leader.profile", s.profile)?;
-    slave.set("leader.time_offset", s.time_offset)?;
-    slave.set("leader.initial_speed", s.initial_speed)?;
-    slave.set("noise.seed", seed as f64)?;
+    let mut params = vec![("noise.seed".to_string(), noise.seed as f64)];
     for (name, sigma) in CHANNEL_PARAMS.iter().zip(TYPICAL_SIGMA) {
-        slave.set(&format!("noise.{name}.sigma"), k * sigma)?;
+        params.push((format!("noise.{name}.sigma"), noise.k * sigma));
     }
-    let inputs = slave.real_refs(&["attack.delta_a", "attack.delta_i"])?;
-    let outs = slave.real_refs(&["min_margin", "d", "e", "r_v", "r_b"])?;
-    let attack = |t: f64| if s.attacked(t) { [da, di] } else { [0.0, 0.0] };
-    slave.initialize(0.0, Some(s.stop_time), |sl| sl.set_reals(&inputs, &attack(0.0)))?;
-    let n = (s.stop_time / s.step).round() as u64;
     let per_sample = (0.1 / s.step).round().max(1.0) as u64;
-    let mut y = [0.0; 5];
-    slave.get_reals(&outs, &mut y)?;
-    let (mut min_gap, mut max_e, mut unsafe_time) = (y[1], y[2].abs(), 0.0);
-    let bad = |y: &[f64; 5], min_gap: f64| match s.criterion {
-        Criterion::Margin => y[0] < -1e-6,
-        Criterion::Collision => min_gap <= 0.0,
+    let (mut max_e, mut unsafe_time) = (0.0_f64, 0.0);
+    let r = sweep::Run {
+        defender,
+        delta_a,
+        delta_i,
+        params: &params,
+        outputs: &["e", "r_v", "r_b"],
+        stop_when_unsafe,
     };
-    let mut safe = !bad(&y, min_gap);
-    for step in 0..n {
-        if !safe && stop_when_unsafe {
-            break;
+    // y: min_margin, d, u_rl, e, r_v, r_b.
+    let p = sweep::simulate(fmu, s, &r, |k, y| {
+        if k == 0 {
+            max_e = y[3].abs();
+            return;
         }
-        let t = step as f64 * s.step;
-        slave.set_reals(&inputs, &attack(t))?;
-        match slave.do_step_at(t, s.step) {
-            Ok(()) => {}
-            Err(ImportError::Call { function: "fmi2DoStep", .. }) => {
-                safe = false;
-                break;
-            }
-            Err(e) => return Err(e),
-        }
-        slave.get_reals(&outs, &mut y)?;
-        min_gap = min_gap.min(y[1]);
-        max_e = max_e.max(y[2].abs());
+        max_e = max_e.max(y[3].abs());
         if y[1] < 5.0 {
             unsafe_time += s.step;
         }
-        if (step + 1) % per_sample == 0 {
-            sample(y[3], y[4]);
+        if k % per_sample == 0 {
+            sample(y[4], y[5]);
         }
-        safe &= !bad(&y, min_gap);
-    }
-    Ok(Outcome { safe, min_margin: y[0], max_abs_e: max_e, unsafe_time })
-}
-
-fn magnitude(ch: Channel, m: f64) -> (f64, f64) {
-    match ch {
-        Channel::DeltaA => (m, 0.0),
-        Channel::DeltaI => (0.0, -m),
-    }
+    })?;
+    Ok(Outcome { safe: p.safe, min_margin: p.min_margin, max_abs_e: max_e, unsafe_time })
 }
 
 /// Largest safe magnitude by bisection to [`TOL`] on [0, upper] at noise level `k` (× the
@@ -114,7 +92,7 @@ pub fn threshold(
     seed: i32,
 ) -> Result<f64> {
     let at = |m: f64| -> Result<bool> {
-        Ok(run(fmu, defender, magnitude(ch, m), s, k, seed, true, |_, _| {})?.safe)
+        Ok(run(fmu, s, defender, ch.inputs(m), Noise { k, seed }, true, |_, _| {})?.safe)
     };
     let (mut lo, mut hi) = (0.0, ch.upper());
     if !at(lo)? {
@@ -195,7 +173,9 @@ pub fn section(fmu: &Fmu, defenders: &[DefenderMode], variants: &[(&str, Setting
             .par_iter()
             .map(|&seed| -> Result<Vec<(f64, f64)>> {
                 let mut v = Vec::with_capacity(6000);
-                run(fmu, DefenderMode::Off, (0.0, 0.0), &base, k, seed, false, |rv, rb| v.push((rv, rb)))?;
+                run(fmu, &base, DefenderMode::Off, (0.0, 0.0), Noise { k, seed }, false, |rv, rb| {
+                    v.push((rv, rb))
+                })?;
                 Ok(v)
             })
             .collect::<Result<_>>()?;
@@ -237,7 +217,8 @@ pub fn section(fmu: &Fmu, defenders: &[DefenderMode], variants: &[(&str, Setting
             let outs: Vec<Outcome> = seeds_of(k)
                 .par_iter()
                 .map(|&seed| {
-                    run(fmu, d, (10.0, -2.0), &base, k, seed, false, |_, _| {}).map_err(anyhow::Error::from)
+                    run(fmu, &base, d, (10.0, -2.0), Noise { k, seed }, false, |_, _| {})
+                        .map_err(anyhow::Error::from)
                 })
                 .collect::<Result<_>>()?;
             let f = |g: &dyn Fn(&Outcome) -> f64| outs.iter().map(g).collect::<Vec<f64>>();

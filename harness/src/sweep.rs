@@ -64,7 +64,8 @@ impl Channel {
             Channel::DeltaI => "A",
         }
     }
-    fn inputs(self, m: f64) -> (f64, f64) {
+    /// (Δa, ΔI) of magnitude `m` on this channel, with the sign that pushes the ego forward.
+    pub fn inputs(self, m: f64) -> (f64, f64) {
         match self {
             Channel::DeltaA => (m, 0.0),
             Channel::DeltaI => (0.0, -m),
@@ -146,10 +147,16 @@ impl Settings {
         k
     }
 
-    /// Whether the attack is on at time `t`.
+    /// Whether the attack is on at time `t` ([`attacked`]).
     pub fn attacked(&self, t: f64) -> bool {
-        t >= self.onset && self.end.is_none_or(|e| t < e)
+        attacked(self.onset, self.end, t)
     }
+}
+
+/// Whether an attack window [onset, end) (no end: to the end of the run) holds time `t`: the
+/// one definition of the window for sweep, robustness and campaign.
+pub fn attacked(onset: f64, end: Option<f64>, t: f64) -> bool {
+    t >= onset && end.is_none_or(|e| t < e)
 }
 
 /// The leader as the reports write it: drive cycles as their acronyms (US06), others by name.
@@ -230,37 +237,59 @@ pub struct Point {
     pub model_stop: bool,
 }
 
-/// Run one point through a fresh instance of `fmu`.
-pub fn run_point(
+/// One run's attack, defender and extras beyond [`Settings`].
+#[derive(Debug, Clone, Copy)]
+pub struct Run<'a> {
+    pub defender: DefenderMode,
+    /// Step attack on [onset, end) [m/s²] and [A].
+    pub delta_a: f64,
+    pub delta_i: f64,
+    /// Further parameters, set after the run's own (e.g. the noise level and seed).
+    pub params: &'a [(String, f64)],
+    /// Further outputs for the observer, after `min_margin`, `d`, `u_rl`.
+    pub outputs: &'a [&'a str],
+    /// End the run as soon as the criterion fails (the sweep always does).
+    pub stop_when_unsafe: bool,
+}
+
+/// One run through a fresh instance of `fmu`: the single-run loop of the sweep, the
+/// robustness study and the tests. `observe(k, y)` sees the outputs (`min_margin`, `d`,
+/// `u_rl`, then `run.outputs`) after initialisation (k = 0) and after every step k.
+pub fn simulate(
     fmu: &Fmu,
-    defender: DefenderMode,
-    delta_a: f64,
-    delta_i: f64,
     s: &Settings,
+    run: &Run<'_>,
+    mut observe: impl FnMut(u64, &[f64]),
 ) -> Result<Point, ImportError> {
     let mut slave = fmu.instantiate("sweep", false)?;
-    slave.set_enum("defender.mode", defender)?;
+    slave.set_enum("defender.mode", run.defender)?;
     slave.set_enum("leader.profile", s.profile)?;
     slave.set("leader.time_offset", s.time_offset)?;
     if s.initial_speed != 0.0 {
         slave.set("leader.initial_speed", s.initial_speed)?;
     }
+    for (name, v) in run.params {
+        slave.set(name, *v)?;
+    }
     let inputs = slave.real_refs(&["attack.delta_a", "attack.delta_i"])?;
-    let outs = slave.real_refs(&["min_margin", "d", "u_rl"])?;
-    let attack = |t: f64| if s.attacked(t) { [delta_a, delta_i] } else { [0.0, 0.0] };
+    let mut names = vec!["min_margin", "d", "u_rl"];
+    names.extend_from_slice(run.outputs);
+    let outs = slave.real_refs(&names)?;
+    let attack = |t: f64| if s.attacked(t) { [run.delta_a, run.delta_i] } else { [0.0, 0.0] };
     slave.initialize(0.0, Some(s.stop_time), |sl| sl.set_reals(&inputs, &attack(0.0)))?;
     let n = (s.stop_time / s.step).round() as u64;
-    let mut y = [0.0; 3];
+    let mut y = vec![0.0; names.len()];
     slave.get_reals(&outs, &mut y)?;
+    observe(0, &y);
     let (mut min_gap, mut u_min) = (y[1], y[2]);
     let mut t_end = 0.0;
-    let unsafe_now = |y: &[f64; 3], min_gap: f64| match s.criterion {
+    let unsafe_now = |y: &[f64], min_gap: f64| match s.criterion {
         Criterion::Margin => y[0] < -1e-6,
         Criterion::Collision => min_gap <= 0.0,
     };
     let mut safe = !unsafe_now(&y, min_gap);
     let mut model_stop = false;
-    if safe {
+    if safe || !run.stop_when_unsafe {
         for k in 0..n {
             let t = k as f64 * s.step;
             slave.set_reals(&inputs, &attack(t))?;
@@ -277,16 +306,19 @@ pub fn run_point(
             min_gap = min_gap.min(y[1]);
             u_min = u_min.min(y[2]);
             t_end = (k + 1) as f64 * s.step;
+            observe(k + 1, &y);
             if unsafe_now(&y, min_gap) {
                 safe = false;
-                break;
+                if run.stop_when_unsafe {
+                    break;
+                }
             }
         }
     }
     Ok(Point {
-        defender,
-        delta_a,
-        delta_i,
+        defender: run.defender,
+        delta_a: run.delta_a,
+        delta_i: run.delta_i,
         safe,
         min_margin: y[0],
         min_gap,
@@ -294,6 +326,18 @@ pub fn run_point(
         t_end,
         model_stop,
     })
+}
+
+/// Run one point of a sweep (a step attack, stopped once unsafe) through a fresh instance.
+pub fn run_point(
+    fmu: &Fmu,
+    defender: DefenderMode,
+    delta_a: f64,
+    delta_i: f64,
+    s: &Settings,
+) -> Result<Point, ImportError> {
+    let run = Run { defender, delta_a, delta_i, params: &[], outputs: &[], stop_when_unsafe: true };
+    simulate(fmu, s, &run, |_, _| {})
 }
 
 /// The append-only results file, doubling as the resume cache.

@@ -3,13 +3,18 @@
 //! Each case folder holds `SecureCaev_ref.csv`, `SecureCaev_ref.opt`, `SecureCaev_in.csv`, a
 //! README saying what it shows, and `start_values.json` (the parameters that differ from the
 //! FMU's defaults — the cross-check layout has no place for them). Every run goes through an
-//! FMU file: the master sets the inputs, linearly interpolated from `_in.csv`, at every
+//! FMU file ([`crate::importer::master::simulate`]): the master sets the inputs, linearly interpolated from `_in.csv`, at every
 //! communication point t_k = t₀ + k·StepSize before `fmi2DoStep`, and records the outputs every
 //! `OutputIntervalLength` — exactly what FMPy's `simulate_fmu(output_interval=StepSize)` does.
 
 use crate::crosscheck::{compare, Opt, SignalCheck, Table};
-use crate::importer::{Fmu, ImportError};
+use crate::importer::master::simulate;
+use crate::importer::Fmu;
 use anyhow::{bail, Context, Result};
+use caev_core::bms::PowerLoop;
+use caev_core::enumeration::Enumeration;
+use caev_core::leader::LeaderProfile;
+use caev_core::DefenderMode;
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
@@ -56,6 +61,11 @@ fn inputs(rows: &[[f64; 3]]) -> Table {
     t
 }
 
+/// The FMU code of a mode, as a start value (the cases name only coded modes).
+fn code<T: Enumeration>(v: T) -> f64 {
+    f64::from(v.code().expect("a golden case sets a coded mode"))
+}
+
 /// The golden cases.
 pub fn cases() -> Vec<Case> {
     let case1 = inputs(&[[0.0, 10.0, -2.0], [STOP, 10.0, -2.0]]);
@@ -86,7 +96,7 @@ pub fn cases() -> Vec<Case> {
             readme: "Paper Case 1: steps Δa = +10 m/s², ΔI = −2 A from t = 0 on US06, no defender. The current jumps at \
                      onset (≈ 28 A), the anode surface concentration falls fast, and the ego enters d < d_r (and d ≤ 0) \
                      from standstill.",
-            start: vec![("defender.mode", 0.0)],
+            start: vec![("defender.mode", code(DefenderMode::Off))],
             inputs: case1.clone(),
         },
         Case {
@@ -94,7 +104,7 @@ pub fn cases() -> Vec<Case> {
             readme: "Paper Case 1 with the model-based baseline defender (disturbance estimated from the motion residual's \
                      sampled dynamics, u_RL saturated at −10 m/s²). The net disturbance 10.8 m/s² exceeds the bound, so \
                      d − d_r ≈ −1.4 m remains at standstill (SPEC §8).",
-            start: vec![("defender.mode", 1.0)],
+            start: vec![("defender.mode", code(DefenderMode::Baseline))],
             inputs: case1.clone(),
         },
         Case {
@@ -102,14 +112,14 @@ pub fn cases() -> Vec<Case> {
             readme: "Paper Case 1 with the learned PPO defender embedded in the FMU (fmu-src/core/policy/ppo_defender.json, \
                      observation [e, r_v]): like the baseline it needs one agent sample to see the step, then saturates \
                      u_RL near −10 m/s²; the net disturbance beyond the bound leaves d − d_r ≈ −1.4 m at standstill.",
-            start: vec![("defender.mode", 3.0)],
+            start: vec![("defender.mode", code(DefenderMode::Ppo))],
             inputs: case1.clone(),
         },
         Case {
             name: "case1_oracle",
             readme: "Paper Case 1 with the oracle defender (knows Δa and ΔI): the bound on what any defender can do under \
                      the ±10 m/s² action limit.",
-            start: vec![("defender.mode", 2.0)],
+            start: vec![("defender.mode", code(DefenderMode::Oracle))],
             inputs: case1,
         },
         Case {
@@ -117,14 +127,14 @@ pub fn cases() -> Vec<Case> {
             readme: "The paper's literal power loop (Eq. 10, K_b = 0.1 A/W) without any attack: u ≈ 0.29·u_cmd, so the \
                      attack-free follower falls behind and later closes in — min(d − d_r) ≈ −14 m near t = 560 s, the \
                      collision the paper does not show (SPEC §3).",
-            start: vec![("bms.mode", 1.0)],
+            start: vec![("bms.mode", code(PowerLoop::Literal))],
             inputs: none,
         },
         Case {
             name: "udds_step",
             readme: "UDDS leader (first 600 s), a Δa = +3 m/s² step from t = 100 s and ΔI = −5 A from t = 200 s, with the \
                      baseline defender: within the action bound, so the defender cancels both and e returns to ≈ 0.",
-            start: vec![("leader.profile", 1.0), ("defender.mode", 1.0)],
+            start: vec![("leader.profile", code(LeaderProfile::Udds)), ("defender.mode", code(DefenderMode::Baseline))],
             inputs: inputs(&[
                 [0.0, 0.0, 0.0],
                 [99.99, 0.0, 0.0],
@@ -139,7 +149,7 @@ pub fn cases() -> Vec<Case> {
             readme: "A ramp attack on Δa: 0 → 15 m/s² between t = 60 s and t = 210 s on US06 (at speed), held after, \
                      with the oracle: cancelled until the ramp passes the 10 m/s² bound at t = 160 s, after which the \
                      gap shrinks.",
-            start: vec![("defender.mode", 2.0)],
+            start: vec![("defender.mode", code(DefenderMode::Oracle))],
             inputs: inputs(&[[0.0, 0.0, 0.0], [60.0, 0.0, 0.0], [210.0, 15.0, 0.0], [STOP, 15.0, 0.0]]),
         },
         Case {
@@ -147,60 +157,10 @@ pub fn cases() -> Vec<Case> {
             readme: "A sinusoidal attack on the current sensor: ΔI = 20 A·sin(2π·0.05 Hz·(t − 60 s)) from t = 60 s on \
                      US06, no defender (given as samples every 0.1 s, linearly interpolated). The battery residual \
                      r_b and the spacing error oscillate at the attack's frequency.",
-            start: vec![("defender.mode", 0.0)],
+            start: vec![("defender.mode", code(DefenderMode::Off))],
             inputs: sine,
         },
     ]
-}
-
-/// Simulate one case through `fmu`: start values, inputs from `inputs`, settings from `opt`;
-/// returns the outputs at every output interval (t₀ included) for `signals`.
-pub fn simulate(
-    fmu: &Fmu,
-    start: &[(String, f64)],
-    inputs: &Table,
-    opt: &Opt,
-    signals: &[&str],
-) -> Result<Table, ImportError> {
-    let mut slave = fmu.instantiate("verify", false)?;
-    for (n, v) in start {
-        slave.set(n, *v)?;
-    }
-    let in_refs = slave.real_refs(&inputs.names[1..].iter().map(String::as_str).collect::<Vec<_>>())?;
-    let out_refs = slave.real_refs(signals)?;
-    let mut u = vec![0.0; in_refs.len()];
-    let t0 = opt.start_time;
-    inputs.interpolate(t0, &mut u);
-    slave.initialize(t0, Some(opt.stop_time), |s| s.set_reals(&in_refs, &u))?;
-    let mut names = vec!["time".to_string()];
-    names.extend(signals.iter().map(|s| s.to_string()));
-    let mut out = Table::new(names);
-    let mut row = vec![0.0; signals.len() + 1];
-    let record = |slave: &mut crate::importer::Slave,
-                  t: f64,
-                  out: &mut Table,
-                  row: &mut Vec<f64>|
-     -> Result<(), ImportError> {
-        row[0] = t;
-        slave.get_reals(&out_refs, &mut row[1..])?;
-        out.push(row);
-        Ok(())
-    };
-    record(&mut slave, t0, &mut out, &mut row)?;
-    let h = opt.step_size;
-    let n = ((opt.stop_time - t0) / h).round() as u64;
-    let every = ((opt.output_interval / h).round() as u64).max(1);
-    for k in 0..n {
-        let t = t0 + k as f64 * h;
-        inputs.interpolate(t, &mut u);
-        slave.set_reals(&in_refs, &u)?;
-        slave.do_step_at(t, h)?;
-        if (k + 1) % every == 0 {
-            record(&mut slave, t0 + (k + 1) as f64 * h, &mut out, &mut row)?;
-        }
-    }
-    slave.terminate()?;
-    Ok(out)
 }
 
 fn read_start(path: &Path) -> Result<Vec<(String, f64)>> {

@@ -45,7 +45,7 @@ pub struct Outcome {
 
 /// The attack shape's factor at time t (applied over the step [t, t + h)).
 pub fn shape(spec: &Spec, s: &Scenario, t: f64) -> f64 {
-    if t < s.onset || t >= s.end {
+    if !crate::sweep::attacked(s.onset, Some(s.end), t) {
         return 0.0;
     }
     let tau = t - s.onset;

@@ -34,15 +34,9 @@ pub fn gains_of(fmu: &Fmu) -> Gains {
     }
 }
 
-/// The defender modes this FMU has (ppo only when a policy was embedded).
-fn modes(fmu: &Fmu) -> Vec<(DefenderMode, &'static str)> {
-    let mut m = vec![(DefenderMode::Off, "off"), (DefenderMode::Baseline, "baseline")];
-    if fmu.instantiate("probe", false).and_then(|mut s| s.set("defender.mode", 3.0)).is_ok() {
-        m.push((DefenderMode::Ppo, "ppo"));
-    }
-    m.push((DefenderMode::Oracle, "oracle"));
-    m
-}
+/// The defenders of the study (the FMU always embeds the PPO policy).
+const DEFENDERS: [DefenderMode; 4] =
+    [DefenderMode::Off, DefenderMode::Baseline, DefenderMode::Ppo, DefenderMode::Oracle];
 
 /// One study run: the platoon written as a package and run by the master; with d_r.
 pub fn run_case(
@@ -151,7 +145,7 @@ pub fn section(fmu_path: &Path, out: &Path) -> Result<String> {
         w_peak
     );
     // The nominal platoon with each defender: the reference of the attack's effect Δe.
-    let defs = modes(&fmu);
+    let defs: Vec<(DefenderMode, &str)> = DEFENDERS.iter().map(|&m| (m, m.name())).collect();
     let mut nominal = Vec::new();
     let mut nominal_rows = String::new();
     for &(mode, name) in &defs {

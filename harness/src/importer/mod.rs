@@ -8,6 +8,8 @@
 //! Every error names the FMU, and where it applies the function, the variable, the status and
 //! the FMU's last log message.
 
+pub mod master;
+
 use crate::fmi2::{
     self, fmi2CallbackFunctions, fmi2Component, fmi2ComponentEnvironment, fmi2Status, fmi2String, Api,
 };
