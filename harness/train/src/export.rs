@@ -2,7 +2,7 @@
 //! `caev_core::policy`): the policy network, the frozen observation normaliser, the action
 //! scaling and the training provenance. The value network is not exported.
 
-use crate::env::StructureSpec;
+use crate::config::StructureSpec;
 use crate::ppo::Agent;
 use caev_core::policy::{Policy, PolicyError, FEATURES, FORMAT_TAG, FORMAT_VERSION};
 use serde_json::{json, Value};
