@@ -13,7 +13,7 @@
 //! `rows_fell_back`). The column claim cannot be checked without running the whole row: the
 //! tests check it against the exhaustive grid (harness/tests/campaign.rs).
 
-use anyhow::Result;
+use crate::sweep::SweepError;
 use std::collections::HashMap;
 use std::sync::Mutex;
 
@@ -48,8 +48,8 @@ struct Memo<'f, F> {
     seen: Mutex<HashMap<(usize, usize), bool>>,
 }
 
-impl<F: Fn(usize, usize) -> Result<bool> + Sync> Memo<'_, F> {
-    fn at(&self, r: usize, c: usize) -> Result<bool> {
+impl<F: Fn(usize, usize) -> Result<bool, SweepError> + Sync> Memo<'_, F> {
+    fn at(&self, r: usize, c: usize) -> Result<bool, SweepError> {
         if let Some(&v) = self.seen.lock().ok().and_then(|m| m.get(&(r, c)).copied()).as_ref() {
             return Ok(v);
         }
@@ -60,7 +60,7 @@ impl<F: Fn(usize, usize) -> Result<bool> + Sync> Memo<'_, F> {
         Ok(v)
     }
     /// Safe prefix length of row r, known to lie in [lo, hi].
-    fn bisect(&self, r: usize, mut lo: usize, mut hi: usize) -> Result<usize> {
+    fn bisect(&self, r: usize, mut lo: usize, mut hi: usize) -> Result<usize, SweepError> {
         while lo < hi {
             let mid = lo + (hi - lo) / 2;
             if self.at(r, mid)? {
@@ -71,44 +71,51 @@ impl<F: Fn(usize, usize) -> Result<bool> + Sync> Memo<'_, F> {
         }
         Ok(lo)
     }
-    fn rows(&self, r_lo: usize, r_hi: usize, c_lo: usize, c_hi: usize, b: &[Mutex<usize>]) -> Result<()> {
+    fn rows(
+        &self,
+        r_lo: usize,
+        r_hi: usize,
+        c_lo: usize,
+        c_hi: usize,
+        b: &[Mutex<usize>],
+    ) -> Result<(), SweepError> {
         if r_lo >= r_hi {
             return Ok(());
         }
         let mid = r_lo + (r_hi - r_lo) / 2;
         let bm = self.bisect(mid, c_lo, c_hi)?;
-        *b[mid].lock().map_err(|_| anyhow::anyhow!("lock poisoned"))? = bm;
+        *b[mid].lock().map_err(|_| SweepError::Poisoned("boundary tracing"))? = bm;
         let (x, y) =
             rayon::join(|| self.rows(r_lo, mid, bm, c_hi, b), || self.rows(mid + 1, r_hi, c_lo, bm, b));
         x.and(y)
     }
     /// Does row r's boundary b hold at its two sides?
-    fn holds(&self, r: usize, b: usize, cols: usize) -> Result<bool> {
+    fn holds(&self, r: usize, b: usize, cols: usize) -> Result<bool, SweepError> {
         Ok((b == 0 || self.at(r, b - 1)?) && (b == cols || !self.at(r, b)?))
     }
 }
 
 /// Trace the safe region of a `rows × cols` grid; `eval(r, c)` runs cell (r, c) (true = safe).
-pub fn trace<F>(rows: usize, cols: usize, monotone_rows: bool, eval: F) -> Result<Region>
+pub fn trace<F>(rows: usize, cols: usize, monotone_rows: bool, eval: F) -> Result<Region, SweepError>
 where
-    F: Fn(usize, usize) -> Result<bool> + Sync,
+    F: Fn(usize, usize) -> Result<bool, SweepError> + Sync,
 {
     use rayon::prelude::*;
     let memo = Memo { eval: &eval, seen: Mutex::new(HashMap::new()) };
     let b: Vec<Mutex<usize>> = (0..rows).map(|_| Mutex::new(0)).collect();
     let get = |b: &[Mutex<usize>], r: usize| b[r].lock().map(|v| *v).unwrap_or(0);
-    let independent = |b: &[Mutex<usize>]| -> Result<()> {
-        (0..rows).into_par_iter().try_for_each(|r| -> Result<()> {
+    let independent = |b: &[Mutex<usize>]| -> Result<(), SweepError> {
+        (0..rows).into_par_iter().try_for_each(|r| -> Result<(), SweepError> {
             let v = memo.bisect(r, 0, cols)?;
-            *b[r].lock().map_err(|_| anyhow::anyhow!("lock poisoned"))? = v;
+            *b[r].lock().map_err(|_| SweepError::Poisoned("boundary tracing"))? = v;
             Ok(())
         })
     };
-    let check = |b: &[Mutex<usize>]| -> Result<Vec<usize>> {
+    let check = |b: &[Mutex<usize>]| -> Result<Vec<usize>, SweepError> {
         let bad: Vec<Option<usize>> = (0..rows)
             .into_par_iter()
             .map(|r| memo.holds(r, get(b, r), cols).map(|ok| if ok { None } else { Some(r) }))
-            .collect::<Result<_>>()?;
+            .collect::<Result<_, SweepError>>()?;
         Ok(bad.into_iter().flatten().collect())
     };
     let mut rows_fell_back = false;
@@ -121,7 +128,7 @@ where
     } else {
         independent(&b)?;
     }
-    let seen = memo.seen.into_inner().map_err(|_| anyhow::anyhow!("lock poisoned"))?;
+    let seen = memo.seen.into_inner().map_err(|_| SweepError::Poisoned("boundary tracing"))?;
     let mut safe = vec![false; rows * cols];
     let mut run = vec![false; rows * cols];
     for r in 0..rows {
@@ -157,7 +164,7 @@ pub fn trace_map(
     defenders: &[caev_core::DefenderMode],
     n: usize,
     s: &crate::sweep::Settings,
-) -> Result<Vec<MapCell>> {
+) -> Result<Vec<MapCell>, SweepError> {
     use crate::sweep::Channel;
     let da = |i: usize| Channel::DeltaA.upper() * i as f64 / (n - 1) as f64;
     let di = |j: usize| -Channel::DeltaI.upper() * j as f64 / (n - 1) as f64;

@@ -4,7 +4,7 @@
 //! written on their exact grid k·Δt ([`on_grid`]). The FMI cross-check files (goldens) keep their
 //! own convention: `crate::crosscheck::Table::write`.
 
-use anyhow::{Context, Result};
+use crate::error::{At, IoError};
 use std::fs::File;
 use std::io::{BufWriter, Write};
 use std::path::{Path, PathBuf};
@@ -15,33 +15,32 @@ pub struct Writer {
 }
 
 impl Writer {
-    pub fn create<'a>(path: &Path, header: impl IntoIterator<Item = &'a str>) -> Result<Writer> {
+    pub fn create<'a>(path: &Path, header: impl IntoIterator<Item = &'a str>) -> Result<Writer, IoError> {
         if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
-            std::fs::create_dir_all(dir)
-                .with_context(|| format!("{}: cannot create folder", dir.display()))?;
+            std::fs::create_dir_all(dir).at(dir, "cannot create folder")?;
         }
-        let f = File::create(path).with_context(|| format!("{}: cannot create", path.display()))?;
+        let f = File::create(path).at(path, "cannot create")?;
         let mut w = Writer { path: path.to_path_buf(), out: BufWriter::new(f) };
         let h: Vec<&str> = header.into_iter().collect();
-        writeln!(w.out, "{}", h.join(",")).with_context(|| format!("{}: write failed", w.path.display()))?;
+        writeln!(w.out, "{}", h.join(",")).at(path, "write failed")?;
         Ok(w)
     }
 
     /// One row; values are written with Rust's shortest round-trip representation.
-    pub fn row(&mut self, values: impl IntoIterator<Item = f64>) -> Result<()> {
+    pub fn row(&mut self, values: impl IntoIterator<Item = f64>) -> Result<(), IoError> {
         let mut first = true;
         for v in values {
             if !first {
-                self.out.write_all(b",")?;
+                self.out.write_all(b",").at(&self.path, "write failed")?;
             }
             first = false;
-            write!(self.out, "{v}")?;
+            write!(self.out, "{v}").at(&self.path, "write failed")?;
         }
-        self.out.write_all(b"\n").with_context(|| format!("{}: write failed", self.path.display()))
+        self.out.write_all(b"\n").at(&self.path, "write failed")
     }
 
-    pub fn finish(mut self) -> Result<()> {
-        self.out.flush().with_context(|| format!("{}: write failed", self.path.display()))
+    pub fn finish(mut self) -> Result<(), IoError> {
+        self.out.flush().at(&self.path, "write failed")
     }
 }
 

@@ -10,6 +10,7 @@ pub mod boundary;
 pub mod campaign;
 pub mod crosscheck;
 pub mod csvout;
+pub mod error;
 pub mod fmi2;
 pub mod importer;
 pub mod modes;

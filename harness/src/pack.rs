@@ -9,8 +9,7 @@
 //!   passes [`check_binary`] (34 fmi2 exports, system libraries only) before it is packed;
 //! - `documentation/index.html` — the variables table and a model summary.
 
-use crate::platform::{check_binary, BinaryReport, Platform, ALL};
-use anyhow::{bail, Context, Result};
+use crate::platform::{check_binary, BinaryReport, Platform, PlatformError, ALL};
 use secure_caev::{docs, model_description, MODEL_IDENTIFIER};
 use std::ffi::OsString;
 use std::io::Write;
@@ -18,6 +17,37 @@ use std::path::{Path, PathBuf};
 use std::process::Command;
 use zip::write::SimpleFileOptions;
 use zip::{CompressionMethod, DateTime, ZipWriter};
+
+/// Why the FMU could not be packed.
+#[derive(Debug, thiserror::Error)]
+pub enum PackError {
+    #[error("--platforms: `auto` cannot be combined with named platforms ({0})")]
+    AutoCombined(String),
+    #[error(transparent)]
+    Platform(#[from] PlatformError),
+    #[error("{} differs from what the variable table generates; run \
+             `cargo run -p caev-fmu --bin gen-model-description` and commit the result", .0.display())]
+    StaleModelDescription(PathBuf),
+    #[error("{platform}: {command} failed ({status})")]
+    BuildFailed { platform: Platform, command: String, status: std::process::ExitStatus },
+    #[error("cannot build {platform}: {why}; `bash tests/setup/toolchains.sh` installs the toolchains")]
+    Toolchain { platform: Platform, why: String },
+    #[error("no platform could be built:\n{0}")]
+    NothingBuilt(String),
+    /// A file or process operation (`context` says which).
+    #[error("{context}")]
+    Io { context: String, source: std::io::Error },
+    #[error("{context}")]
+    Zip { context: String, source: zip::result::ZipError },
+}
+
+fn io(context: String) -> impl FnOnce(std::io::Error) -> PackError {
+    move |source| PackError::Io { context, source }
+}
+
+fn zip_err(context: String) -> impl FnOnce(zip::result::ZipError) -> PackError {
+    move |source| PackError::Zip { context, source }
+}
 
 /// Which platforms to pack.
 #[derive(Debug, Clone, PartialEq, Eq)]
@@ -31,14 +61,14 @@ pub enum Selection {
 
 impl Selection {
     /// From the `--platforms` values: `auto`, or platform folder names.
-    pub fn parse(values: &[String]) -> Result<Selection> {
+    pub fn parse(values: &[String]) -> Result<Selection, PackError> {
         if values.is_empty() || values.iter().any(|v| v == "auto") {
             if values.len() > 1 {
-                bail!("--platforms: `auto` cannot be combined with named platforms ({})", values.join(","));
+                return Err(PackError::AutoCombined(values.join(",")));
             }
             return Ok(Selection::Auto);
         }
-        let mut ps = values.iter().map(|v| Platform::from_folder(v)).collect::<Result<Vec<_>>>()?;
+        let mut ps = values.iter().map(|v| Platform::from_folder(v)).collect::<Result<Vec<_>, _>>()?;
         ps.sort();
         ps.dedup();
         Ok(Selection::Only(ps))
@@ -206,36 +236,32 @@ fn target_dir(workspace_root: &Path) -> PathBuf {
 }
 
 /// Build one platform's binary and check it; returns its bytes.
-fn build(workspace_root: &Path, p: Platform, b: &Build) -> Result<(Vec<u8>, BinaryReport)> {
+fn build(workspace_root: &Path, p: Platform, b: &Build) -> Result<(Vec<u8>, BinaryReport), PackError> {
     let shown = format!("{} {}", b.program.to_string_lossy(), b.args.join(" "));
     let status = Command::new(&b.program)
         .args(&b.args)
         .envs(b.env.iter().map(|(k, v)| (k, v)))
         .current_dir(workspace_root)
         .status()
-        .with_context(|| format!("{p}: running {shown}"))?;
+        .map_err(io(format!("{p}: running {shown}")))?;
     if !status.success() {
-        bail!("{p}: {shown} failed ({status})");
+        return Err(PackError::BuildFailed { platform: p, command: shown, status });
     }
     let lib = target_dir(workspace_root).join(&b.artifact);
-    let bytes = std::fs::read(&lib).with_context(|| format!("{p}: reading {}", lib.display()))?;
+    let bytes = std::fs::read(&lib).map_err(io(format!("{p}: reading {}", lib.display())))?;
     let report = check_binary(p, &bytes, &format!("{p} binary {}", lib.display()))?;
     Ok((bytes, report))
 }
 
 /// Build `caev-fmu` in release mode under `workspace_root` for the selected platforms and write
 /// the FMU to `out` (a `.fmu` file path, or a folder that receives `SecureCaev.fmu`).
-pub fn pack(workspace_root: &Path, out: &Path, selection: &Selection) -> Result<Packed> {
+pub fn pack(workspace_root: &Path, out: &Path, selection: &Selection) -> Result<Packed, PackError> {
     let checked_in = workspace_root.join("modelDescription/modelDescription.xml");
     let xml = model_description();
     let on_disk =
-        std::fs::read_to_string(&checked_in).with_context(|| format!("reading {}", checked_in.display()))?;
+        std::fs::read_to_string(&checked_in).map_err(io(format!("reading {}", checked_in.display())))?;
     if on_disk != xml {
-        bail!(
-            "{} differs from what the variable table generates; run \
-             `cargo run -p caev-fmu --bin gen-model-description` and commit the result",
-            checked_in.display()
-        );
+        return Err(PackError::StaleModelDescription(checked_in));
     }
 
     let wanted: Vec<Platform> = match selection {
@@ -255,16 +281,13 @@ pub fn pack(workspace_root: &Path, out: &Path, selection: &Selection) -> Result<
             Err(why) if *selection == Selection::Auto => {
                 skipped.push((p, format!("{why}; `bash tests/setup/toolchains.sh` installs it")))
             }
-            Err(why) => {
-                bail!("cannot build {p}: {why}; `bash tests/setup/toolchains.sh` installs the toolchains")
-            }
+            Err(why) => return Err(PackError::Toolchain { platform: p, why }),
         }
     }
     if binaries.is_empty() {
-        bail!(
-            "no platform could be built:\n{}",
-            skipped.iter().map(|(p, w)| format!("  {p}: {w}")).collect::<Vec<_>>().join("\n")
-        );
+        return Err(PackError::NothingBuilt(
+            skipped.iter().map(|(p, w)| format!("  {p}: {w}")).collect::<Vec<_>>().join("\n"),
+        ));
     }
 
     let path = if out.extension().is_some_and(|e| e == "fmu") {
@@ -273,11 +296,11 @@ pub fn pack(workspace_root: &Path, out: &Path, selection: &Selection) -> Result<
         out.join(format!("{MODEL_IDENTIFIER}.fmu"))
     };
     if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
-        std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
+        std::fs::create_dir_all(dir).map_err(io(format!("creating {}", dir.display())))?;
     }
     // Write next to the target and rename, so a reader never sees half an archive.
     let tmp = path.with_extension("fmu.partial");
-    let file = std::fs::File::create(&tmp).with_context(|| format!("creating {}", tmp.display()))?;
+    let file = std::fs::File::create(&tmp).map_err(io(format!("creating {}", tmp.display())))?;
     let mut zip = ZipWriter::new(file);
     // Fixed timestamps: the same sources give the same archive.
     let opts = SimpleFileOptions::default()
@@ -291,10 +314,10 @@ pub fn pack(workspace_root: &Path, out: &Path, selection: &Selection) -> Result<
     entries.push(("documentation/index.html".into(), html.as_bytes(), 0o644));
     for (name, bytes, mode) in entries {
         zip.start_file(name.as_str(), opts.unix_permissions(mode))
-            .with_context(|| format!("adding {name}"))?;
-        zip.write_all(bytes).with_context(|| format!("writing {name}"))?;
+            .map_err(zip_err(format!("adding {name}")))?;
+        zip.write_all(bytes).map_err(io(format!("writing {name}")))?;
     }
-    zip.finish().context("finishing the archive")?;
-    std::fs::rename(&tmp, &path).with_context(|| format!("moving to {}", path.display()))?;
+    zip.finish().map_err(zip_err("finishing the archive".into()))?;
+    std::fs::rename(&tmp, &path).map_err(io(format!("moving to {}", path.display())))?;
     Ok(Packed { path, built, skipped })
 }

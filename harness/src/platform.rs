@@ -5,7 +5,6 @@
 //! operating system's own libraries — so an importer on a bare machine can load it.
 
 use crate::importer::REQUIRED_SYMBOLS;
-use anyhow::{bail, Context, Result};
 use goblin::Object;
 
 /// A platform of the FMI 2.0 standard's `binaries/<folder>/` layout.
@@ -70,10 +69,8 @@ impl Platform {
     }
 
     /// The platform named by its folder (`linux64`, `win64`, `darwin64`).
-    pub fn from_folder(name: &str) -> Result<Platform> {
-        ALL.into_iter().find(|p| p.folder() == name).with_context(|| {
-            format!("unknown platform `{name}`; allowed: linux64, win64, darwin64 (or `auto`)")
-        })
+    pub fn from_folder(name: &str) -> Result<Platform, PlatformError> {
+        ALL.into_iter().find(|p| p.folder() == name).ok_or_else(|| PlatformError::Unknown(name.to_string()))
     }
 
     /// The platform this program runs on, if it is one of the three.
@@ -91,6 +88,23 @@ impl std::fmt::Display for Platform {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         f.pad(self.folder())
     }
+}
+
+/// Why a platform name or a binary was refused; `what` names the binary.
+#[derive(Debug, thiserror::Error)]
+pub enum PlatformError {
+    #[error("unknown platform `{0}`; allowed: linux64, win64, darwin64 (or `auto`)")]
+    Unknown(String),
+    #[error("{what}: not an executable object file")]
+    NotObject { what: String, source: goblin::error::Error },
+    #[error("{what}: unreadable Mach-O export trie")]
+    ExportTrie { what: String, source: goblin::error::Error },
+    #[error("{what}: not a 64-bit x86-64 {format} binary for {platform}")]
+    WrongFormat { what: String, format: &'static str, platform: Platform },
+    #[error("{what}: does not export {} of the 34 fmi2 functions: {}", missing.len(), missing.join(", "))]
+    MissingExports { what: String, missing: Vec<&'static str> },
+    #[error("{what}: depends on libraries that are not part of {system}: {}", libraries.join(", "))]
+    ForeignLibraries { what: String, system: &'static str, libraries: Vec<String> },
 }
 
 /// What the check found in one binary.
@@ -118,8 +132,9 @@ fn is_system(platform: Platform, lib: &str) -> bool {
 
 /// Check a binary built for `platform`: the right object format, all 34 fmi2 exports, and
 /// only system libraries as dependencies. `what` names it in every message.
-pub fn check_binary(platform: Platform, bytes: &[u8], what: &str) -> Result<BinaryReport> {
-    let object = Object::parse(bytes).with_context(|| format!("{what}: not an executable object file"))?;
+pub fn check_binary(platform: Platform, bytes: &[u8], what: &str) -> Result<BinaryReport, PlatformError> {
+    let object =
+        Object::parse(bytes).map_err(|source| PlatformError::NotObject { what: what.to_string(), source })?;
     let (exports, dependencies): (Vec<String>, Vec<String>) = match (platform, object) {
         (Platform::Linux64, Object::Elf(elf)) if elf.is_64 => {
             let exports = elf
@@ -138,7 +153,8 @@ pub fn check_binary(platform: Platform, bytes: &[u8], what: &str) -> Result<Bina
         (Platform::Darwin64, Object::Mach(goblin::mach::Mach::Binary(m)))
             if m.is_64 && m.header.cputype == goblin::mach::cputype::CPU_TYPE_X86_64 =>
         {
-            let exports = m.exports().with_context(|| format!("{what}: unreadable Mach-O export trie"))?;
+            let exports =
+                m.exports().map_err(|source| PlatformError::ExportTrie { what: what.to_string(), source })?;
             // Mach-O prefixes C symbols with `_`; `libs[0]` is goblin's name for the binary itself.
             (
                 exports
@@ -148,20 +164,26 @@ pub fn check_binary(platform: Platform, bytes: &[u8], what: &str) -> Result<Bina
                 m.libs.iter().skip(1).map(|l| l.to_string()).collect(),
             )
         }
-        (p, _) => bail!("{what}: not a 64-bit x86-64 {} binary for {p}", format_name(p)),
+        (p, _) => {
+            return Err(PlatformError::WrongFormat {
+                what: what.to_string(),
+                format: format_name(p),
+                platform: p,
+            })
+        }
     };
-    let missing: Vec<&str> =
+    let missing: Vec<&'static str> =
         REQUIRED_SYMBOLS.iter().copied().filter(|s| !exports.iter().any(|e| e == s)).collect();
     if !missing.is_empty() {
-        bail!("{what}: does not export {} of the 34 fmi2 functions: {}", missing.len(), missing.join(", "));
+        return Err(PlatformError::MissingExports { what: what.to_string(), missing });
     }
-    let foreign: Vec<&String> = dependencies.iter().filter(|l| !is_system(platform, l)).collect();
+    let foreign: Vec<String> = dependencies.iter().filter(|l| !is_system(platform, l)).cloned().collect();
     if !foreign.is_empty() {
-        bail!(
-            "{what}: depends on libraries that are not part of {}: {}",
-            system_name(platform),
-            foreign.iter().map(|s| s.as_str()).collect::<Vec<_>>().join(", ")
-        );
+        return Err(PlatformError::ForeignLibraries {
+            what: what.to_string(),
+            system: system_name(platform),
+            libraries: foreign,
+        });
     }
     let fmi2_exports = exports.iter().filter(|e| REQUIRED_SYMBOLS.contains(&e.as_str())).count();
     Ok(BinaryReport { fmi2_exports, other_exports: exports.len() - fmi2_exports, dependencies })

@@ -10,8 +10,8 @@
 //! 0.01 (lo safe, hi unsafe). Every run is appended to `sweep_points.csv` as it finishes, with
 //! the settings in its key, so an interrupted sweep resumes from the cache.
 
+use crate::error::{At, IoError};
 use crate::importer::{Fmu, ImportError};
-use anyhow::{Context, Result};
 use caev_core::enumeration::Enumeration;
 use caev_core::leader::LeaderProfile;
 use caev_core::DefenderMode;
@@ -21,6 +21,25 @@ use std::collections::HashMap;
 use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::sync::Mutex;
+
+/// Why a sweep could not run or resume.
+#[derive(Debug, thiserror::Error)]
+pub enum SweepError {
+    /// A setting out of its range (the message names the option).
+    #[error("{0}")]
+    Setting(String),
+    #[error(transparent)]
+    Import(#[from] ImportError),
+    #[error(transparent)]
+    File(#[from] IoError),
+    /// A results file that cannot be resumed from.
+    #[error("{}:{line}: {message}", path.display())]
+    Results { path: PathBuf, line: usize, message: String },
+    #[error("{0}: lock poisoned (a worker panicked)")]
+    Poisoned(&'static str),
+}
+
+type Result<T, E = SweepError> = std::result::Result<T, E>;
 
 /// The safety criterion.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
@@ -198,23 +217,29 @@ impl Settings {
             ("--initial-speed", self.initial_speed),
         ] {
             if !(v.is_finite() && v >= 0.0) {
-                anyhow::bail!("{name} = {v}: must be finite and >= 0");
+                return Err(SweepError::Setting(format!("{name} = {v}: must be finite and >= 0")));
             }
         }
         if !(self.stop_time.is_finite() && self.stop_time > 0.0) {
-            anyhow::bail!("--stop-time = {}: must be finite and > 0", self.stop_time);
+            return Err(SweepError::Setting(format!(
+                "--stop-time = {}: must be finite and > 0",
+                self.stop_time
+            )));
         }
         if let Some(e) = self.end {
             if !(e.is_finite() && e > self.onset) {
-                anyhow::bail!("--end = {e}: must be finite and > --onset ({})", self.onset);
+                return Err(SweepError::Setting(format!(
+                    "--end = {e}: must be finite and > --onset ({})",
+                    self.onset
+                )));
             }
         }
         if !crate::modes::built_in(self.profile) {
-            anyhow::bail!(
+            return Err(SweepError::Setting(format!(
                 "leader profile {}: allowed {}",
                 self.profile,
                 crate::modes::names(crate::modes::built_in)
-            );
+            )));
         }
         Ok(())
     }
@@ -364,35 +389,26 @@ impl Cache {
                     .write(true)
                     .open(path)
                     .and_then(|f| f.set_len(keep as u64))
-                    .with_context(|| format!("{}: cannot drop the torn last line", path.display()))?;
+                    .at(path, "cannot drop the torn last line")?;
             }
             for (ln, line) in text.lines().enumerate().skip(1) {
                 let f: Vec<&str> = line.split(',').collect();
+                let bad =
+                    |message: String| SweepError::Results { path: path.to_path_buf(), line: ln + 1, message };
                 if f.len() != FIELDS {
-                    anyhow::bail!(
-                        "{}:{}: expected {FIELDS} fields, found {}",
-                        path.display(),
-                        ln + 1,
-                        f.len()
-                    );
+                    return Err(bad(format!("expected {FIELDS} fields, found {}", f.len())));
                 }
                 if f[0] != key {
                     continue;
                 }
                 let num = |k: usize| -> Result<f64> {
-                    f[k].parse::<f64>()
-                        .with_context(|| format!("{}:{}: field {} `{}`", path.display(), ln + 1, k + 1, f[k]))
+                    f[k].parse::<f64>().map_err(|e| bad(format!("field {} `{}`: {e}", k + 1, f[k])))
                 };
                 let defender = num(1)?;
                 let Some(defender) =
                     DefenderMode::from_code(defender as i64).filter(|_| defender.fract() == 0.0)
                 else {
-                    anyhow::bail!(
-                        "{}:{}: field 2 `{}`: not a defender mode code",
-                        path.display(),
-                        ln + 1,
-                        f[1]
-                    );
+                    return Err(bad(format!("field 2 `{}`: not a defender mode code", f[1])));
                 };
                 let p = Point {
                     defender,
@@ -409,16 +425,13 @@ impl Cache {
             }
         }
         if let Some(d) = path.parent() {
-            std::fs::create_dir_all(d).with_context(|| format!("{}: cannot create", d.display()))?;
+            std::fs::create_dir_all(d).at(d, "cannot create")?;
         }
         let fresh = !path.exists() || std::fs::metadata(path).map(|m| m.len() == 0).unwrap_or(true);
-        let mut file = std::fs::OpenOptions::new()
-            .create(true)
-            .append(true)
-            .open(path)
-            .with_context(|| format!("{}: cannot open", path.display()))?;
+        let mut file =
+            std::fs::OpenOptions::new().create(true).append(true).open(path).at(path, "cannot open")?;
         if fresh {
-            writeln!(file, "{HEADER}")?;
+            writeln!(file, "{HEADER}").at(path, "write failed")?;
         }
         Ok(Cache { path: path.to_path_buf(), key, known: Mutex::new(known), file: Mutex::new(file) })
     }
@@ -447,10 +460,8 @@ impl Cache {
             p.t_end,
             p.model_stop as u8
         );
-        let mut f = self.file.lock().map_err(|_| anyhow::anyhow!("results file lock poisoned"))?;
-        f.write_all(line.as_bytes())
-            .and_then(|_| f.flush())
-            .with_context(|| format!("{}: write failed", self.path.display()))?;
+        let mut f = self.file.lock().map_err(|_| SweepError::Poisoned("results file"))?;
+        f.write_all(line.as_bytes()).and_then(|_| f.flush()).at(&self.path, "write failed")?;
         drop(f);
         if let Ok(mut m) = self.known.lock() {
             m.insert(k, p);
@@ -562,9 +573,9 @@ fn write_thresholds(out: &Path, th: &[Threshold], s: &Settings) -> Result<()> {
     for t in th {
         csv += &format!("{},{},{}\n", t.defender, t.channel.name(), fmt_threshold(t));
     }
-    std::fs::write(out.join("thresholds.csv"), csv)
-        .with_context(|| format!("{}: write failed", out.display()))?;
-    std::fs::write(out.join("thresholds.md"), thresholds_markdown(th, s))?;
+    std::fs::write(out.join("thresholds.csv"), csv).at(out, "write failed")?;
+    let md = out.join("thresholds.md");
+    std::fs::write(&md, thresholds_markdown(th, s)).at(&md, "write failed")?;
     Ok(())
 }
 

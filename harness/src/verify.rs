@@ -7,16 +7,33 @@
 //! communication point t_k = t₀ + k·StepSize before `fmi2DoStep`, and records the outputs every
 //! `OutputIntervalLength` — exactly what FMPy's `simulate_fmu(output_interval=StepSize)` does.
 
-use crate::crosscheck::{compare, Opt, SignalCheck, Table};
+use crate::crosscheck::{compare, FileError, Opt, SignalCheck, Table};
+use crate::error::{At, IoError};
 use crate::importer::master::simulate;
-use crate::importer::Fmu;
-use anyhow::{bail, Context, Result};
+use crate::importer::{Fmu, ImportError};
 use caev_core::bms::PowerLoop;
 use caev_core::enumeration::Enumeration;
 use caev_core::leader::LeaderProfile;
 use caev_core::DefenderMode;
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
+
+/// Why the golden cases could not be read, run or written.
+#[derive(Debug, thiserror::Error)]
+pub enum VerifyError {
+    #[error(transparent)]
+    Io(#[from] IoError),
+    #[error(transparent)]
+    Format(#[from] FileError),
+    #[error(transparent)]
+    Import(#[from] ImportError),
+    #[error("{}: expected an object of name → number", path.display())]
+    StartValues { path: PathBuf, source: serde_json::Error },
+    #[error("{}: no golden cases (folders with {MODEL}_ref.csv)", .0.display())]
+    NoCases(PathBuf),
+}
+
+type Result<T, E = VerifyError> = std::result::Result<T, E>;
 
 /// The model's name in the cross-check file names.
 pub const MODEL: &str = "SecureCaev";
@@ -167,9 +184,9 @@ fn read_start(path: &Path) -> Result<Vec<(String, f64)>> {
     if !path.exists() {
         return Ok(vec![]);
     }
-    let text = std::fs::read_to_string(path).with_context(|| format!("{}: cannot read", path.display()))?;
+    let text = std::fs::read_to_string(path).at(path, "cannot read")?;
     let map: BTreeMap<String, f64> = serde_json::from_str(&text)
-        .with_context(|| format!("{}: expected an object of name → number", path.display()))?;
+        .map_err(|source| VerifyError::StartValues { path: path.to_path_buf(), source })?;
     Ok(map.into_iter().collect())
 }
 
@@ -198,13 +215,13 @@ impl Golden {
 /// The case folders under `root`, sorted.
 pub fn case_dirs(root: &Path) -> Result<Vec<PathBuf>> {
     let mut dirs: Vec<PathBuf> = std::fs::read_dir(root)
-        .with_context(|| format!("{}: cannot list the golden cases", root.display()))?
+        .at(root, "cannot list the golden cases")?
         .filter_map(|e| e.ok().map(|e| e.path()))
         .filter(|p| p.join(format!("{MODEL}_ref.csv")).is_file())
         .collect();
     dirs.sort();
     if dirs.is_empty() {
-        bail!("{}: no golden cases (folders with {MODEL}_ref.csv)", root.display());
+        return Err(VerifyError::NoCases(root.to_path_buf()));
     }
     Ok(dirs)
 }
@@ -235,7 +252,7 @@ pub fn verify(fmu_path: &Path, root: &Path, out: Option<&Path>) -> Result<bool> 
         };
         if let Some(o) = out {
             let p = o.join(&case).join(format!("{MODEL}_out.csv"));
-            result.write(&p).with_context(|| format!("{}: write failed", p.display()))?;
+            result.write(&p).at(&p, "write failed")?;
         }
         match compare(&result, &g.reference, g.opt.rel_tol, g.opt.abs_tol) {
             Ok(checks) => {
@@ -273,7 +290,7 @@ pub fn regenerate(fmu_path: &Path, root: &Path) -> Result<()> {
     let fmu = Fmu::open(fmu_path)?;
     for case in cases() {
         let dir = root.join(case.name);
-        std::fs::create_dir_all(&dir).with_context(|| format!("{}: cannot create", dir.display()))?;
+        std::fs::create_dir_all(&dir).at(&dir, "cannot create")?;
         let opt = Opt {
             start_time: 0.0,
             stop_time: STOP,
@@ -289,13 +306,18 @@ pub fn regenerate(fmu_path: &Path, root: &Path) -> Result<()> {
             Ok(old) => compare(&result, &old, RTOL, ATOL).unwrap_or_default(),
             Err(_) => vec![],
         };
-        result.write(&ref_path)?;
-        opt.write(&dir.join(format!("{MODEL}_ref.opt")))?;
-        case.inputs.write(&dir.join(format!("{MODEL}_in.csv")))?;
+        result.write(&ref_path).at(&ref_path, "write failed")?;
+        let opt_path = dir.join(format!("{MODEL}_ref.opt"));
+        opt.write(&opt_path).at(&opt_path, "write failed")?;
+        let in_path = dir.join(format!("{MODEL}_in.csv"));
+        case.inputs.write(&in_path).at(&in_path, "write failed")?;
         let sv: BTreeMap<&str, f64> = case.start.iter().cloned().collect();
-        std::fs::write(dir.join("start_values.json"), serde_json::to_string_pretty(&sv)? + "\n")?;
+        let sv_path = dir.join("start_values.json");
+        let json = serde_json::to_string_pretty(&sv).expect("a map of names to numbers serialises");
+        std::fs::write(&sv_path, json + "\n").at(&sv_path, "write failed")?;
+        let readme = dir.join("README.md");
         std::fs::write(
-            dir.join("README.md"),
+            &readme,
             format!(
                 "# {}\n\n**Kind: regression** — recorded from this FMU by `caev verify --regenerate`: it shows that the FMU \
                  still does what it did, not that what it does is right.{}\n\n{}\n\nParameters differing from the FMU's \
@@ -306,7 +328,8 @@ pub fn regenerate(fmu_path: &Path, root: &Path) -> Result<()> {
                 reference_note(case.name),
                 case.readme
             ),
-        )?;
+        )
+        .at(&readme, "write failed")?;
         let worst = moved.iter().filter(|c| c.max_abs > 0.0).max_by(|a, b| a.max_abs.total_cmp(&b.max_abs));
         match worst {
             None if moved.is_empty() => println!("{:<18} written (new)", case.name),

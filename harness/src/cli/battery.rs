@@ -68,7 +68,7 @@ pub fn run(args: &Args) -> Result<ExitCode> {
         }
     });
     if let Some(e) = io_err {
-        return Err(e);
+        return Err(e.into());
     }
     w.finish()?;
     match res {

@@ -57,7 +57,7 @@ pub fn run_scenario(sc: &Scenario, out: Option<&Path>) -> Result<RunResult> {
         }
     })?;
     if let Some(e) = io_err {
-        return Err(e);
+        return Err(e.into());
     }
     if let Some(w) = writer {
         w.finish()?;
