@@ -16,11 +16,11 @@ pub struct IoError {
 
 /// Name the file of an I/O result: `std::fs::read_to_string(p).at(p, "cannot read")?`.
 pub trait At<T> {
-    fn at(self, path: &Path, what: &'static str) -> Result<T, IoError>;
+    fn at(self, path: impl AsRef<Path>, what: &'static str) -> Result<T, IoError>;
 }
 
 impl<T> At<T> for std::io::Result<T> {
-    fn at(self, path: &Path, what: &'static str) -> Result<T, IoError> {
-        self.map_err(|source| IoError { path: path.to_path_buf(), what, source })
+    fn at(self, path: impl AsRef<Path>, what: &'static str) -> Result<T, IoError> {
+        self.map_err(|source| IoError { path: path.as_ref().to_path_buf(), what, source })
     }
 }

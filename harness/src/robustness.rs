@@ -8,11 +8,21 @@
 
 use crate::importer::{Fmu, ImportError};
 use crate::sweep::{self, Channel, Settings};
-use anyhow::Result;
 use caev_core::noise::TYPICAL_SIGMA;
 use caev_core::DefenderMode;
 use rayon::prelude::*;
 use std::fmt::Write as _;
+
+/// Why the robustness study could not run.
+#[derive(Debug, thiserror::Error)]
+pub enum RobustnessError {
+    #[error(transparent)]
+    Import(#[from] ImportError),
+    #[error("writing the report section: {0}")]
+    Format(#[from] std::fmt::Error),
+}
+
+type Result<T, E = RobustnessError> = std::result::Result<T, E>;
 
 /// The noise levels: (label, factor on the typical σ).
 pub const LEVELS: [(&str, f64); 3] = [("none", 0.0), ("typical", 1.0), ("3× typical", 3.0)];
@@ -218,7 +228,7 @@ pub fn section(fmu: &Fmu, defenders: &[DefenderMode], variants: &[(&str, Setting
                 .par_iter()
                 .map(|&seed| {
                     run(fmu, &base, d, (10.0, -2.0), Noise { k, seed }, false, |_, _| {})
-                        .map_err(anyhow::Error::from)
+                        .map_err(RobustnessError::from)
                 })
                 .collect::<Result<_>>()?;
             let f = |g: &dyn Fn(&Outcome) -> f64| outs.iter().map(g).collect::<Vec<f64>>();

@@ -10,11 +10,36 @@ pub mod results;
 pub mod runner;
 pub mod spec;
 
-use crate::importer::Fmu;
-use anyhow::{Context, Result};
+use crate::error::IoError;
+use crate::importer::{Fmu, ImportError};
 use plan::{Plan, Shard};
 use rayon::prelude::*;
 use std::path::{Path, PathBuf};
+
+/// Why a campaign could not be planned, run or merged.
+#[derive(Debug, thiserror::Error)]
+pub enum CampaignError {
+    /// The spec is malformed (the message names the file, the line and the key).
+    #[error("{0}")]
+    Spec(String),
+    /// A shard or scenario outside the plan.
+    #[error("{0}")]
+    Plan(String),
+    /// A result file or log that does not fit the plan (the message names the file and line).
+    #[error("{0}")]
+    Results(String),
+    #[error(transparent)]
+    Io(#[from] IoError),
+    #[error(transparent)]
+    Import(#[from] ImportError),
+    /// A scenario's run failed.
+    #[error("scenario {index} (key {key}): {canonical}")]
+    Scenario { index: u64, key: String, canonical: String, source: Box<ImportError> },
+    #[error("{0}: lock poisoned (a worker panicked)")]
+    Poisoned(&'static str),
+}
+
+pub(crate) type Result<T, E = CampaignError> = std::result::Result<T, E>;
 
 /// What a shard run did.
 #[derive(Debug, Clone)]
@@ -56,8 +81,12 @@ pub fn run_shard(fmu_path: &Path, spec: &spec::Spec, shard: Shard, out: &Path) -
         chunk.par_iter().try_for_each(|&i| -> Result<()> {
             let s = plan.scenario(i)?;
             let key = plan.key(&s);
-            let o = runner::run(&fmu, spec, &s)
-                .with_context(|| format!("scenario {i} (key {key}): {}", plan.canonical(&s)))?;
+            let o = runner::run(&fmu, spec, &s).map_err(|source| CampaignError::Scenario {
+                index: i,
+                key: key.clone(),
+                canonical: plan.canonical(&s),
+                source: Box::new(source),
+            })?;
             log.append(i, results::row(&key, &s, &o)?)?;
             pb.inc(1);
             Ok(())
@@ -67,7 +96,7 @@ pub fn run_shard(fmu_path: &Path, spec: &spec::Spec, shard: Shard, out: &Path) -
     pb.finish_and_clear();
     let seconds = t0.elapsed().as_secs_f64();
     let path = out.join(format!("{}.csv", shard.file_stem()));
-    let done = log.done.lock().map_err(|_| anyhow::anyhow!("results log lock poisoned"))?;
+    let done = log.done.lock().map_err(|_| CampaignError::Poisoned("results log"))?;
     results::write_sorted(&path, &results::header(&plan), &done, plan.shard_indices(shard))?;
     Ok(Summary { scenarios, skipped, ran, seconds, path })
 }

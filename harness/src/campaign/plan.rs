@@ -2,8 +2,8 @@
 //! its stable key, and the shards (index mod n, so every shard samples every axis evenly).
 
 use super::spec::{Kind, Spec, Window};
+use super::{CampaignError, Result};
 use crate::sweep::code;
-use anyhow::{bail, Result};
 use caev_core::leader::LeaderProfile;
 use caev_core::DefenderMode;
 
@@ -35,7 +35,7 @@ impl Shard {
     pub const ALL: Shard = Shard { index: 0, count: 1 };
 
     pub fn parse(s: &str) -> Result<Shard> {
-        let bad = || anyhow::anyhow!("--shard `{s}`: expected I/N with 0 ≤ I < N (e.g. 0/8)");
+        let bad = || CampaignError::Plan(format!("--shard `{s}`: expected I/N with 0 ≤ I < N (e.g. 0/8)"));
         let (i, n) = s.split_once('/').ok_or_else(bad)?;
         let (i, n): (u64, u64) = (i.trim().parse().map_err(|_| bad())?, n.trim().parse().map_err(|_| bad())?);
         if n == 0 || i >= n {
@@ -92,7 +92,10 @@ impl<'a> Plan<'a> {
 
     pub fn scenario(&self, index: u64) -> Result<Scenario> {
         if index >= self.total {
-            bail!("scenario index {index} outside the plan's {} scenarios", self.total);
+            return Err(CampaignError::Plan(format!(
+                "scenario index {index} outside the plan's {} scenarios",
+                self.total
+            )));
         }
         let mut digits = vec![0usize; self.lengths.len()];
         let mut rest = index;

@@ -8,7 +8,8 @@
 
 use super::plan::{Plan, Scenario, Shard};
 use super::runner::Outcome;
-use anyhow::{bail, Context, Result};
+use super::{CampaignError, Result};
+use crate::error::At;
 use std::collections::HashMap;
 use std::fs::File;
 use std::io::Write;
@@ -67,7 +68,10 @@ pub fn row(key: &str, s: &Scenario, o: &Outcome) -> Result<String> {
         r += &format!(",{v:?}");
     }
     if r.contains("NaN") {
-        bail!("scenario {} ({key}): the FMU reported NaN: {r}", s.index);
+        return Err(CampaignError::Results(format!(
+            "scenario {} ({key}): the FMU reported NaN: {r}",
+            s.index
+        )));
     }
     Ok(r)
 }
@@ -77,11 +81,19 @@ fn index_key<'l>(line: &'l str, path: &Path, ln: usize) -> Result<(u64, &'l str)
     let mut f = line.splitn(3, ',');
     let idx = f.next().unwrap_or("");
     let key = f.next().unwrap_or("");
-    let idx: u64 = idx
-        .parse()
-        .with_context(|| format!("{}:{}: field `index` `{idx}` is not an integer", path.display(), ln))?;
+    let idx: u64 = idx.parse().map_err(|e| {
+        CampaignError::Results(format!(
+            "{}:{}: field `index` `{idx}` is not an integer: {e}",
+            path.display(),
+            ln
+        ))
+    })?;
     if key.len() != 16 {
-        bail!("{}:{}: field `key` `{key}` is not a 16-digit hex key", path.display(), ln);
+        return Err(CampaignError::Results(format!(
+            "{}:{}: field `key` `{key}` is not a 16-digit hex key",
+            path.display(),
+            ln
+        )));
     }
     Ok((idx, key))
 }
@@ -96,7 +108,7 @@ pub struct Log {
 
 impl Log {
     pub fn open(dir: &Path, plan: &Plan, shard: Shard) -> Result<Log> {
-        std::fs::create_dir_all(dir).with_context(|| format!("{}: cannot create", dir.display()))?;
+        std::fs::create_dir_all(dir).at(dir, "cannot create")?;
         let path = dir.join(format!("{}.log", shard.file_stem()));
         let header = header(plan);
         let mut done = HashMap::new();
@@ -105,31 +117,32 @@ impl Log {
             .read(true)
             .append(true)
             .open(&path)
-            .with_context(|| format!("{}: cannot open", path.display()))?;
+            .at(&path, "cannot open")?;
         // One writer per shard: a second run on the same shard (a retried task whose first
         // attempt still runs) is refused rather than interleaved.
         file.try_lock().map_err(|_| {
-            anyhow::anyhow!("{}: locked by another `caev campaign run` on this shard", path.display())
+            CampaignError::Results(format!(
+                "{}: locked by another `caev campaign run` on this shard",
+                path.display()
+            ))
         })?;
-        let mut text =
-            std::fs::read_to_string(&path).with_context(|| format!("{}: cannot read", path.display()))?;
+        let mut text = std::fs::read_to_string(&path).at(&path, "cannot read")?;
         if !text.is_empty() && !text.ends_with('\n') {
             let keep = text.rfind('\n').map_or(0, |k| k + 1);
             text.truncate(keep);
-            file.set_len(keep as u64)
-                .with_context(|| format!("{}: cannot drop the torn last line", path.display()))?;
+            file.set_len(keep as u64).at(&path, "cannot drop the torn last line")?;
         }
         let mut lines = text.lines();
         match lines.next() {
             None => {
                 let mut f = &file;
-                writeln!(f, "{header}").with_context(|| format!("{}: write failed", path.display()))?;
+                writeln!(f, "{header}").at(&path, "write failed")?;
             }
             Some(h) if h == header => {}
-            Some(h) => bail!(
+            Some(h) => return Err(CampaignError::Results(format!(
                 "{}:1: the columns `{h}` are not this spec's `{header}` (another spec's results? use another --out)",
                 path.display()
-            ),
+            ))),
         }
         for (ln, line) in lines.enumerate() {
             let (idx, key) = index_key(line, &path, ln + 2)?;
@@ -146,11 +159,10 @@ impl Log {
 
     pub fn append(&self, index: u64, line: String) -> Result<()> {
         {
-            let mut f = self.file.lock().map_err(|_| anyhow::anyhow!("results log lock poisoned"))?;
-            f.write_all(format!("{line}\n").as_bytes())
-                .with_context(|| format!("{}: write failed", self.path.display()))?;
+            let mut f = self.file.lock().map_err(|_| CampaignError::Poisoned("results log"))?;
+            f.write_all(format!("{line}\n").as_bytes()).at(&self.path, "write failed")?;
         }
-        self.done.lock().map_err(|_| anyhow::anyhow!("results log lock poisoned"))?.insert(index, line);
+        self.done.lock().map_err(|_| CampaignError::Poisoned("results log"))?.insert(index, line);
         Ok(())
     }
 }
@@ -164,33 +176,43 @@ pub fn write_sorted(
     indices: impl Iterator<Item = u64>,
 ) -> Result<()> {
     let tmp = path.with_extension("csv.tmp");
-    let mut out = std::io::BufWriter::new(
-        File::create(&tmp).with_context(|| format!("{}: cannot create", tmp.display()))?,
-    );
-    writeln!(out, "{header}")?;
+    let mut out = std::io::BufWriter::new(File::create(&tmp).at(&tmp, "cannot create")?);
+    writeln!(out, "{header}").at(&tmp, "write failed")?;
     for i in indices {
-        let line = rows.get(&i).ok_or_else(|| anyhow::anyhow!("scenario {i} has no result"))?;
-        writeln!(out, "{line}")?;
+        let line =
+            rows.get(&i).ok_or_else(|| CampaignError::Results(format!("scenario {i} has no result")))?;
+        writeln!(out, "{line}").at(&tmp, "write failed")?;
     }
-    out.flush().with_context(|| format!("{}: write failed", tmp.display()))?;
+    out.flush().at(&tmp, "write failed")?;
     drop(out);
-    std::fs::rename(&tmp, path).with_context(|| format!("{}: cannot write", path.display()))
+    Ok(std::fs::rename(&tmp, path).at(path, "cannot write")?)
 }
 
 /// Read a finished shard file: its rows by index, checked against the plan.
 pub fn read_shard(path: &Path, plan: &Plan, header: &str, rows: &mut HashMap<u64, String>) -> Result<()> {
-    let text = std::fs::read_to_string(path).with_context(|| format!("{}: cannot read", path.display()))?;
+    let text = std::fs::read_to_string(path).at(path, "cannot read")?;
     let mut lines = text.lines();
     if lines.next() != Some(header) {
-        bail!("{}:1: the columns are not this spec's `{header}`", path.display());
+        return Err(CampaignError::Results(format!(
+            "{}:1: the columns are not this spec's `{header}`",
+            path.display()
+        )));
     }
     for (ln, line) in lines.enumerate() {
         let (idx, key) = index_key(line, path, ln + 2)?;
         if idx >= plan.total || plan.key(&plan.scenario(idx)?) != key {
-            bail!("{}:{}: scenario {idx} with key {key} is not in this spec's plan", path.display(), ln + 2);
+            return Err(CampaignError::Results(format!(
+                "{}:{}: scenario {idx} with key {key} is not in this spec's plan",
+                path.display(),
+                ln + 2
+            )));
         }
         if rows.insert(idx, line.to_string()).is_some() {
-            bail!("{}:{}: scenario {idx} appears twice among the shards", path.display(), ln + 2);
+            return Err(CampaignError::Results(format!(
+                "{}:{}: scenario {idx} appears twice among the shards",
+                path.display(),
+                ln + 2
+            )));
         }
     }
     Ok(())
@@ -203,12 +225,20 @@ pub fn merge(dir: &Path, plan: &Plan, count: u64) -> Result<PathBuf> {
     for i in 0..count {
         let p = dir.join(format!("{}.csv", Shard { index: i, count }.file_stem()));
         if !p.exists() {
-            bail!("{}: missing (run `caev campaign run --shard {i}/{count}` first)", p.display());
+            return Err(CampaignError::Results(format!(
+                "{}: missing (run `caev campaign run --shard {i}/{count}` first)",
+                p.display()
+            )));
         }
         read_shard(&p, plan, &header, &mut rows)?;
     }
     if rows.len() as u64 != plan.total {
-        bail!("{}: the shards hold {} of the plan's {} scenarios", dir.display(), rows.len(), plan.total);
+        return Err(CampaignError::Results(format!(
+            "{}: the shards hold {} of the plan's {} scenarios",
+            dir.display(),
+            rows.len(),
+            plan.total
+        )));
     }
     let out = dir.join("results.csv");
     write_sorted(&out, &header, &rows, 0..plan.total)?;

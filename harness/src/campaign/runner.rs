@@ -2,8 +2,8 @@
 
 use super::plan::Scenario;
 use super::spec::{Criterion, Kind, MetricOp, Spec};
+use super::{CampaignError, Result};
 use crate::importer::{Fmu, ImportError, VarType};
-use anyhow::{bail, Result};
 
 /// How a scenario ended.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
@@ -67,19 +67,31 @@ pub fn shape(spec: &Spec, s: &Scenario, t: f64) -> f64 {
 pub fn check_against(spec: &Spec, fmu: &Fmu) -> Result<()> {
     for (name, _, line) in &spec.params {
         if let Err(e) = fmu.variable(name) {
-            bail!("{}:{line}: `axes.params.\"{name}\"`: {e}", spec.path.display());
+            return Err(CampaignError::Spec(format!(
+                "{}:{line}: `axes.params.\"{name}\"`: {e}",
+                spec.path.display()
+            )));
         }
     }
     for m in &spec.metrics {
         match fmu.variable(&m.var) {
-            Err(e) => bail!("{}:{}: `record.metrics` `{}`: {e}", spec.path.display(), m.line, m.column()),
-            Ok(v) if v.kind != VarType::Real => bail!(
-                "{}:{}: `record.metrics` `{}`: the variable is {:?}, metrics need a Real",
-                spec.path.display(),
-                m.line,
-                m.column(),
-                v.kind
-            ),
+            Err(e) => {
+                return Err(CampaignError::Spec(format!(
+                    "{}:{}: `record.metrics` `{}`: {e}",
+                    spec.path.display(),
+                    m.line,
+                    m.column()
+                )))
+            }
+            Ok(v) if v.kind != VarType::Real => {
+                return Err(CampaignError::Spec(format!(
+                    "{}:{}: `record.metrics` `{}`: the variable is {:?}, metrics need a Real",
+                    spec.path.display(),
+                    m.line,
+                    m.column(),
+                    v.kind
+                )))
+            }
             Ok(_) => {}
         }
     }

@@ -31,7 +31,8 @@
 //! metrics = ["min:d", "max:current", "final:soc"]   # min/max/final of any FMU output
 //! ```
 
-use anyhow::{bail, Result};
+use super::{CampaignError, Result};
+use crate::error::At;
 use caev_core::enumeration::Enumeration;
 use caev_core::leader::LeaderProfile;
 use caev_core::DefenderMode;
@@ -194,7 +195,7 @@ impl Ctx<'_> {
         self.text[..at.min(self.text.len())].bytes().filter(|&b| b == b'\n').count() + 1
     }
     fn err<T>(&self, span: std::ops::Range<usize>, key: &str, msg: impl std::fmt::Display) -> Result<T> {
-        bail!("{}:{}: `{key}`: {msg}", self.path.display(), self.line(span.start))
+        Err(CampaignError::Spec(format!("{}:{}: `{key}`: {msg}", self.path.display(), self.line(span.start))))
     }
     fn positive(&self, v: &Option<Spanned<f64>>, key: &str, default: f64) -> Result<f64> {
         match v {
@@ -339,13 +340,13 @@ impl Ctx<'_> {
 
 impl Spec {
     pub fn load(path: &Path) -> Result<Spec> {
-        let text = std::fs::read_to_string(path)
-            .map_err(|e| anyhow::anyhow!("{}: cannot read: {e}", path.display()))?;
+        let text = std::fs::read_to_string(path).at(path, "cannot read")?;
         Spec::parse(&text, path)
     }
 
     pub fn parse(text: &str, path: &Path) -> Result<Spec> {
-        let raw: Raw = toml::from_str(text).map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))?;
+        let raw: Raw =
+            toml::from_str(text).map_err(|e| CampaignError::Spec(format!("{}: {e}", path.display())))?;
         let cx = Ctx { path, text };
         let run = raw.run.unwrap_or(RawRun {
             stop_time: None,
@@ -502,7 +503,10 @@ impl Spec {
         let n = spec.axis_lengths().iter().try_fold(1u64, |acc, &l| acc.checked_mul(l as u64));
         match n {
             Some(n) if n <= MAX_SCENARIOS => Ok(spec),
-            _ => bail!("{}: the axes give more than 2^50 scenarios", path.display()),
+            _ => Err(CampaignError::Spec(format!(
+                "{}: the axes give more than 2^50 scenarios",
+                path.display()
+            ))),
         }
     }
 
