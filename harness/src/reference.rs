@@ -9,11 +9,49 @@
 //! state as PyBaMM's `Ramadass2004`) on every profile and compares voltage, both surface
 //! concentrations and the cut-off time with those tolerances. No Python is needed to compare.
 
+use crate::crosscheck::FileError;
 use crate::crosscheck::Table;
-use anyhow::{bail, Context, Result};
+use crate::error::{At, IoError};
+use crate::importer::ImportError;
+use crate::verify::VerifyError;
 use caev_core::battery::{Cell, CellParams, CellRun, CellRunEnd, CurrentProfile};
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
+
+/// Why a reference case could not be read, run or checked (shared by [`crate::reference_loop`]).
+#[derive(Debug, thiserror::Error)]
+pub enum ReferenceError {
+    #[error(transparent)]
+    Io(#[from] IoError),
+    #[error(transparent)]
+    Format(#[from] FileError),
+    #[error(transparent)]
+    Verify(#[from] VerifyError),
+    #[error(transparent)]
+    Import(#[from] ImportError),
+    #[error(transparent)]
+    Param(#[from] caev_core::ParamError),
+    #[error(transparent)]
+    Profile(#[from] caev_core::battery::ProfileError),
+    #[error(transparent)]
+    Model(#[from] caev_core::ModelError),
+    /// A JSON file of the case that does not parse (`what` says which).
+    #[error("{}: {what}", path.display())]
+    Json { path: PathBuf, what: &'static str, source: serde_json::Error },
+    /// A case that lacks what the check needs (the message names the file).
+    #[error("{0}")]
+    Case(String),
+}
+
+pub(crate) type Result<T, E = ReferenceError> = std::result::Result<T, E>;
+
+/// The error of a JSON file `path` that is not `what` it should be.
+pub(crate) fn json<'a>(
+    path: &'a Path,
+    what: &'static str,
+) -> impl FnOnce(serde_json::Error) -> ReferenceError + 'a {
+    move |source| ReferenceError::Json { path: path.to_path_buf(), what, source }
+}
 
 /// The compared signals (columns of `pybamm.csv`).
 pub const CELL_SIGNALS: [&str; 3] = ["voltage", "cs_anode", "cs_cathode"];
@@ -114,20 +152,21 @@ impl CellCase {
     pub fn load(dir: &Path) -> Result<CellCase> {
         let name = dir.file_name().map(|n| n.to_string_lossy().to_string()).unwrap_or_default();
         let cur = dir.join("current.csv");
-        let text =
-            std::fs::read_to_string(&cur).with_context(|| format!("{}: cannot read", cur.display()))?;
+        let text = std::fs::read_to_string(&cur).at(&cur, "cannot read")?;
         let profile = CurrentProfile::parse(&text, &cur.display().to_string())?;
         let reference = Table::read(&dir.join("pybamm.csv"))?;
         for s in CELL_SIGNALS {
             if reference.column(s).is_none() {
-                bail!("{}: no column `{s}`", dir.join("pybamm.csv").display());
+                return Err(ReferenceError::Case(format!(
+                    "{}: no column `{s}`",
+                    dir.join("pybamm.csv").display()
+                )));
             }
         }
         let pp = dir.join("provenance.json");
-        let provenance: Provenance = serde_json::from_str(
-            &std::fs::read_to_string(&pp).with_context(|| format!("{}: cannot read", pp.display()))?,
-        )
-        .with_context(|| format!("{}: not a provenance file", pp.display()))?;
+        let provenance: Provenance =
+            serde_json::from_str(&std::fs::read_to_string(&pp).at(&pp, "cannot read")?)
+                .map_err(json(&pp, "not a provenance file"))?;
         Ok(CellCase { name, dir: dir.to_path_buf(), profile, reference, provenance })
     }
 
@@ -137,10 +176,9 @@ impl CellCase {
 
     pub fn tolerances(&self) -> Result<Tolerances> {
         let p = self.tolerances_path();
-        let text = std::fs::read_to_string(&p).with_context(|| {
-            format!("{}: cannot read (write it with `caev verify --battery --convergence`)", p.display())
-        })?;
-        serde_json::from_str(&text).with_context(|| format!("{}: not a tolerance file", p.display()))
+        let text = std::fs::read_to_string(&p)
+            .at(&p, "cannot read (write it with `caev verify --battery --convergence`)")?;
+        serde_json::from_str(&text).map_err(json(&p, "not a tolerance file"))
     }
 }
 
@@ -218,8 +256,8 @@ fn study(diffs_ref: Vec<f64>, diffs_fine: Vec<f64>, default_diff: f64, m: usize,
 pub fn convergence(case: &CellCase) -> Result<Tolerances> {
     let tol = shells_study(case)?;
     let p = case.tolerances_path();
-    std::fs::write(&p, serde_json::to_string_pretty(&tol)? + "\n")
-        .with_context(|| format!("{}: write failed", p.display()))?;
+    let text = serde_json::to_string_pretty(&tol).expect("tolerances serialise");
+    std::fs::write(&p, text + "\n").at(&p, "write failed")?;
     Ok(tol)
 }
 
@@ -352,13 +390,16 @@ pub fn check_case(case: &CellCase, params: CellParams) -> Result<Vec<CellCheck>>
 /// The case folders under `root` (those with a `pybamm.csv`), sorted.
 pub fn cell_case_dirs(root: &Path) -> Result<Vec<PathBuf>> {
     let mut dirs: Vec<PathBuf> = std::fs::read_dir(root)
-        .with_context(|| format!("{}: cannot list the cell references", root.display()))?
+        .at(root, "cannot list the cell references")?
         .filter_map(|e| e.ok().map(|e| e.path()))
         .filter(|p| p.join("pybamm.csv").is_file())
         .collect();
     dirs.sort();
     if dirs.is_empty() {
-        bail!("{}: no cell reference cases (folders with pybamm.csv)", root.display());
+        return Err(ReferenceError::Case(format!(
+            "{}: no cell reference cases (folders with pybamm.csv)",
+            root.display()
+        )));
     }
     Ok(dirs)
 }

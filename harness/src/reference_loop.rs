@@ -10,10 +10,11 @@
 //! `tolerance.json` next to the traces.
 
 use crate::crosscheck::Table;
+use crate::error::At;
 use crate::importer::master::simulate;
 use crate::importer::Fmu;
+use crate::reference::{json, ReferenceError, Result};
 use crate::verify::{case_dirs, Golden};
-use anyhow::{bail, Context, Result};
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 use std::path::Path;
@@ -60,10 +61,10 @@ pub struct LoopTolerances {
 
 fn max_abs(a: &Table, b: &Table, name: &str) -> Result<f64> {
     let (Some(x), Some(y)) = (a.column(name), b.column(name)) else {
-        bail!("signal `{name}` missing");
+        return Err(ReferenceError::Case(format!("signal `{name}` missing")));
     };
     if x.len() != y.len() {
-        bail!("`{name}`: {} samples against {}", x.len(), y.len());
+        return Err(ReferenceError::Case(format!("`{name}`: {} samples against {}", x.len(), y.len())));
     }
     Ok(x.iter().zip(y).map(|(p, q)| (p - q).abs()).fold(0.0, |m, d| {
         if d.is_nan() {
@@ -84,8 +85,8 @@ fn run(fmu: &Fmu, g: &Golden, h: f64) -> Result<Table> {
 
 fn provenance(dir: &Path) -> Result<Provenance> {
     let p = dir.join("provenance.json");
-    let text = std::fs::read_to_string(&p).with_context(|| format!("{}: cannot read", p.display()))?;
-    serde_json::from_str(&text).with_context(|| format!("{}: no own_error.max_abs", p.display()))
+    let text = std::fs::read_to_string(&p).at(&p, "cannot read")?;
+    serde_json::from_str(&text).map_err(json(&p, "no own_error.max_abs"))
 }
 
 /// Step halving of the FMU on one case (nothing written).
@@ -101,11 +102,10 @@ pub fn step_halving(fmu: &Fmu, dir: &Path) -> Result<LoopTolerances> {
         let ratio = d1 / d2;
         let p = if ratio.is_finite() && ratio > 0.0 { ratio.log2().clamp(1.0, 4.0) } else { 1.0 };
         let rk4 = d1 / (1.0 - 2f64.powf(-p));
-        let own = *prov
-            .own_error
-            .max_abs
-            .get(name)
-            .with_context(|| format!("{}: no own error for `{name}`", dir.display()))?;
+        let own =
+            *prov.own_error.max_abs.get(name).ok_or_else(|| {
+                ReferenceError::Case(format!("{}: no own error for `{name}`", dir.display()))
+            })?;
         signals.insert(
             name.clone(),
             SignalStudy {
@@ -133,8 +133,8 @@ pub fn step_halving(fmu: &Fmu, dir: &Path) -> Result<LoopTolerances> {
 pub fn convergence(fmu: &Fmu, dir: &Path) -> Result<LoopTolerances> {
     let t = step_halving(fmu, dir)?;
     let p = dir.join("tolerance.json");
-    std::fs::write(&p, serde_json::to_string_pretty(&t)? + "\n")
-        .with_context(|| format!("{}: write failed", p.display()))?;
+    let text = serde_json::to_string_pretty(&t).expect("tolerances serialise");
+    std::fs::write(&p, text + "\n").at(&p, "write failed")?;
     Ok(t)
 }
 
@@ -172,10 +172,9 @@ impl std::fmt::Display for LoopCheck {
 pub fn check_case(fmu: &Fmu, dir: &Path, extra: &[(String, f64)]) -> Result<Vec<LoopCheck>> {
     let mut g = Golden::load(dir)?;
     let tp = dir.join("tolerance.json");
-    let tol: LoopTolerances = serde_json::from_str(&std::fs::read_to_string(&tp).with_context(|| {
-        format!("{}: cannot read (write it with `caev verify --loop --convergence`)", tp.display())
-    })?)
-    .with_context(|| format!("{}: not a tolerance file", tp.display()))?;
+    let text = std::fs::read_to_string(&tp)
+        .at(&tp, "cannot read (write it with `caev verify --loop --convergence`)")?;
+    let tol: LoopTolerances = serde_json::from_str(&text).map_err(json(&tp, "not a tolerance file"))?;
     g.start.extend(extra.iter().cloned());
     // An internal step among the extras replaces the default one.
     let h = extra.iter().rev().find(|(n, _)| n == "solver.internal_step").map_or(INTERNAL_STEP, |(_, v)| *v);
@@ -183,8 +182,10 @@ pub fn check_case(fmu: &Fmu, dir: &Path, extra: &[(String, f64)]) -> Result<Vec<
     let case = dir.file_name().map(|n| n.to_string_lossy().to_string()).unwrap_or_default();
     let mut out = Vec::new();
     for name in &g.reference.names[1..] {
-        let t =
-            tol.signals.get(name).with_context(|| format!("{}: no tolerance for `{name}`", tp.display()))?;
+        let t = tol
+            .signals
+            .get(name)
+            .ok_or_else(|| ReferenceError::Case(format!("{}: no tolerance for `{name}`", tp.display())))?;
         out.push(LoopCheck {
             case: case.clone(),
             signal: name.clone(),
