@@ -22,7 +22,7 @@ fn platoon(n: usize, attack: (f64, f64)) -> Platoon {
 fn open(sys: &System, name: &str) -> anyhow::Result<Loaded> {
     let p = tmp(name).join("p.ssp");
     ssp::write_package(&p, sys, &[(FMU_SOURCE.to_string(), fmu())]).unwrap();
-    Loaded::open(&p)
+    Ok(Loaded::open(&p)?)
 }
 
 fn err(sys: &System, name: &str) -> String {

@@ -138,7 +138,7 @@ pub fn platoon_from(args: &PlatoonArgs, fmu: &Fmu) -> Result<Platoon> {
 /// Write `platoon` with `fmu_path` into `ssp_path`.
 pub fn write(platoon: &Platoon, fmu_path: &Path, ssp_path: &Path) -> Result<()> {
     let sys = platoon.system()?;
-    ssp::write_package(ssp_path, &sys, &[(FMU_SOURCE.to_string(), fmu_path)])
+    Ok(ssp::write_package(ssp_path, &sys, &[(FMU_SOURCE.to_string(), fmu_path)])?)
 }
 
 /// Run a package with the master into `out` and print the summary; returns whether it completed.

@@ -14,8 +14,8 @@
 //!   communication step of delay along every connection, whatever the order of the components.
 
 use super::ssp::{Kind, Package, SspError, Type, Value};
+use super::{io, PlatoonError, Result};
 use crate::importer::{Fmu, ImportError, Slave, VarType};
-use anyhow::{Context, Result};
 use rayon::prelude::*;
 use std::path::Path;
 
@@ -76,9 +76,9 @@ impl Loaded {
                 continue;
             }
             let bytes = package.fmu_bytes(c)?;
-            std::fs::create_dir_all(&tmp).with_context(|| format!("{}: cannot create", tmp.display()))?;
+            std::fs::create_dir_all(&tmp).map_err(io(format!("{}: cannot create", tmp.display())))?;
             let file = tmp.join(format!("{}.fmu", sources.len()));
-            std::fs::write(&file, bytes).with_context(|| format!("{}: cannot write", file.display()))?;
+            std::fs::write(&file, bytes).map_err(io(format!("{}: cannot write", file.display())))?;
             let fmu = Fmu::open(&file).map_err(|e| {
                 sys.error(c.line, c.describe(), format!("`{}` is not a usable FMU: {e}", c.source))
             });
@@ -271,17 +271,15 @@ pub fn run(
 ) -> Result<Outcome> {
     let sys = &loaded.package.system;
     if !(opts.step > 0.0 && opts.step.is_finite()) {
-        anyhow::bail!("step = {} s: must be finite and > 0", opts.step);
+        return Err(PlatoonError::Invalid(format!("step = {} s: must be finite and > 0", opts.step)));
     }
     let span = opts.stop - opts.start;
     let n = (span / opts.step).round();
     if !(span >= 0.0) || (n * opts.step - span).abs() > 1e-9 * span.abs().max(1.0) {
-        anyhow::bail!(
+        return Err(PlatoonError::Invalid(format!(
             "stop time {} s − start {} s is not a whole number of steps of {} s",
-            opts.stop,
-            opts.start,
-            opts.step
-        );
+            opts.stop, opts.start, opts.step
+        )));
     }
     let n = n as usize;
     let mut units = Vec::with_capacity(sys.components.len());
@@ -338,7 +336,7 @@ pub fn run(
                 }
                 s.get_reals(out_vrs, out_vals)
             })
-            .with_context(|| format!("initialising instance `{name}`"))?;
+            .map_err(|source| PlatoonError::Initialise { name: name.clone(), source })?;
         for &(s, sp, d, dp) in transfers.iter().filter(|x| x.0 == k) {
             let v = units[s].out_vals[sp];
             units[d].in_vals[dp] = v;

@@ -805,25 +805,25 @@ impl<'a> Parser<'a> {
 }
 
 /// Write a package: the description plus each `(path inside the package, file)`.
-pub fn write_package(path: &Path, system: &System, resources: &[(String, &Path)]) -> anyhow::Result<()> {
-    use anyhow::Context;
+pub fn write_package(path: &Path, system: &System, resources: &[(String, &Path)]) -> super::Result<()> {
+    use super::{io, zip_err};
     if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
-        std::fs::create_dir_all(dir).with_context(|| format!("{}: cannot create", dir.display()))?;
+        std::fs::create_dir_all(dir).map_err(io(format!("{}: cannot create", dir.display())))?;
     }
-    let file = std::fs::File::create(path).with_context(|| format!("{}: cannot create", path.display()))?;
+    let file = std::fs::File::create(path).map_err(io(format!("{}: cannot create", path.display())))?;
     let mut zip = zip::ZipWriter::new(file);
     let deflate =
         zip::write::SimpleFileOptions::default().compression_method(zip::CompressionMethod::Deflated);
     // The FMUs are zips already.
     let stored = zip::write::SimpleFileOptions::default().compression_method(zip::CompressionMethod::Stored);
-    zip.start_file(SSD_NAME, deflate).with_context(|| format!("{}: zip", path.display()))?;
-    zip.write_all(system.to_xml().as_bytes()).with_context(|| format!("{}: write", path.display()))?;
+    zip.start_file(SSD_NAME, deflate).map_err(zip_err(format!("{}: zip", path.display())))?;
+    zip.write_all(system.to_xml().as_bytes()).map_err(io(format!("{}: write", path.display())))?;
     for (inner, src) in resources {
-        let bytes = std::fs::read(src).with_context(|| format!("{}: cannot read", src.display()))?;
-        zip.start_file(inner.as_str(), stored).with_context(|| format!("{}: zip", path.display()))?;
-        zip.write_all(&bytes).with_context(|| format!("{}: write", path.display()))?;
+        let bytes = std::fs::read(src).map_err(io(format!("{}: cannot read", src.display())))?;
+        zip.start_file(inner.as_str(), stored).map_err(zip_err(format!("{}: zip", path.display())))?;
+        zip.write_all(&bytes).map_err(io(format!("{}: write", path.display())))?;
     }
-    zip.finish().with_context(|| format!("{}: cannot finish the zip", path.display()))?;
+    zip.finish().map_err(zip_err(format!("{}: cannot finish the zip", path.display())))?;
     Ok(())
 }
 
@@ -835,11 +835,11 @@ pub struct Package {
 
 impl Package {
     /// Read a `.ssp` zip, or a `.ssd` file whose sources are relative to its folder.
-    pub fn open(path: &Path) -> anyhow::Result<Package> {
-        use anyhow::Context;
+    pub fn open(path: &Path) -> super::Result<Package> {
+        use super::{io, zip_err};
         let shown = path.display().to_string();
         if path.extension().is_some_and(|e| e == "ssd") {
-            let text = std::fs::read_to_string(path).with_context(|| format!("{shown}: cannot read"))?;
+            let text = std::fs::read_to_string(path).map_err(io(format!("{shown}: cannot read")))?;
             let system = System::parse(&text, &shown)?;
             let dir = path.parent().unwrap_or(Path::new("."));
             let mut files = HashMap::new();
@@ -850,14 +850,14 @@ impl Package {
             }
             return Ok(Package { system, files });
         }
-        let f = std::fs::File::open(path).with_context(|| format!("{shown}: cannot read"))?;
+        let f = std::fs::File::open(path).map_err(io(format!("{shown}: cannot read")))?;
         let mut zip =
-            zip::ZipArchive::new(f).map_err(|e| anyhow::anyhow!("{shown}: not an SSP package (zip): {e}"))?;
+            zip::ZipArchive::new(f).map_err(zip_err(format!("{shown}: not an SSP package (zip)")))?;
         let mut text = String::new();
         zip.by_name(SSD_NAME)
-            .map_err(|e| anyhow::anyhow!("{shown}: no {SSD_NAME} at the package root: {e}"))?
+            .map_err(zip_err(format!("{shown}: no {SSD_NAME} at the package root")))?
             .read_to_string(&mut text)
-            .with_context(|| format!("{shown}: {SSD_NAME}: cannot read"))?;
+            .map_err(io(format!("{shown}: {SSD_NAME}: cannot read")))?;
         let system = System::parse(&text, &format!("{shown}!/{SSD_NAME}"))?;
         let mut files = HashMap::new();
         for c in &system.components {
@@ -866,7 +866,7 @@ impl Package {
             }
             if let Ok(mut entry) = zip.by_name(&c.source) {
                 let mut b = Vec::new();
-                entry.read_to_end(&mut b).with_context(|| format!("{shown}: {}: cannot read", c.source))?;
+                entry.read_to_end(&mut b).map_err(io(format!("{shown}: {}: cannot read", c.source)))?;
                 files.insert(c.source.clone(), b);
             }
         }

@@ -5,7 +5,7 @@
 
 use super::master::{self, Loaded, Options, Outcome};
 use super::system::instance;
-use anyhow::{Context, Result};
+use super::{io, Result};
 use std::fmt::Write as _;
 use std::io::Write as _;
 use std::path::Path;
@@ -52,12 +52,12 @@ pub fn run(loaded: &Loaded, opts: &Options, csv_dir: Option<&Path>, every: usize
     let every = every.max(1);
     let mut writers = Vec::new();
     if let Some(dir) = csv_dir {
-        std::fs::create_dir_all(dir).with_context(|| format!("{}: cannot create", dir.display()))?;
+        std::fs::create_dir_all(dir).map_err(io(format!("{}: cannot create", dir.display())))?;
         for c in &loaded.package.system.components {
             let p = dir.join(format!("{}.csv", c.name));
-            let f = std::fs::File::create(&p).with_context(|| format!("{}: cannot create", p.display()))?;
+            let f = std::fs::File::create(&p).map_err(io(format!("{}: cannot create", p.display())))?;
             let mut w = std::io::BufWriter::new(f);
-            writeln!(w, "time,{}", RECORD.join(",")).with_context(|| format!("{}: write", p.display()))?;
+            writeln!(w, "time,{}", RECORD.join(",")).map_err(io(format!("{}: write", p.display())))?;
             writers.push((p, w));
         }
     }
@@ -89,14 +89,14 @@ pub fn run(loaded: &Loaded, opts: &Options, csv_dir: Option<&Path>, every: usize
                 for v in &last[i] {
                     let _ = write!(line, ",{v}");
                 }
-                writeln!(w, "{line}").with_context(|| format!("{}: write", p.display()))?;
+                writeln!(w, "{line}").map_err(io(format!("{}: write", p.display())))?;
             }
         }
         k += 1;
         Ok(())
     })?;
     for (p, mut w) in writers {
-        w.flush().with_context(|| format!("{}: write", p.display()))?;
+        w.flush().map_err(io(format!("{}: write", p.display())))?;
     }
     let stats = (0..n)
         .map(|i| FollowerStats {

@@ -6,7 +6,7 @@
 //! constant from t = 0, which is what a standard SSP can carry without a signal source).
 
 use super::ssp::{Binding, Component, Connection, Connector, Kind, System, Type, Value};
-use anyhow::{bail, Result};
+use super::{PlatoonError, Result};
 use caev_core::attack::Profile;
 use caev_core::leader::LeaderProfile;
 use caev_core::scenario::Scenario;
@@ -51,7 +51,9 @@ pub fn instance(i: usize) -> String {
 pub fn defender_code(m: DefenderMode) -> Result<i64> {
     match m.code() {
         Some(c) => Ok(i64::from(c)),
-        None => bail!("defender `{m}` (an in-process policy) cannot be set through the FMU"),
+        None => Err(PlatoonError::Invalid(format!(
+            "defender `{m}` (an in-process policy) cannot be set through the FMU"
+        ))),
     }
 }
 
@@ -65,10 +67,10 @@ pub fn constant_attack(sc: &Scenario, file: &str) -> Result<(f64, f64)> {
         for (k, p) in list.iter().enumerate() {
             match *p {
                 Profile::Step { magnitude, onset: 0.0, end: None } => sums[ch] += magnitude,
-                other => bail!(
+                other => return Err(PlatoonError::Invalid(format!(
                     "{file}: attack.{label}[{k}] = {other:?}: a platoon binds each attack as a constant input from \
                      t = 0 (kind = \"step\", onset = 0, no end); SSP has no time-varying input source"
-                ),
+                ))),
             }
         }
     }
@@ -79,11 +81,17 @@ impl Platoon {
     /// The system description.
     pub fn system(&self) -> Result<System> {
         if self.followers.is_empty() {
-            bail!("a platoon needs at least one follower");
+            return Err(PlatoonError::Invalid("a platoon needs at least one follower".to_string()));
         }
         let cycle = match self.cycle.code() {
             Some(c) if crate::modes::built_in(self.cycle) => i64::from(c),
-            _ => bail!("cycle `{}` (allowed: {})", self.cycle, crate::modes::names(crate::modes::built_in)),
+            _ => {
+                return Err(PlatoonError::Invalid(format!(
+                    "cycle `{}` (allowed: {})",
+                    self.cycle,
+                    crate::modes::names(crate::modes::built_in)
+                )))
+            }
         };
         let external = i64::from(LeaderProfile::External.code().expect("external is a coded leader profile"));
         let mut components = Vec::new();
@@ -106,7 +114,7 @@ impl Platoon {
             ];
             for (n, v) in [("attack.delta_a", f.delta_a), ("attack.delta_i", f.delta_i)] {
                 if !v.is_finite() {
-                    bail!("follower {i}: {n} = {v} must be finite");
+                    return Err(PlatoonError::Invalid(format!("follower {i}: {n} = {v} must be finite")));
                 }
                 if v != 0.0 {
                     bindings.push(Binding { name: n.into(), value: Value::Real(v), line: 0 });
@@ -114,9 +122,9 @@ impl Platoon {
             }
             for (n, v) in &f.params {
                 if bindings.iter().any(|b| &b.name == n) {
-                    bail!(
+                    return Err(PlatoonError::Invalid(format!(
                         "follower {i}: `{n}` is set by the platoon itself (leader, defender, attack options)"
-                    );
+                    )));
                 }
                 bindings.push(Binding { name: n.clone(), value: *v, line: 0 });
             }
@@ -146,7 +154,10 @@ impl Platoon {
             components.push(Component { name, source: FMU_SOURCE.into(), connectors, bindings, line: 0 });
         }
         if !(self.step > 0.0 && self.step.is_finite() && self.stop_time.is_finite() && self.stop_time > 0.0) {
-            bail!("stop time {} s and step {} s must be finite and > 0", self.stop_time, self.step);
+            return Err(PlatoonError::Invalid(format!(
+                "stop time {} s and step {} s must be finite and > 0",
+                self.stop_time, self.step
+            )));
         }
         Ok(System {
             name: "platoon".into(),
