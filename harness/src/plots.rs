@@ -1,10 +1,21 @@
 //! PNG figures (plotters, bitmap backend, DejaVu Sans embedded so no system font is needed).
 
-use anyhow::{anyhow, Result};
 use plotters::prelude::*;
 use plotters::style::FontStyle;
 use std::path::Path;
 use std::sync::Once;
+
+/// A figure that could not be drawn or written (plotters' message, with the file where known).
+#[derive(Debug, thiserror::Error)]
+#[error("{0}")]
+pub struct PlotError(pub String);
+
+type Result<T, E = PlotError> = std::result::Result<T, E>;
+
+/// A plotters error as a [`PlotError`].
+pub fn draw(e: impl std::fmt::Display) -> PlotError {
+    PlotError(e.to_string())
+}
 
 /// One curve.
 pub struct Series {
@@ -69,9 +80,9 @@ pub fn panels(path: &Path, title: &str, xlabel: &str, panels: &[Panel]) -> Resul
     fonts();
     let h = 260 * panels.len() as u32 + 60;
     let root = BitMapBackend::new(path, (1100, h)).into_drawing_area();
-    root.fill(&WHITE).map_err(|e| anyhow!("{}: {e}", path.display()))?;
+    root.fill(&WHITE).map_err(|e| PlotError(format!("{}: {e}", path.display())))?;
     let (top, rest) = root.split_vertically(40);
-    top.titled(title, ("sans-serif", 22).into_font().style(FontStyle::Bold)).map_err(|e| anyhow!("{e}"))?;
+    top.titled(title, ("sans-serif", 22).into_font().style(FontStyle::Bold)).map_err(draw)?;
     let areas = rest.split_evenly((panels.len(), 1));
     for (p, area) in panels.iter().zip(areas) {
         let (t0, t1, y0, y1) = bounds(p);
@@ -80,21 +91,21 @@ pub fn panels(path: &Path, title: &str, xlabel: &str, panels: &[Panel]) -> Resul
             .x_label_area_size(35)
             .y_label_area_size(70)
             .build_cartesian_2d(t0..t1, y0..y1)
-            .map_err(|e| anyhow!("{e}"))?;
+            .map_err(draw)?;
         chart
             .configure_mesh()
             .x_desc(xlabel)
             .y_desc(p.ylabel.as_str())
             .label_style(("sans-serif", 14))
             .draw()
-            .map_err(|e| anyhow!("{e}"))?;
+            .map_err(draw)?;
         if let Some(s) = p.shade_below {
             chart
                 .draw_series(std::iter::once(Rectangle::new(
                     [(t0, y0), (t1, s)],
                     RGBColor(200, 200, 200).mix(0.5).filled(),
                 )))
-                .map_err(|e| anyhow!("{e}"))?
+                .map_err(draw)?
                 .label("unsafe (d < d_r)")
                 .legend(|(x, y)| {
                     Rectangle::new([(x, y - 5), (x + 15, y + 5)], RGBColor(200, 200, 200).filled())
@@ -104,7 +115,7 @@ pub fn panels(path: &Path, title: &str, xlabel: &str, panels: &[Panel]) -> Resul
             let c = COLORS[k % COLORS.len()];
             chart
                 .draw_series(LineSeries::new(s.t.iter().cloned().zip(s.y.iter().cloned()), c.stroke_width(2)))
-                .map_err(|e| anyhow!("{e}"))?
+                .map_err(draw)?
                 .label(s.label.as_str())
                 .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], c.stroke_width(2)));
         }
@@ -114,9 +125,9 @@ pub fn panels(path: &Path, title: &str, xlabel: &str, panels: &[Panel]) -> Resul
             .border_style(BLACK)
             .label_font(("sans-serif", 14))
             .draw()
-            .map_err(|e| anyhow!("{e}"))?;
+            .map_err(draw)?;
     }
-    root.present().map_err(|e| anyhow!("{}: {e}", path.display()))?;
+    root.present().map_err(|e| PlotError(format!("{}: {e}", path.display())))?;
     Ok(())
 }
 
@@ -125,7 +136,7 @@ pub fn panels(path: &Path, title: &str, xlabel: &str, panels: &[Panel]) -> Resul
 pub fn safe_map(path: &Path, title: &str, pts: &[(f64, f64, bool, bool)], n: usize) -> Result<()> {
     fonts();
     let root = BitMapBackend::new(path, (800, 700)).into_drawing_area();
-    root.fill(&WHITE).map_err(|e| anyhow!("{e}"))?;
+    root.fill(&WHITE).map_err(draw)?;
     let amax = pts.iter().map(|p| p.0).fold(0.0, f64::max).max(1e-9);
     let imax = pts.iter().map(|p| p.1.abs()).fold(0.0, f64::max).max(1e-9);
     let mut chart = ChartBuilder::on(&root)
@@ -134,14 +145,14 @@ pub fn safe_map(path: &Path, title: &str, pts: &[(f64, f64, bool, bool)], n: usi
         .x_label_area_size(45)
         .y_label_area_size(60)
         .build_cartesian_2d(0.0..amax, 0.0..imax)
-        .map_err(|e| anyhow!("{e}"))?;
+        .map_err(draw)?;
     chart
         .configure_mesh()
         .x_desc("Δa [m/s²]")
         .y_desc("|ΔI| [A] (ΔI < 0)")
         .label_style(("sans-serif", 14))
         .draw()
-        .map_err(|e| anyhow!("{e}"))?;
+        .map_err(draw)?;
     let (da, di) = (amax / (n - 1) as f64, imax / (n - 1) as f64);
     chart
         .draw_series(pts.iter().map(|&(a, i, safe, stop)| {
@@ -155,7 +166,7 @@ pub fn safe_map(path: &Path, title: &str, pts: &[(f64, f64, bool, bool)], n: usi
             let (x, y) = (a, i.abs());
             Rectangle::new([(x - da / 2.0, y - di / 2.0), (x + da / 2.0, y + di / 2.0)], c.filled())
         }))
-        .map_err(|e| anyhow!("{e}"))?;
+        .map_err(draw)?;
     // Boundary: per Δa column, the largest safe |ΔI|.
     let mut cols: Vec<(f64, f64)> = Vec::new();
     let mut xs: Vec<f64> = pts.iter().map(|p| p.0).collect();
@@ -167,8 +178,8 @@ pub fn safe_map(path: &Path, title: &str, pts: &[(f64, f64, bool, bool)], n: usi
             cols.push((x, best));
         }
     }
-    chart.draw_series(LineSeries::new(cols, BLACK.stroke_width(2))).map_err(|e| anyhow!("{e}"))?;
-    root.present().map_err(|e| anyhow!("{}: {e}", path.display()))?;
+    chart.draw_series(LineSeries::new(cols, BLACK.stroke_width(2))).map_err(draw)?;
+    root.present().map_err(|e| PlotError(format!("{}: {e}", path.display())))?;
     Ok(())
 }
 
@@ -182,7 +193,7 @@ pub fn grid_map(
 ) -> Result<()> {
     fonts();
     let root = BitMapBackend::new(path, (900, 600)).into_drawing_area();
-    root.fill(&WHITE).map_err(|e| anyhow!("{e}"))?;
+    root.fill(&WHITE).map_err(draw)?;
     let fold = |f: fn(&(f64, f64, bool, bool)) -> f64, init: f64, m: fn(f64, f64) -> f64| {
         cells.iter().map(f).fold(init, m)
     };
@@ -200,14 +211,14 @@ pub fn grid_map(
         .x_label_area_size(45)
         .y_label_area_size(60)
         .build_cartesian_2d(x0..x1, y0..y1)
-        .map_err(|e| anyhow!("{e}"))?;
+        .map_err(draw)?;
     chart
         .configure_mesh()
         .x_desc(xlabel)
         .y_desc(ylabel)
         .label_style(("sans-serif", 14))
         .draw()
-        .map_err(|e| anyhow!("{e}"))?;
+        .map_err(draw)?;
     chart
         .draw_series(cells.iter().map(|&(x, y, safe, stop)| {
             let c = if safe {
@@ -219,7 +230,7 @@ pub fn grid_map(
             };
             Rectangle::new([(x - dx / 2.0, y - dy / 2.0), (x + dx / 2.0, y + dy / 2.0)], c.filled())
         }))
-        .map_err(|e| anyhow!("{e}"))?;
-    root.present().map_err(|e| anyhow!("{}: {e}", path.display()))?;
+        .map_err(draw)?;
+    root.present().map_err(|e| PlotError(format!("{}: {e}", path.display())))?;
     Ok(())
 }

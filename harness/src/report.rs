@@ -2,16 +2,47 @@
 //! the paper's and a `report.md` linking them with the metrics tables.
 
 use crate::crosscheck::{Opt, Table};
+use crate::error::{At, IoError};
 use crate::importer::master;
 use crate::importer::Fmu;
+use crate::importer::ImportError;
 use crate::plots::{self, Panel, Series};
 use crate::sweep::{self, Channel, Criterion, Settings};
-use anyhow::{Context, Result};
 use caev_core::enumeration::Enumeration;
 use caev_core::leader::LeaderProfile;
 use caev_core::DefenderMode;
 use std::fmt::Write as _;
 use std::path::Path;
+
+/// Why `caev reproduce` could not write its report: the study that failed.
+#[derive(Debug, thiserror::Error)]
+pub enum ReportError {
+    #[error(transparent)]
+    Import(#[from] ImportError),
+    #[error(transparent)]
+    Sweep(#[from] crate::sweep::SweepError),
+    #[error(transparent)]
+    Robustness(#[from] crate::robustness::RobustnessError),
+    #[error(transparent)]
+    Campaign(#[from] crate::campaign::CampaignError),
+    #[error(transparent)]
+    Platoon(#[from] crate::platoon::PlatoonError),
+    #[error(transparent)]
+    Reference(#[from] crate::reference::ReferenceError),
+    #[error(transparent)]
+    Plot(#[from] plots::PlotError),
+    #[error(transparent)]
+    Io(#[from] IoError),
+    /// Output the report expected and did not find (the message says what).
+    #[error("{0}")]
+    Missing(String),
+    #[error("{0}")]
+    Number(#[from] std::num::ParseFloatError),
+    #[error("writing the report: {0}")]
+    Format(#[from] std::fmt::Error),
+}
+
+type Result<T, E = ReportError> = std::result::Result<T, E>;
 
 const SIGNALS: [&str; 13] =
     ["d", "w", "a", "e", "u", "u_rl", "current", "voltage", "cs_anode", "soc", "r_v", "r_b", "min_margin"];
@@ -57,7 +88,9 @@ pub fn metrics(t: &Table, dr: f64) -> RunMetrics {
 
 /// The start value that sets the enumeration-like parameter `name` to `v`'s FMU code.
 fn start<T: Enumeration>(name: &str, v: T) -> Result<(String, f64)> {
-    let code = v.code().with_context(|| format!("{} `{}` has no FMU code", T::WHAT, v.name()))?;
+    let code = v
+        .code()
+        .ok_or_else(|| ReportError::Missing(format!("{} `{}` has no FMU code", T::WHAT, v.name())))?;
     Ok((name.to_string(), f64::from(code)))
 }
 
@@ -102,7 +135,8 @@ pub fn case2_figure(fmu: &Fmu, defender: DefenderMode, ch: Channel, path: &Path)
         &format!("{title}, defender {defender}"),
         "t [s]",
         &[panel("u_RL [m/s²]", &traces, "u_rl", None), panel("gap d [m]", &traces, "d", Some(5.0))],
-    )
+    )?;
+    Ok(())
 }
 
 fn input_table(rows: &[[f64; 3]]) -> Table {
@@ -194,7 +228,7 @@ fn panel(ylabel: &str, runs: &[(String, Table)], name: &str, shade: Option<f64>)
 /// The terminal voltage at t = 0 of an attack-free run (for ΔI* = κ·Δa*/V).
 fn first_voltage(fmu: &Fmu) -> Result<f64> {
     let t = run(fmu, None, 0.0, 0.0, 1.0)?;
-    col(&t, "voltage").first().copied().context("no voltage sample")
+    col(&t, "voltage").first().copied().ok_or_else(|| ReportError::Missing("no voltage sample".into()))
 }
 
 /// The campaign-backed figure: the safe region over (attack onset × Δa) for each defender on
@@ -212,14 +246,13 @@ fn onset_figure(fmu_path: &Path, out: &Path, defenders: &[DefenderMode]) -> Resu
     let spec = Spec::parse(&text, Path::new("<caev reproduce: onset × Δa campaign>"))?;
     let dir = out.join("onset_map");
     let sum = campaign::run_shard(fmu_path, &spec, Shard::ALL, &dir)?;
-    let table =
-        std::fs::read_to_string(&sum.path).with_context(|| format!("{}: cannot read", sum.path.display()))?;
+    let table = std::fs::read_to_string(&sum.path).at(&sum.path, "cannot read")?;
     let mut lines = table.lines();
     let head: Vec<&str> = lines.next().unwrap_or("").split(',').collect();
     let col = |n: &str| {
         head.iter()
             .position(|h| *h == n)
-            .ok_or_else(|| anyhow::anyhow!("{}: no column `{n}`", sum.path.display()))
+            .ok_or_else(|| ReportError::Missing(format!("{}: no column `{n}`", sum.path.display())))
     };
     let (cd, co, ca, cs) = (col("defender")?, col("onset")?, col("delta_a")?, col("status")?);
     let rows: Vec<Vec<&str>> = lines.map(|l| l.split(',').collect()).collect();
@@ -255,7 +288,7 @@ fn onset_figure(fmu_path: &Path, out: &Path, defenders: &[DefenderMode]) -> Resu
 
 /// Everything `caev reproduce` writes into `out`.
 pub fn reproduce(fmu_path: &Path, out: &Path, map_grid: usize) -> Result<()> {
-    std::fs::create_dir_all(out).with_context(|| format!("{}: cannot create", out.display()))?;
+    std::fs::create_dir_all(out).at(out, "cannot create")?;
     let fmu = Fmu::open(fmu_path)?;
     let dr = 5.0;
     // Every defender the FMU embeds, the oracle (the bound) last.
@@ -470,7 +503,7 @@ pub fn reproduce(fmu_path: &Path, out: &Path, map_grid: usize) -> Result<()> {
     }
     md += &platoon;
     md += &claims_markdown(&fmu, &Path::new(env!("CARGO_MANIFEST_DIR")).join("../tests/reference"))?;
-    std::fs::write(out.join("report.md"), md).with_context(|| format!("{}: write failed", out.display()))?;
+    std::fs::write(out.join("report.md"), md).at(out, "write failed")?;
     Ok(())
 }
 

@@ -136,9 +136,9 @@ pub fn platoon_from(args: &PlatoonArgs, fmu: &Fmu) -> Result<Platoon> {
 }
 
 /// Write `platoon` with `fmu_path` into `ssp_path`.
-pub fn write(platoon: &Platoon, fmu_path: &Path, ssp_path: &Path) -> Result<()> {
+pub fn write(platoon: &Platoon, fmu_path: &Path, ssp_path: &Path) -> super::Result<()> {
     let sys = platoon.system()?;
-    Ok(ssp::write_package(ssp_path, &sys, &[(FMU_SOURCE.to_string(), fmu_path)])?)
+    ssp::write_package(ssp_path, &sys, &[(FMU_SOURCE.to_string(), fmu_path)])
 }
 
 /// Run a package with the master into `out` and print the summary; returns whether it completed.

@@ -4,7 +4,7 @@
 
 use super::study::PlatoonRun;
 use crate::plots::{self, Panel, Series};
-use anyhow::{anyhow, Result};
+use crate::plots::{draw, PlotError};
 use plotters::prelude::*;
 use plotters::style::FontStyle;
 use std::path::Path;
@@ -20,7 +20,7 @@ fn fonts() {
 }
 
 /// Every follower's gap d_i(t), with the unsafe region d < d_r shaded.
-pub fn gaps(path: &Path, title: &str, run: &PlatoonRun, dr: f64) -> Result<()> {
+pub fn gaps(path: &Path, title: &str, run: &PlatoonRun, dr: f64) -> Result<(), PlotError> {
     let series = run
         .d
         .iter()
@@ -54,17 +54,17 @@ fn symlog(e: f64, emax: f64) -> f64 {
 }
 
 /// The space-time heat map of e_i(t).
-pub fn heat_map(path: &Path, title: &str, run: &PlatoonRun) -> Result<()> {
+pub fn heat_map(path: &Path, title: &str, run: &PlatoonRun) -> Result<(), PlotError> {
     fonts();
     let n = run.e.len();
     let (t0, t1) = match (run.t.first(), run.t.last()) {
         (Some(&a), Some(&b)) if b > a => (a, b),
-        _ => return Err(anyhow!("{}: no samples to draw", path.display())),
+        _ => return Err(PlotError(format!("{}: no samples to draw", path.display()))),
     };
     let emax = run.e.iter().flatten().fold(0.0f64, |m, x| if x.is_finite() { m.max(x.abs()) } else { m });
     let emax = if emax > 0.0 { emax } else { 1.0 };
     let root = BitMapBackend::new(path, (1100, 200 + 40 * n.min(25) as u32)).into_drawing_area();
-    root.fill(&WHITE).map_err(|e| anyhow!("{}: {e}", path.display()))?;
+    root.fill(&WHITE).map_err(|e| PlotError(format!("{}: {e}", path.display())))?;
     let (main, bar) = root.split_horizontally(980);
     let mut chart = ChartBuilder::on(&main)
         .caption(format!("{title} (colour: e, log scale from 1 mm to {emax:.3} m)"), ("sans-serif", 18))
@@ -72,7 +72,7 @@ pub fn heat_map(path: &Path, title: &str, run: &PlatoonRun) -> Result<()> {
         .x_label_area_size(40)
         .y_label_area_size(60)
         .build_cartesian_2d(t0..t1, 0.5..n as f64 + 0.5)
-        .map_err(|e| anyhow!("{e}"))?;
+        .map_err(draw)?;
     chart
         .configure_mesh()
         .disable_mesh()
@@ -82,7 +82,7 @@ pub fn heat_map(path: &Path, title: &str, run: &PlatoonRun) -> Result<()> {
         .y_label_formatter(&|y| format!("{}", y.round() as i64))
         .label_style(("sans-serif", 14))
         .draw()
-        .map_err(|e| anyhow!("{e}"))?;
+        .map_err(draw)?;
     let dt = if run.t.len() > 1 { run.t[1] - run.t[0] } else { 1.0 };
     for (i, e) in run.e.iter().enumerate() {
         let y = (i + 1) as f64;
@@ -90,7 +90,7 @@ pub fn heat_map(path: &Path, title: &str, run: &PlatoonRun) -> Result<()> {
             .draw_series(run.t.iter().zip(e).map(|(&t, &v)| {
                 Rectangle::new([(t, y - 0.5), (t + dt, y + 0.5)], diverging(symlog(v, emax)).filled())
             }))
-            .map_err(|e| anyhow!("{e}"))?;
+            .map_err(draw)?;
     }
     // Colour bar.
     let mut cb = ChartBuilder::on(&bar)
@@ -99,7 +99,7 @@ pub fn heat_map(path: &Path, title: &str, run: &PlatoonRun) -> Result<()> {
         .margin_right(10)
         .y_label_area_size(50)
         .build_cartesian_2d(0.0..1.0, -1.0..1.0)
-        .map_err(|e| anyhow!("{e}"))?;
+        .map_err(draw)?;
     cb.configure_mesh()
         .disable_mesh()
         .disable_x_axis()
@@ -111,14 +111,14 @@ pub fn heat_map(path: &Path, title: &str, run: &PlatoonRun) -> Result<()> {
         })
         .label_style(("sans-serif", 12))
         .draw()
-        .map_err(|e| anyhow!("{e}"))?;
+        .map_err(draw)?;
     let steps = 100;
     cb.draw_series((0..steps).map(|k| {
         let a = -1.0 + 2.0 * k as f64 / steps as f64;
         let b = a + 2.0 / steps as f64;
         Rectangle::new([(0.0, a), (1.0, b)], diverging(0.5 * (a + b)).filled())
     }))
-    .map_err(|e| anyhow!("{e}"))?;
-    root.present().map_err(|e| anyhow!("{}: {e}", path.display()))?;
+    .map_err(draw)?;
+    root.present().map_err(|e| PlotError(format!("{}: {e}", path.display())))?;
     Ok(())
 }

@@ -32,6 +32,8 @@ pub enum PlatoonError {
     Io { context: String, source: std::io::Error },
     #[error("{context}")]
     Zip { context: String, source: zip::result::ZipError },
+    #[error(transparent)]
+    Plot(#[from] crate::plots::PlotError),
 }
 
 pub(crate) type Result<T, E = PlatoonError> = std::result::Result<T, E>;

@@ -7,8 +7,8 @@ use super::study::{self, PlatoonRun};
 use super::system::{Follower, Platoon};
 use super::theory::{self, Gains};
 use super::{cli, figures};
+use super::{io, Result};
 use crate::importer::Fmu;
-use anyhow::Result;
 use caev_core::DefenderMode;
 use std::fmt::Write as _;
 use std::path::Path;
@@ -120,7 +120,7 @@ fn verdict(r: &PlatoonRun, eff: &[f64]) -> String {
 /// Run the study: figures into `out`, packages into `out/platoon`; returns the report section.
 pub fn section(fmu_path: &Path, out: &Path) -> Result<String> {
     let packages = out.join("platoon");
-    std::fs::create_dir_all(&packages)?;
+    std::fs::create_dir_all(&packages).map_err(io(format!("{}: cannot create", packages.display())))?;
     let fmu = Fmu::open(fmu_path)?;
     let g = gains_of(&fmu);
     let (w_peak, peak) = theory::peak_gain(&g);
