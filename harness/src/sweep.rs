@@ -10,14 +10,36 @@
 //! 0.01 (lo safe, hi unsafe). Every run is appended to `sweep_points.csv` as it finishes, with
 //! the settings in its key, so an interrupted sweep resumes from the cache.
 
+use crate::error::{At, IoError};
 use crate::importer::{Fmu, ImportError};
-use anyhow::{Context, Result};
+use caev_core::enumeration::Enumeration;
+use caev_core::leader::LeaderProfile;
+use caev_core::DefenderMode;
 use indicatif::{ProgressBar, ProgressStyle};
 use rayon::prelude::*;
 use std::collections::HashMap;
 use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::sync::Mutex;
+
+/// Why a sweep could not run or resume.
+#[derive(Debug, thiserror::Error)]
+pub enum SweepError {
+    /// A setting out of its range (the message names the option).
+    #[error("{0}")]
+    Setting(String),
+    #[error(transparent)]
+    Import(#[from] ImportError),
+    #[error(transparent)]
+    File(#[from] IoError),
+    /// A results file that cannot be resumed from.
+    #[error("{}:{line}: {message}", path.display())]
+    Results { path: PathBuf, line: usize, message: String },
+    #[error("{0}: lock poisoned (a worker panicked)")]
+    Poisoned(&'static str),
+}
+
+type Result<T, E = SweepError> = std::result::Result<T, E>;
 
 /// The safety criterion.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
@@ -55,20 +77,14 @@ impl Channel {
             Channel::DeltaI => 50.0,
         }
     }
-    /// The paper's reported limit.
-    pub fn paper_threshold(self) -> f64 {
-        match self {
-            Channel::DeltaA => 15.0,
-            Channel::DeltaI => 40.0,
-        }
-    }
     pub fn unit(self) -> &'static str {
         match self {
             Channel::DeltaA => "m/s²",
             Channel::DeltaI => "A",
         }
     }
-    fn inputs(self, m: f64) -> (f64, f64) {
+    /// (Δa, ΔI) of magnitude `m` on this channel, with the sign that pushes the ego forward.
+    pub fn inputs(self, m: f64) -> (f64, f64) {
         match self {
             Channel::DeltaA => (m, 0.0),
             Channel::DeltaI => (0.0, -m),
@@ -86,8 +102,8 @@ pub struct Settings {
     pub end: Option<f64>,
     /// Where in the cycle the run starts [s] (a start at speed).
     pub time_offset: f64,
-    /// leader.profile code (0 = US06, 1 = UDDS, 2 = HWFET, 3 = constant).
-    pub profile: i32,
+    /// The leader (`leader.profile`): a built-in one, not `external`.
+    pub profile: LeaderProfile,
     /// Speed added to the cycle (the constant leader's speed) [m/s] (`leader.initial_speed`).
     pub initial_speed: f64,
     pub criterion: Criterion,
@@ -101,7 +117,7 @@ impl Default for Settings {
             onset: 0.0,
             end: None,
             time_offset: 0.0,
-            profile: 0,
+            profile: LeaderProfile::Us06,
             initial_speed: 0.0,
             criterion: Criterion::Margin,
         }
@@ -113,7 +129,7 @@ impl Settings {
         format!(
             "leader profile {}{} from t = {} s of the cycle, {} s run, communication step {} s, step attack from t = {} s{}, \
              criterion {}",
-            LEADERS.get(self.profile as usize).unwrap_or(&"?"),
+            leader_label(self.profile),
             if self.initial_speed != 0.0 { format!(" + {} m/s", self.initial_speed) } else { String::new() },
             self.time_offset,
             self.stop_time,
@@ -134,7 +150,12 @@ impl Settings {
         // files written before them still resume.
         let mut k = format!(
             "{}|{}|{}|{}|{}|{:?}",
-            self.stop_time, self.step, self.onset, self.time_offset, self.profile, self.criterion
+            self.stop_time,
+            self.step,
+            self.onset,
+            self.time_offset,
+            code(self.profile),
+            self.criterion
         );
         if let Some(e) = self.end {
             k += &format!("|end {e}");
@@ -145,22 +166,38 @@ impl Settings {
         k
     }
 
-    /// Whether the attack is on at time `t`.
+    /// Whether the attack is on at time `t` ([`attacked`]).
     pub fn attacked(&self, t: f64) -> bool {
-        t >= self.onset && self.end.is_none_or(|e| t < e)
+        attacked(self.onset, self.end, t)
     }
 }
 
-/// `leader.profile` names by code.
-pub const LEADERS: [&str; 5] = ["US06", "UDDS", "HWFET", "constant", "external"];
+/// Whether an attack window [onset, end) (no end: to the end of the run) holds time `t`: the
+/// one definition of the window for sweep, robustness and campaign.
+pub fn attacked(onset: f64, end: Option<f64>, t: f64) -> bool {
+    t >= onset && end.is_none_or(|e| t < e)
+}
+
+/// The leader as the reports write it: drive cycles as their acronyms (US06), others by name.
+pub fn leader_label(p: LeaderProfile) -> String {
+    if p.table().is_some() {
+        p.name().to_ascii_uppercase()
+    } else {
+        p.name().to_string()
+    }
+}
+
+/// The FMU code of a mode as the result files and keys write it (the name where it has none).
+pub fn code<T: caev_core::enumeration::Enumeration>(v: T) -> String {
+    v.code().map_or_else(|| v.name().to_string(), |c| c.to_string())
+}
 
 /// The closed-form limit of a saturated canceller (issue 12): at steady cruise d − d_r =
 /// h·w − x/k_p with x the uncancelled net disturbance, so a canceller bounded by a_max holds
 /// d ≥ d_r up to Δa* = a_max + k_p·h·w_min, w_min the lowest leader speed while the attack
 /// lasts (cycle table, plus the added speed); ΔI* = κ·Δa*/V. Returns (w_min, Δa*).
 pub fn closed_form_delta_a(s: &Settings, a_max: f64, kp: f64, h: f64) -> Option<(f64, f64)> {
-    let profile = <caev_core::leader::LeaderProfile as caev_core::enumeration::Enumeration>::from_code(s.profile as i64)?;
-    let w_min = match profile.table() {
+    let w_min = match s.profile.table() {
         Some(t) => {
             let lo = (s.time_offset + s.onset).floor() as usize;
             let hi = (s.time_offset + s.end.unwrap_or(s.stop_time).min(s.stop_time)).ceil() as usize;
@@ -180,22 +217,29 @@ impl Settings {
             ("--initial-speed", self.initial_speed),
         ] {
             if !(v.is_finite() && v >= 0.0) {
-                anyhow::bail!("{name} = {v}: must be finite and >= 0");
+                return Err(SweepError::Setting(format!("{name} = {v}: must be finite and >= 0")));
             }
         }
         if !(self.stop_time.is_finite() && self.stop_time > 0.0) {
-            anyhow::bail!("--stop-time = {}: must be finite and > 0", self.stop_time);
+            return Err(SweepError::Setting(format!(
+                "--stop-time = {}: must be finite and > 0",
+                self.stop_time
+            )));
         }
         if let Some(e) = self.end {
             if !(e.is_finite() && e > self.onset) {
-                anyhow::bail!("--end = {e}: must be finite and > --onset ({})", self.onset);
+                return Err(SweepError::Setting(format!(
+                    "--end = {e}: must be finite and > --onset ({})",
+                    self.onset
+                )));
             }
         }
-        if !(0..=3).contains(&self.profile) {
-            anyhow::bail!(
-                "leader profile code {}: allowed 0..=3 (us06, udds, hwfet, constant)",
-                self.profile
-            );
+        if !crate::modes::built_in(self.profile) {
+            return Err(SweepError::Setting(format!(
+                "leader profile {}: allowed {}",
+                self.profile,
+                crate::modes::names(crate::modes::built_in)
+            )));
         }
         Ok(())
     }
@@ -204,7 +248,7 @@ impl Settings {
 /// One finished run.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Point {
-    pub defender: usize,
+    pub defender: DefenderMode,
     pub delta_a: f64,
     pub delta_i: f64,
     pub safe: bool,
@@ -218,40 +262,59 @@ pub struct Point {
     pub model_stop: bool,
 }
 
-/// Defender names by `defender.mode` code.
-pub const DEFENDERS: [&str; 6] = ["off", "baseline", "oracle", "ppo", "external", "ppo_paper"];
+/// One run's attack, defender and extras beyond [`Settings`].
+#[derive(Debug, Clone, Copy)]
+pub struct Run<'a> {
+    pub defender: DefenderMode,
+    /// Step attack on [onset, end) [m/s²] and [A].
+    pub delta_a: f64,
+    pub delta_i: f64,
+    /// Further parameters, set after the run's own (e.g. the noise level and seed).
+    pub params: &'a [(String, f64)],
+    /// Further outputs for the observer, after `min_margin`, `d`, `u_rl`.
+    pub outputs: &'a [&'a str],
+    /// End the run as soon as the criterion fails (the sweep always does).
+    pub stop_when_unsafe: bool,
+}
 
-/// Run one point through a fresh instance of `fmu`.
-pub fn run_point(
+/// One run through a fresh instance of `fmu`: the single-run loop of the sweep, the
+/// robustness study and the tests. `observe(k, y)` sees the outputs (`min_margin`, `d`,
+/// `u_rl`, then `run.outputs`) after initialisation (k = 0) and after every step k.
+pub fn simulate(
     fmu: &Fmu,
-    defender: usize,
-    delta_a: f64,
-    delta_i: f64,
     s: &Settings,
+    run: &Run<'_>,
+    mut observe: impl FnMut(u64, &[f64]),
 ) -> Result<Point, ImportError> {
     let mut slave = fmu.instantiate("sweep", false)?;
-    slave.set("defender.mode", defender as f64)?;
-    slave.set("leader.profile", s.profile as f64)?;
+    slave.set_enum("defender.mode", run.defender)?;
+    slave.set_enum("leader.profile", s.profile)?;
     slave.set("leader.time_offset", s.time_offset)?;
     if s.initial_speed != 0.0 {
         slave.set("leader.initial_speed", s.initial_speed)?;
     }
+    for (name, v) in run.params {
+        slave.set(name, *v)?;
+    }
     let inputs = slave.real_refs(&["attack.delta_a", "attack.delta_i"])?;
-    let outs = slave.real_refs(&["min_margin", "d", "u_rl"])?;
-    let attack = |t: f64| if s.attacked(t) { [delta_a, delta_i] } else { [0.0, 0.0] };
+    let mut names = vec!["min_margin", "d", "u_rl"];
+    names.extend_from_slice(run.outputs);
+    let outs = slave.real_refs(&names)?;
+    let attack = |t: f64| if s.attacked(t) { [run.delta_a, run.delta_i] } else { [0.0, 0.0] };
     slave.initialize(0.0, Some(s.stop_time), |sl| sl.set_reals(&inputs, &attack(0.0)))?;
     let n = (s.stop_time / s.step).round() as u64;
-    let mut y = [0.0; 3];
+    let mut y = vec![0.0; names.len()];
     slave.get_reals(&outs, &mut y)?;
+    observe(0, &y);
     let (mut min_gap, mut u_min) = (y[1], y[2]);
     let mut t_end = 0.0;
-    let unsafe_now = |y: &[f64; 3], min_gap: f64| match s.criterion {
+    let unsafe_now = |y: &[f64], min_gap: f64| match s.criterion {
         Criterion::Margin => y[0] < -1e-6,
         Criterion::Collision => min_gap <= 0.0,
     };
     let mut safe = !unsafe_now(&y, min_gap);
     let mut model_stop = false;
-    if safe {
+    if safe || !run.stop_when_unsafe {
         for k in 0..n {
             let t = k as f64 * s.step;
             slave.set_reals(&inputs, &attack(t))?;
@@ -268,16 +331,19 @@ pub fn run_point(
             min_gap = min_gap.min(y[1]);
             u_min = u_min.min(y[2]);
             t_end = (k + 1) as f64 * s.step;
+            observe(k + 1, &y);
             if unsafe_now(&y, min_gap) {
                 safe = false;
-                break;
+                if run.stop_when_unsafe {
+                    break;
+                }
             }
         }
     }
     Ok(Point {
-        defender,
-        delta_a,
-        delta_i,
+        defender: run.defender,
+        delta_a: run.delta_a,
+        delta_i: run.delta_i,
         safe,
         min_margin: y[0],
         min_gap,
@@ -287,11 +353,23 @@ pub fn run_point(
     })
 }
 
+/// Run one point of a sweep (a step attack, stopped once unsafe) through a fresh instance.
+pub fn run_point(
+    fmu: &Fmu,
+    defender: DefenderMode,
+    delta_a: f64,
+    delta_i: f64,
+    s: &Settings,
+) -> Result<Point, ImportError> {
+    let run = Run { defender, delta_a, delta_i, params: &[], outputs: &[], stop_when_unsafe: true };
+    simulate(fmu, s, &run, |_, _| {})
+}
+
 /// The append-only results file, doubling as the resume cache.
 pub struct Cache {
     path: PathBuf,
     key: String,
-    known: Mutex<HashMap<(usize, u64, u64), Point>>,
+    known: Mutex<HashMap<(DefenderMode, u64, u64), Point>>,
     file: Mutex<std::fs::File>,
 }
 
@@ -311,27 +389,29 @@ impl Cache {
                     .write(true)
                     .open(path)
                     .and_then(|f| f.set_len(keep as u64))
-                    .with_context(|| format!("{}: cannot drop the torn last line", path.display()))?;
+                    .at(path, "cannot drop the torn last line")?;
             }
             for (ln, line) in text.lines().enumerate().skip(1) {
                 let f: Vec<&str> = line.split(',').collect();
+                let bad =
+                    |message: String| SweepError::Results { path: path.to_path_buf(), line: ln + 1, message };
                 if f.len() != FIELDS {
-                    anyhow::bail!(
-                        "{}:{}: expected {FIELDS} fields, found {}",
-                        path.display(),
-                        ln + 1,
-                        f.len()
-                    );
+                    return Err(bad(format!("expected {FIELDS} fields, found {}", f.len())));
                 }
                 if f[0] != key {
                     continue;
                 }
                 let num = |k: usize| -> Result<f64> {
-                    f[k].parse::<f64>()
-                        .with_context(|| format!("{}:{}: field {} `{}`", path.display(), ln + 1, k + 1, f[k]))
+                    f[k].parse::<f64>().map_err(|e| bad(format!("field {} `{}`: {e}", k + 1, f[k])))
+                };
+                let defender = num(1)?;
+                let Some(defender) =
+                    DefenderMode::from_code(defender as i64).filter(|_| defender.fract() == 0.0)
+                else {
+                    return Err(bad(format!("field 2 `{}`: not a defender mode code", f[1])));
                 };
                 let p = Point {
-                    defender: num(1)? as usize,
+                    defender,
                     delta_a: num(2)?,
                     delta_i: num(3)?,
                     safe: num(4)? != 0.0,
@@ -345,16 +425,13 @@ impl Cache {
             }
         }
         if let Some(d) = path.parent() {
-            std::fs::create_dir_all(d).with_context(|| format!("{}: cannot create", d.display()))?;
+            std::fs::create_dir_all(d).at(d, "cannot create")?;
         }
         let fresh = !path.exists() || std::fs::metadata(path).map(|m| m.len() == 0).unwrap_or(true);
-        let mut file = std::fs::OpenOptions::new()
-            .create(true)
-            .append(true)
-            .open(path)
-            .with_context(|| format!("{}: cannot open", path.display()))?;
+        let mut file =
+            std::fs::OpenOptions::new().create(true).append(true).open(path).at(path, "cannot open")?;
         if fresh {
-            writeln!(file, "{HEADER}")?;
+            writeln!(file, "{HEADER}").at(path, "write failed")?;
         }
         Ok(Cache { path: path.to_path_buf(), key, known: Mutex::new(known), file: Mutex::new(file) })
     }
@@ -364,7 +441,7 @@ impl Cache {
     }
 
     /// The point's result, from the cache or by running it (and appending it at once).
-    pub fn get(&self, fmu: &Fmu, defender: usize, da: f64, di: f64, s: &Settings) -> Result<Point> {
+    pub fn get(&self, fmu: &Fmu, defender: DefenderMode, da: f64, di: f64, s: &Settings) -> Result<Point> {
         let k = (defender, da.to_bits(), di.to_bits());
         if let Some(p) = self.known.lock().ok().and_then(|m| m.get(&k).copied()) {
             return Ok(p);
@@ -373,7 +450,7 @@ impl Cache {
         let line = format!(
             "{},{},{},{},{},{},{},{},{},{}\n",
             self.key,
-            p.defender,
+            code(p.defender),
             p.delta_a,
             p.delta_i,
             p.safe as u8,
@@ -383,10 +460,8 @@ impl Cache {
             p.t_end,
             p.model_stop as u8
         );
-        let mut f = self.file.lock().map_err(|_| anyhow::anyhow!("results file lock poisoned"))?;
-        f.write_all(line.as_bytes())
-            .and_then(|_| f.flush())
-            .with_context(|| format!("{}: write failed", self.path.display()))?;
+        let mut f = self.file.lock().map_err(|_| SweepError::Poisoned("results file"))?;
+        f.write_all(line.as_bytes()).and_then(|_| f.flush()).at(&self.path, "write failed")?;
         drop(f);
         if let Ok(mut m) = self.known.lock() {
             m.insert(k, p);
@@ -398,7 +473,7 @@ impl Cache {
 /// A threshold found by bisection.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Threshold {
-    pub defender: usize,
+    pub defender: DefenderMode,
     pub channel: Channel,
     /// Largest safe magnitude found (lo).
     pub value: f64,
@@ -410,7 +485,7 @@ pub struct Threshold {
 pub fn threshold(
     cache: &Cache,
     fmu: &Fmu,
-    defender: usize,
+    defender: DefenderMode,
     ch: Channel,
     s: &Settings,
     tol: f64,
@@ -455,7 +530,7 @@ fn bar(len: u64, what: &str) -> ProgressBar {
 pub fn sweep_1d(
     fmu_path: &Path,
     out: &Path,
-    defenders: &[usize],
+    defenders: &[DefenderMode],
     channels: &[Channel],
     s: &Settings,
 ) -> Result<(Vec<Threshold>, Vec<Point>)> {
@@ -472,7 +547,7 @@ pub fn sweep_1d(
             }
         }
     }
-    let chains: Vec<(usize, Channel)> =
+    let chains: Vec<(DefenderMode, Channel)> =
         defenders.iter().flat_map(|&d| channels.iter().map(move |&c| (d, c))).collect();
     let pb = bar((grid.len() + chains.len() * 14) as u64, "sweep");
     let points: Vec<Point> = grid
@@ -496,11 +571,11 @@ pub fn sweep_1d(
 fn write_thresholds(out: &Path, th: &[Threshold], s: &Settings) -> Result<()> {
     let mut csv = String::from("defender,channel,threshold\n");
     for t in th {
-        csv += &format!("{},{},{}\n", DEFENDERS[t.defender], t.channel.name(), fmt_threshold(t));
+        csv += &format!("{},{},{}\n", t.defender, t.channel.name(), fmt_threshold(t));
     }
-    std::fs::write(out.join("thresholds.csv"), csv)
-        .with_context(|| format!("{}: write failed", out.display()))?;
-    std::fs::write(out.join("thresholds.md"), thresholds_markdown(th, s))?;
+    std::fs::write(out.join("thresholds.csv"), csv).at(out, "write failed")?;
+    let md = out.join("thresholds.md");
+    std::fs::write(&md, thresholds_markdown(th, s)).at(&md, "write failed")?;
     Ok(())
 }
 
@@ -519,7 +594,7 @@ pub fn thresholds_markdown(th: &[Threshold], s: &Settings) -> String {
     let mut md = String::from(
         "| defender | Δa threshold [m/s²] (paper: 15) | \\|ΔI\\| threshold [A] (paper: 40) |\n|---|---|---|\n",
     );
-    let mut defs: Vec<usize> = th.iter().map(|t| t.defender).collect();
+    let mut defs: Vec<DefenderMode> = th.iter().map(|t| t.defender).collect();
     defs.dedup();
     for d in defs {
         let cell = |c: Channel| {
@@ -528,7 +603,7 @@ pub fn thresholds_markdown(th: &[Threshold], s: &Settings) -> String {
                 .map(fmt_threshold)
                 .unwrap_or_else(|| "—".into())
         };
-        md += &format!("| {} | {} | {} |\n", DEFENDERS[d], cell(Channel::DeltaA), cell(Channel::DeltaI));
+        md += &format!("| {} | {} | {} |\n", d, cell(Channel::DeltaA), cell(Channel::DeltaI));
     }
     md += &format!(
         "\nSettings: {}. Bisection to 0.01; d ≥ d_r is checked with a 1e-6 m round-off allowance.\n",
@@ -542,7 +617,7 @@ pub fn thresholds_markdown(th: &[Threshold], s: &Settings) -> String {
 pub fn sweep_map(
     fmu_path: &Path,
     out: &Path,
-    defenders: &[usize],
+    defenders: &[DefenderMode],
     n: usize,
     s: &Settings,
 ) -> Result<Vec<crate::boundary::MapCell>> {
@@ -564,7 +639,7 @@ pub fn sweep_map(
 pub fn sweep_map_grid(
     fmu_path: &Path,
     out: &Path,
-    defenders: &[usize],
+    defenders: &[DefenderMode],
     n: usize,
     s: &Settings,
 ) -> Result<Vec<Point>> {

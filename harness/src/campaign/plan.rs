@@ -2,14 +2,17 @@
 //! its stable key, and the shards (index mod n, so every shard samples every axis evenly).
 
 use super::spec::{Kind, Spec, Window};
-use anyhow::{bail, Result};
+use super::{CampaignError, Result};
+use crate::sweep::code;
+use caev_core::leader::LeaderProfile;
+use caev_core::DefenderMode;
 
 /// One scenario: the resolved axis values.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Scenario {
     pub index: u64,
-    pub defender: usize,
-    pub leader: usize,
+    pub defender: DefenderMode,
+    pub leader: LeaderProfile,
     pub time_offset: f64,
     pub kind: Kind,
     pub onset: f64,
@@ -32,7 +35,7 @@ impl Shard {
     pub const ALL: Shard = Shard { index: 0, count: 1 };
 
     pub fn parse(s: &str) -> Result<Shard> {
-        let bad = || anyhow::anyhow!("--shard `{s}`: expected I/N with 0 ≤ I < N (e.g. 0/8)");
+        let bad = || CampaignError::Plan(format!("--shard `{s}`: expected I/N with 0 ≤ I < N (e.g. 0/8)"));
         let (i, n) = s.split_once('/').ok_or_else(bad)?;
         let (i, n): (u64, u64) = (i.trim().parse().map_err(|_| bad())?, n.trim().parse().map_err(|_| bad())?);
         if n == 0 || i >= n {
@@ -89,7 +92,10 @@ impl<'a> Plan<'a> {
 
     pub fn scenario(&self, index: u64) -> Result<Scenario> {
         if index >= self.total {
-            bail!("scenario index {index} outside the plan's {} scenarios", self.total);
+            return Err(CampaignError::Plan(format!(
+                "scenario index {index} outside the plan's {} scenarios",
+                self.total
+            )));
         }
         let mut digits = vec![0usize; self.lengths.len()];
         let mut rest = index;
@@ -123,8 +129,8 @@ impl<'a> Plan<'a> {
     pub fn canonical(&self, s: &Scenario) -> String {
         let mut c = format!(
             "defender={};leader={};time_offset={:?};kind={};onset={:?};end={:?};delta_a={:?};delta_i={:?}",
-            s.defender,
-            s.leader,
+            code(s.defender),
+            code(s.leader),
             s.time_offset,
             s.kind.name(),
             s.onset,

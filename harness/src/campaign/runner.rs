@@ -2,8 +2,8 @@
 
 use super::plan::Scenario;
 use super::spec::{Criterion, Kind, MetricOp, Spec};
+use super::{CampaignError, Result};
 use crate::importer::{Fmu, ImportError, VarType};
-use anyhow::{bail, Result};
 
 /// How a scenario ended.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
@@ -45,7 +45,7 @@ pub struct Outcome {
 
 /// The attack shape's factor at time t (applied over the step [t, t + h)).
 pub fn shape(spec: &Spec, s: &Scenario, t: f64) -> f64 {
-    if t < s.onset || t >= s.end {
+    if !crate::sweep::attacked(s.onset, Some(s.end), t) {
         return 0.0;
     }
     let tau = t - s.onset;
@@ -67,19 +67,31 @@ pub fn shape(spec: &Spec, s: &Scenario, t: f64) -> f64 {
 pub fn check_against(spec: &Spec, fmu: &Fmu) -> Result<()> {
     for (name, _, line) in &spec.params {
         if let Err(e) = fmu.variable(name) {
-            bail!("{}:{line}: `axes.params.\"{name}\"`: {e}", spec.path.display());
+            return Err(CampaignError::Spec(format!(
+                "{}:{line}: `axes.params.\"{name}\"`: {e}",
+                spec.path.display()
+            )));
         }
     }
     for m in &spec.metrics {
         match fmu.variable(&m.var) {
-            Err(e) => bail!("{}:{}: `record.metrics` `{}`: {e}", spec.path.display(), m.line, m.column()),
-            Ok(v) if v.kind != VarType::Real => bail!(
-                "{}:{}: `record.metrics` `{}`: the variable is {:?}, metrics need a Real",
-                spec.path.display(),
-                m.line,
-                m.column(),
-                v.kind
-            ),
+            Err(e) => {
+                return Err(CampaignError::Spec(format!(
+                    "{}:{}: `record.metrics` `{}`: {e}",
+                    spec.path.display(),
+                    m.line,
+                    m.column()
+                )))
+            }
+            Ok(v) if v.kind != VarType::Real => {
+                return Err(CampaignError::Spec(format!(
+                    "{}:{}: `record.metrics` `{}`: the variable is {:?}, metrics need a Real",
+                    spec.path.display(),
+                    m.line,
+                    m.column(),
+                    v.kind
+                )))
+            }
             Ok(_) => {}
         }
     }
@@ -89,8 +101,8 @@ pub fn check_against(spec: &Spec, fmu: &Fmu) -> Result<()> {
 /// Run one scenario through a fresh instance of `fmu`.
 pub fn run(fmu: &Fmu, spec: &Spec, s: &Scenario) -> Result<Outcome, ImportError> {
     let mut slave = fmu.instantiate("campaign", false)?;
-    slave.set("defender.mode", s.defender as f64)?;
-    slave.set("leader.profile", s.leader as f64)?;
+    slave.set_enum("defender.mode", s.defender)?;
+    slave.set_enum("leader.profile", s.leader)?;
     slave.set("leader.time_offset", s.time_offset)?;
     for (p, v) in spec.params.iter().zip(&s.params) {
         slave.set(&p.0, *v)?;

@@ -31,7 +31,11 @@
 //! metrics = ["min:d", "max:current", "final:soc"]   # min/max/final of any FMU output
 //! ```
 
-use anyhow::{bail, Result};
+use super::{CampaignError, Result};
+use crate::error::At;
+use caev_core::enumeration::Enumeration;
+use caev_core::leader::LeaderProfile;
+use caev_core::DefenderMode;
 use serde::Deserialize;
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
@@ -57,11 +61,6 @@ impl Kind {
         }
     }
 }
-
-/// Leader names by `leader.profile` code.
-pub const LEADERS: [&str; 4] = ["us06", "udds", "hwfet", "constant"];
-/// Defender names by `defender.mode` code (the sweep's table; `external` needs an agent and is refused).
-pub use crate::sweep::DEFENDERS;
 
 /// The safety criterion.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -120,8 +119,10 @@ pub struct Spec {
     pub ramp_time: f64,
     pub period: f64,
     pub duty: f64,
-    pub defender: Vec<usize>,
-    pub leader: Vec<usize>,
+    /// Defenders ([`crate::modes::unattended`]: `external` needs an agent and is refused).
+    pub defender: Vec<DefenderMode>,
+    /// Leaders ([`crate::modes::built_in`]).
+    pub leader: Vec<LeaderProfile>,
     pub time_offset: Vec<f64>,
     pub kind: Vec<Kind>,
     pub onset: Vec<f64>,
@@ -194,7 +195,7 @@ impl Ctx<'_> {
         self.text[..at.min(self.text.len())].bytes().filter(|&b| b == b'\n').count() + 1
     }
     fn err<T>(&self, span: std::ops::Range<usize>, key: &str, msg: impl std::fmt::Display) -> Result<T> {
-        bail!("{}:{}: `{key}`: {msg}", self.path.display(), self.line(span.start))
+        Err(CampaignError::Spec(format!("{}:{}: `{key}`: {msg}", self.path.display(), self.line(span.start))))
     }
     fn positive(&self, v: &Option<Spanned<f64>>, key: &str, default: f64) -> Result<f64> {
         match v {
@@ -339,13 +340,13 @@ impl Ctx<'_> {
 
 impl Spec {
     pub fn load(path: &Path) -> Result<Spec> {
-        let text = std::fs::read_to_string(path)
-            .map_err(|e| anyhow::anyhow!("{}: cannot read: {e}", path.display()))?;
+        let text = std::fs::read_to_string(path).at(path, "cannot read")?;
         Spec::parse(&text, path)
     }
 
     pub fn parse(text: &str, path: &Path) -> Result<Spec> {
-        let raw: Raw = toml::from_str(text).map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))?;
+        let raw: Raw =
+            toml::from_str(text).map_err(|e| CampaignError::Spec(format!("{}: {e}", path.display())))?;
         let cx = Ctx { path, text };
         let run = raw.run.unwrap_or(RawRun {
             stop_time: None,
@@ -428,15 +429,16 @@ impl Spec {
             None => vec![Kind::Step],
             Some(v) => cx.names(v, "axes.kind", &kinds)?,
         };
-        let leaders: Vec<(&str, usize)> = LEADERS.iter().enumerate().map(|(k, n)| (*n, k)).collect();
+        let leaders: Vec<(&str, LeaderProfile)> =
+            LeaderProfile::all().filter(|p| crate::modes::built_in(*p)).map(|p| (p.name(), p)).collect();
         let leader = match &ax.leader {
-            None => vec![0],
+            None => vec![LeaderProfile::Us06],
             Some(v) => cx.names(v, "axes.leader", &leaders)?,
         };
-        let defs: Vec<(&str, usize)> =
-            DEFENDERS.iter().enumerate().filter(|(_, n)| **n != "external").map(|(k, n)| (*n, k)).collect();
+        let defs: Vec<(&str, DefenderMode)> =
+            DefenderMode::all().filter(|m| crate::modes::unattended(*m)).map(|m| (m.name(), m)).collect();
         let defender = match &ax.defender {
-            None => vec![2],
+            None => vec![DefenderMode::Oracle],
             Some(v) => cx.names(v, "axes.defender", &defs)?,
         };
         let reserved =
@@ -501,7 +503,10 @@ impl Spec {
         let n = spec.axis_lengths().iter().try_fold(1u64, |acc, &l| acc.checked_mul(l as u64));
         match n {
             Some(n) if n <= MAX_SCENARIOS => Ok(spec),
-            _ => bail!("{}: the axes give more than 2^50 scenarios", path.display()),
+            _ => Err(CampaignError::Spec(format!(
+                "{}: the axes give more than 2^50 scenarios",
+                path.display()
+            ))),
         }
     }
 

@@ -7,8 +7,8 @@ use super::study::{self, PlatoonRun};
 use super::system::{Follower, Platoon};
 use super::theory::{self, Gains};
 use super::{cli, figures};
+use super::{io, Result};
 use crate::importer::Fmu;
-use anyhow::Result;
 use caev_core::DefenderMode;
 use std::fmt::Write as _;
 use std::path::Path;
@@ -34,15 +34,9 @@ pub fn gains_of(fmu: &Fmu) -> Gains {
     }
 }
 
-/// The defender modes this FMU has (ppo only when a policy was embedded).
-fn modes(fmu: &Fmu) -> Vec<(DefenderMode, &'static str)> {
-    let mut m = vec![(DefenderMode::Off, "off"), (DefenderMode::Baseline, "baseline")];
-    if fmu.instantiate("probe", false).and_then(|mut s| s.set("defender.mode", 3.0)).is_ok() {
-        m.push((DefenderMode::Ppo, "ppo"));
-    }
-    m.push((DefenderMode::Oracle, "oracle"));
-    m
-}
+/// The defenders of the study (the FMU always embeds the PPO policy).
+const DEFENDERS: [DefenderMode; 4] =
+    [DefenderMode::Off, DefenderMode::Baseline, DefenderMode::Ppo, DefenderMode::Oracle];
 
 /// One study run: the platoon written as a package and run by the master; with d_r.
 pub fn run_case(
@@ -55,7 +49,8 @@ pub fn run_case(
     let mut followers = vec![Follower { defender: mode, ..Follower::default() }; N];
     followers[0].delta_a = da;
     followers[0].delta_i = di;
-    let p = Platoon { cycle: 0, followers, stop_time: 600.0, step: 0.01 };
+    let p =
+        Platoon { cycle: caev_core::leader::LeaderProfile::Us06, followers, stop_time: 600.0, step: 0.01 };
     cli::write(&p, fmu_path, ssp)?;
     let loaded = Loaded::open(ssp)?;
     let opts = Options { start: 0.0, stop: 600.0, step: 0.01, parallel: true };
@@ -125,7 +120,7 @@ fn verdict(r: &PlatoonRun, eff: &[f64]) -> String {
 /// Run the study: figures into `out`, packages into `out/platoon`; returns the report section.
 pub fn section(fmu_path: &Path, out: &Path) -> Result<String> {
     let packages = out.join("platoon");
-    std::fs::create_dir_all(&packages)?;
+    std::fs::create_dir_all(&packages).map_err(io(format!("{}: cannot create", packages.display())))?;
     let fmu = Fmu::open(fmu_path)?;
     let g = gains_of(&fmu);
     let (w_peak, peak) = theory::peak_gain(&g);
@@ -150,7 +145,7 @@ pub fn section(fmu_path: &Path, out: &Path) -> Result<String> {
         w_peak
     );
     // The nominal platoon with each defender: the reference of the attack's effect Δe.
-    let defs = modes(&fmu);
+    let defs: Vec<(DefenderMode, &str)> = DEFENDERS.iter().map(|&m| (m, m.name())).collect();
     let mut nominal = Vec::new();
     let mut nominal_rows = String::new();
     for &(mode, name) in &defs {

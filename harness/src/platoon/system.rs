@@ -6,16 +6,14 @@
 //! constant from t = 0, which is what a standard SSP can carry without a signal source).
 
 use super::ssp::{Binding, Component, Connection, Connector, Kind, System, Type, Value};
-use anyhow::{bail, Result};
+use super::{PlatoonError, Result};
 use caev_core::attack::Profile;
+use caev_core::leader::LeaderProfile;
 use caev_core::scenario::Scenario;
 use caev_core::DefenderMode;
 
 /// Path of the FMU inside the package.
 pub const FMU_SOURCE: &str = "resources/SecureCaev.fmu";
-
-/// The drive cycles the FMU has built in (`leader.profile` 0…3).
-pub const CYCLES: [&str; 4] = ["us06", "udds", "hwfet", "constant"];
 
 /// One follower's settings.
 #[derive(Debug, Clone, PartialEq)]
@@ -37,8 +35,8 @@ impl Default for Follower {
 /// A platoon to write.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Platoon {
-    /// `leader.profile` of follower 1 (index into [`CYCLES`]).
-    pub cycle: usize,
+    /// `leader.profile` of follower 1: a built-in leader ([`crate::modes::built_in`]).
+    pub cycle: LeaderProfile,
     pub followers: Vec<Follower>,
     pub stop_time: f64,
     pub step: f64,
@@ -51,25 +49,12 @@ pub fn instance(i: usize) -> String {
 
 /// The FMI code of a defender mode (`defender.mode`).
 pub fn defender_code(m: DefenderMode) -> Result<i64> {
-    Ok(match m {
-        DefenderMode::Off => 0,
-        DefenderMode::Baseline => 1,
-        DefenderMode::Oracle => 2,
-        DefenderMode::Ppo => 3,
-        DefenderMode::External => 4,
-        DefenderMode::PpoPaper => 5,
-        DefenderMode::Policy => {
-            bail!("defender `policy` (an in-process policy) cannot be set through the FMU")
-        }
-    })
-}
-
-/// A drive cycle by name.
-pub fn cycle_index(name: &str) -> Result<usize> {
-    CYCLES
-        .iter()
-        .position(|c| c.eq_ignore_ascii_case(name))
-        .ok_or_else(|| anyhow::anyhow!("unknown cycle `{name}` (allowed: {})", CYCLES.join(", ")))
+    match m.code() {
+        Some(c) => Ok(i64::from(c)),
+        None => Err(PlatoonError::Invalid(format!(
+            "defender `{m}` (an in-process policy) cannot be set through the FMU"
+        ))),
+    }
 }
 
 /// The constant (Δa, ΔI) of a scenario file's attack, which must be steps from t = 0 that
@@ -82,10 +67,10 @@ pub fn constant_attack(sc: &Scenario, file: &str) -> Result<(f64, f64)> {
         for (k, p) in list.iter().enumerate() {
             match *p {
                 Profile::Step { magnitude, onset: 0.0, end: None } => sums[ch] += magnitude,
-                other => bail!(
+                other => return Err(PlatoonError::Invalid(format!(
                     "{file}: attack.{label}[{k}] = {other:?}: a platoon binds each attack as a constant input from \
                      t = 0 (kind = \"step\", onset = 0, no end); SSP has no time-varying input source"
-                ),
+                ))),
             }
         }
     }
@@ -96,11 +81,19 @@ impl Platoon {
     /// The system description.
     pub fn system(&self) -> Result<System> {
         if self.followers.is_empty() {
-            bail!("a platoon needs at least one follower");
+            return Err(PlatoonError::Invalid("a platoon needs at least one follower".to_string()));
         }
-        if self.cycle >= CYCLES.len() {
-            bail!("cycle index {} (allowed 0..{})", self.cycle, CYCLES.len() - 1);
-        }
+        let cycle = match self.cycle.code() {
+            Some(c) if crate::modes::built_in(self.cycle) => i64::from(c),
+            _ => {
+                return Err(PlatoonError::Invalid(format!(
+                    "cycle `{}` (allowed: {})",
+                    self.cycle,
+                    crate::modes::names(crate::modes::built_in)
+                )))
+            }
+        };
+        let external = i64::from(LeaderProfile::External.code().expect("external is a coded leader profile"));
         let mut components = Vec::new();
         let mut connections = Vec::new();
         for (k, f) in self.followers.iter().enumerate() {
@@ -110,7 +103,7 @@ impl Platoon {
                 Connector { name: "w".into(), kind: Kind::Output, ty: Some(Type::Real), line: 0 },
                 Connector { name: "a".into(), kind: Kind::Output, ty: Some(Type::Real), line: 0 },
             ];
-            let profile = if i == 1 { self.cycle as i64 } else { 4 };
+            let profile = if i == 1 { cycle } else { external };
             let mut bindings = vec![
                 Binding { name: "leader.profile".into(), value: Value::Integer(profile), line: 0 },
                 Binding {
@@ -121,7 +114,7 @@ impl Platoon {
             ];
             for (n, v) in [("attack.delta_a", f.delta_a), ("attack.delta_i", f.delta_i)] {
                 if !v.is_finite() {
-                    bail!("follower {i}: {n} = {v} must be finite");
+                    return Err(PlatoonError::Invalid(format!("follower {i}: {n} = {v} must be finite")));
                 }
                 if v != 0.0 {
                     bindings.push(Binding { name: n.into(), value: Value::Real(v), line: 0 });
@@ -129,9 +122,9 @@ impl Platoon {
             }
             for (n, v) in &f.params {
                 if bindings.iter().any(|b| &b.name == n) {
-                    bail!(
+                    return Err(PlatoonError::Invalid(format!(
                         "follower {i}: `{n}` is set by the platoon itself (leader, defender, attack options)"
-                    );
+                    )));
                 }
                 bindings.push(Binding { name: n.clone(), value: *v, line: 0 });
             }
@@ -161,7 +154,10 @@ impl Platoon {
             components.push(Component { name, source: FMU_SOURCE.into(), connectors, bindings, line: 0 });
         }
         if !(self.step > 0.0 && self.step.is_finite() && self.stop_time.is_finite() && self.stop_time > 0.0) {
-            bail!("stop time {} s and step {} s must be finite and > 0", self.stop_time, self.step);
+            return Err(PlatoonError::Invalid(format!(
+                "stop time {} s and step {} s must be finite and > 0",
+                self.stop_time, self.step
+            )));
         }
         Ok(System {
             name: "platoon".into(),
