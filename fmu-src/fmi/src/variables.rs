@@ -16,7 +16,8 @@
 //!   the agent's action u_RL.
 //! - Outputs are every signal of [`caev_core::SIGNALS`] except `time`.
 
-use caev_core::inputs::inputs;
+use caev_core::inputs::{self, inputs};
+use caev_core::model::dependencies;
 use caev_core::parameters::parameters;
 use caev_core::{Inputs, Outputs, Params, Range, SIGNALS};
 use std::sync::LazyLock;
@@ -228,143 +229,9 @@ pub const VR_PARAMS: u32 = 1;
 pub const VR_INPUTS: u32 = 100;
 pub const VR_OUTPUTS: u32 = 1000;
 
-/// Input names (also the names used in `depends_on`).
-pub const IN_DELTA_A: &str = caev_core::inputs::DELTA_A;
-pub const IN_DELTA_I: &str = caev_core::inputs::DELTA_I;
-pub const IN_W_C: &str = caev_core::inputs::W_C;
-pub const IN_A_C: &str = caev_core::inputs::A_C;
-pub const IN_U_RL: &str = caev_core::inputs::U_RL;
-const ALL_INPUTS: &[&str] = &[IN_DELTA_A, IN_DELTA_I, IN_W_C, IN_A_C, IN_U_RL];
-/// The inputs that reach the algebraic power loop at the same instant (u_RL from the input
-/// only acts through the next agent sample).
-const LOOP_INPUTS: &[&str] = &[IN_DELTA_A, IN_DELTA_I, IN_W_C, IN_A_C];
-
-/// Direct feedthrough of each output signal: which inputs change it at the same instant,
-/// given the state. `None` for a signal this table does not know (treated as depending on
-/// every input; a test fails until it is classified).
-pub fn feedthrough(signal: &str) -> Option<&'static [&'static str]> {
-    const NONE: &[&str] = &[];
-    const LEADER: &[&str] = &[IN_W_C];
-    Some(match signal {
-        // States and quantities held between agent samples.
-        "d" | "w" | "a" | "a_real" | "e" | "u_rl" | "soc" | "r_v_d" | "r_v_w" | "r_v" | "charge"
-        | "unsafe_gap" | "collision" | "min_margin" => NONE,
-        "e_dot" | "w_c" => LEADER,
-        "a_c" => &[IN_A_C],
-        "delta_a" => &[IN_DELTA_A],
-        "delta_i" => &[IN_DELTA_I],
-        // The CACC request.
-        "u_req" | "u_cmd" | "p_req" => &[IN_DELTA_A, IN_W_C, IN_A_C],
-        // Everything behind the algebraic power loop.
-        "current" | "current_sensed" | "voltage" | "ocv" | "power" | "u" | "bms_limit" | "cs_anode"
-        | "cs_cathode" | "r_b" | "v_hat" => LOOP_INPUTS,
-        _ => return None,
-    })
-}
-
-/// Dependencies of each output's initial value (after initialization, before the first step)
-/// on the knowns: parameters and inputs, by name. Exact: the initial state puts the follower at
-/// e = ė = 0 behind the leader with the estimator and the observer equal to the plant, so many
-/// outputs are identically zero there and depend on nothing. `None` for a signal this table
-/// does not know (a test fails until it is classified).
-pub fn initial_dependencies(signal: &str) -> Option<&'static [&'static str]> {
-    // The leader's initial speed w₀ and slope a_c(t₀).
-    const W0: &[&str] = &["leader.profile", "leader.time_offset", "leader.initial_speed", IN_W_C];
-    const A0: &[&str] = &["leader.profile", "leader.time_offset", IN_A_C];
-    const GAP: &[&str] =
-        &["cacc.h", "cacc.dr", "leader.profile", "leader.time_offset", "leader.initial_speed", IN_W_C];
-    const MARGIN: &[&str] =
-        &["cacc.h", "leader.profile", "leader.time_offset", "leader.initial_speed", IN_W_C];
-    // u_req = k_p·0 + k_d·0 + a_c + Δa.
-    const REQUEST: &[&str] = &["leader.profile", "leader.time_offset", IN_A_C, IN_DELTA_A];
-    const POWER: &[&str] = &["leader.profile", "leader.time_offset", IN_A_C, IN_DELTA_A, "bms.kappa"];
-    // The power loop at the uniform initial concentrations: every cell parameter that shapes
-    // V(I) (the surface concentration's response to I goes through R_p/M, D, L, ε_s, A).
-    macro_rules! power_loop {
-        ($($extra:expr),*) => {
-            &[
-                "leader.profile",
-                "leader.time_offset",
-                IN_A_C,
-                IN_DELTA_A,
-                "bms.kappa",
-                "bms.mode",
-                "bms.kb",
-                IN_DELTA_I,
-                "battery.anode.radius",
-                "battery.anode.diffusivity",
-                "battery.anode.c_max",
-                "battery.anode.thickness",
-                "battery.anode.active_fraction",
-                "battery.anode.c_init",
-                "battery.anode.m_ref",
-                "battery.cathode.radius",
-                "battery.cathode.diffusivity",
-                "battery.cathode.c_max",
-                "battery.cathode.thickness",
-                "battery.cathode.active_fraction",
-                "battery.cathode.c_init",
-                "battery.cathode.m_ref",
-                "battery.area",
-                "battery.c_electrolyte",
-                "battery.temperature",
-                "battery.contact_resistance",
-                "battery.shells",
-                $($extra,)*
-            ]
-        };
-    }
-    const LOOP: &[&str] = power_loop!();
-    // The battery observer reads the current sensor (with its bias) and r_b the measured voltage.
-    const OBSERVER: &[&str] = power_loop!("noise.current.bias");
-    const BATTERY_RESIDUAL: &[&str] = power_loop!("noise.current.bias", "noise.voltage.bias");
-    // SOC = (θ̄_n − θ_n,0%)/(θ_n,100% − θ_n,0%): the window ends lie on the lithium-inventory
-    // line (capacities ε_s·L·c_max) where the OCV reaches v_min and v_max.
-    const SOC: &[&str] = &[
-        "battery.anode.c_max",
-        "battery.anode.thickness",
-        "battery.anode.active_fraction",
-        "battery.anode.c_init",
-        "battery.cathode.c_max",
-        "battery.cathode.thickness",
-        "battery.cathode.active_fraction",
-        "battery.cathode.c_init",
-        "battery.v_min",
-        "battery.v_max",
-    ];
-    const NONE: &[&str] = &[];
-    Some(match signal {
-        // Identically zero at the start: a, e, ė, u_RL (no agent sample yet), the residuals
-        // (estimator = plant), ∫I dt, the collision flag (set by the first recorded step).
-        // The realised acceleration is 0 with a = 0 in either brake model; the BMS window is not
-        // reached at any initial point.
-        "a" | "a_real" | "e" | "e_dot" | "u_rl" | "charge" | "collision" | "bms_limit" => NONE,
-        // Before the first sensor sample the measured channels carry their biases only.
-        "r_v_d" => &["noise.gap.bias"],
-        "r_v_w" => &["noise.speed.bias"],
-        "r_v" => &["noise.accel.bias"],
-        "d" => GAP,
-        "w" | "w_c" => W0,
-        // 1 iff d < d_r, i.e. w₀ < 0: only an external leader can start backwards.
-        "unsafe_gap" => &["leader.profile", IN_W_C],
-        "min_margin" => MARGIN,
-        "a_c" => A0,
-        "delta_a" => &[IN_DELTA_A],
-        "delta_i" => &[IN_DELTA_I],
-        "u_req" | "u_cmd" => REQUEST,
-        "p_req" => POWER,
-        "current" | "current_sensed" | "voltage" | "ocv" | "power" | "u" | "cs_anode" | "cs_cathode" => LOOP,
-        "v_hat" => OBSERVER,
-        "r_b" => BATTERY_RESIDUAL,
-        "soc" => SOC,
-        _ => return None,
-    })
-}
-
-/// Output signals that only change at discrete instants.
-fn is_discrete_signal(signal: &str) -> bool {
-    matches!(signal, "u_rl" | "unsafe_gap" | "collision")
-}
+/// What every output depends on at once when the core does not know the signal (a test fails
+/// until it is classified).
+const ALL_INPUTS: &[&str] = &[inputs::DELTA_A, inputs::DELTA_I, inputs::W_C, inputs::A_C, inputs::U_RL];
 
 fn build() -> Table {
     let defaults = Params::default();
@@ -408,7 +275,7 @@ fn build() -> Table {
             vr: VR_OUTPUTS + k as u32,
             ty: Type::Real,
             causality: Causality::Output,
-            variability: if is_discrete_signal(s.name) {
+            variability: if dependencies::is_discrete(s.name) {
                 Variability::Discrete
             } else {
                 Variability::Continuous
@@ -419,7 +286,10 @@ fn build() -> Table {
             description: s.description,
             range: None,
             codes: &[],
-            access: Access::Output { get: s.get, depends_on: feedthrough(s.name).unwrap_or(ALL_INPUTS) },
+            access: Access::Output {
+                get: s.get,
+                depends_on: dependencies::feedthrough(s.name).unwrap_or(ALL_INPUTS),
+            },
         });
     }
     let max_vr = vars.iter().map(|v| v.vr).max().unwrap_or(0) as usize;

@@ -2,7 +2,7 @@
 //! derived from the table's content so that any change of the interface changes it.
 
 use crate::logging::CATEGORIES;
-use crate::variables::{initial_dependencies, Access, Causality, Initial, Type, Variable, TABLE, UNITS};
+use crate::variables::{Access, Causality, Initial, Type, Variable, TABLE, UNITS};
 use quick_xml::events::{BytesDecl, BytesEnd, BytesStart, Event};
 use quick_xml::Writer;
 use std::sync::LazyLock;
@@ -233,13 +233,13 @@ pub fn model_description() -> String {
 
 /// `<Unknown>` of an output: its index and its dependencies — for `<Outputs>` the inputs it
 /// depends on directly (given the state), for `<InitialUnknowns>` the parameters and inputs its
-/// initial value depends on ([`initial_dependencies`]).
+/// initial value depends on ([`initial_dependencies`](caev_core::model::dependencies::initial_dependencies)).
 fn unknown_attrs(v: &Variable, initial: bool) -> Vec<(&'static str, String)> {
     let t = &*TABLE;
     let mut a = vec![("index", t.position(v.vr).unwrap_or(0).to_string())];
     let Access::Output { depends_on, .. } = v.access else { return a };
     let names = if initial {
-        match initial_dependencies(v.name) {
+        match caev_core::model::dependencies::initial_dependencies(v.name) {
             Some(n) => n,
             // Unclassified (a test forbids it): omit the attribute, "depends on every known".
             None => return a,

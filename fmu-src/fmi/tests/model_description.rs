@@ -1,7 +1,8 @@
 //! The variable table, the checked-in `modelDescription.xml` and the core agree.
 
+use caev_core::model::dependencies::{feedthrough, initial_dependencies};
 use caev_core::{Params, SIGNALS};
-use secure_caev::variables::{feedthrough, initial_dependencies, Access, Causality, Type, TABLE, UNITS};
+use secure_caev::variables::{Access, Causality, Type, TABLE, UNITS};
 use std::collections::BTreeSet;
 
 #[test]
@@ -110,9 +111,11 @@ fn outputs_are_all_of_signals_except_time_and_all_classified() {
 
 #[test]
 fn declared_output_dependencies_are_exactly_the_observed_feedthrough() {
+    use caev_core::inputs::{
+        A_C as IN_A_C, DELTA_A as IN_DELTA_A, DELTA_I as IN_DELTA_I, U_RL as IN_U_RL, W_C as IN_W_C,
+    };
     use caev_core::leader::LeaderProfile as Profile;
     use caev_core::{Inputs, Model};
-    use secure_caev::variables::{IN_A_C, IN_DELTA_A, IN_DELTA_I, IN_U_RL, IN_W_C};
     let mut p = Params::default();
     p.leader.profile = Profile::External;
     p.defender.mode = caev_core::DefenderMode::External;
@@ -164,7 +167,7 @@ fn declared_output_dependencies_are_exactly_the_observed_feedthrough() {
             if v.name == "bms_limit" {
                 // A 0/±1 flag: it changes only across the BMS window's edge, which this operating
                 // point is far from; it depends on what the power loop depends on.
-                assert!(!changed && depends_on == secure_caev::variables::feedthrough("current").unwrap());
+                assert!(!changed && depends_on == feedthrough("current").unwrap());
                 continue;
             }
             assert_eq!(

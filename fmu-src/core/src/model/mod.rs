@@ -11,6 +11,7 @@
 
 mod closed_loop;
 pub mod codec;
+pub mod dependencies;
 mod instance;
 mod outputs;
 mod params;
