@@ -118,9 +118,9 @@ pub const TYPICAL_SIGMA: [f64; CHANNELS] = [0.1, 0.05, 0.05, 0.05, 0.05, 0.002, 
 #[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
 pub struct NoiseState {
     /// xoshiro256** state.
-    pub rng: [u64; 4],
+    pub(crate) rng: [u64; 4],
     /// The held additive error of each channel (bias + σ·n) since the last agent sample.
-    pub held: [f64; CHANNELS],
+    pub(crate) held: [f64; CHANNELS],
 }
 
 fn splitmix64(x: &mut u64) -> u64 {

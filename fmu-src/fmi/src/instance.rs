@@ -217,9 +217,7 @@ impl Instance {
             let mut model = Model::with_start(self.params, self.t_start, None)?;
             if self.phase.initialized() {
                 // A tunable parameter changed: keep the trajectory, re-derive the rest.
-                let mut s = self.model.snapshot();
-                s.aux_valid = false;
-                model.restore(&s);
+                model.restore(&self.model.snapshot().with_stale_aux());
             } else {
                 self.inputs_pending = true;
             }

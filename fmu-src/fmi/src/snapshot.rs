@@ -264,7 +264,7 @@ fn decode_payload(payload: &[u8]) -> Result<Snapshot, codec::CodecError> {
         return Err("trailing bytes after the model state".into());
     }
     codec::check_consistent(&model_state, &model_params, model_t_start)?;
-    let t = model_state.t;
+    let t = model_state.time();
     if phase == Phase::StepComplete && (t - now).abs() > time_tolerance(now, clock.h) {
         return Err(format!("model time {t} s does not match the clock's {now} s").into());
     }

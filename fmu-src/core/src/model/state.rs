@@ -55,61 +55,73 @@ pub(super) fn shells_mut(x: &mut [f64], m: usize) -> [&mut [f64]; 4] {
 /// Algebraic quantities at one point of the trajectory.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct Aux {
-    pub w_c: f64,
-    pub a_c: f64,
-    pub e: f64,
-    pub e_dot: f64,
-    pub u_req: f64,
-    pub u_cmd: f64,
-    pub p_req: f64,
-    pub current: f64,
-    pub current_sensed: f64,
-    pub cell: VoltageEval,
-    pub power: f64,
-    pub u: f64,
-    pub v_hat: f64,
+    pub(crate) w_c: f64,
+    pub(crate) a_c: f64,
+    pub(crate) e: f64,
+    pub(crate) e_dot: f64,
+    pub(crate) u_req: f64,
+    pub(crate) u_cmd: f64,
+    pub(crate) p_req: f64,
+    pub(crate) current: f64,
+    pub(crate) current_sensed: f64,
+    pub(crate) cell: VoltageEval,
+    pub(crate) power: f64,
+    pub(crate) u: f64,
+    pub(crate) v_hat: f64,
     /// Observer output injection ℓ·(V_m − V̂), held over the following internal step.
-    pub injection: f64,
+    pub(crate) injection: f64,
     /// Realised acceleration ẇ [m/s²] (0 while the brakes hold the car at standstill).
-    pub a_real: f64,
+    pub(crate) a_real: f64,
     /// Active side of the BMS current window: 0 none, +1 discharge, −1 charge.
-    pub limit: f64,
+    pub(crate) limit: f64,
 }
 
 /// The complete, plain-data state of a model instance.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct State {
     /// Time [s].
-    pub t: f64,
+    pub(crate) t: f64,
     /// Integrated states (see the layout constants); only the first `7 + 4(M + 4) + 4` are used,
     /// and the padding around the shells is zero.
-    pub x: [f64; STATE_LEN],
-    pub inputs: Inputs,
+    pub(crate) x: [f64; STATE_LEN],
+    pub(crate) inputs: Inputs,
     /// Start of the current input interval (the external leader extrapolates from it).
-    pub t_inputs: f64,
+    pub(crate) t_inputs: f64,
     /// Held defender action u_RL [m/s²].
-    pub u_rl: f64,
+    pub(crate) u_rl: f64,
     /// Scalar motion residual at the previous agent sample.
-    pub r_v_prev: f64,
+    pub(crate) r_v_prev: f64,
     /// Index k of the next agent sample t₀ + k·T_s.
-    pub next_sample: u64,
+    pub(crate) next_sample: u64,
     /// Warm start for the power-loop solve.
-    pub i_guess: f64,
+    pub(crate) i_guess: f64,
     /// dI/dt over the last internal step: predicts the current at the next RK4 stages.
-    pub i_rate: f64,
+    pub(crate) i_rate: f64,
     /// Derivative of the fast states and algebraic values at (t, x) for the current inputs
     /// and u_RL.
-    pub k1: [f64; FAST],
-    pub aux: Aux,
-    pub aux_valid: bool,
+    pub(crate) k1: [f64; FAST],
+    pub(crate) aux: Aux,
+    pub(crate) aux_valid: bool,
     /// Count of internal steps where V left its window (policy `warn`).
-    pub window_violations: u64,
+    pub(crate) window_violations: u64,
     /// The measurement-noise generator and the held errors of the measured channels.
-    pub noise: NoiseState,
-    pub metrics: Metrics,
+    pub(crate) noise: NoiseState,
+    pub(crate) metrics: Metrics,
 }
 
 impl State {
+    /// The model time of this state [s].
+    pub fn time(&self) -> f64 {
+        self.t
+    }
+
+    /// The same trajectory with the algebraic values marked stale, so the model re-derives them
+    /// from its parameters on the next use (after a tunable parameter changed).
+    pub fn with_stale_aux(mut self) -> State {
+        self.aux_valid = false;
+        self
+    }
+
     /// An all-zero state at time `t` (the model fills it in `initialize`; a deserializer
     /// overwrites every field).
     pub fn zeroed(t: f64) -> State {
