@@ -2,7 +2,7 @@
 //! command-line parsers. Names, codes and descriptions come from `caev_core` (declared once
 //! there); the FMU parameter is set with [`crate::importer::Slave::set_enum`].
 
-use caev_core::enumeration::Enumeration;
+use caev_core::enumeration::{Enumeration, UnknownName};
 use caev_core::leader::LeaderProfile;
 use caev_core::DefenderMode;
 
@@ -35,15 +35,6 @@ pub fn parse<T: Enumeration>(s: &str, what: &'static str, keep: fn(T) -> bool) -
         given: s.to_string(),
         allowed: names(keep),
     })
-}
-
-/// A name that is not one of the admitted variants.
-#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
-#[error("unknown {what} `{given}` (allowed: {allowed})")]
-pub struct UnknownName {
-    pub what: &'static str,
-    pub given: String,
-    pub allowed: String,
 }
 
 /// A clap parser for the variants `keep` admits (case-insensitive; help: each variant's

@@ -73,7 +73,7 @@ pub trait Enumeration: Copy + Eq + Default + Sized + 'static {
 
 /// The error of parsing an unknown name: it lists the allowed ones.
 #[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
-#[error("unknown {what} \"{given}\" (allowed: {allowed})")]
+#[error("unknown {what} `{given}` (allowed: {allowed})")]
 pub struct UnknownName {
     pub what: &'static str,
     pub given: String,
@@ -233,7 +233,7 @@ mod tests {
             assert_eq!(serde_json::from_str::<Mode>(&json).unwrap(), m);
         }
         let e = "z".parse::<Mode>().unwrap_err();
-        assert_eq!(e.to_string(), "unknown test mode \"z\" (allowed: a, b_b, c)");
+        assert_eq!(e.to_string(), "unknown test mode `z` (allowed: a, b_b, c)");
         // serde stays exact (as `rename_all` was) and names what it expects.
         let e = serde_json::from_str::<Mode>("\"B_B\"").unwrap_err().to_string();
         assert!(e.contains("unknown variant `B_B`, expected one of `a`, `b_b`, `c`"), "{e}");
