@@ -358,13 +358,7 @@ pub fn reproduce(fmu_path: &Path, out: &Path, map_grid: usize) -> Result<()> {
         ("paper settings (US06, attack from t = 0 at standstill, d ≥ d_r)", Settings::default()),
         (
             "cruise (HWFET, attack only while cruising, 30 s ≤ t < 740 s, run to 765 s, d ≥ d_r)",
-            Settings {
-                profile: LeaderProfile::Hwfet,
-                onset: 30.0,
-                end: Some(740.0),
-                stop_time: 765.0,
-                ..Settings::default()
-            },
+            Settings::cruise(),
         ),
         (
             "\"modified US06\" (cycle + 5 m/s, the platoon never stops; attack from t = 0, d ≥ d_r)",

@@ -125,6 +125,18 @@ impl Default for Settings {
 }
 
 impl Settings {
+    /// The cruise setting of the Case-2 study: HWFET, the attack only while cruising
+    /// (30 s ≤ t < 740 s; the end matters, HWFET stops at 765 s), run to the cycle's end.
+    pub fn cruise() -> Self {
+        Settings {
+            profile: LeaderProfile::Hwfet,
+            onset: 30.0,
+            end: Some(740.0),
+            stop_time: 765.0,
+            ..Settings::default()
+        }
+    }
+
     pub fn describe(&self) -> String {
         format!(
             "leader profile {}{} from t = {} s of the cycle, {} s run, communication step {} s, step attack from t = {} s{}, \

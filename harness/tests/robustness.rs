@@ -1,7 +1,6 @@
 //! The robustness study's runner agrees with `caev sweep` where they overlap: without noise its
 //! Case-2 threshold in a setting with an attack end and an added cycle speed is the sweep's.
 
-use caev_core::leader::LeaderProfile;
 use caev_core::DefenderMode;
 use caev_harness::importer::Fmu;
 use caev_harness::robustness;
@@ -15,13 +14,7 @@ fn noise_free_thresholds_equal_the_sweep_in_settings_with_an_end_and_a_speed() {
     let baseline = DefenderMode::Baseline;
     let settings = [
         // Cruise: HWFET, attack only while cruising (the end matters: HWFET stops at 765 s).
-        Settings {
-            profile: LeaderProfile::Hwfet,
-            onset: 30.0,
-            end: Some(740.0),
-            stop_time: 765.0,
-            ..Settings::default()
-        },
+        Settings::cruise(),
         // The cycle + 5 m/s (the added speed matters: US06 alone starts at standstill).
         Settings { initial_speed: 5.0, ..Settings::default() },
     ];
