@@ -123,12 +123,12 @@ pub fn serialize(s: &Snapshot) -> Vec<u8> {
     out
 }
 
-/// Length of every serialized state of this format version.
-pub fn serialized_len() -> usize {
-    static LEN: std::sync::OnceLock<usize> = std::sync::OnceLock::new();
-    *LEN.get_or_init(|| {
-        let s = Snapshot {
-            phase: Phase::Instantiated,
+impl Snapshot {
+    /// A snapshot of default parameters and inputs, started at t = 0, in `phase`, holding
+    /// `model_state`.
+    fn with_defaults(phase: Phase, model_state: State) -> Snapshot {
+        Snapshot {
+            phase,
             params: Params::default(),
             inputs: Inputs::default(),
             t_start: 0.0,
@@ -139,10 +139,15 @@ pub fn serialized_len() -> usize {
             inputs_pending: false,
             model_params: Params::default(),
             model_t_start: 0.0,
-            model_state: State::zeroed(0.0),
-        };
-        serialize(&s).len()
-    })
+            model_state,
+        }
+    }
+}
+
+/// Length of every serialized state of this format version.
+pub fn serialized_len() -> usize {
+    static LEN: std::sync::OnceLock<usize> = std::sync::OnceLock::new();
+    *LEN.get_or_init(|| serialize(&Snapshot::with_defaults(Phase::Instantiated, State::zeroed(0.0))).len())
 }
 
 fn read_params(r: &mut Reader, which: &str) -> Result<Params, codec::CodecError> {
@@ -291,20 +296,7 @@ mod tests {
     fn blob(phase: Phase) -> Vec<u8> {
         let mut model = caev_core::Model::new(Params::default()).unwrap();
         model.initialize();
-        serialize(&Snapshot {
-            phase,
-            params: Params::default(),
-            inputs: Inputs::default(),
-            t_start: 0.0,
-            stop_time: None,
-            clock: Clock::new(0.0),
-            last_successful_time: 0.0,
-            model_stale: false,
-            inputs_pending: false,
-            model_params: Params::default(),
-            model_t_start: 0.0,
-            model_state: model.snapshot(),
-        })
+        serialize(&Snapshot::with_defaults(phase, model.snapshot()))
     }
 
     /// Set the phase byte (after the 16-byte GUID) and fix the checksum.

@@ -6,6 +6,19 @@ use caev_core::{Defender, Observation};
 use criterion::{criterion_group, criterion_main, Criterion};
 use std::hint::black_box;
 
+/// The k-th benchmark observation (varies, so nothing is hoisted out of the loop).
+fn observation(k: u32) -> Observation {
+    let x = (k % 1000) as f64 * 1e-3;
+    Observation {
+        e: x - 0.5,
+        r_v: 2.0 * x,
+        r_v_prev: 1.5 * x,
+        residual_decay: 0.85,
+        residual_gain: 0.6,
+        ..Default::default()
+    }
+}
+
 fn inference(c: &mut Criterion) {
     let mut g = c.benchmark_group("ppo_inference");
     let ppo = Ppo::embedded();
@@ -13,15 +26,7 @@ fn inference(c: &mut Criterion) {
     g.bench_function("embedded_act", |b| {
         b.iter(|| {
             k = k.wrapping_add(1);
-            let x = (k % 1000) as f64 * 1e-3;
-            let o = Observation {
-                e: x - 0.5,
-                r_v: 2.0 * x,
-                r_v_prev: 1.5 * x,
-                residual_decay: 0.85,
-                residual_gain: 0.6,
-                ..Default::default()
-            };
+            let o = observation(k);
             black_box(ppo.act(black_box(&o)))
         })
     });
@@ -30,15 +35,7 @@ fn inference(c: &mut Criterion) {
     g.bench_function("loaded_action", |b| {
         b.iter(|| {
             k = k.wrapping_add(1);
-            let x = (k % 1000) as f64 * 1e-3;
-            let o = Observation {
-                e: x - 0.5,
-                r_v: 2.0 * x,
-                r_v_prev: 1.5 * x,
-                residual_decay: 0.85,
-                residual_gain: 0.6,
-                ..Default::default()
-            };
+            let o = observation(k);
             black_box(p.action(black_box(&o)))
         })
     });
