@@ -6,7 +6,8 @@
 Steps: build the harness (`cargo build --release -p caev-harness`, not timed), run
 `cargo run --release -p caev-harness -- reproduce --out out/results-refresh` into an emptied
 folder (the sweeps resume from their caches, so a reused folder would not be a fresh run), copy
-the report and every table it wrote (`*.md`, `*.csv`; no figures, no run logs) here, and write
+the report, every table it wrote (`*.md`, `*.csv`; no figures, no resume caches) and its
+console output (`console.txt`) here, and write
 `PROVENANCE.md`: commit, command, machine, date, wall time. Nothing in this folder is edited by
 hand; `tests/python/test_results_quoted.py` checks the numbers README.md and docs/ quote against it.
 
@@ -27,7 +28,7 @@ from pathlib import Path
 HERE = Path(__file__).resolve().parent
 ROOT = HERE.parents[1]
 OUT = ROOT / "out" / "results-refresh"
-KEEP = (".md", ".csv")
+KEEP = (".md", ".csv", ".txt")
 # Run logs and resume caches of the sweeps and campaigns: inputs to a rerun, not results.
 SKIP = ("sweep_points.csv", "map_points.csv")
 MAX_BYTES = 2_000_000
@@ -36,6 +37,19 @@ OWN = {"refresh.py", "PROVENANCE.md"}
 
 def git(*args):
     return subprocess.run(["git", *args], cwd=ROOT, capture_output=True, text=True, check=True).stdout.strip()
+
+
+def run_echoed(cmd):
+    """Run `cmd` in the checkout, echoing and returning its standard output (the packing
+    summary and Case 1's metrics, which `caev reproduce` prints and does not write)."""
+    p = subprocess.Popen(cmd, cwd=ROOT, stdout=subprocess.PIPE, text=True, encoding="utf-8")
+    lines = []
+    for line in p.stdout:
+        sys.stdout.write(line)
+        lines.append(line)
+    if p.wait() != 0:
+        raise SystemExit(f"{' '.join(cmd)} failed with exit code {p.returncode}")
+    return "".join(lines)
 
 
 def machine():
@@ -91,9 +105,10 @@ def main(argv=None):
         shutil.rmtree(OUT, ignore_errors=True)
         load = os.getloadavg()[0]
         t0 = time.perf_counter()
-        subprocess.run(command.split(), cwd=ROOT, check=True)
+        console = run_echoed(command.split())
         wall = f"{time.perf_counter() - t0:.0f} s (load average {load:.1f} at the start)"
         folder = OUT
+        (OUT / "console.txt").write_text(console, encoding="utf-8")
     else:
         command = f"(copied from {a.source}, not run by this script)"
         wall = "not measured"
@@ -113,7 +128,7 @@ def main(argv=None):
         f"| date | {started.isoformat()} |",
         f"| wall time | {wall} |",
         "",
-        "Files (the report and every table `caev reproduce` wrote; figures and resume caches are left out):",
+        "Files (the report, every table `caev reproduce` wrote and its console output; figures and resume caches are left out):",
         "",
         *[f"- `{rel.as_posix()}`" for rel, _ in files],
         "",

@@ -33,6 +33,8 @@ from fmpy import extract, read_model_description
 from fmpy.fmi1 import FMICallException
 from fmpy.fmi2 import FMU2Slave
 
+from secure_caev.model import Vocabulary
+
 ACTION_INPUT = "defender.u_rl"
 EXTERNAL_MODE = 4
 REQUIRED = ["e", "r_v", "d", "min_margin", "u_rl", "attack.delta_a", "attack.delta_i",
@@ -80,6 +82,12 @@ class SecureCaevEnv(gymnasium.Env):
         self.a_min, self.a_max = start("defender.a_min"), start("defender.a_max")
         self.max_episode_steps = max_episode_steps
         self.delta_a_range, self.delta_i_range, self.onset_range = delta_a_range, delta_i_range, onset_range
+        vocab = Vocabulary(self.md)
+        for name, (lo, hi) in (("attack.delta_a", delta_a_range), ("attack.delta_i", delta_i_range)):
+            var = vocab.inputs[name]
+            if not (var.in_range(lo) and var.in_range(hi)):
+                raise ValueError(f"the attack range [{lo:g}, {hi:g}] of {name} is outside the FMU's declared "
+                                 f"range {var.range_text()}")
         self.p_nominal, self.reward_scale = p_nominal, reward_scale
 
         self.observation_space = gymnasium.spaces.Box(-np.inf, np.inf, shape=(2,), dtype=np.float64)

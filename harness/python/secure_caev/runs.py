@@ -5,13 +5,17 @@
     result["time"], result["d"], result["min_margin"]          # a numpy structured array
 
 Scenario files (TOML or JSON) have the schema `caev simulate` reads: `name`, `stop_time`,
-`output_interval`, one table per block (`cacc`, `vehicle`, `battery`, `bms`, `leader`,
-`residual`, `defender`, `solver`) whose keys are the FMU's dotted parameter names
-(`[cacc] h = 0.6` is `cacc.h`), and `attack.delta_a` / `attack.delta_i`, lists of profiles
-(`step`, `ramp`, `sine`, `pulse`, each with `onset` and an optional `end`; profiles on one
-channel add up). Names of integer codes (`mode = "oracle"`, `profile = "udds"`) are looked up
-in the FMU's own documentation (`documentation/index.html`, generated from its variable table),
-so the codes are declared once, in the FMU.
+`output_interval`, one table per block of the FMU's parameters and `attack`. The blocks, their
+nested tables and their keys are read from the FMU's model description (`secure_caev.model`):
+a table's path plus its key is the FMU's dotted parameter name (`[cacc] h = 0.6` is `cacc.h`,
+`[battery.anode] radius = 2e-6` is `battery.anode.radius`, `[noise.gap] sigma = 0.1` is
+`noise.gap.sigma`), so every parameter the FMU declares can be set and no list of blocks is
+kept here. `attack.<channel>` is a list of profiles (`step`, `ramp`, `sine`, `pulse`, each with
+`onset` and an optional `end`; profiles on one channel add up) for each input
+`attack.<channel>` of the FMU; a value outside an input's declared range is refused. Names of
+integer codes (`mode = "oracle"`, `profile = "udds"`) are looked up in the FMU's own
+documentation (`documentation/index.html`, generated from its variable table), so the codes are
+declared once, in the FMU.
 
 The master is the one `caev simulate` and the FMI cross-check use: inputs sampled at the start
 of every output interval and held over it, `fmi2DoStep(k*dt, dt)`, the time column k*dt exact.
@@ -32,9 +36,12 @@ if sys.version_info >= (3, 11):
 else:  # pragma: no cover
     import tomli as tomllib
 
+from secure_caev.model import Vocabulary
+
 MODEL = "SecureCaev"
-BLOCKS = ("cacc", "vehicle", "battery", "bms", "leader", "residual", "defender", "solver")
-TOP_LEVEL = {"name", "stop_time", "output_interval", "attack"} | set(BLOCKS)
+# The run settings of a scenario file (`caev_core::scenario::Scenario`); every other top-level
+# table is a block of the FMU's parameters.
+SETTINGS = ("name", "stop_time", "output_interval", "attack")
 
 
 class ScenarioError(ValueError):
@@ -130,38 +137,60 @@ def load_scenario(path):
     return data
 
 
+def _parameters(table, prefix, vocab, where):
+    """(dotted parameter name, value) of every entry of a scenario block, nested tables included
+    (`[battery.anode] radius = ...` is `battery.anode.radius`)."""
+    if not isinstance(table, dict):
+        raise ScenarioError(f"{where}: `{prefix}` must be a table (keys: {', '.join(vocab.parameters_under(prefix))})")
+    for key, value in table.items():
+        name = f"{prefix}.{key}"
+        if vocab.is_prefix(name):
+            yield from _parameters(value, name, vocab, where)
+        elif name in vocab.parameters and not isinstance(value, dict):
+            yield name, value
+        else:
+            raise ScenarioError(f"{where}: `{name}` is not a parameter of the FMU "
+                                f"(under `{prefix}`: {', '.join(vocab.parameters_under(prefix))})")
+
+
+def _start_value(var, value, codes, where):
+    """A scenario value as the FMU's start value: a code's name to its code, a boolean switch
+    to 0/1, the FMI type's Python type, within the declared range."""
+    name = var.name
+    if isinstance(value, str):
+        labels = codes.get(name, [])
+        if value not in labels:
+            allowed = ", ".join(labels) if labels else "a number"
+            raise ScenarioError(f"{where}: `{name}` = {value!r} is not allowed (allowed: {allowed})")
+        value = labels.index(value)
+    if not isinstance(value, (bool, int, float)):
+        raise ScenarioError(f"{where}: `{name}` = {value!r} must be a number")
+    if var.is_integer:
+        if float(value) != int(value):
+            raise ScenarioError(f"{where}: `{name}` = {value} must be an integer")
+        value = bool(value) if var.type == "Boolean" else int(value)
+    else:
+        value = float(value)
+    if not var.in_range(float(value)):
+        raise ScenarioError(f"{where}: `{name}` = {value} is outside its range {var.range_text()}")
+    return value
+
+
 def scenario_settings(scenario, model_description, codes, where="scenario"):
-    """(start_values, stop_time, output_interval, attack) for the FMU, every field checked."""
-    unknown = set(scenario) - TOP_LEVEL
+    """(start_values, stop_time, output_interval, attack) for the FMU, every field checked;
+    `attack` maps each attack channel the FMU declares to its (possibly empty) profile list."""
+    vocab = model_description if isinstance(model_description, Vocabulary) else Vocabulary(model_description)
+    allowed = SETTINGS + vocab.blocks
+    unknown = [k for k in scenario if k not in allowed]
     if unknown:
-        raise ScenarioError(f"{where}: unknown field(s) {sorted(unknown)} (allowed: {sorted(TOP_LEVEL)})")
-    variables = {v.name: v for v in model_description.modelVariables}
+        raise ScenarioError(f"{where}: unknown field(s) {sorted(unknown)} (allowed: {', '.join(allowed)})")
     start_values = {}
-    for block in BLOCKS:
-        table = scenario.get(block, {})
-        if not isinstance(table, dict):
-            raise ScenarioError(f"{where}: `{block}` must be a table")
-        for key, value in table.items():
-            name = f"{block}.{key}"
-            var = variables.get(name)
-            if var is None or var.causality != "parameter":
-                raise ScenarioError(f"{where}: `{name}` is not a parameter of the FMU")
-            if isinstance(value, str):
-                labels = codes.get(name, [])
-                if value not in labels:
-                    allowed = ", ".join(labels) if labels else "a number"
-                    raise ScenarioError(f"{where}: `{name}` = {value!r} is not allowed (allowed: {allowed})")
-                value = labels.index(value)
-            if var.type in ("Integer", "Enumeration"):
-                if float(value) != int(value):
-                    raise ScenarioError(f"{where}: `{name}` = {value} must be an integer")
-                value = int(value)
-            elif var.type == "Boolean":
-                value = bool(value)
-            else:
-                value = float(value)
-            start_values[name] = value
-    if "leader.profile" in start_values and codes.get("leader.profile", [None] * 5)[start_values["leader.profile"]] == "external":
+    for block in vocab.blocks:
+        for name, value in _parameters(scenario.get(block, {}), block, vocab, where):
+            start_values[name] = _start_value(vocab.parameters[name], value, codes, where)
+    leaders = codes.get("leader.profile", [])
+    leader = start_values.get("leader.profile")
+    if leader is not None and leader < len(leaders) and leaders[leader] == "external":
         raise ScenarioError(f"{where}: the external leader needs a master that drives leader.w_c and leader.a_c")
     stop_time = float(scenario.get("stop_time", 600.0))
     dt = float(scenario.get("output_interval", 0.01))
@@ -169,10 +198,13 @@ def scenario_settings(scenario, model_description, codes, where="scenario"):
         raise ScenarioError(f"{where}: need stop_time > 0 and output_interval in (0, stop_time], "
                             f"got {stop_time} and {dt}")
     attack = scenario.get("attack", {})
-    unknown = set(attack) - {"delta_a", "delta_i"}
+    if not isinstance(attack, dict):
+        raise ScenarioError(f"{where}: `attack` must be a table of channels ({', '.join(vocab.attack_channels)})")
+    unknown = [ch for ch in attack if ch not in vocab.attack_channels]
     if unknown:
-        raise ScenarioError(f"{where}: attack: unknown channel(s) {sorted(unknown)} (allowed: delta_a, delta_i)")
-    attack = {ch: attack.get(ch, []) for ch in ("delta_a", "delta_i")}
+        raise ScenarioError(f"{where}: attack: unknown channel(s) {sorted(unknown)} "
+                            f"(allowed: {', '.join(vocab.attack_channels)})")
+    attack = {ch: attack.get(ch, []) for ch in vocab.attack_channels}
     for ch, profiles in attack.items():
         _check_profiles(profiles, f"{where}: attack.{ch}")
     return start_values, stop_time, dt, attack
@@ -180,11 +212,28 @@ def scenario_settings(scenario, model_description, codes, where="scenario"):
 
 def _set_start(fmu, var, value):
     if var.type in ("Integer", "Enumeration"):
-        fmu.setInteger([var.valueReference], [int(value)])
+        fmu.setInteger([var.value_reference], [int(value)])
     elif var.type == "Boolean":
-        fmu.setBoolean([var.valueReference], [bool(value)])
+        fmu.setBoolean([var.value_reference], [bool(value)])
     else:
-        fmu.setReal([var.valueReference], [float(value)])
+        fmu.setReal([var.value_reference], [float(value)])
+
+
+def _input_samples(attack, vocab, dt, n, where):
+    """{channel: its value at t = k*dt, k = 0 .. n-1} for every channel the scenario drives (the
+    others keep the FMU's start value), each checked against the input's declared range."""
+    out = {}
+    for ch, profiles in attack.items():
+        if not profiles:
+            continue
+        var = vocab.attack_input(ch)
+        values = [attack_value(profiles, k * dt) for k in range(n)]
+        bad = next((k for k, x in enumerate(values) if not var.in_range(x)), None)
+        if bad is not None:
+            raise ScenarioError(f"{where}: `{var.name}` = {values[bad]:g} at t = {bad * dt:g} s is outside "
+                                f"the FMU's declared range {var.range_text()}")
+        out[ch] = values
+    return out
 
 
 def run_scenario(fmu, scenario, outputs=None):
@@ -201,16 +250,19 @@ def run_scenario(fmu, scenario, outputs=None):
         where = str(scenario)
         scenario = load_scenario(scenario)
     md = read_model_description(fmu)
-    start_values, stop_time, dt, attack = scenario_settings(scenario, md, integer_codes(fmu), where)
-    variables = {v.name: v for v in md.modelVariables}
+    vocab = Vocabulary(md)
+    start_values, stop_time, dt, attack = scenario_settings(scenario, vocab, integer_codes(fmu), where)
+    variables = vocab.variables
     if outputs is None:
         outputs = [v.name for v in md.modelVariables if v.causality == "output" and v.type == "Real"]
-    missing = [n for n in outputs + ["attack.delta_a", "attack.delta_i"] if n not in variables]
+    missing = [n for n in outputs if n not in variables]
     if missing:
         raise ScenarioError(f"{fmu}: the FMU has no variable(s) {missing}")
-    vr_out = [variables[n].valueReference for n in outputs]
-    vr_in = [variables["attack.delta_a"].valueReference, variables["attack.delta_i"].valueReference]
+    vr_out = [variables[n].value_reference for n in outputs]
     n = int(np.ceil(stop_time / dt - 1e-9))
+    inputs = _input_samples(attack, vocab, dt, n, where)
+    vr_in = [vocab.attack_input(ch).value_reference for ch in inputs]
+    samples = np.array(list(inputs.values())).T.tolist() if inputs else [[]] * n
     rows = np.zeros((n + 1, len(outputs) + 1))
     unzipdir = extract(fmu, tempfile.mkdtemp(prefix="secure_caev_"))
     slave = FMU2Slave(guid=md.guid, unzipDirectory=unzipdir,
@@ -223,14 +275,14 @@ def run_scenario(fmu, scenario, outputs=None):
         for name, value in start_values.items():
             _set_start(slave, variables[name], value)
         slave.enterInitializationMode()
-        slave.setReal(vr_in, [attack_value(attack["delta_a"], 0.0), attack_value(attack["delta_i"], 0.0)])
+        slave.setReal(vr_in, samples[0])
         slave.exitInitializationMode()
         rows[0, 1:] = slave.getReal(vr_out)
         done = 1
         for k in range(n):
             t = k * dt
             h = min((k + 1) * dt, stop_time) - t
-            slave.setReal(vr_in, [attack_value(attack["delta_a"], t), attack_value(attack["delta_i"], t)])
+            slave.setReal(vr_in, samples[k])
             try:
                 slave.doStep(currentCommunicationPoint=t, communicationStepSize=h)
             except FMICallException as err:

@@ -11,6 +11,8 @@ Scenario (the same definition as `caev sweep`): leader on US06 (the FMU's defaul
 communication step 0.01 s, inputs set before every fmi2DoStep(k*0.01, 0.01), and
   delta_a: a step  attack.delta_a = +magnitude from t = 0 (delta_i = 0), magnitude in [0, 16] m/s2
   delta_i: a step  attack.delta_i = -magnitude from t = 0 (delta_a = 0), magnitude in [0, 50] A
+(the paper's Case-2 ranges, SPEC §8; --upper moves the end, which must lie in the attack input's
+declared range). The defenders are the FMU's `defender.mode` codes by name.
 Bisection invariant: lo is safe, hi is unsafe; stop when hi - lo <= 0.01 and report lo.
 If the upper end is safe, the threshold is reported as ">= upper".
 A run the FMU cannot complete (fmi2DoStep returns Discard/Error) counts as not safe: it has not
@@ -28,12 +30,21 @@ from fmpy import extract, read_model_description
 from fmpy.fmi1 import FMICallException
 from fmpy.fmi2 import FMU2Slave
 
+from secure_caev.model import Vocabulary
 from secure_caev.runs import integer_codes
 
-# The defenders a sweep compares (their codes are read from the FMU: `defender.mode`).
-DEFENDERS = ("off", "baseline", "oracle", "ppo")
-# channel -> (input variable, sign of the step, default upper end of the search)
+# The paper's two channels: channel -> (input variable, sign of the step that pushes the ego
+# forward, default upper end of the search: the paper's Case-2 range).
 CHANNELS = {"delta_a": ("attack.delta_a", +1.0, 16.0), "delta_i": ("attack.delta_i", -1.0, 50.0)}
+
+
+def check_magnitude(vocab, channel, magnitude):
+    """Refuse a search end whose step lies outside the attack input's declared range."""
+    name, sign, _ = CHANNELS[channel]
+    var = vocab.inputs[name]
+    if not var.in_range(sign * magnitude):
+        raise ValueError(f"{channel} = {sign * magnitude:g} is outside the declared range {var.range_text()} "
+                         f"of the FMU input {name}")
 
 
 class Sweeper:
@@ -41,6 +52,7 @@ class Sweeper:
 
     def __init__(self, fmu, defender, stop_time=600.0, step=0.01, margin_tol=1e-6, start_values=None):
         self.md = read_model_description(fmu)
+        self.vocab = Vocabulary(self.md)
         self.vr = {v.name: v.valueReference for v in self.md.modelVariables}
         self.types = {v.name: v.type for v in self.md.modelVariables}
         modes = integer_codes(fmu).get("defender.mode", [])
@@ -108,6 +120,7 @@ def threshold(fmu, channel, defender, lo=0.0, hi=None, tol=0.01, verbose=False, 
     hi = CHANNELS[channel][2] if hi is None else hi
     sw = Sweeper(fmu, defender, **kw)
     try:
+        check_magnitude(sw.vocab, channel, hi)
         if sw.is_safe(channel, hi):
             return hi, True, sw.runs
         if not sw.is_safe(channel, lo):
@@ -127,7 +140,7 @@ def main(argv=None):
     ap = argparse.ArgumentParser(prog="python -m secure_caev.sweep", description=__doc__.split("\n\n")[0])
     ap.add_argument("--fmu", default="dist/SecureCaev.fmu")
     ap.add_argument("--channel", choices=sorted(CHANNELS), default="delta_a")
-    ap.add_argument("--defender", choices=DEFENDERS, default="oracle")
+    ap.add_argument("--defender", default="oracle", help="a defender.mode name of the FMU (default oracle)")
     ap.add_argument("--upper", type=float, help="upper end of the search (default 16 m/s2 / 50 A)")
     ap.add_argument("--tol", type=float, default=0.01)
     ap.add_argument("--stop-time", type=float, default=600.0)
@@ -136,8 +149,11 @@ def main(argv=None):
     ap.add_argument("-v", "--verbose", action="store_true", help="print every bisection run")
     a = ap.parse_args(argv)
     t0 = time.perf_counter()
-    value, at_upper, runs = threshold(a.fmu, a.channel, a.defender, hi=a.upper, tol=a.tol,
-                                      verbose=a.verbose, stop_time=a.stop_time, margin_tol=a.margin_tol)
+    try:
+        value, at_upper, runs = threshold(a.fmu, a.channel, a.defender, hi=a.upper, tol=a.tol,
+                                          verbose=a.verbose, stop_time=a.stop_time, margin_tol=a.margin_tol)
+    except ValueError as err:
+        ap.error(str(err))
     unit = "m/s2" if a.channel == "delta_a" else "A"
     shown = "unsafe at 0" if value != value else f">= {value:.2f}" if at_upper else f"{value:.2f}"
     print(f"defender={a.defender} channel={a.channel} threshold={shown} {unit} "
