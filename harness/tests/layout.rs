@@ -1,5 +1,5 @@
-//! The README's "What is where" names every source file of the four crates, so the table
-//! cannot fall behind the tree (`lib.rs`, `mod.rs` and `main.rs` are implied by their folder).
+//! docs/ARCHITECTURE.md's "What is where" names every source file of the four crates, so the
+//! table cannot fall behind the tree (`lib.rs`, `mod.rs` and `main.rs` are implied by their folder).
 
 use std::path::{Path, PathBuf};
 
@@ -20,8 +20,8 @@ fn rust_files(dir: &Path, out: &mut Vec<PathBuf>) {
 
 #[test]
 fn what_is_where_names_every_source_file() {
-    let readme = std::fs::read_to_string(root().join("README.md")).unwrap();
-    let start = readme.find("## What is where").expect("README has a 'What is where' section");
+    let readme = std::fs::read_to_string(root().join("docs/ARCHITECTURE.md")).unwrap();
+    let start = readme.find("## What is where").expect("docs/ARCHITECTURE.md has a 'What is where' section");
     let end = readme[start..].find("\n## ").map_or(readme.len(), |k| start + k);
     let section = &readme[start..end];
     let named: Vec<&str> = section.split('`').skip(1).step_by(2).collect();
@@ -40,5 +40,5 @@ fn what_is_where_names_every_source_file() {
         })
         .map(|p| p.strip_prefix(root()).unwrap_or(p).display().to_string())
         .collect();
-    assert!(missing.is_empty(), "README 'What is where' does not name: {missing:?}");
+    assert!(missing.is_empty(), "docs/ARCHITECTURE.md 'What is where' does not name: {missing:?}");
 }

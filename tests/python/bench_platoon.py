@@ -1,5 +1,5 @@
 """Wall time of one platoon package through `caev platoon`'s master and through libcosim, measured
-alternately in one run (BENCHMARKS.md, issue 13).
+alternately in one run (BENCHMARKS.md, "Platoon master").
 
     python tests/python/bench_platoon.py [N] [REPEATS]
 

@@ -1,6 +1,7 @@
 """The `secure_caev` package (harness/python): the scenario runner against `caev simulate`, the
 CSV files the harness writes read by pandas and FMPy, and the README's "From Python" example."""
 
+import dataclasses
 import re
 import subprocess
 from pathlib import Path
@@ -11,6 +12,7 @@ import pytest
 from fmpy.util import read_csv
 
 from conftest import ROOT, cargo_run
+from secure_caev.model import Vocabulary
 from secure_caev.runs import ScenarioError, attack_value, integer_codes, load_scenario, run_scenario
 
 SCENARIOS = ROOT / "harness" / "scenarios"
@@ -21,6 +23,52 @@ def test_codes_come_from_the_fmu(fmu_path):
     assert codes["defender.mode"] == ["off", "baseline", "oracle", "ppo", "external", "ppo_paper"]
     assert codes["leader.profile"][:3] == ["us06", "udds", "hwfet"]
     assert codes["bms.mode"] == ["ideal", "literal"]
+
+
+def test_the_vocabulary_is_the_model_descriptions(fmu_path, model_description):
+    """Blocks, attack channels and ranges come from modelDescription.xml: every parameter's
+    block is a block, every `attack.*` input a channel, and the declared bounds are read."""
+    vocab = Vocabulary.of(fmu_path)
+    params = [v for v in model_description.modelVariables if v.causality == "parameter"]
+    assert list(vocab.parameters) == [v.name for v in params]
+    assert set(vocab.blocks) == {v.name.split(".")[0] for v in params}
+    assert {"cacc", "battery", "noise", "solver"} <= set(vocab.blocks)
+    inputs = [v.name for v in model_description.modelVariables if v.causality == "input"]
+    assert ["attack." + c for c in vocab.attack_channels] == [n for n in inputs if n.startswith("attack.")]
+    assert vocab.parameters_under("battery")[:2] == ["anode", "cathode"]
+    mode = vocab.parameters["defender.mode"]
+    assert (mode.min, mode.max) == (0, len(integer_codes(fmu_path)["defender.mode"]) - 1)
+    assert vocab.parameters["cacc.h"].min == 0 and vocab.parameters["cacc.h"].max == float("inf")
+
+
+def test_the_sweep_takes_its_defenders_from_the_fmu_and_keeps_to_the_declared_range(fmu_path):
+    from secure_caev import sweep
+
+    with pytest.raises(ValueError, match=r"defender.mode has no code 'clairvoyant'.*ppo_paper"):
+        sweep.Sweeper(fmu_path, "clairvoyant")
+    with pytest.raises(SystemExit):
+        sweep.main(["--fmu", fmu_path, "--defender", "clairvoyant"])
+    vocab = Vocabulary.of(fmu_path)
+    var = vocab.inputs["attack.delta_i"]
+    vocab.inputs[var.name] = dataclasses.replace(var, min=-30.0)
+    with pytest.raises(ValueError, match=r"delta_i = -50 is outside the declared range \[-30, inf\]"):
+        sweep.check_magnitude(vocab, "delta_i", 50.0)
+    sweep.check_magnitude(vocab, "delta_i", 30.0)
+
+
+def test_the_environment_refuses_attack_ranges_outside_the_declared_ones(fmu_path, monkeypatch):
+    pytest.importorskip("gymnasium")
+    from secure_caev import gym_env
+
+    class Narrow(Vocabulary):
+        def __init__(self, md):
+            super().__init__(md)
+            v = self.inputs["attack.delta_a"]
+            self.inputs[v.name] = dataclasses.replace(v, min=-5.0, max=5.0)
+
+    monkeypatch.setattr(gym_env, "Vocabulary", Narrow)
+    with pytest.raises(ValueError, match=r"attack range \[-12, 12\] of attack.delta_a is outside .*\[-5, 5\]"):
+        gym_env.SecureCaevEnv(fmu=fmu_path)
 
 
 def test_attack_profiles_add_up():

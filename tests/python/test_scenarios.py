@@ -17,7 +17,7 @@ import pytest
 
 from conftest import ROOT
 from secure_caev.model import Vocabulary
-from secure_caev.runs import ScenarioError, load_scenario, run_scenario, scenario_settings
+from secure_caev.runs import ScenarioError, integer_codes, load_scenario, run_scenario, scenario_settings
 
 SHARED = sorted((ROOT / "harness" / "scenarios").glob("*.toml")) + sorted(
     p for p in (ROOT / "tests" / "scenarios").iterdir() if p.suffix in (".toml", ".json")
@@ -92,6 +92,36 @@ def test_every_parameter_of_the_fmu_can_be_set_from_a_scenario(model_description
     assert start == {n: (int(v.start) if v.is_integer else v.start) for n, v in vocab.parameters.items()}
     assert vocab.blocks == tuple(dict.fromkeys(n.split(".")[0] for n in vocab.parameters))
     assert "noise" in vocab.blocks and vocab.attack_channels[:2] == ("delta_a", "delta_i")
+
+
+def test_caev_simulate_accepts_every_numeric_parameter_the_fmu_declares(fmu_path, model_description, tmp_path):
+    """A JSON scenario generated from the model description, every parameter that is a plain
+    number (not a coded mode or switch) at its start value in nested tables, runs through
+    `caev simulate` and the package alike: the FMU's parameter names are the CLI's scenario keys."""
+    import json
+
+    vocab = Vocabulary(model_description)
+    coded = integer_codes(fmu_path)
+    scenario = {"name": "every-parameter", "stop_time": 2.0, "output_interval": 0.01}
+    written = []
+    for name, var in vocab.parameters.items():
+        if name in coded:
+            continue
+        *path, key = name.split(".")
+        table = scenario
+        for part in path:
+            table = table.setdefault(part, {})
+        table[key] = int(var.start) if var.is_integer else var.start
+        written.append(name)
+    assert len(written) > 50 and {"battery.anode.radius", "noise.seed", "noise.gap.sigma"} <= set(written)
+    path = tmp_path / "every-parameter.json"
+    path.write_text(json.dumps(scenario, indent=1))
+    code, metrics, stderr = caev_simulate(path, tmp_path / "caev.csv")
+    assert code == 0, stderr
+    ref = pd.read_csv(tmp_path / "caev.csv")
+    res = run_scenario(fmu_path, path)
+    for n in [n for n in res.dtype.names if n in ref.columns]:
+        np.testing.assert_array_equal(res[n], ref[n].to_numpy(), err_msg=n)
 
 
 def test_declared_input_ranges_are_enforced(model_description):
