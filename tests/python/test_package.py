@@ -1,5 +1,6 @@
-"""The `secure_caev` package (harness/python): the scenario runner against `caev simulate`, the
-CSV files the harness writes read by pandas and FMPy, and the README's "From Python" example."""
+"""The `secure_caev` package (harness/python): its vocabulary read from the model description,
+the scenario runner's checks, the CSV files the harness writes read by pandas and FMPy, and the
+README's "From Python" example. The scenario runner against `caev simulate`: test_scenarios.py."""
 
 import dataclasses
 import re
@@ -80,26 +81,6 @@ def test_attack_profiles_add_up():
     # sine 10 A at 0.05 Hz from 60 s, plus a -15 A pulse of 5 s every 20 s on [150, 250)
     assert attack_value(a["delta_i"], 65.0) == pytest.approx(10.0, abs=1e-12)
     assert attack_value(a["delta_i"], 152.0) == pytest.approx(10.0 * np.sin(2 * np.pi * 0.05 * 92.0) - 15.0)
-
-
-@pytest.mark.parametrize("name", ["case1-baseline.toml", "highway-ramp-sine.toml"])
-def test_scenario_through_fmpy_equals_caev_simulate(name, fmu_path, tmp_path):
-    """The same scenario file through the FMU by FMPy and in-process by `caev simulate`: the
-    master is the same (inputs held over each output interval), so every common signal agrees
-    to round-off, and both time columns are the exact grid k*dt."""
-    out = tmp_path / "caev.csv"
-    cargo_run("simulate", str(SCENARIOS / name), "--out", str(out), stdout=subprocess.DEVNULL)
-    ref = pd.read_csv(out)
-    res = run_scenario(fmu_path, SCENARIOS / name)
-    assert len(res) == len(ref)
-    dt = load_scenario(SCENARIOS / name)["output_interval"]
-    k = np.arange(len(ref))
-    np.testing.assert_array_equal(ref["time"].to_numpy(), k * dt)
-    np.testing.assert_array_equal(res["time"], k * dt)
-    common = [n for n in res.dtype.names[1:] if n in ref.columns]
-    assert {"d", "e", "voltage", "min_margin", "u_rl"} <= set(common), common
-    for n in common:
-        np.testing.assert_allclose(res[n], ref[n].to_numpy(), rtol=1e-9, atol=1e-9, err_msg=n)
 
 
 def test_scenario_errors_name_the_field(fmu_path, tmp_path):
