@@ -55,6 +55,7 @@ def test_the_sweep_takes_its_defenders_from_the_fmu_and_keeps_to_the_declared_ra
     with pytest.raises(ValueError, match=r"delta_i = -50 is outside the declared range \[-30, inf\]"):
         sweep.check_magnitude(vocab, "delta_i", 50.0)
     sweep.check_magnitude(vocab, "delta_i", 30.0)
+    assert sweep.declared_upper(vocab, "delta_i") == 30.0 and sweep.declared_upper(vocab, "delta_a") == float("inf")
 
 
 def test_the_environment_refuses_attack_ranges_outside_the_declared_ones(fmu_path, monkeypatch):

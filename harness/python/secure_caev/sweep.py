@@ -11,8 +11,8 @@ Scenario (the same definition as `caev sweep`): leader on US06 (the FMU's defaul
 communication step 0.01 s, inputs set before every fmi2DoStep(k*0.01, 0.01), and
   delta_a: a step  attack.delta_a = +magnitude from t = 0 (delta_i = 0), magnitude in [0, 16] m/s2
   delta_i: a step  attack.delta_i = -magnitude from t = 0 (delta_a = 0), magnitude in [0, 50] A
-(the paper's Case-2 ranges, SPEC §8; --upper moves the end, which must lie in the attack input's
-declared range). The defenders are the FMU's `defender.mode` codes by name.
+(the paper's Case-2 ranges, SPEC §8, cut to the attack input's declared range; --upper moves the
+end, which must lie in that range). The defenders are the FMU's `defender.mode` codes by name.
 Bisection invariant: lo is safe, hi is unsafe; stop when hi - lo <= 0.01 and report lo.
 If the upper end is safe, the threshold is reported as ">= upper".
 A run the FMU cannot complete (fmi2DoStep returns Discard/Error) counts as not safe: it has not
@@ -36,6 +36,13 @@ from secure_caev.runs import integer_codes
 # The paper's two channels: channel -> (input variable, sign of the step that pushes the ego
 # forward, default upper end of the search: the paper's Case-2 range).
 CHANNELS = {"delta_a": ("attack.delta_a", +1.0, 16.0), "delta_i": ("attack.delta_i", -1.0, 50.0)}
+
+
+def declared_upper(vocab, channel):
+    """The largest magnitude the attack input's declared range allows in the channel's direction."""
+    name, sign, _ = CHANNELS[channel]
+    var = vocab.inputs[name]
+    return var.max if sign > 0 else -var.min
 
 
 def check_magnitude(vocab, channel, magnitude):
@@ -117,9 +124,10 @@ def threshold(fmu, channel, defender, lo=0.0, hi=None, tol=0.01, verbose=False, 
     at_upper_end is True when the upper end itself is safe: then the threshold is ">= hi".
     The threshold is NaN when already the lower end is unsafe ("unsafe at 0", as `caev sweep`).
     """
-    hi = CHANNELS[channel][2] if hi is None else hi
     sw = Sweeper(fmu, defender, **kw)
     try:
+        if hi is None:
+            hi = min(CHANNELS[channel][2], declared_upper(sw.vocab, channel))
         check_magnitude(sw.vocab, channel, hi)
         if sw.is_safe(channel, hi):
             return hi, True, sw.runs
@@ -141,7 +149,8 @@ def main(argv=None):
     ap.add_argument("--fmu", default="dist/SecureCaev.fmu")
     ap.add_argument("--channel", choices=sorted(CHANNELS), default="delta_a")
     ap.add_argument("--defender", default="oracle", help="a defender.mode name of the FMU (default oracle)")
-    ap.add_argument("--upper", type=float, help="upper end of the search (default 16 m/s2 / 50 A)")
+    ap.add_argument("--upper", type=float,
+                    help="upper end of the search (default 16 m/s2 / 50 A, within the input's declared range)")
     ap.add_argument("--tol", type=float, default=0.01)
     ap.add_argument("--stop-time", type=float, default=600.0)
     ap.add_argument("--margin-tol", type=float, default=1e-6,
