@@ -39,11 +39,20 @@ pub struct DefenderParams {
     pub a_min: f64,
     /// Upper action bound a_max [m/s²].
     pub a_max: f64,
+    /// Detector threshold θ on |r_v| [m/s²]: at a sample with |r_v| ≤ θ a defender with a
+    /// [`Defender::quiet_action`] takes it instead of acting; 0 = off.
+    pub threshold: f64,
 }
 
 impl Default for DefenderParams {
     fn default() -> Self {
-        DefenderParams { mode: DefenderMode::Off, sample_time: 0.1, a_min: -10.0, a_max: 10.0 }
+        DefenderParams {
+            mode: DefenderMode::Off,
+            sample_time: 0.1,
+            a_min: -10.0,
+            a_max: 10.0,
+            threshold: 0.0,
+        }
     }
 }
 
@@ -84,6 +93,18 @@ pub struct Observation {
 /// comes from the observation, so a model snapshot captures the whole closed loop.
 pub trait Defender: Send + Sync + std::fmt::Debug {
     fn act(&self, obs: &Observation) -> f64;
+    /// What the defender does at a sample its detector calls quiet (|r_v| ≤
+    /// `defender.threshold` > 0) instead of acting: an incremental defender holds u_{k−1}, a
+    /// memoryless one gives 0. `None` (the default): no detector, it acts at every sample.
+    fn quiet_action(&self, _obs: &Observation) -> Option<f64> {
+        None
+    }
+}
+
+/// Whether the detector calls a sample quiet: threshold θ > 0 and |r_v| ≤ θ.
+#[inline]
+pub fn is_quiet(threshold: f64, r_v: f64) -> bool {
+    threshold > 0.0 && r_v.abs() <= threshold
 }
 
 /// u_RL ≡ 0.
@@ -108,6 +129,9 @@ impl Defender for Baseline {
         let phi = o.residual_decay;
         let d_hat = (o.r_v - phi * o.r_v_prev) / ((1.0 - phi) * o.residual_gain) - o.u_prev;
         -d_hat
+    }
+    fn quiet_action(&self, o: &Observation) -> Option<f64> {
+        Some(o.u_prev)
     }
 }
 

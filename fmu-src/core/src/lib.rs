@@ -23,6 +23,7 @@ pub mod leader;
 pub mod metrics;
 pub mod model;
 pub mod noise;
+pub mod nominal;
 pub mod parameters;
 pub mod policy;
 pub mod residual;

@@ -244,6 +244,13 @@ fn table() -> Vec<Parameter> {
         real!(noise.current.bias, "A", FINITE, "Measurement noise: constant bias on the current sensor (observer input)"),
         real!(solver.internal_step, "s", Range::left_open(0.0, 1.0), "Internal RK4 step (independent of the communication step)"),
         enumeration!(solver.voltage_window, WindowPolicy, "When V leaves [v_min, v_max]"),
+        real!(defender.threshold, "m/s2", NON_NEGATIVE, "Detector threshold theta on |r_v|: at an agent sample with |r_v| <= theta the baseline and the incremental policy hold u_RL (u_k = u_k-1) and the memoryless policy gives 0; the oracle and the external agent always act. 0 = off (act at every sample). Pick it from the false-alarm table of the noise level").tunable(),
+        real!(nominal.tau, "s", POSITIVE, "Defender's model: powertrain lag tau the motion estimator and the baseline assume (default = the plant's default; set vehicle.tau alone for a mismatched plant)"),
+        real!(nominal.kappa, "W.s2/m", POSITIVE, "Defender's model: u/P gain kappa the oracle converts the current attack with (default = the plant's default bms.kappa)"),
+        real!(nominal.anode_active_fraction, "1", FRACTION, "Defender's model: anode active volume fraction of the battery observer's cell (capacity; default = the plant's default; lower the plant's for an aged cell)"),
+        real!(nominal.cathode_active_fraction, "1", FRACTION, "Defender's model: cathode active volume fraction of the battery observer's cell (default = the plant's default)"),
+        real!(nominal.contact_resistance, "Ohm", NON_NEGATIVE, "Defender's model: film resistance of the battery observer's cell (default = the plant's default; raise the plant's for an aged cell)"),
+        real!(nominal.temperature, "K", POSITIVE, "Defender's model: temperature of the battery observer's cell (default = the plant's default)"),
     ]
 }
 

@@ -29,6 +29,7 @@ use crate::leader::LeaderParams;
 use crate::metrics::Metrics;
 use crate::model::{Inputs, Model, Outputs, Params, SolverParams};
 use crate::noise::NoiseParams;
+use crate::nominal::NominalParams;
 use crate::residual::ResidualParams;
 use crate::vehicle::VehicleParams;
 use crate::Defender;
@@ -56,6 +57,8 @@ pub struct Scenario {
     pub solver: SolverParams,
     /// Measurement noise of the detection layer (off by default).
     pub noise: NoiseParams,
+    /// The defender's model of the plant (defaults: the plant's default values).
+    pub nominal: NominalParams,
     pub attack: Attack,
 }
 
@@ -75,6 +78,7 @@ impl Default for Scenario {
             defender: p.defender,
             solver: p.solver,
             noise: p.noise,
+            nominal: p.nominal,
             attack: Attack::default(),
         }
     }
@@ -117,6 +121,7 @@ impl Scenario {
             defender: self.defender,
             solver: self.solver,
             noise: self.noise,
+            nominal: self.nominal,
         }
     }
 

@@ -143,12 +143,14 @@ impl Loop<'_> {
         // The same operations as the plant's solve (evaluate at its last iterate, extrapolate by its
         // Newton step), so without a current attack V̂ equals V bitwise. An estimate driven to the
         // edge of the range by a biased sensor is clamped, not an error.
-        let obases = cell.surface_bases(on, op);
+        // V̂ is the nominal cell's voltage (the defender's model, SPEC §6).
+        let ocell = &sys.obs_cell;
+        let obases = ocell.surface_bases(on, op);
         let n_i = self.noise[noise::CURRENT];
         let at = op_point.evaluated_at + inp.delta_i + n_i;
-        let v_hat = match cell.voltage(obases, at) {
+        let v_hat = match ocell.voltage(obases, at) {
             Ok(e) => e.v + e.dv_di * op_point.step,
-            Err(_) => cell.voltage_value_clamped(obases, aux.current_sensed + n_i),
+            Err(_) => ocell.voltage_value_clamped(obases, aux.current_sensed + n_i),
         };
         aux.v_hat = v_hat;
         let v_m = aux.cell.v + self.noise[noise::VOLTAGE];

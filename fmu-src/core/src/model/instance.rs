@@ -42,6 +42,18 @@ impl DefenderImpl {
             DefenderImpl::Ppo(p) => p.act(obs),
         }
     }
+
+    /// The action at a sample the detector calls quiet ([`Defender::quiet_action`]); `None`
+    /// for the defenders without a detector (off, oracle, external).
+    #[inline]
+    pub(super) fn quiet_action(&self, obs: &Observation) -> Option<f64> {
+        match self {
+            DefenderImpl::Off | DefenderImpl::Oracle | DefenderImpl::External => None,
+            DefenderImpl::Baseline => Baseline.quiet_action(obs),
+            DefenderImpl::Policy(p) => p.quiet_action(obs),
+            DefenderImpl::Ppo(p) => p.quiet_action(obs),
+        }
+    }
 }
 
 /// Derived, immutable constants of a model instance.
@@ -49,6 +61,12 @@ impl DefenderImpl {
 pub(super) struct System {
     pub(super) p: Params,
     pub(super) cell: Cell,
+    /// The battery observer's cell: the defender's nominal model ([`crate::nominal`]).
+    pub(super) obs_cell: Cell,
+    /// Per electrode, the observer's flux per ampere over the plant's (1 without an aging
+    /// mismatch): the observer's particles advance on the plant's step map at the sensed
+    /// currents times this ratio.
+    pub(super) obs_flux_ratio: (f64, f64),
     pub(super) leader: Leader,
     pub(super) est: MotionEstimator,
     pub(super) alpha: f64,
@@ -122,12 +140,20 @@ impl Model {
                 return Err(ModelError::NoPolicyAttached);
             }
         };
-        let tau = params.vehicle.tau;
+        // The detection layer's model: the nominal τ, not the plant's.
+        let tau = params.nominal.tau;
         let lambda = params.residual.effective_lambda(tau);
+        let obs_cell = Cell::new(params.nominal.observer_cell(&params.battery))?;
+        let obs_flux_ratio = (
+            obs_cell.anode.j_per_amp / cell.anode.j_per_amp,
+            obs_cell.cathode.j_per_amp / cell.cathode.j_per_amp,
+        );
         let m = params.battery.shells;
         let sys = System {
             p: params,
             cell,
+            obs_cell,
+            obs_flux_ratio,
             leader: Leader::new(params.leader, t_start),
             est: MotionEstimator::new(&params.cacc, tau, lambda),
             alpha: params.bms.alpha(),

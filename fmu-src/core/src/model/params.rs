@@ -8,6 +8,7 @@ use crate::defender::DefenderParams;
 use crate::error::{ModelError, ParamError};
 use crate::leader::LeaderParams;
 use crate::noise::NoiseParams;
+use crate::nominal::NominalParams;
 use crate::residual::ResidualParams;
 use crate::vehicle::VehicleParams;
 use serde::{Deserialize, Serialize};
@@ -50,6 +51,8 @@ pub struct Params {
     pub defender: DefenderParams,
     pub solver: SolverParams,
     pub noise: NoiseParams,
+    /// The defender's model of the plant (defaults: the plant's default values).
+    pub nominal: NominalParams,
 }
 
 impl Params {

@@ -108,11 +108,15 @@ impl Model {
             u_external: s.inputs.u_rl,
             delta_a: s.inputs.delta_a,
             delta_i: s.inputs.delta_i,
-            kappa: sys.p.bms.kappa,
+            kappa: sys.p.nominal.kappa,
             residual_decay: sys.residual_decay,
             residual_gain: sys.residual_gain,
         };
-        let raw = sys.defender.act(&obs);
+        let quiet = crate::defender::is_quiet(sys.p.defender.threshold, obs.r_v);
+        let raw = match sys.defender.quiet_action(&obs) {
+            Some(u) if quiet => u,
+            _ => sys.defender.act(&obs),
+        };
         if !raw.is_finite() {
             return Err(ModelError::NonFinite { time: s.t, quantity: "u_RL (defender action)", value: raw });
         }
@@ -209,12 +213,16 @@ impl Model {
         let (pn, pp) = (padded(x, m, PLANT_N), padded(x, m, PLANT_P));
         map.advance((pn, pp), &currents, (0.0, 0.0), (new_pn, new_pp));
         // The observer's current sensor: the attack and the sensor's noise.
+        // The observer's cell is the nominal one: its flux per ampere scales the sensed
+        // currents on the plant's step map (the map is linear in the current; the particles'
+        // radius and diffusivity are the plant's), exactly ×1 without an aging mismatch.
         let di = inp.delta_i + nz[noise::CURRENT];
         let sensed = [i1 + di, i2 + di, i3 + di, i4 + di];
+        let (rn, rp) = sys.obs_flux_ratio;
         let inj = dt * s.aux.injection;
-        let shifts = (inj * sys.cell.params.anode.c_max, -inj * sys.cell.params.cathode.c_max);
         let (on, op) = (padded(x, m, OBS_N), padded(x, m, OBS_P));
-        map.advance((on, op), &sensed, shifts, (&mut *new_on, &mut *new_op));
+        map.anode.advance(on, &sensed.map(|i| i * rn), inj * sys.cell.params.anode.c_max, new_on);
+        map.cathode.advance(op, &sensed.map(|i| i * rp), -inj * sys.cell.params.cathode.c_max, new_op);
         // The observer's shells stay inside the valid range.
         sys.cell.clamp_observer(new_on, new_op);
         // Algebraic values at the new point: outputs, metrics, and the next step's k1.
