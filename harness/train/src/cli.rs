@@ -52,6 +52,15 @@ pub struct TrainArgs {
     /// No progress bar.
     #[arg(long)]
     pub quiet: bool,
+    /// The defenders' study: train every seed of --seeds (reusing a seed folder of --out
+    /// trained with the same configuration), choose checkpoint and seed on the validation
+    /// set, and score every defender and ablation on the held-out test set (tables in --out;
+    /// --policy-out receives the selected seed's policy).
+    #[arg(long)]
+    pub study: bool,
+    /// Seeds of the study (comma-separated).
+    #[arg(long, default_value = "1,2,3,4,5")]
+    pub seeds: String,
 }
 
 /// Resolve the configuration from the arguments.
@@ -115,6 +124,9 @@ pub fn run(args: &TrainArgs) -> Result<()> {
     }
 
     let cfg = resolve_config(args)?;
+    if args.study {
+        return crate::study::run(args, &cfg);
+    }
     write_text(
         &args.out.join("config.toml"),
         &toml::to_string(&cfg).context("serialising the configuration")?,
@@ -138,7 +150,7 @@ pub fn run(args: &TrainArgs) -> Result<()> {
     Ok(())
 }
 
-fn progress_bar(total: usize, quiet: bool) -> ProgressBar {
+pub(crate) fn progress_bar(total: usize, quiet: bool) -> ProgressBar {
     let pb = ProgressBar::with_draw_target(
         Some(total as u64),
         if quiet { ProgressDrawTarget::hidden() } else { ProgressDrawTarget::stderr() },
@@ -433,16 +445,16 @@ pub fn validation_score(env: &mut CaevEnv, agent: &Agent, n: usize) -> f64 {
     total / n.max(1) as f64
 }
 
-fn write_text(path: &Path, text: &str) -> Result<()> {
+pub(crate) fn write_text(path: &Path, text: &str) -> Result<()> {
     std::fs::write(path, text).with_context(|| format!("cannot write {}", path.display()))
 }
 
-fn write_json(path: &Path, v: &Value) -> Result<()> {
+pub(crate) fn write_json(path: &Path, v: &Value) -> Result<()> {
     write_text(path, &(serde_json::to_string_pretty(v)? + "\n"))
 }
 
 /// `<stem>.csv` (episode, total_steps, length, reward, moving average 50) and `<stem>.png`.
-fn write_curve(dir: &Path, stem: &str, title: &str, eps: &[EpisodeRecord]) -> Result<()> {
+pub(crate) fn write_curve(dir: &Path, stem: &str, title: &str, eps: &[EpisodeRecord]) -> Result<()> {
     let rewards: Vec<f64> = eps.iter().map(|e| e.reward).collect();
     let ma = moving_average(&rewards, 50);
     let path = dir.join(format!("{stem}.csv"));

@@ -239,6 +239,13 @@ impl TrainConfig {
         e.structure = "incremental-odd".into();
         e.base = "baseline".into();
         e.observation = vec!["e".into(), "r_v".into(), "r_v_prev".into(), "u_prev".into()];
+        // Domain randomisation: the plant deviates from the defender's nominal model by up to
+        // 20 % (lag, gain, capacity; film resistance up to 0.01 Ω, ±10 K), the sensors carry
+        // up to twice the typical noise, and the detector's threshold is 0.3 m/s² at typical
+        // noise (P(|r_v| > 0.3) < 1e-4 per sample there; SPEC §12.4).
+        e.mismatch = 0.2;
+        e.noise_max = 2.0;
+        e.threshold = 0.3;
         c.ppo.total_steps = e.episodes * e.episode_steps;
         c.ppo.log_std_init = -2.0;
         c.select = SelectConfig { episodes: 48, every: 20 };
@@ -344,6 +351,16 @@ pub struct CaevEnvConfig {
     /// none: off.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub gate: Option<f64>,
+    /// Domain randomisation over the plant–model mismatch: each episode's plant deviates from
+    /// the defender's nominal model by up to this level (`episodes::PlantVariation::draw`:
+    /// τ, κ ratios in 1 ± m, capacity in [1 − m, 1], film resistance up to m·0.05 Ω,
+    /// temperature ± m·50 K). 0: the exact model.
+    pub mismatch: f64,
+    /// Noise level per episode ~ U(0, noise_max) × the typical sensor σ (0: no noise).
+    pub noise_max: f64,
+    /// Detector threshold θ at typical noise [m/s²]: an episode at noise level k runs with
+    /// `defender.threshold` = k·θ (SPEC §7; 0 without noise, the detector off).
+    pub threshold: f64,
 }
 
 impl Default for CaevEnvConfig {
@@ -372,6 +389,9 @@ impl Default for CaevEnvConfig {
             base: "none".into(),
             observation: vec!["e".into(), "r_v".into()],
             gate: None,
+            mismatch: 0.0,
+            noise_max: 0.0,
+            threshold: 0.0,
         }
     }
 }
@@ -421,10 +441,15 @@ impl CaevEnvConfig {
             ("env.shaping_du2", self.shaping_du2),
             ("env.shaping_margin2", self.shaping_margin2),
             ("env.gate", self.gate.unwrap_or(0.0)),
+            ("env.noise_max", self.noise_max),
+            ("env.threshold", self.threshold),
         ] {
             if !(v.is_finite() && v >= 0.0) {
                 return bad(f, format!("{v} must be finite and ≥ 0"));
             }
+        }
+        if !(0.0..0.5).contains(&self.mismatch) {
+            return bad("env.mismatch", format!("{} must be in [0, 0.5)", self.mismatch));
         }
         if !(self.sample_time.is_finite() && self.sample_time > 0.0) {
             return bad("env.sample_time", format!("{} must be > 0", self.sample_time));

@@ -18,44 +18,14 @@
 //!   some episodes attack one channel only and some are nominal.
 
 pub use crate::config::{CaevEnvConfig, StructureSpec};
+pub use crate::episodes::EpisodeSpec;
+use crate::episodes::{self, reward};
 use crate::ppo::{Env, StepResult};
 use crate::rng::Stream;
-use caev_core::attack::{Attack, Profile};
-use caev_core::defender::paper_reward;
-use caev_core::leader::LeaderProfile as Leader;
-use caev_core::policy::{compose, Base, Structure};
+use caev_core::policy::{compose, quiet_action, Base, Structure};
 use caev_core::{Defender, DefenderMode, Inputs, Model, Observation, Params};
-use serde::{Deserialize, Serialize};
 use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::Arc;
-
-/// One episode: the leader cycle, where in it the episode starts, and the attack (times
-/// relative to the episode's start).
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct EpisodeSpec {
-    pub leader: Leader,
-    pub time_offset: f64,
-    pub attack: Attack,
-}
-
-impl EpisodeSpec {
-    /// Steps Δa, ΔI from `onset` on US06 from `time_offset` (the paper's attack shape).
-    /// A channel of magnitude 0 has no profile (so `steps(0, 0, …)` is nominal).
-    pub fn steps(delta_a: f64, delta_i: f64, onset: f64, time_offset: f64) -> EpisodeSpec {
-        let mut attack = Attack::steps(delta_a, delta_i, onset);
-        if delta_a == 0.0 {
-            attack.delta_a.clear();
-        }
-        if delta_i == 0.0 {
-            attack.delta_i.clear();
-        }
-        EpisodeSpec { leader: Leader::Us06, time_offset, attack }
-    }
-    /// Whether the episode has no attack at all.
-    pub fn is_nominal(&self) -> bool {
-        self.attack.delta_a.is_empty() && self.attack.delta_i.is_empty()
-    }
-}
 
 /// The model's defender inside the environment: the action last stored (f64 bits in an
 /// atomic) is the network's scaled output, composed into u_RL with the same function the
@@ -84,6 +54,9 @@ impl Defender for SharedAction {
         let net = f64::from_bits(self.net.load(Ordering::Relaxed));
         compose(self.structure, self.base, self.gate, o, net, self.a_min, self.a_max)
     }
+    fn quiet_action(&self, o: &Observation) -> Option<f64> {
+        Some(quiet_action(self.structure, o))
+    }
 }
 
 /// Where episodes come from.
@@ -104,7 +77,7 @@ pub struct CaevEnv {
     action: Arc<SharedAction>,
     builtin: Option<DefenderMode>,
     model: Option<Model>,
-    model_key: Option<(Leader, u64)>,
+    model_key: Option<String>,
     initial: Option<caev_core::State>,
     source: Source,
     pub spec: EpisodeSpec,
@@ -189,39 +162,17 @@ impl CaevEnv {
         }
     }
 
-    /// The deterministic evaluation set: Δa ∈ {−8, −4, 0, 4, 8, 10} × ΔI ∈ {−4, −2, 0, 4} A,
-    /// onsets 0 and 5 s, from the start of US06 (48 episodes; the paper-budget summary).
+    /// The deterministic evaluation set ([`episodes::evaluation_specs`]).
     pub fn evaluation_specs() -> Vec<EpisodeSpec> {
-        let mut v = Vec::new();
-        for onset in [0.0, 5.0] {
-            for da in [-8.0, -4.0, 0.0, 4.0, 8.0, 10.0] {
-                for di in [-4.0, -2.0, 0.0, 4.0] {
-                    v.push(EpisodeSpec::steps(da, di, onset, 0.0));
-                }
-            }
-        }
-        v
+        episodes::evaluation_specs()
     }
 
-    /// The validation set the deployed checkpoint is chosen on: `n` episodes drawn with a
-    /// fixed seed from `cfg`'s distribution, each starting at least 1 s into its cycle (so
-    /// none is a case of the report: those start at t = 0 of US06 or HWFET, or run 600 s
-    /// and more, and use attack magnitudes on the report's grids).
+    /// The validation set ([`episodes::validation_set`]).
     pub fn validation_specs(cfg: &CaevEnvConfig, n: usize) -> Vec<EpisodeSpec> {
-        let mut cfg = cfg.clone();
-        cfg.time_offset_max = cfg.time_offset_max.max(10_000.0);
-        let mut env = CaevEnv::new(cfg, Params::default(), Stream::from_u64(0x05EE_D0F7_A11D));
-        (0..n)
-            .map(|_| {
-                let mut s = env.draw();
-                s.time_offset = s.time_offset.max(1.0);
-                s
-            })
-            .collect()
+        episodes::validation_set(cfg, n)
     }
 
     fn draw(&mut self) -> EpisodeSpec {
-        let c = &self.cfg;
         match &mut self.source {
             Source::Fixed(list, k) => {
                 // An empty list plays nominal episodes.
@@ -232,66 +183,25 @@ impl CaevEnv {
                 *k += 1;
                 s
             }
-            Source::Random(rng) => {
-                let ts = c.sample_time;
-                let duration = c.episode_steps as f64 * ts;
-                let leader =
-                    Leader::from_name(&c.leaders[rng.below(c.leaders.len())]).unwrap_or(Leader::Us06);
-                let cycle = leader.table().map_or(0.0, |t| t.len() as f64 - 1.0);
-                let max_offset = c.time_offset_max.min(cycle - duration).max(0.0);
-                let time_offset = if max_offset > 0.0 { rng.range(0.0, max_offset).floor() } else { 0.0 };
-                let sign = |rng: &mut Stream| if rng.uniform() < 0.5 { -1.0 } else { 1.0 };
-                let ma = sign(rng) * rng.range(0.0, c.delta_a_max);
-                let mi = sign(rng) * rng.range(0.0, c.delta_i_max);
-                let onset_zero = rng.uniform() < c.p_onset_zero;
-                let steps = (c.onset_max / ts).floor().max(1.0) as usize;
-                let onset = if onset_zero { 0.0 } else { (1 + rng.below(steps)) as f64 * ts };
-                let end = if rng.uniform() < c.p_attack_end {
-                    let left = ((duration - onset) / ts).floor().max(1.0) as usize;
-                    Some(onset + (1 + rng.below(left)) as f64 * ts)
-                } else {
-                    None
-                };
-                let (p_ramp, p_sine, p_pulse) = (c.p_ramp, c.p_sine, c.p_pulse);
-                let profile = |m: f64, rng: &mut Stream| {
-                    let u = rng.uniform();
-                    if u < p_ramp {
-                        let t_r = rng.range(1.0, 10.0);
-                        Profile::Ramp { slope: m / t_r, onset, end, limit: Some(m.abs()) }
-                    } else if u < p_ramp + p_sine {
-                        let frequency = rng.range(0.02, 0.5);
-                        let phase = rng.range(0.0, 2.0 * std::f64::consts::PI);
-                        Profile::Sine { amplitude: m, frequency, phase, bias: 0.0, onset, end }
-                    } else if u < p_ramp + p_sine + p_pulse {
-                        let period = rng.range(2.0, 10.0);
-                        let width = period * rng.range(0.2, 0.8);
-                        Profile::Pulse { amplitude: m, period, width, onset, end }
-                    } else {
-                        Profile::Step { magnitude: m, onset, end }
-                    }
-                };
-                let pa = profile(ma, rng);
-                let pi = profile(mi, rng);
-                let u = rng.uniform();
-                let mut attack = Attack { delta_a: vec![pa], delta_i: vec![pi] };
-                if u < c.p_nominal {
-                    attack = Attack::default();
-                } else if u < c.p_nominal + (1.0 - c.p_nominal) * c.p_single_channel {
-                    if rng.uniform() < 0.5 {
-                        attack.delta_i.clear();
-                    } else {
-                        attack.delta_a.clear();
-                    }
-                }
-                EpisodeSpec { leader, time_offset, attack }
-            }
+            Source::Random(rng) => episodes::draw_episode(rng, &self.cfg),
         }
     }
 
-    fn build_model(&mut self, leader: Leader, time_offset: f64) -> Result<(), String> {
-        let mut p = self.params;
-        p.leader.profile = leader;
-        p.leader.time_offset = time_offset;
+    /// What identifies the model an episode needs (all but the attack, which is an input).
+    fn model_key(spec: &EpisodeSpec) -> String {
+        format!(
+            "{:?}|{}|{}|{:?}|{}|{}",
+            spec.leader,
+            spec.time_offset.to_bits(),
+            spec.speed.to_bits(),
+            spec.plant,
+            spec.noise.to_bits(),
+            spec.noise_seed
+        )
+    }
+
+    fn build_model(&mut self, spec: &EpisodeSpec) -> Result<(), String> {
+        let mut p = episodes::params_for(&self.params, spec, self.cfg.threshold);
         let model = match self.builtin {
             Some(mode) => {
                 p.defender.mode = mode;
@@ -305,7 +215,7 @@ impl CaevEnv {
         .map_err(|e| e.to_string())?;
         self.initial = Some(model.snapshot());
         self.model = Some(model);
-        self.model_key = Some((leader, time_offset.to_bits()));
+        self.model_key = Some(Self::model_key(spec));
         Ok(())
     }
 
@@ -375,9 +285,10 @@ impl Env for CaevEnv {
         self.action_variation = 0.0;
         self.action_effort = 0.0;
         self.peak_current = 0.0;
-        let key = (self.spec.leader, self.spec.time_offset.to_bits());
-        let ok = if self.model.is_none() || self.model_key != Some(key) {
-            self.build_model(self.spec.leader, self.spec.time_offset)
+        let key = Self::model_key(&self.spec);
+        let ok = if self.model.is_none() || self.model_key.as_ref() != Some(&key) {
+            let spec = self.spec.clone();
+            self.build_model(&spec)
         } else {
             Ok(())
         };
@@ -404,7 +315,7 @@ impl Env for CaevEnv {
         let truncated = self.step >= self.cfg.episode_steps;
         let Some(model) = self.model.as_mut() else {
             return StepResult {
-                reward: paper_reward(f64::INFINITY),
+                reward: reward::paper(f64::INFINITY),
                 shaping: 0.0,
                 terminated: true,
                 truncated: false,
@@ -431,12 +342,8 @@ impl Env for CaevEnv {
                 self.action_effort += u.abs();
                 self.peak_current = self.peak_current.max(o.current.abs());
                 let (e, margin) = self.observe(&o, obs);
-                let c = &self.cfg;
-                let shaping = -c.shaping_u2 * u * u
-                    - c.shaping_du2 * du * du
-                    - c.shaping_e2 * e * e
-                    - c.shaping_margin2 * margin.min(0.0).powi(2);
-                StepResult { reward: paper_reward(e), shaping, terminated: false, truncated }
+                let shaping = reward::shaping(&self.cfg, e, margin, u, du);
+                StepResult { reward: reward::paper(e), shaping, terminated: false, truncated }
             }
             Err(e) => {
                 // The model stopped (e.g. a particle surface reached its stoichiometry limit):
@@ -446,7 +353,7 @@ impl Env for CaevEnv {
                 self.last_error = Some(e);
                 let remaining = (self.cfg.episode_steps - k) as f64;
                 StepResult {
-                    reward: remaining * paper_reward(f64::INFINITY),
+                    reward: remaining * reward::paper(f64::INFINITY),
                     shaping: 0.0,
                     terminated: true,
                     truncated: false,
@@ -460,6 +367,8 @@ impl Env for CaevEnv {
 mod tests {
     use super::*;
     use crate::rng::StreamId;
+    use caev_core::attack::{Attack, Profile};
+    use caev_core::leader::LeaderProfile as Leader;
     use caev_core::policy::Policy;
 
     /// The agent's action really reaches the model as u_RL: a constant u_RL = c applied with no
@@ -557,7 +466,12 @@ mod tests {
         let (_, policy) = crate::export::policy_text(&doc).expect("valid");
         let mut attack = Attack::steps(6.0, -8.0, 1.0);
         attack.delta_a.push(Profile::Ramp { slope: 0.5, onset: 5.0, end: Some(15.0), limit: Some(4.0) });
-        let spec = EpisodeSpec { leader: Leader::Us06, time_offset: 20.0, attack: attack.clone() };
+        let spec = EpisodeSpec {
+            time_offset: 20.0,
+            attack: attack.clone(),
+            ..EpisodeSpec::steps(0.0, 0.0, 0.0, 0.0)
+        };
+        assert_eq!(spec.leader, Leader::Us06);
         let mut env = CaevEnv::fixed(cfg.clone(), Params::default(), vec![spec], None);
         let mut env_u = Vec::new();
         let n = env.obs_dim();

@@ -7,19 +7,24 @@
 //! configuration give bit-identical weights.
 //!
 //! - [`mlp`]: the networks; [`ppo`]: the algorithm (CleanRL / SB3 semantics);
-//! - [`env`](mod@env): the CAEV environment; [`pendulum`]: Pendulum-v1;
+//! - [`env`](mod@env): the CAEV environment; [`episodes`]: the episode vocabulary (drawing,
+//!   the validation and test sets, the reward and the metrics); [`pendulum`]: Pendulum-v1;
 //! - [`config`]: hyperparameters (TOML/JSON, documented defaults, presets);
 //! - [`export`]: the `caev-ppo-policy` file the core embeds; [`cli`]: `caev train`.
 
 pub mod cli;
 pub mod config;
 pub mod env;
+pub mod episodes;
 pub mod export;
 pub mod mlp;
 pub mod pendulum;
 pub mod plot;
 pub mod ppo;
 pub mod rng;
+pub mod study;
+pub mod study_quiet;
+pub mod study_tables;
 
 pub use cli::{run as cli_main, TrainArgs};
 pub use config::{PpoConfig, TrainConfig};
