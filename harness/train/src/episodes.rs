@@ -290,6 +290,11 @@ pub fn validation_set(cfg: &CaevEnvConfig, n: usize) -> Vec<EpisodeSpec> {
 pub const TEST_EPISODES: usize = 240;
 /// The test set's noise level (typical sensors).
 pub const TEST_NOISE: f64 = 1.0;
+/// The test set's largest attacks: within what the ±10 m/s² action can cancel one channel at
+/// a time (20 A is about 7.4 m/s² of net disturbance at 3.7 V), where defenders can differ;
+/// beyond it every defender saturates alike.
+pub const TEST_DELTA_A_MAX: f64 = 8.0;
+pub const TEST_DELTA_I_MAX: f64 = 20.0;
 
 /// The held-out test set ([`TEST_EPISODES`] episodes of 30 s, fixed seed, typical noise):
 /// - leaders no training draw has: half the constant leader at U(8, 30) m/s, half a drive
@@ -297,7 +302,8 @@ pub const TEST_NOISE: f64 = 1.0;
 /// - mismatch: a quarter exact, half inside the training range (level U(0, `train_mismatch`)),
 ///   a quarter beyond it (level U(1, 1.5)·`train_mismatch`, at least 0.05);
 /// - attacks of the training families (steps, ramps, sines, pulses; one or both channels;
-///   15 % none) with |Δa| ≤ 12 m/s², |ΔI| ≤ 40 A, onsets 0 or in (0, 10] s.
+///   15 % none) with |Δa| ≤ [`TEST_DELTA_A_MAX`], |ΔI| ≤ [`TEST_DELTA_I_MAX`], onsets 0 or
+///   in (0, 10] s.
 pub fn test_set(cfg: &CaevEnvConfig, train_mismatch: f64) -> Vec<EpisodeSpec> {
     let mut rng = Stream::from_u64(0x7E57_5E7_0FF1CE);
     let mut c = cfg.clone();
@@ -319,7 +325,7 @@ pub fn test_set(cfg: &CaevEnvConfig, train_mismatch: f64) -> Vec<EpisodeSpec> {
                 let cycle = leader.table().map_or(0.0, |t| t.len() as f64 - 1.0);
                 (leader, rng.range(1.0, cycle - duration).floor(), rng.range(2.0, 6.0))
             };
-            let attack = draw_attack(&mut rng, &c, 12.0, 40.0);
+            let attack = draw_attack(&mut rng, &c, TEST_DELTA_A_MAX, TEST_DELTA_I_MAX);
             let m = train_mismatch.max(0.05);
             let plant = match k % 4 {
                 0 => PlantVariation::exact(),

@@ -23,6 +23,7 @@ pub mod plot;
 pub mod ppo;
 pub mod rng;
 pub mod study;
+pub mod study_mismatch;
 pub mod study_quiet;
 pub mod study_tables;
 

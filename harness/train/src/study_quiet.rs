@@ -66,7 +66,7 @@ fn delay(delta_a: f64, delta_i: f64, theta: f64) -> Result<(f64, f64)> {
 }
 
 /// Write `quiet.md` and `detection.md` for the selected policy and threshold `theta`.
-pub fn write(out: &Path, selected: Arc<dyn Defender>, theta: f64) -> Result<()> {
+pub fn write(out: &Path, selected: Arc<dyn Defender>, theta: f64) -> Result<(String, String)> {
     let leaders = [Leader::Us06, Leader::Udds, Leader::Hwfet, Leader::Constant];
     let mut md = format!(
         "Attack-free runs under typical sensor noise (seed {SEED}), whole cycles (constant leader: 20 m/s, 300 s). \
@@ -108,5 +108,5 @@ pub fn write(out: &Path, selected: Arc<dyn Defender>, theta: f64) -> Result<()> 
         writeln!(dm, "| {da} | {di} | {d0:.1} | {e0:.3} | {d1:.1} | {e1:.3} |")?;
     }
     write_text(&out.join("detection.md"), &dm)?;
-    Ok(())
+    Ok((md, dm))
 }

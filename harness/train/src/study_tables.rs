@@ -42,7 +42,7 @@ pub fn write(
     results: &[Vec<EpisodeMetrics>],
     stops: &[usize],
     seeds: &[u64],
-) -> Result<()> {
+) -> Result<[String; 3]> {
     let m_train = cfg.env.mismatch;
     // Per episode.
     let mut csv = String::from("defender,episode,leader,speed_shift,family,mismatch_level,class");
@@ -173,8 +173,9 @@ pub fn write(
     }
     write_text(&out.join("paired.md"), &pmd)?;
     write_text(&out.join("paired.csv"), &pcsv)?;
-    write_text(&out.join("targets.md"), &targets(contenders, results, test, m_train)?)?;
-    Ok(())
+    let tmd = targets(contenders, results, test, m_train)?;
+    write_text(&out.join("targets.md"), &tmd)?;
+    Ok([md, pmd, tmd])
 }
 
 fn index(contenders: &[Contender], name: &str) -> Option<usize> {
@@ -229,11 +230,26 @@ fn targets(
         .zip(&results[b])
         .map(|(x, y)| x.peak_current / y.peak_current.max(1e-9))
         .fold(0.0, f64::max);
+    let mean = |x: usize| results[x].iter().map(|m| m.peak_current).sum::<f64>() / results[x].len() as f64;
+    let mean_ratio = mean(p) / mean(b);
     writeln!(
         s,
-        "| peak \\|I\\| ≤ 1.1 × the baseline's | worst episode ratio {ratio:.3} | {} |",
+        "| peak \\|I\\| ≤ 1.1 × the baseline's | mean peak ratio {mean_ratio:.3}; worst episode ratio {ratio:.3} | {} (mean), {} (every episode) |",
+        met(mean_ratio <= 1.1),
         met(ratio <= 1.1)
     )?;
+    if let (Some(f), Some(o)) =
+        (index(contenders, "floor: attack removed, no defender"), index(contenders, "oracle with the exact plant"))
+    {
+        let avg = |x: usize| results[x].iter().map(|m| m.ise).sum::<f64>() / results[x].len() as f64;
+        let room = |x: usize| 100.0 * (1.0 - avg(x) / avg(b));
+        writeln!(
+            s,
+            "| (bound) the most a canceller of the attack improves ∫e² | oracle with the exact plant {:.1} %; floor (attack removed) {:.1} % | – |",
+            room(o),
+            room(f)
+        )?;
+    }
     if let Some(l) = lin {
         let d: Vec<f64> = results[p].iter().zip(&results[l]).map(|(x, y)| x.ise - y.ise).collect();
         let (m, lo, hi) = mean_ci(&d);
