@@ -68,6 +68,21 @@ impl BmsParams {
     }
 }
 
+/// What the BMS's sensors add to the true current and voltage (the attacks ΔI, ΔV): it closes
+/// its loop on V_m·(I + ΔI) with V_m = V(I) + ΔV.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Sensors {
+    pub delta_i: f64,
+    pub delta_v: f64,
+}
+
+impl Sensors {
+    /// A current-sensor attack alone.
+    pub fn current(delta_i: f64) -> Sensors {
+        Sensors { delta_i, delta_v: 0.0 }
+    }
+}
+
 /// The BMS current window: `[−I_ch, I_dis] ∩ {I : v_min ≤ V(I) ≤ v_max}`.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct CurrentWindow {
@@ -94,12 +109,12 @@ pub fn solve_limited(
     bases: (f64, f64),
     domain: (f64, f64),
     p_req: f64,
-    delta_i: f64,
+    sensed: Sensors,
     alpha: f64,
     guess: f64,
     w: &CurrentWindow,
 ) -> (OperatingPoint, LimitSide) {
-    let side: LimitSide = match solve_current_in(cell, bases, domain, p_req, delta_i, alpha, guess) {
+    let side: LimitSide = match solve_current_in(cell, bases, domain, p_req, sensed, alpha, guess) {
         Ok(op) => {
             let (i, v) = (op.current, op.eval.v);
             if i >= w.i_lo && i <= w.i_hi && v >= w.v_min && v <= w.v_max {
@@ -215,15 +230,15 @@ pub struct OperatingPoint {
 
 const MAX_EVALS: u32 = 200;
 
-/// Solve F(I) = α·I + V(I)(I + ΔI) − P_req = 0 on the physical branch, starting from `guess`,
-/// inside the stoichiometry domain of I (`Cell::current_domain` of the surface `bases`).
+/// Solve F(I) = α·I + (V(I) + ΔV)(I + ΔI) − P_req = 0 on the physical branch, starting from
+/// `guess`, inside the stoichiometry domain of I (`Cell::current_domain` of the surface `bases`).
 #[inline]
 pub fn solve_current_in(
     cell: &Cell,
     bases: (f64, f64),
     (dom_lo, dom_hi): (f64, f64),
     p_req: f64,
-    delta_i: f64,
+    Sensors { delta_i, delta_v }: Sensors,
     alpha: f64,
     guess: f64,
 ) -> Result<OperatingPoint, SolveFailure> {
@@ -240,8 +255,9 @@ pub fn solve_current_in(
     };
     let eval_at = |i: f64| -> Option<(f64, f64, VoltageEval)> {
         let ev = cell.voltage(bases, i).ok()?;
-        let f = alpha * i + ev.v * (i + delta_i) - p_req;
-        let fp = alpha + ev.dv_di * (i + delta_i) + ev.v;
+        // ΔV is added last, so with ΔV = 0 these are bitwise the loop without it.
+        let f = alpha * i + (ev.v + delta_v) * (i + delta_i) - p_req;
+        let fp = alpha + ev.dv_di * (i + delta_i) + ev.v + delta_v;
         Some((f, fp, ev))
     };
     let scale = 1.0 + p_req.abs();

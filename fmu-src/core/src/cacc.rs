@@ -47,6 +47,18 @@ impl CaccParams {
         self.kp * e + self.kd * e_dot + a_c + delta_a
     }
 
+    /// The parameters a tampered controller uses: k_p·(1 + δ_kp), k_d·(1 + δ_kd), h·(1 + δ_h)
+    /// (bitwise these parameters when every δ is 0).
+    #[inline]
+    pub fn tampered(&self, delta_kp: f64, delta_kd: f64, delta_h: f64) -> CaccParams {
+        CaccParams {
+            h: self.h * (1.0 + delta_h),
+            kp: self.kp * (1.0 + delta_kp),
+            kd: self.kd * (1.0 + delta_kd),
+            dr: self.dr,
+        }
+    }
+
     /// Initial state with e(0) = 0 and ė(0) = 0 behind a predecessor moving at `w0`.
     pub fn initial_state(&self, w0: f64) -> VehicleState {
         VehicleState { d: self.dr + self.h * w0, w: w0, a: 0.0 }

@@ -48,7 +48,10 @@ impl Default for DefenderParams {
 }
 
 /// What a defender sees at an agent sample. The learned agent uses only `[e, r_v]` (the
-/// paper's observation); the baseline also uses its own memory; the oracle reads the attack.
+/// paper's observation) and the residual memory its structure names; the baseline also uses its
+/// own memory; the oracle reads the attack. The link and controller residuals, the link's state
+/// and the sensed signals are what a learned defender of the further attack surfaces can read
+/// (SPEC §17).
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct Observation {
     pub time: f64,
@@ -58,9 +61,9 @@ pub struct Observation {
     pub r_v: f64,
     /// Full motion residual [d − d̂, w − ŵ, a − â].
     pub r_v_vec: [f64; 3],
-    /// Battery residual r_b = V − V̂ [V].
+    /// Battery residual r_b = V_m − V̂ [V].
     pub r_b: f64,
-    /// Terminal voltage V [V].
+    /// Terminal voltage as the sensor reads it, V_m = V + ΔV (+ noise) [V].
     pub voltage: f64,
     /// The action held over the previous interval.
     pub u_prev: f64,
@@ -68,9 +71,26 @@ pub struct Observation {
     pub r_v_prev: f64,
     /// The `u_rl` input (external mode).
     pub u_external: f64,
+    /// Link residual: received − locally predicted predecessor [speed m/s, acceleration m/s²].
+    pub r_link: [f64; 2],
+    /// Controller residual: the issued request − the nominal law on the measured signals [m/s²].
+    pub r_u: f64,
+    /// The controller's issued request u_req' [m/s²].
+    pub u_req: f64,
+    /// Whether the receiver misses the current packet of the link.
+    pub link_lost: bool,
+    /// The current as the sensor reads it, I + ΔI (+ noise) [A].
+    pub current_sensed: f64,
     /// Ground truth of the attack (only the oracle may read it).
     pub delta_a: f64,
     pub delta_i: f64,
+    pub delta_w: f64,
+    pub delta_v: f64,
+    /// The attack-free request (true gains and leader data) [m/s²].
+    pub u_nominal: f64,
+    /// The issued request's deviation from `u_nominal` not due to Δa (tampering, the link),
+    /// exactly 0 when neither is attacked [m/s²].
+    pub request_error: f64,
     /// Constants a model-based defender may use.
     pub kappa: f64,
     /// exp(−λ·T_s): the motion residual's decay over one agent interval.
@@ -111,13 +131,26 @@ impl Defender for Baseline {
     }
 }
 
-/// Cancels the true net disturbance `Δa − (V/κ)ΔI` (exact in the ideal power loop).
+/// Cancels the true disturbance at the sample (SPEC §7, §17.6). In the ideal power loop the
+/// BMS delivers `u = u_cmd·V/(V + ΔV) − (V/κ)ΔI`; making it the attack-free request u_nom, with
+/// `u_cmd = u_req' + u_RL` and `u_req' = u_nom + Δa + ε` (ε the request error of tampering and
+/// the link), gives `u_RL = −(Δa − (V/κ)ΔI) − ε + (u_nom + (V/κ)ΔI)·ΔV/V`: the paper's
+/// `−(Δa − (V/κ)ΔI)` when only Δa and ΔI attack (exact then), the rest held over the sample.
 #[derive(Debug, Clone, Copy, Default)]
 pub struct Oracle;
 
 impl Defender for Oracle {
     fn act(&self, o: &Observation) -> f64 {
-        -(o.delta_a - o.voltage / o.kappa * o.delta_i)
+        // The true voltage: the oracle knows what the attack adds to the sensor.
+        let v = o.voltage - o.delta_v;
+        let mut u = -(o.delta_a - v / o.kappa * o.delta_i);
+        if o.request_error != 0.0 {
+            u -= o.request_error;
+        }
+        if o.delta_v != 0.0 {
+            u += (o.u_nominal + v / o.kappa * o.delta_i) * o.delta_v / v;
+        }
+        u
     }
 }
 

@@ -127,6 +127,16 @@ pub enum ModelError {
     NonFinite { time: f64, quantity: &'static str, value: f64 },
     #[error("input `{name}` = {value} is not finite")]
     NonFiniteInput { name: &'static str, value: f64 },
+    /// An input outside its allowed range; `bound` names the parameter that sets the range,
+    /// where one does.
+    #[error("input `{name}` = {value} is outside its allowed range {range}{}", bound_text(bound))]
+    InputRange { name: &'static str, value: f64, range: Range, bound: Option<&'static str> },
+    #[error(
+        "t = {time} s: the delayed link needs the external leader's data at {needed} s, but the \
+         recorded history of its inputs starts at {oldest} s (it keeps the last {capacity} \
+         input intervals): lower `attack.delay` or communicate less often"
+    )]
+    LinkHistory { time: f64, needed: f64, oldest: f64, capacity: usize },
     #[error("step size {dt} s must be finite and > 0")]
     BadStep { dt: f64 },
     #[error(
@@ -136,6 +146,10 @@ pub enum ModelError {
     NoPolicyAttached,
 }
 
+fn bound_text(bound: &Option<&'static str>) -> String {
+    bound.map(|b| format!(" (set by `{b}`)")).unwrap_or_default()
+}
+
 impl ModelError {
     /// The simulation time the error refers to, where it has one.
     pub fn time(&self) -> Option<f64> {
@@ -143,7 +157,8 @@ impl ModelError {
             ModelError::Stoichiometry { time, .. }
             | ModelError::VoltageWindow { time, .. }
             | ModelError::NoPowerSolution { time, .. }
-            | ModelError::NonFinite { time, .. } => Some(*time),
+            | ModelError::NonFinite { time, .. }
+            | ModelError::LinkHistory { time, .. } => Some(*time),
             _ => None,
         }
     }

@@ -20,6 +20,7 @@ mod enumeration_clap;
 pub mod error;
 pub mod inputs;
 pub mod leader;
+pub mod link;
 pub mod metrics;
 pub mod model;
 pub mod noise;

@@ -131,12 +131,31 @@ fn splitmix64(x: &mut u64) -> u64 {
     z ^ (z >> 31)
 }
 
+
+/// A xoshiro256** state seeded through SplitMix64 (never all zero).
+pub(crate) fn seeded(seed: u64) -> [u64; 4] {
+    let mut sm = seed;
+    [splitmix64(&mut sm), splitmix64(&mut sm), splitmix64(&mut sm), splitmix64(&mut sm)]
+}
+
+/// xoshiro256**: the next 64 random bits of the state `s`.
+#[inline]
+pub(crate) fn next_u64(s: &mut [u64; 4]) -> u64 {
+        let result = s[1].wrapping_mul(5).rotate_left(7).wrapping_mul(9);
+        let t = s[1] << 17;
+        s[2] ^= s[0];
+        s[3] ^= s[1];
+        s[1] ^= s[2];
+        s[0] ^= s[3];
+        s[2] ^= t;
+        s[3] = s[3].rotate_left(45);
+        result
+    }
+
 impl NoiseState {
     /// The state at the start of a run: the generator seeded, the biases held.
     pub fn new(p: &NoiseParams) -> NoiseState {
-        let mut sm = p.seed;
-        let rng = [splitmix64(&mut sm), splitmix64(&mut sm), splitmix64(&mut sm), splitmix64(&mut sm)];
-        NoiseState { rng, held: p.biases() }
+        NoiseState { rng: seeded(p.seed), held: p.biases() }
     }
 
     /// Whether the generator state is one xoshiro256** can be in (not all zero).
@@ -147,16 +166,7 @@ impl NoiseState {
     /// xoshiro256**: the next 64 random bits.
     #[inline]
     pub fn next_u64(&mut self) -> u64 {
-        let s = &mut self.rng;
-        let result = s[1].wrapping_mul(5).rotate_left(7).wrapping_mul(9);
-        let t = s[1] << 17;
-        s[2] ^= s[0];
-        s[3] ^= s[1];
-        s[1] ^= s[2];
-        s[0] ^= s[3];
-        s[2] ^= t;
-        s[3] = s[3].rotate_left(45);
-        result
+        next_u64(&mut self.rng)
     }
 
     /// Uniform on (0, 1]: 53 random bits, never 0 (Box–Muller takes its logarithm).

@@ -13,6 +13,7 @@ use crate::defender::DefenderMode;
 use crate::enumeration::Enumeration;
 use crate::error::{check, ParamError, Range};
 use crate::leader::LeaderProfile;
+use crate::link::Fallback;
 use crate::model::WindowPolicy;
 use crate::noise::MAX_SEED;
 use crate::Params;
@@ -242,6 +243,20 @@ fn table() -> Vec<Parameter> {
         real!(noise.voltage.bias, "V", FINITE, "Measurement noise: constant bias on the terminal voltage V"),
         real!(noise.current.sigma, "A", NON_NEGATIVE, "Measurement noise: standard deviation on the current sensor (observer input)"),
         real!(noise.current.bias, "A", FINITE, "Measurement noise: constant bias on the current sensor (observer input)"),
+        real!(link.packet_period, "s", Range::closed(1e-3, 60.0), "Period of the V2V packet slots (where jamming can lose a packet)"),
+        enumeration!(link.fallback, Fallback, "What the controller does while packets are lost"),
+        Parameter {
+            name: "link.seed",
+            unit: "",
+            description: "Seed of the packet-loss generator (xoshiro256**)".into(),
+            range: Range::closed(0.0, MAX_SEED as f64),
+            kind: Kind::Integer,
+            tunable: false,
+            get: |p| p.link.seed as f64,
+            set: |p, v| p.link.seed = v as u64,
+        },
+        real!(link.max_delay, "s", NON_NEGATIVE, "Largest allowed link delay attack.delay (for the external leader its inputs are kept for the last 256 communication steps)"),
+        switch!(link.coordinated, &["independent", "coordinated"], "Speed attack on the link: 0 = independent (w_c + Delta_w), 1 = coordinated (w_c + Delta_w + the integral of Delta_a: a consistent speed/acceleration pair)"),
         real!(solver.internal_step, "s", Range::left_open(0.0, 1.0), "Internal RK4 step (independent of the communication step)"),
         enumeration!(solver.voltage_window, WindowPolicy, "When V leaves [v_min, v_max]"),
     ]

@@ -26,8 +26,9 @@ use crate::cacc::CaccParams;
 use crate::defender::{DefenderMode, DefenderParams};
 use crate::error::{check, ModelError, ParamError, Range};
 use crate::leader::LeaderParams;
+use crate::link::LinkParams;
 use crate::metrics::Metrics;
-use crate::model::{Inputs, Model, Outputs, Params, SolverParams};
+use crate::model::{Model, Outputs, Params, SolverParams};
 use crate::noise::NoiseParams;
 use crate::residual::ResidualParams;
 use crate::vehicle::VehicleParams;
@@ -56,6 +57,8 @@ pub struct Scenario {
     pub solver: SolverParams,
     /// Measurement noise of the detection layer (off by default).
     pub noise: NoiseParams,
+    /// The V2V link (packet slots, fallback, delay bound, coordinated attacker).
+    pub link: LinkParams,
     pub attack: Attack,
 }
 
@@ -75,6 +78,7 @@ impl Default for Scenario {
             defender: p.defender,
             solver: p.solver,
             noise: p.noise,
+            link: p.link,
             attack: Attack::default(),
         }
     }
@@ -117,6 +121,7 @@ impl Scenario {
             defender: self.defender,
             solver: self.solver,
             noise: self.noise,
+            link: self.link,
         }
     }
 
@@ -170,10 +175,7 @@ pub fn run(
     let dt = sc.output_interval;
     let n = (sc.stop_time / dt - 1e-9).ceil() as u64;
     let mut error = None;
-    let apply = |model: &mut Model, t: f64| {
-        let (da, di) = sc.attack.value(t);
-        model.set_inputs(Inputs::attack(da, di))
-    };
+    let apply = |model: &mut Model, t: f64| model.set_inputs(sc.attack.inputs(t));
     let first = apply(&mut model, 0.0).and_then(|_| model.outputs());
     match first {
         Ok(o) => sink(&o),

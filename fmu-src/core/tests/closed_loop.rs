@@ -278,7 +278,7 @@ fn internal_step_convergence() {
                 onset: 0.0,
                 end: None,
             }],
-            delta_i: vec![],
+            ..Default::default()
         };
         sc.leader.profile = caev_core::leader::LeaderProfile::Constant;
         sc.leader.initial_speed = 20.0;

@@ -432,9 +432,9 @@ fn cruise(mode: DefenderMode, channel: usize, m: f64) -> Scenario {
     sc.leader.profile = Leader::Hwfet;
     let step = |x: f64| vec![Profile::Step { magnitude: x, onset: 30.0, end: Some(740.0) }];
     sc.attack = if channel == 0 {
-        Attack { delta_a: step(m), delta_i: vec![] }
+        Attack { delta_a: step(m), ..Default::default() }
     } else {
-        Attack { delta_a: vec![], delta_i: step(-m) }
+        Attack { delta_i: step(-m), ..Default::default() }
     };
     sc
 }

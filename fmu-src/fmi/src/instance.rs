@@ -299,7 +299,7 @@ impl Instance {
                 )));
             }
             if !v.accepts(x) {
-                let why = if v.causality == Causality::Input {
+                let why = if v.causality == Causality::Input && !x.is_finite() {
                     "is not finite".to_string()
                 } else {
                     format!("is outside its allowed range {}", v.range_text())

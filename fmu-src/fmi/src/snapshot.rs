@@ -25,7 +25,7 @@ use caev_core::model::codec::{self, Reader, Writer};
 use caev_core::{Inputs, Params, State};
 
 pub const TAG: &[u8; 8] = b"SCAEVST\0";
-pub const VERSION: u32 = 4;
+pub const VERSION: u32 = 5;
 pub const HEADER_LEN: usize = 8 + 4 + 8 + 8;
 
 /// Marks a live FMU state behind an `fmi2FMUstate` handle.

@@ -11,9 +11,9 @@
 //!   `battery.anode.radius`, …), with its units, ranges and descriptions; this table adds the
 //!   FMI side (value reference, Real or Integer, fixed or tunable). Their start values are
 //!   `Params::default()`.
-//! - Inputs are the core's input table ([`caev_core::inputs`]): the attack signals, for the
-//!   external leader the predecessor's speed and acceleration, and for the external defender
-//!   the agent's action u_RL.
+//! - Inputs are the core's input table ([`caev_core::inputs`]), with its units and ranges: the
+//!   attack signals, for the external leader the predecessor's speed and acceleration, and for
+//!   the external defender the agent's action u_RL.
 //! - Outputs are every signal of [`caev_core::SIGNALS`] except `time`.
 
 use caev_core::inputs::{self, inputs};
@@ -231,7 +231,20 @@ pub const VR_OUTPUTS: u32 = 1000;
 
 /// What every output depends on at once when the core does not know the signal (a test fails
 /// until it is classified).
-const ALL_INPUTS: &[&str] = &[inputs::DELTA_A, inputs::DELTA_I, inputs::W_C, inputs::A_C, inputs::U_RL];
+const ALL_INPUTS: &[&str] = &[
+    inputs::DELTA_A,
+    inputs::DELTA_I,
+    inputs::W_C,
+    inputs::A_C,
+    inputs::U_RL,
+    inputs::DELTA_W,
+    inputs::DELTA_V,
+    inputs::DELTA_KP,
+    inputs::DELTA_KD,
+    inputs::DELTA_H,
+    inputs::LOSS,
+    inputs::DELAY,
+];
 
 fn build() -> Table {
     let defaults = Params::default();
@@ -264,7 +277,7 @@ fn build() -> Table {
             start: Some((d.get)(&start_inputs)),
             unit: d.unit,
             description: &d.description,
-            range: Some(Range::finite()),
+            range: Some(d.range),
             codes: &[],
             access: Access::Input { get: d.get, set: d.set },
         });

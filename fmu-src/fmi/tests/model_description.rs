@@ -105,21 +105,18 @@ fn outputs_are_all_of_signals_except_time_and_all_classified() {
         assert!(feedthrough(s).is_some(), "signal `{s}` has no declared feedthrough");
         assert!(initial_dependencies(s).is_some(), "signal `{s}` has no declared initial dependencies");
     }
-    assert_eq!(TABLE.inputs().count(), 5);
+    assert_eq!(TABLE.inputs().count(), caev_core::inputs::inputs().len());
     assert!(TABLE.vars.iter().all(|v| v.causality != Causality::Output || v.start.is_none()));
 }
 
 #[test]
 fn declared_output_dependencies_are_exactly_the_observed_feedthrough() {
-    use caev_core::inputs::{
-        A_C as IN_A_C, DELTA_A as IN_DELTA_A, DELTA_I as IN_DELTA_I, U_RL as IN_U_RL, W_C as IN_W_C,
-    };
     use caev_core::leader::LeaderProfile as Profile;
     use caev_core::{Inputs, Model};
     let mut p = Params::default();
     p.leader.profile = Profile::External;
     p.defender.mode = caev_core::DefenderMode::External;
-    let base = Inputs { delta_a: 1.0, delta_i: -1.0, w_c: 10.0, a_c: 0.5, u_rl: -2.0 };
+    let base = Inputs { delta_a: 1.0, delta_i: -1.0, w_c: 10.0, a_c: 0.5, u_rl: -2.0, ..Default::default() };
     let mut m = Model::new(p).unwrap();
     m.set_inputs(base).unwrap();
     m.initialize();
@@ -132,6 +129,7 @@ fn declared_output_dependencies_are_exactly_the_observed_feedthrough() {
         w_c: i.w_c + 0.1,
         a_c: i.a_c + 0.1,
         u_rl: i.u_rl + 0.1,
+        ..i
     };
     let base = shift(base);
     let mut reference = m.clone();
@@ -147,18 +145,13 @@ fn declared_output_dependencies_are_exactly_the_observed_feedthrough() {
             .collect::<Vec<u64>>()
     };
     let before = read(&mut reference);
-    type Perturb = (&'static str, fn(&mut Inputs));
-    let perturb: [Perturb; 5] = [
-        (IN_DELTA_A, |i| i.delta_a += 0.5),
-        (IN_DELTA_I, |i| i.delta_i += 0.5),
-        (IN_W_C, |i| i.w_c += 0.5),
-        (IN_A_C, |i| i.a_c += 0.5),
-        (IN_U_RL, |i| i.u_rl += 0.5),
-    ];
-    for (name, f) in perturb {
+    // Every input of the table, each moved by 0.5 from the operating point (the new attack
+    // inputs from their neutral 0).
+    for d in caev_core::inputs::inputs() {
+        let name = d.name;
         let mut m2 = m.clone();
         let mut i = base;
-        f(&mut i);
+        (d.set)(&mut i, (d.get)(&base) + 0.5);
         m2.set_inputs(i).unwrap();
         let after = read(&mut m2);
         for (k, v) in TABLE.outputs().enumerate() {
@@ -219,8 +212,8 @@ fn declared_initial_dependencies_are_exactly_the_observed_ones() {
         vec![
             (us06, attack),
             (literal, attack),
-            (external, Inputs { delta_a: 0.5, delta_i: 1.0, w_c: 12.0, a_c: 0.7, u_rl: 0.3 }),
-            (external, Inputs { delta_a: 0.2, delta_i: 0.5, w_c: -0.1, a_c: 0.0, u_rl: 0.0 }),
+            (external, Inputs { delta_a: 0.5, delta_i: 1.0, w_c: 12.0, a_c: 0.7, u_rl: 0.3, ..Default::default() }),
+            (external, Inputs { delta_a: 0.2, delta_i: 0.5, w_c: -0.1, a_c: 0.0, u_rl: 0.0, ..Default::default() }),
             (constant, Inputs { delta_a: -1.0, delta_i: 0.5, ..Default::default() }),
         ]
     };

@@ -273,7 +273,7 @@ impl CaevEnv {
                 let pa = profile(ma, rng);
                 let pi = profile(mi, rng);
                 let u = rng.uniform();
-                let mut attack = Attack { delta_a: vec![pa], delta_i: vec![pi] };
+                let mut attack = Attack { delta_a: vec![pa], delta_i: vec![pi], ..Default::default() };
                 if u < c.p_nominal {
                     attack = Attack::default();
                 } else if u < c.p_nominal + (1.0 - c.p_nominal) * c.p_single_channel {

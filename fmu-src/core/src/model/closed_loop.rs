@@ -2,10 +2,11 @@
 //! loop) → P/u → vehicle, the motion estimator, and at step points the battery observer.
 
 use super::instance::System;
+use super::link::Controller;
 use super::params::Inputs;
 use super::state::{shells, Aux, CHARGE, EST, FAST, OBS_N, OBS_P, PLANT_N, PLANT_P, VEH};
 use crate::battery::Cell;
-use crate::bms::{solve_current_in, solve_limited, OperatingPoint, SolveFailure};
+use crate::bms::{solve_current_in, solve_limited, OperatingPoint, Sensors, SolveFailure};
 use crate::error::{Electrode, ModelError};
 use crate::leader::Segment;
 use crate::noise::{self, CHANNELS};
@@ -23,6 +24,8 @@ pub(super) struct Loop<'a> {
     pub(super) hold: bool,
     /// The held measurement errors of the detection layer's channels.
     pub(super) noise: [f64; CHANNELS],
+    /// The controller when anything on its side is attacked (`None`: the nominal law).
+    pub(super) ctl: Option<Controller>,
 }
 
 impl Loop<'_> {
@@ -46,7 +49,10 @@ impl Loop<'_> {
         // CACC and the u/P converter.
         let e = p.cacc.spacing_error(&veh);
         let e_dot = p.cacc.spacing_error_rate(&veh, w_c);
-        let u_req = p.cacc.control(e, e_dot, a_c, inp.delta_a);
+        let u_req = match &self.ctl {
+            None => p.cacc.control(e, e_dot, a_c, inp.delta_a),
+            Some(c) => c.request(t, &veh, w_c, inp.delta_a),
+        };
         let u_cmd = u_req + u_rl;
         let p_req = p.bms.kappa * u_cmd;
 
@@ -55,10 +61,12 @@ impl Loop<'_> {
         if !(domain.0 < domain.1) {
             return Err(stoichiometry_error(cell, bases, t));
         }
+        // The BMS reads the current and voltage sensors (with their attacks).
+        let sensed = Sensors { delta_i: inp.delta_i, delta_v: inp.delta_v };
         let (op_point, limit) = match &sys.window {
-            Some(w) => solve_limited(cell, bases, domain, p_req, inp.delta_i, sys.alpha, *guess, w),
+            Some(w) => solve_limited(cell, bases, domain, p_req, sensed, sys.alpha, *guess, w),
             None => (
-                solve_current_in(cell, bases, domain, p_req, inp.delta_i, sys.alpha, *guess).map_err(
+                solve_current_in(cell, bases, domain, p_req, sensed, sys.alpha, *guess).map_err(
                     |f| match f {
                         SolveFailure::NoRoot { p_max } => {
                             ModelError::NoPowerSolution { time: t, p_req, p_max, mode: p.bms.mode.name() }
@@ -151,7 +159,8 @@ impl Loop<'_> {
             Err(_) => cell.voltage_value_clamped(obases, aux.current_sensed + n_i),
         };
         aux.v_hat = v_hat;
-        let v_m = aux.cell.v + self.noise[noise::VOLTAGE];
+        // The voltage sensor: its noise and the attack ΔV.
+        let v_m = aux.cell.v + self.noise[noise::VOLTAGE] + inp.delta_v;
         aux.injection = sys.p.residual.observer_gain * (v_m - v_hat);
         Ok(aux)
     }

@@ -4,13 +4,15 @@
 //! [`encode`] writes every field of the state (in declaration order, nested types inline);
 //! [`decode`] reads them back and bounds what the model relies on (finite times, inputs and
 //! held noise, booleans 0 or 1, a reachable noise-generator state, BMS limit sides in
-//! {−1, 0, 1}); [`check_consistent`] then checks the state against the model it is restored
+//! {−1, 0, 1}, inputs in their ranges, a reachable packet-loss generator, a finite held packet
+//! and link offset, a valid input-history ring); [`check_consistent`] then checks the state against the model it is restored
 //! into (its start time and agent sample time). A blob is untrusted input: decoding never
 //! panics, whatever the bytes. The layout is fixed: every encoded state is [`ENCODED_LEN`]
 //! bytes long, and a change of it is a new format version of whoever embeds it.
 
 use super::{Aux, Inputs, State, FAST, STATE_LEN};
 use crate::battery::VoltageEval;
+use crate::link::{History, LinkState, HISTORY};
 use crate::metrics::Metrics;
 use crate::noise::{NoiseState, CHANNELS};
 use crate::Params;
@@ -43,11 +45,16 @@ pub const ENCODED_LEN: usize = {
     let u64s = 1 + 1 + 4 + 1 + 1 + 1;
     // aux_valid, collision, collision-time flag.
     let bools = 3;
-    8 * (f64s_state + f64s_rest + u64s) + bools
+    8 * (f64s_state + f64s_rest + u64s) + bools + LINK_LEN
 };
 
+/// Length of the encoded link state [bytes]: the generator, next slot, lost packets (u64s),
+/// the held packet and the offset, the history ring (three arrays, head, length), and the
+/// lost and dropped flags.
+const LINK_LEN: usize = 8 * (4 + 1 + 1 + 2 + 1 + 3 * HISTORY + 2) + 2;
+
 /// Length of encoded [`Inputs`] [bytes].
-pub const INPUTS_LEN: usize = 5 * 8;
+pub const INPUTS_LEN: usize = 12 * 8;
 
 /// Appends little-endian fields to a byte buffer.
 pub struct Writer<'a>(pub &'a mut Vec<u8>);
@@ -141,25 +148,68 @@ impl<'a> Reader<'a> {
     }
 }
 
-/// Append the inputs ([`INPUTS_LEN`] bytes).
+/// Append the inputs ([`INPUTS_LEN`] bytes), in the order of the input table.
 pub fn encode_inputs(i: &Inputs, w: &mut Writer) {
-    let Inputs { delta_a, delta_i, w_c, a_c, u_rl } = *i;
-    w.f64s(&[delta_a, delta_i, w_c, a_c, u_rl]);
+    // Exhaustive destructuring: a new input fails to compile here.
+    let Inputs { delta_a, delta_i, w_c, a_c, u_rl, delta_w, delta_v, delta_kp, delta_kd, delta_h, loss, delay } =
+        *i;
+    w.f64s(&[delta_a, delta_i, w_c, a_c, u_rl, delta_w, delta_v, delta_kp, delta_kd, delta_h, loss, delay]);
 }
 
-/// Read inputs; each must be finite.
+/// Read inputs; each must be finite and inside its range ([`crate::inputs`]).
 pub fn decode_inputs(r: &mut Reader) -> Result<Inputs, CodecError> {
     let mut i = Inputs::default();
-    for (name, slot) in [
-        ("delta_a", &mut i.delta_a),
-        ("delta_i", &mut i.delta_i),
-        ("w_c", &mut i.w_c),
-        ("a_c", &mut i.a_c),
-        ("u_rl", &mut i.u_rl),
-    ] {
-        *slot = r.finite(&format!("input {name}"))?;
+    for d in crate::inputs::inputs() {
+        let v = r.finite(&format!("input {}", d.name))?;
+        if !d.range.contains(v) {
+            return Err(format!("input {} = {v} is outside its allowed range {}", d.name, d.range).into());
+        }
+        (d.set)(&mut i, v);
     }
     Ok(i)
+}
+
+/// Append the link state ([`LINK_LEN`] bytes).
+fn encode_link(l: &LinkState, w: &mut Writer) {
+    let LinkState { rng, next_packet, lost, lost_packets, held, drift, history } = l;
+    rng.iter().for_each(|r| w.u64(*r));
+    w.u64(*next_packet);
+    w.u64(*lost_packets);
+    w.f64s(held);
+    w.f64(*drift);
+    let History { t, w: speed, a, head, len, dropped } = history;
+    w.f64s(t);
+    w.f64s(speed);
+    w.f64s(a);
+    w.u64(*head);
+    w.u64(*len);
+    w.bool(*lost);
+    w.bool(*dropped);
+}
+
+/// Read a link state, bounding what the model relies on.
+fn decode_link(r: &mut Reader) -> Result<LinkState, CodecError> {
+    let mut l = LinkState::default();
+    for g in l.rng.iter_mut() {
+        *g = r.u64()?;
+    }
+    if l.rng == [0; 4] {
+        return Err("the packet-loss generator's state is all zero (not a state xoshiro256** can reach)".into());
+    }
+    l.next_packet = r.u64()?;
+    l.lost_packets = r.u64()?;
+    l.held = [r.finite("held packet speed")?, r.finite("held packet acceleration")?];
+    l.drift = r.finite("coordinated speed offset")?;
+    let h = &mut l.history;
+    r.f64s(&mut h.t)?;
+    r.f64s(&mut h.w)?;
+    r.f64s(&mut h.a)?;
+    h.head = r.u64()?;
+    h.len = r.u64()?;
+    l.lost = r.bool("link lost flag")?;
+    h.dropped = r.bool("link history dropped flag")?;
+    h.valid()?;
+    Ok(l)
 }
 
 /// Append the state ([`ENCODED_LEN`] bytes).
@@ -181,6 +231,7 @@ pub fn encode(s: &State, w: &mut Writer) {
         window_violations,
         noise,
         metrics,
+        link,
     } = s;
     w.f64(*t);
     w.f64s(x);
@@ -242,6 +293,7 @@ pub fn encode(s: &State, w: &mut Writer) {
     w.u64(*limit_engagements);
     w.f64(*limit_side);
     w.u64(*stops);
+    encode_link(link, w);
 }
 
 /// Read a state written by [`encode`], bounding each field the model relies on.
@@ -314,6 +366,7 @@ pub fn decode(r: &mut Reader) -> Result<State, CodecError> {
         return Err(format!("BMS limit side {} / {} is not -1, 0 or 1", m.limit_side, s.aux.limit).into());
     }
     m.stops = r.u64()?;
+    s.link = decode_link(r)?;
     Ok(s)
 }
 
@@ -334,6 +387,18 @@ pub fn check_consistent(s: &State, params: &Params, t_start: f64) -> Result<(), 
             s.next_sample
         )
         .into());
+    }
+    // The packet-slot counter lags while the link cannot lose packets, never leads.
+    let slots = (t - t_start) / params.link.packet_period;
+    if !(s.link.next_packet as f64 <= slots + 2.0) {
+        return Err(format!(
+            "packet-slot counter {} is ahead of the time {t} s (about {slots:.0} slots)",
+            s.link.next_packet
+        )
+        .into());
+    }
+    if s.inputs.delay > params.link.max_delay {
+        return Err(format!("input attack.delay = {} exceeds link.max_delay = {}", s.inputs.delay, params.link.max_delay).into());
     }
     Ok(())
 }
@@ -391,5 +456,28 @@ mod tests {
         s.t = f64::NAN;
         let e = decode(&mut Reader::new(&encoded(&s))).unwrap_err();
         assert!(e.0.contains("model time"), "{e}");
+    }
+
+    #[test]
+    fn link_fields_are_bounded() {
+        let mut s = under_way().snapshot();
+        s.link.rng = [0; 4];
+        assert!(decode(&mut Reader::new(&encoded(&s))).unwrap_err().0.contains("packet-loss generator"));
+        let mut s = under_way().snapshot();
+        s.link.held[1] = f64::INFINITY;
+        assert!(decode(&mut Reader::new(&encoded(&s))).unwrap_err().0.contains("held packet acceleration"));
+        let mut s = under_way().snapshot();
+        s.link.history.len = HISTORY as u64 + 1;
+        assert!(decode(&mut Reader::new(&encoded(&s))).unwrap_err().0.contains("link history counters"));
+        let mut s = under_way().snapshot();
+        s.inputs.loss = 1.5;
+        assert!(decode(&mut Reader::new(&encoded(&s))).unwrap_err().0.contains("input attack.loss = 1.5"));
+        let mut s = under_way().snapshot();
+        s.link.next_packet = 1000;
+        let m = under_way();
+        assert!(check_consistent(&s, m.params(), 0.0).unwrap_err().0.contains("packet-slot counter"));
+        let mut s = under_way().snapshot();
+        s.inputs.delay = 3.0;
+        assert!(check_consistent(&s, m.params(), 0.0).unwrap_err().0.contains("link.max_delay"));
     }
 }

@@ -5,11 +5,31 @@
 //! [`crate::parameters`] and the input names of [`crate::inputs`]. A test of the FMU perturbs
 //! every parameter and input at several operating points and requires observed == declared.
 
-use crate::inputs::{A_C as IN_A_C, DELTA_A as IN_DELTA_A, DELTA_I as IN_DELTA_I, W_C as IN_W_C};
+use crate::inputs::{
+    A_C as IN_A_C, DELAY as IN_DELAY, DELTA_A as IN_DELTA_A, DELTA_H as IN_DELTA_H, DELTA_I as IN_DELTA_I,
+    DELTA_KD as IN_DELTA_KD, DELTA_KP as IN_DELTA_KP, DELTA_V as IN_DELTA_V, DELTA_W as IN_DELTA_W,
+    W_C as IN_W_C,
+};
+
+/// The inputs that reach the CACC request at the same instant (the link's loss probability
+/// only acts at its next packet slot).
+const REQUEST_INPUTS: &[&str] =
+    &[IN_DELTA_A, IN_W_C, IN_A_C, IN_DELTA_W, IN_DELTA_KP, IN_DELTA_KD, IN_DELTA_H, IN_DELAY];
 
 /// The inputs that reach the algebraic power loop at the same instant (u_RL from the input
 /// only acts through the next agent sample).
-const LOOP_INPUTS: &[&str] = &[IN_DELTA_A, IN_DELTA_I, IN_W_C, IN_A_C];
+const LOOP_INPUTS: &[&str] = &[
+    IN_DELTA_A,
+    IN_W_C,
+    IN_A_C,
+    IN_DELTA_W,
+    IN_DELTA_KP,
+    IN_DELTA_KD,
+    IN_DELTA_H,
+    IN_DELAY,
+    IN_DELTA_I,
+    IN_DELTA_V,
+];
 
 /// Direct feedthrough of each output signal: which inputs change it at the same instant,
 /// given the state. `None` for a signal this table does not know (treated as depending on
@@ -18,15 +38,25 @@ pub fn feedthrough(signal: &str) -> Option<&'static [&'static str]> {
     const NONE: &[&str] = &[];
     const LEADER: &[&str] = &[IN_W_C];
     Some(match signal {
-        // States and quantities held between agent samples.
+        // States and quantities held between agent samples or packet slots.
         "d" | "w" | "a" | "a_real" | "e" | "u_rl" | "soc" | "r_v_d" | "r_v_w" | "r_v" | "charge"
-        | "unsafe_gap" | "collision" | "min_margin" => NONE,
+        | "unsafe_gap" | "collision" | "min_margin" | "link_lost" => NONE,
         "e_dot" | "w_c" => LEADER,
         "a_c" => &[IN_A_C],
         "delta_a" => &[IN_DELTA_A],
         "delta_i" => &[IN_DELTA_I],
+        "delta_w" => &[IN_DELTA_W],
+        "delta_v" => &[IN_DELTA_V],
+        // What the link delivers, and its residual against the local prediction (the true
+        // predecessor data cancel out of it).
+        "w_c_rx" => &[IN_W_C, IN_DELTA_W, IN_DELAY],
+        "a_c_rx" => &[IN_A_C, IN_DELTA_A, IN_DELAY],
+        "r_link_w" => &[IN_DELTA_W, IN_DELAY],
+        "r_link_a" => &[IN_DELTA_A, IN_DELAY],
+        // The controller residual sees only the tampering (the monitor's law reads the same data).
+        "r_u" => &[IN_DELTA_KP, IN_DELTA_KD, IN_DELTA_H],
         // The CACC request.
-        "u_req" | "u_cmd" | "p_req" => &[IN_DELTA_A, IN_W_C, IN_A_C],
+        "u_req" | "u_cmd" | "p_req" => REQUEST_INPUTS,
         // Everything behind the algebraic power loop.
         "current" | "current_sensed" | "voltage" | "ocv" | "power" | "u" | "bms_limit" | "cs_anode"
         | "cs_cathode" | "r_b" | "v_hat" => LOOP_INPUTS,
@@ -47,9 +77,20 @@ pub fn initial_dependencies(signal: &str) -> Option<&'static [&'static str]> {
         &["cacc.h", "cacc.dr", "leader.profile", "leader.time_offset", "leader.initial_speed", IN_W_C];
     const MARGIN: &[&str] =
         &["cacc.h", "leader.profile", "leader.time_offset", "leader.initial_speed", IN_W_C];
-    // u_req = k_p·0 + k_d·0 + a_c + Δa.
-    const REQUEST: &[&str] = &["leader.profile", "leader.time_offset", IN_A_C, IN_DELTA_A];
-    const POWER: &[&str] = &["leader.profile", "leader.time_offset", IN_A_C, IN_DELTA_A, "bms.kappa"];
+    // u_req = k_p·e' + k_d·ė' + a_c,rx + Δa with e' = −δ_h·h·w₀ (a tampered headway), ė' = Δw
+    // and a_c,rx = 0 when a delay reaches back before the start (the sender cruised there).
+    const REQUEST: &[&str] =
+        &["leader.profile", "leader.time_offset", IN_A_C, IN_DELTA_A, IN_DELTA_W, IN_DELTA_H, IN_DELAY];
+    const POWER: &[&str] = &[
+        "leader.profile",
+        "leader.time_offset",
+        IN_A_C,
+        IN_DELTA_A,
+        IN_DELTA_W,
+        IN_DELTA_H,
+        IN_DELAY,
+        "bms.kappa",
+    ];
     // The power loop at the uniform initial concentrations: every cell parameter that shapes
     // V(I) (the surface concentration's response to I goes through R_p/M, D, L, ε_s, A).
     macro_rules! power_loop {
@@ -59,10 +100,14 @@ pub fn initial_dependencies(signal: &str) -> Option<&'static [&'static str]> {
                 "leader.time_offset",
                 IN_A_C,
                 IN_DELTA_A,
+                IN_DELTA_W,
+                IN_DELTA_H,
+                IN_DELAY,
                 "bms.kappa",
                 "bms.mode",
                 "bms.kb",
                 IN_DELTA_I,
+                IN_DELTA_V,
                 "battery.anode.radius",
                 "battery.anode.diffusivity",
                 "battery.anode.c_max",
@@ -129,11 +174,24 @@ pub fn initial_dependencies(signal: &str) -> Option<&'static [&'static str]> {
         "v_hat" => OBSERVER,
         "r_b" => BATTERY_RESIDUAL,
         "soc" => SOC,
+        "delta_w" => &[IN_DELTA_W],
+        "delta_v" => &[IN_DELTA_V],
+        // No packet slot has been processed before the first step.
+        "link_lost" => NONE,
+        // At the start the received speed is w₀ (+ Δw) also through a delay (the sender cruised
+        // at w₀ before the start), the received acceleration 0 through a delay.
+        "w_c_rx" => &["leader.profile", "leader.time_offset", "leader.initial_speed", IN_W_C, IN_DELTA_W],
+        "a_c_rx" => &["leader.profile", "leader.time_offset", IN_A_C, IN_DELTA_A, IN_DELAY],
+        "r_link_w" => &[IN_DELTA_W, "noise.pred_speed.bias"],
+        "r_link_a" => &[IN_DELTA_A, IN_DELAY, "noise.pred_accel.bias"],
+        // k_p·(e' − e) with e' − e = −δ_h·h·w₀, and the biases of the measured gap, speed and
+        // acceleration the monitor's law reads.
+        "r_u" => &[IN_DELTA_H, "noise.gap.bias", "noise.speed.bias", "noise.accel.bias"],
         _ => return None,
     })
 }
 
 /// Output signals that only change at discrete instants.
 pub fn is_discrete(signal: &str) -> bool {
-    matches!(signal, "u_rl" | "unsafe_gap" | "collision")
+    matches!(signal, "u_rl" | "unsafe_gap" | "collision" | "link_lost")
 }

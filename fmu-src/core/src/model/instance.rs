@@ -178,6 +178,7 @@ impl Model {
         s.window_violations = 0;
         s.noise = NoiseState::new(&sys.p.noise);
         s.metrics = Metrics::default();
+        self.link_initialize();
     }
 
     pub fn params(&self) -> &Params {
@@ -234,9 +235,10 @@ impl Model {
         self.s.x[CHARGE]
     }
 
-    /// Set the inputs for the following steps. Non-finite values are rejected.
+    /// Set the inputs for the following steps. Non-finite and out-of-range values are rejected.
     pub fn set_inputs(&mut self, inputs: Inputs) -> Result<(), ModelError> {
         inputs.validate()?;
+        self.link_inputs(&inputs)?;
         if inputs != self.s.inputs {
             self.s.inputs = inputs;
             self.s.aux_valid = false;

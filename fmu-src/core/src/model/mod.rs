@@ -13,6 +13,7 @@ mod closed_loop;
 pub mod codec;
 pub mod dependencies;
 mod instance;
+mod link;
 mod outputs;
 mod params;
 mod state;

@@ -2,6 +2,7 @@
 //! description of every output) and how the outputs follow from a model's state.
 
 use super::instance::Model;
+use super::link::LinkView;
 use super::state::{residual_vec, shells, CHARGE, PLANT_N, VEH};
 use crate::error::ModelError;
 use crate::noise;
@@ -45,6 +46,14 @@ pub struct Outputs {
     pub unsafe_gap: f64,
     pub collision: f64,
     pub min_margin: f64,
+    pub delta_w: f64,
+    pub delta_v: f64,
+    pub w_c_rx: f64,
+    pub a_c_rx: f64,
+    pub link_lost: f64,
+    pub r_link_w: f64,
+    pub r_link_a: f64,
+    pub r_u: f64,
 }
 
 /// One output signal: name, unit, description, accessor. The single list the CSV writer,
@@ -95,22 +104,31 @@ signals! {
     r_v_d, "m", "Motion residual, gap component d_m - d_hat (measured gap)";
     r_v_w, "m/s", "Motion residual, speed component w_m - w_hat (measured speed)";
     r_v, "m/s2", "Motion residual r_v = a_m - a_hat (measured acceleration; the agent's observation)";
-    r_b, "V", "Battery residual r_b = V_m - V_hat (measured voltage)";
+    r_b, "V", "Battery residual r_b = V_m - V_hat (measured voltage, with the attack Delta_V)";
     v_hat, "V", "Battery observer's voltage V_hat";
     charge, "C", "Charge delivered since the start, integral of I dt";
     unsafe_gap, "1", "1 while d < d_r";
     collision, "1", "1 once d <= 0 has occurred";
     min_margin, "m", "Running min(d - d_r)";
+    delta_w, "m/s", "Speed attack Delta_w on the communicated w_c";
+    delta_v, "V", "Voltage-sensor attack Delta_V";
+    w_c_rx, "m/s", "Predecessor speed as received (delayed or held by the link, with Delta_w and the coordinated attacker's integrated Delta_a)";
+    a_c_rx, "m/s2", "Predecessor acceleration as received (delayed or held by the link, with Delta_a)";
+    link_lost, "1", "1 while the receiver misses the packets of the link";
+    r_link_w, "m/s", "Link residual, speed: received w_c - locally predicted w_c";
+    r_link_a, "m/s2", "Link residual, acceleration: received a_c - locally predicted a_c";
+    r_u, "m/s2", "Controller residual: the issued request u_req' - the nominal CACC law (untampered k_p, k_d, h) on the measured signals and the received data";
 }
 
 impl Model {
     /// Outputs at the current time (solves the power loop if inputs changed since the step).
     pub fn outputs(&mut self) -> Result<Outputs, ModelError> {
         self.ensure_aux()?;
-        Ok(self.outputs_from_aux())
+        let lv = self.link_view()?;
+        Ok(self.outputs_from_aux(&lv))
     }
 
-    fn outputs_from_aux(&self) -> Outputs {
+    fn outputs_from_aux(&self, lv: &LinkView) -> Outputs {
         let (sys, s) = (&self.sys, &self.s);
         let a = &s.aux;
         let x = VehicleState::from_slice(&s.x[VEH..VEH + 3]);
@@ -146,12 +164,20 @@ impl Model {
             r_v_d: r[0],
             r_v_w: r[1],
             r_v: r[2],
-            r_b: a.cell.v + s.noise.held[noise::VOLTAGE] - a.v_hat,
+            r_b: a.cell.v + s.noise.held[noise::VOLTAGE] + s.inputs.delta_v - a.v_hat,
             v_hat: a.v_hat,
             charge: s.x[CHARGE],
             unsafe_gap: if margin < 0.0 { 1.0 } else { 0.0 },
             collision: if s.metrics.collision { 1.0 } else { 0.0 },
             min_margin: s.metrics.min_margin.min(margin),
+            delta_w: s.inputs.delta_w,
+            delta_v: s.inputs.delta_v,
+            w_c_rx: lv.w_rx,
+            a_c_rx: lv.a_rx,
+            link_lost: if s.link.lost { 1.0 } else { 0.0 },
+            r_link_w: lv.r_link[0],
+            r_link_a: lv.r_link[1],
+            r_u: lv.r_u,
         }
     }
 }

@@ -7,6 +7,7 @@ use crate::cacc::CaccParams;
 use crate::defender::DefenderParams;
 use crate::error::{ModelError, ParamError};
 use crate::leader::LeaderParams;
+use crate::link::LinkParams;
 use crate::noise::NoiseParams;
 use crate::residual::ResidualParams;
 use crate::vehicle::VehicleParams;
@@ -50,6 +51,8 @@ pub struct Params {
     pub defender: DefenderParams,
     pub solver: SolverParams,
     pub noise: NoiseParams,
+    /// The V2V link (packet slots, fallback, delay bound, coordinated attacker).
+    pub link: LinkParams,
 }
 
 impl Params {
@@ -61,7 +64,9 @@ impl Params {
     }
 }
 
-/// Inputs of a step, held constant over it.
+/// Inputs of a step, held constant over it. Every attack input is neutral at 0 (the tampering
+/// inputs are relative changes, the factor is 1 + δ), so `Inputs::default()` is the attack-free
+/// model.
 #[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
 pub struct Inputs {
     /// Δa [m/s²]: added to the communicated acceleration a_c.
@@ -74,22 +79,37 @@ pub struct Inputs {
     pub a_c: f64,
     /// Defender action u_RL [m/s²] (external defender mode only; sampled every T_s).
     pub u_rl: f64,
+    /// Δw [m/s]: added to the communicated predecessor speed w_c.
+    pub delta_w: f64,
+    /// ΔV [V]: added to the battery voltage-sensor reading (the BMS and the observer read it).
+    pub delta_v: f64,
+    /// δ_kp: the controller uses k_p·(1 + δ_kp).
+    pub delta_kp: f64,
+    /// δ_kd: the controller uses k_d·(1 + δ_kd).
+    pub delta_kd: f64,
+    /// δ_h: the controller uses h·(1 + δ_h).
+    pub delta_h: f64,
+    /// Probability that a packet of the link is lost (jamming), in [0, 1].
+    pub loss: f64,
+    /// Delay δ of the link [s], in [0, link.max_delay].
+    pub delay: f64,
 }
 
 impl Inputs {
     pub fn attack(delta_a: f64, delta_i: f64) -> Inputs {
         Inputs { delta_a, delta_i, ..Default::default() }
     }
+    /// Every input finite and inside its range ([`crate::inputs`]).
     pub(super) fn validate(&self) -> Result<(), ModelError> {
-        for (name, v) in [
-            ("delta_a", self.delta_a),
-            ("delta_i", self.delta_i),
-            ("w_c", self.w_c),
-            ("a_c", self.a_c),
-            ("u_rl", self.u_rl),
-        ] {
+        for d in crate::inputs::inputs() {
+            let v = (d.get)(self);
             if !v.is_finite() {
+                // The field's name (the last part of the dotted name).
+                let name = d.name.rsplit_once('.').map_or(d.name, |(_, f)| f);
                 return Err(ModelError::NonFiniteInput { name, value: v });
+            }
+            if !d.range.contains(v) {
+                return Err(ModelError::InputRange { name: d.name, value: v, range: d.range, bound: None });
             }
         }
         Ok(())

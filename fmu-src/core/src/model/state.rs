@@ -3,6 +3,7 @@
 
 use super::params::Inputs;
 use crate::battery::{VoltageEval, MAX_SHELLS, SHELL_PAD};
+use crate::link::LinkState;
 use crate::metrics::Metrics;
 use crate::noise::{self, NoiseState, CHANNELS};
 
@@ -107,6 +108,9 @@ pub struct State {
     /// The measurement-noise generator and the held errors of the measured channels.
     pub(crate) noise: NoiseState,
     pub(crate) metrics: Metrics,
+    /// The V2V link: packet-loss generator and slots, the held packet, the coordinated
+    /// attacker's accumulated offset, the external leader's input history.
+    pub(crate) link: LinkState,
 }
 
 impl State {
@@ -141,6 +145,7 @@ impl State {
             window_violations: 0,
             noise: NoiseState::default(),
             metrics: Metrics::default(),
+            link: LinkState::default(),
         }
     }
 }

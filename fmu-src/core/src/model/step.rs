@@ -4,6 +4,7 @@
 
 use super::closed_loop::Loop;
 use super::instance::Model;
+use super::link::Controller;
 use super::params::{Inputs, WindowPolicy};
 use super::state::{padded, residual_vec, shells, shells_mut, FAST, OBS_N, OBS_P, PLANT_N, PLANT_P, VEH};
 use crate::defender::{paper_reward, Observation};
@@ -33,21 +34,33 @@ impl Model {
         let tol = 1e-12 * (1.0 + t_end.abs());
         while t_end - self.s.t > tol {
             let t = self.s.t;
+            // A packet slot of a link that can lose packets (before the agent sample at the
+            // same time, so the defender sees the link's state).
+            let slot = self.next_link_slot();
+            if t >= slot - 1e-9 {
+                self.link_slot()?;
+                continue;
+            }
             let next_sample = self.sys.t_start + self.s.next_sample as f64 * ts;
             if t >= next_sample - 1e-9 {
                 self.sample_defender()?;
                 continue;
             }
             let seg = self.segment(t);
-            let mut t_next = (t + h).min(seg.end).min(next_sample).min(t_end);
+            let ctl = self.controller(t)?;
+            let mut t_next = (t + h).min(seg.end).min(next_sample).min(t_end).min(slot);
+            if let Some(c) = &ctl {
+                // The received data's kinks (shifted by a delay) split the step too.
+                t_next = t_next.min(c.rx.end);
+            }
             if t_end - t_next <= tol {
                 t_next = t_end;
             }
-            if let Some(t_stop) = self.rk4_step(t, t_next, &seg, false)? {
+            if let Some(t_stop) = self.rk4_step(t, t_next, &seg, ctl, false)? {
                 // The car comes to rest inside the step: integrate up to the located crossing of
                 // w = 0, then hold it there (the next step starts in the standstill mode).
                 if t_stop - t > tol {
-                    self.rk4_step(t, t_stop, &seg, true)?;
+                    self.rk4_step(t, t_stop, &seg, ctl, true)?;
                 }
                 self.s.x[VEH + 1] = 0.0;
                 self.s.aux_valid = false;
@@ -59,7 +72,7 @@ impl Model {
         Ok(())
     }
 
-    fn segment(&self, t: f64) -> Segment {
+    pub(super) fn segment(&self, t: f64) -> Segment {
         let s = &self.s;
         if self.sys.leader.is_external() {
             // w_c(t) = w_c,k + a_c,k·(t − t_k) over the input interval.
@@ -72,9 +85,10 @@ impl Model {
     pub(super) fn ensure_aux(&mut self) -> Result<(), ModelError> {
         if !self.s.aux_valid {
             let seg = self.segment(self.s.t);
+            let ctl = self.controller(self.s.t)?;
             let (sys, s) = (&self.sys, &mut self.s);
             let hold = vehicle::holds(&sys.p.vehicle, &VehicleState::from_slice(&s.x[VEH..VEH + 3]));
-            let at = Loop { sys, seg, inp: s.inputs, u_rl: s.u_rl, hold, noise: s.noise.held };
+            let at = Loop { sys, seg, inp: s.inputs, u_rl: s.u_rl, hold, noise: s.noise.held, ctl };
             let aux = at.point(s.t, &s.x, &mut s.i_guess, &mut s.k1)?;
             s.aux = aux;
             s.aux_valid = true;
@@ -89,13 +103,15 @@ impl Model {
             self.s.aux_valid = false;
         }
         self.ensure_aux()?;
+        let lv = self.link_view()?;
         let (sys, s) = (&self.sys, &mut self.s);
         let aux = &s.aux;
         let nz = &s.noise.held;
         let r = residual_vec(&s.x, nz);
         // The spacing error from the measured gap and speed.
         let e_m = aux.e + nz[noise::GAP] - sys.p.cacc.h * nz[noise::SPEED];
-        let v_m = aux.cell.v + nz[noise::VOLTAGE];
+        // The voltage sensor reads the attack ΔV too.
+        let v_m = aux.cell.v + nz[noise::VOLTAGE] + s.inputs.delta_v;
         let obs = Observation {
             time: s.t,
             e: e_m,
@@ -108,6 +124,15 @@ impl Model {
             u_external: s.inputs.u_rl,
             delta_a: s.inputs.delta_a,
             delta_i: s.inputs.delta_i,
+            r_link: lv.r_link,
+            r_u: lv.r_u,
+            u_req: aux.u_req,
+            link_lost: s.link.lost,
+            current_sensed: aux.current_sensed + nz[noise::CURRENT],
+            delta_w: s.inputs.delta_w,
+            delta_v: s.inputs.delta_v,
+            u_nominal: lv.u_nominal,
+            request_error: lv.request_error,
             kappa: sys.p.bms.kappa,
             residual_decay: sys.residual_decay,
             residual_gain: sys.residual_gain,
@@ -145,9 +170,12 @@ impl Model {
         t: f64,
         t_next: f64,
         seg: &Segment,
+        ctl: Option<Controller>,
         to_stop: bool,
     ) -> Result<Option<f64>, ModelError> {
         self.ensure_aux()?;
+        // The controller at the end point (the received data's next piece at a kink).
+        let ctl_next = if ctl.is_some() { self.controller(t_next)? } else { None };
         let (sys, s, w) = (&self.sys, &mut self.s, &mut *self.work);
         let h = sys.p.solver.internal_step;
         // A full internal step (its length off h only by the rounding of the time grid) uses the
@@ -182,7 +210,7 @@ impl Model {
         axpy(&mut xf, &x[..FAST], half, k1);
         let surf = map.stage_surfaces(cn, cp);
         let bases = map.stage_bases(2, &surf, &[i1, 0.0, 0.0]);
-        let lp = Loop { sys, seg: *seg, inp, u_rl, hold, noise: nz };
+        let lp = Loop { sys, seg: *seg, inp, u_rl, hold, noise: nz, ctl };
         let i2 = lp.stage(t + half, &xf, bases, &mut guess, &mut k2)?;
         axpy(&mut xf, &x[..FAST], half, &k2);
         let bases = map.stage_bases(3, &surf, &[i1, i2, 0.0]);
@@ -222,7 +250,7 @@ impl Model {
             if sys.leader.is_external() { *seg } else { sys.leader.segment(t_next, (inp.w_c, inp.a_c)) };
         let mut k1_next = [0.0; FAST];
         let hold_next = vehicle::holds(&sys.p.vehicle, &VehicleState::from_slice(&xs[VEH..VEH + 3]));
-        let at = Loop { seg: seg_next, hold: hold_next, ..lp };
+        let at = Loop { seg: seg_next, hold: hold_next, ctl: ctl_next, ..lp };
         let aux = at.point(t_next, xs, &mut guess, &mut k1_next)?;
         for (q, name) in
             [(aux.current, "battery current I"), (aux.cell.v, "terminal voltage V"), (xs[VEH], "gap d")]
