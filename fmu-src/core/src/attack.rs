@@ -195,8 +195,10 @@ pub struct Attack {
     pub replay: Vec<Replay>,
 }
 
+/// The channel's value: the profiles' sum from +0 (a channel without profiles is +0, as one
+/// whose profiles are all 0; `Iterator::sum` of no floats is −0).
 fn sum(profiles: &[Profile], t: f64) -> f64 {
-    profiles.iter().map(|p| p.value(t)).sum()
+    profiles.iter().fold(0.0, |s, p| s + p.value(t))
 }
 
 impl Attack {
@@ -206,15 +208,16 @@ impl Attack {
         Attack { delta_a: vec![step(delta_a)], delta_i: vec![step(delta_i)], ..Default::default() }
     }
 
-    /// (Δa, ΔI) at time t.
+    /// (Δa, ΔI) at time t (summed as they always were: −0 without profiles).
     pub fn value(&self, t: f64) -> (f64, f64) {
-        (sum(&self.delta_a, t), sum(&self.delta_i, t))
+        let channel = |ps: &[Profile]| ps.iter().map(|p| p.value(t)).sum();
+        (channel(&self.delta_a), channel(&self.delta_i))
     }
 
     /// Every attack input at time t (the others — leader and defender inputs — 0).
     pub fn inputs(&self, t: f64) -> Inputs {
         let (delta_a, delta_i) = self.value(t);
-        let replay: f64 = self.replay.iter().map(|r| r.delay(t)).sum();
+        let replay = self.replay.iter().fold(0.0, |s, r| s + r.delay(t));
         Inputs {
             delta_a,
             delta_i,

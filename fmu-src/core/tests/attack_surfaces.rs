@@ -17,6 +17,13 @@ fn bits(rows: &[Outputs]) -> Vec<u64> {
     rows.iter().flat_map(|o| SIGNALS.iter().map(move |s| (s.get)(o).to_bits())).collect()
 }
 
+/// Where two runs differ first (row time and signal), if they do.
+fn first_difference(a: &[Outputs], b: &[Outputs]) -> Option<(f64, &'static str)> {
+    a.iter().zip(b).find_map(|(x, y)| {
+        SIGNALS.iter().find(|s| (s.get)(x).to_bits() != (s.get)(y).to_bits()).map(|s| (x.time, s.name))
+    })
+}
+
 fn step(magnitude: f64, onset: f64, end: Option<f64>) -> Vec<Profile> {
     vec![Profile::Step { magnitude, onset, end }]
 }
@@ -29,7 +36,6 @@ fn case1() -> Scenario {
 #[test]
 fn neutral_inputs_and_any_link_settings_are_bitwise_the_model_without_them() {
     let (reference, _) = trace(&case1());
-    let reference = bits(&reference);
     // The link's parameters do nothing while no new input attacks; zero-magnitude profiles on
     // every new channel, a loss of zero, a delay of zero and a replay of the current time are
     // the neutral inputs.
@@ -49,7 +55,8 @@ fn neutral_inputs_and_any_link_settings_are_bitwise_the_model_without_them() {
     sc.attack.replay = vec![Replay { record: 40.0, at: 40.0, duration: 30.0 }];
     let (rows, r) = trace(&sc);
     assert!(r.error.is_none(), "{:?}", r.error);
-    assert!(bits(&rows) == reference, "neutral attack inputs changed the run");
+    assert_eq!(rows.len(), reference.len());
+    assert_eq!(first_difference(&rows, &reference), None, "neutral attack inputs changed the run");
     // Without Δa the coordinated attacker has nothing to integrate.
     let mut sc = Scenario { stop_time: 120.0, ..Scenario::nominal() };
     let (nominal, _) = trace(&sc);
@@ -107,7 +114,7 @@ fn the_coordinated_attacker_integrates_its_acceleration_attack() {
 
 /// The tampered controller's law u = k_p'(d − h'w − d_r) + k_d'(…) + a_c + Δa: under a constant
 /// Δa at cruise its error e' = d − h'w − d_r settles to −Δa/k_p'; a tampered headway moves the
-/// equilibrium gap to d_r + h'·w (the reported e, with the nominal h, to −δ_h·h·w). The
+/// equilibrium gap to d_r + h'·w (the reported e, with the nominal h, to +δ_h·h·w). The
 /// controller residual is the tampering's share of the request: (k_p' − k_p)·e there.
 #[test]
 fn tampered_gains_and_headway_move_the_equilibrium_as_the_cacc_law_says() {
@@ -128,7 +135,7 @@ fn tampered_gains_and_headway_move_the_equilibrium_as_the_cacc_law_says() {
     assert!(r.error.is_none(), "{:?}", r.error);
     let last = rows.last().unwrap();
     assert!((last.d - (sc.cacc.dr + 1.5 * h * v)).abs() < 1e-9, "d = {}", last.d);
-    assert!((last.e - (-0.5 * h * v)).abs() < 1e-9, "e = {}", last.e);
+    assert!((last.e - 0.5 * h * v).abs() < 1e-9, "e = {}", last.e);
     assert!((last.r_u - (-kp * 0.5 * h * v)).abs() < 1e-9, "r_u = {}", last.r_u);
 }
 
@@ -153,7 +160,8 @@ fn a_voltage_sensor_attack_scales_the_delivered_power_by_v_over_v_plus_dv() {
         }
         assert!(checked > 3000, "{checked} rows under attack");
         let before = rows.iter().rfind(|o| o.time < 20.0).unwrap();
-        let onset = rows.iter().find(|o| o.time >= 20.0).unwrap();
+        // The first row after the step where the attack was applied.
+        let onset = rows.iter().find(|o| o.time > 20.0 + 1e-9).unwrap();
         assert!(before.r_b.abs() < 1e-12);
         assert!((onset.r_b - dv).abs() < 2e-3 + 0.01 * di.abs(), "r_b = {} at the onset", onset.r_b);
     }
