@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="SecureCaev" guid="{d22fab1b-7e97-84eb-6a80-5ea8e5350b93}" description="Ego follower of a CACC platoon with a single-particle-model battery behind a BMS power loop, under acceleration (Delta_a) and current-sensor (Delta_I) attacks, with motion and battery residuals and a defender adding u_RL" version="0.1.0" license="Apache-2.0" generationTool="caev-fmu 0.1.0" variableNamingConvention="structured" numberOfEventIndicators="0">
+<fmiModelDescription fmiVersion="2.0" modelName="SecureCaev" guid="{0dee8403-fa4f-b8ac-c614-9f1da4f88856}" description="Ego follower of a CACC platoon with a single-particle-model battery behind a BMS power loop, under acceleration (Delta_a) and current-sensor (Delta_I) attacks and attacks on the communicated speed, the voltage sensor, the controller&apos;s parameters and the V2V link (jammed, delayed, replayed), with motion, battery, link and controller residuals and a defender adding u_RL" version="0.1.0" license="Apache-2.0" generationTool="caev-fmu 0.1.0" variableNamingConvention="structured" numberOfEventIndicators="0">
   <CoSimulation modelIdentifier="SecureCaev" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>
   <UnitDefinitions>
     <Unit name="1"/>
@@ -307,228 +307,324 @@
       <Integer start="0" min="0" max="1"/>
     </ScalarVariable>
     <!-- index 60 -->
+    <ScalarVariable name="link.packet_period" valueReference="60" description="Period of the V2V packet slots (where jamming can lose a packet)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="s" start="0.1" min="0.001" max="60.0"/>
+    </ScalarVariable>
+    <!-- index 61 -->
+    <ScalarVariable name="link.fallback" valueReference="61" description="What the controller does while packets are lost (0=hold, 1=acc). hold: Hold the last data received (speed and acceleration) until packets arrive again. acc: ACC from the ego&apos;s own sensors while packets are lost: radar gap and closing speed, no a_c feed-forward." causality="parameter" variability="fixed" initial="exact">
+      <Integer start="0" min="0" max="1"/>
+    </ScalarVariable>
+    <!-- index 62 -->
+    <ScalarVariable name="link.seed" valueReference="62" description="Seed of the packet-loss generator (xoshiro256**)" causality="parameter" variability="fixed" initial="exact">
+      <Integer start="1" min="0" max="2147483647"/>
+    </ScalarVariable>
+    <!-- index 63 -->
+    <ScalarVariable name="link.max_delay" valueReference="63" description="Largest allowed link delay attack.delay (for the external leader its inputs are kept for the last 256 communication steps)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="s" start="2.0" min="0.0"/>
+    </ScalarVariable>
+    <!-- index 64 -->
+    <ScalarVariable name="link.coordinated" valueReference="64" description="Speed attack on the link: 0 = independent (w_c + Delta_w), 1 = coordinated (w_c + Delta_w + the integral of Delta_a: a consistent speed/acceleration pair)" causality="parameter" variability="fixed" initial="exact">
+      <Integer start="0" min="0" max="1"/>
+    </ScalarVariable>
+    <!-- index 65 -->
     <ScalarVariable name="attack.delta_a" valueReference="100" description="Acceleration attack Delta_a, added to the communicated a_c" causality="input" variability="continuous">
       <Real unit="m/s2" start="0.0"/>
     </ScalarVariable>
-    <!-- index 61 -->
+    <!-- index 66 -->
     <ScalarVariable name="attack.delta_i" valueReference="101" description="Current-sensor attack Delta_I, added to the sensed battery current" causality="input" variability="continuous">
       <Real unit="A" start="0.0"/>
     </ScalarVariable>
-    <!-- index 62 -->
+    <!-- index 67 -->
     <ScalarVariable name="leader.w_c" valueReference="102" description="Predecessor speed w_c (used when leader.profile = 4, external)" causality="input" variability="continuous">
       <Real unit="m/s" start="0.0"/>
     </ScalarVariable>
-    <!-- index 63 -->
+    <!-- index 68 -->
     <ScalarVariable name="leader.a_c" valueReference="103" description="Predecessor acceleration a_c (used when leader.profile = 4, external)" causality="input" variability="continuous">
       <Real unit="m/s2" start="0.0"/>
     </ScalarVariable>
-    <!-- index 64 -->
+    <!-- index 69 -->
     <ScalarVariable name="defender.u_rl" valueReference="104" description="Defender action u_RL from an external agent (used when defender.mode = 4, sampled every T_s)" causality="input" variability="continuous">
       <Real unit="m/s2" start="0.0"/>
     </ScalarVariable>
-    <!-- index 65 -->
+    <!-- index 70 -->
+    <ScalarVariable name="attack.delta_w" valueReference="105" description="Speed attack Delta_w, added to the communicated w_c (with link.coordinated = 1 the attacker also adds its integrated Delta_a)" causality="input" variability="continuous">
+      <Real unit="m/s" start="0.0"/>
+    </ScalarVariable>
+    <!-- index 71 -->
+    <ScalarVariable name="attack.delta_v" valueReference="106" description="Voltage-sensor attack Delta_V, added to the sensed terminal voltage (the BMS power loop and the battery observer read it)" causality="input" variability="continuous">
+      <Real unit="V" start="0.0" min="-1.0" max="1.0"/>
+    </ScalarVariable>
+    <!-- index 72 -->
+    <ScalarVariable name="attack.delta_kp" valueReference="107" description="Tampering of the controller&apos;s proportional gain: it uses k_p*(1 + value); 0 = untampered (the motion estimator keeps the nominal k_p)" causality="input" variability="continuous">
+      <Real unit="1" start="0.0" min="-1.0" max="10.0"/>
+    </ScalarVariable>
+    <!-- index 73 -->
+    <ScalarVariable name="attack.delta_kd" valueReference="108" description="Tampering of the controller&apos;s derivative gain: it uses k_d*(1 + value); 0 = untampered (the motion estimator keeps the nominal k_d)" causality="input" variability="continuous">
+      <Real unit="1" start="0.0" min="-1.0" max="10.0"/>
+    </ScalarVariable>
+    <!-- index 74 -->
+    <ScalarVariable name="attack.delta_h" valueReference="109" description="Tampering of the controller&apos;s time headway: it uses h*(1 + value); 0 = untampered (the motion estimator keeps the nominal h)" causality="input" variability="continuous">
+      <Real unit="1" start="0.0" min="-1.0" max="10.0"/>
+    </ScalarVariable>
+    <!-- index 75 -->
+    <ScalarVariable name="attack.loss" valueReference="110" description="Jamming of the link: probability that a packet (every link.packet_period) is lost; 1 = every packet, 0 = the ideal link" causality="input" variability="continuous">
+      <Real unit="1" start="0.0" min="0.0" max="1.0"/>
+    </ScalarVariable>
+    <!-- index 76 -->
+    <ScalarVariable name="attack.delay" valueReference="111" description="Delay of the link: the controller receives the predecessor&apos;s data of t - delay (at most link.max_delay; a replay of a recorded window is a delay)" causality="input" variability="continuous">
+      <Real unit="s" start="0.0" min="0.0"/>
+    </ScalarVariable>
+    <!-- index 77 -->
     <ScalarVariable name="d" valueReference="1000" description="Gap to the predecessor d" causality="output" variability="continuous" initial="calculated">
       <Real unit="m"/>
     </ScalarVariable>
-    <!-- index 66 -->
+    <!-- index 78 -->
     <ScalarVariable name="w" valueReference="1001" description="Ego speed w" causality="output" variability="continuous" initial="calculated">
       <Real unit="m/s"/>
     </ScalarVariable>
-    <!-- index 67 -->
+    <!-- index 79 -->
     <ScalarVariable name="a" valueReference="1002" description="Ego acceleration a (the powertrain/brake actuator&apos;s, first-order lag of u)" causality="output" variability="continuous" initial="calculated">
       <Real unit="m/s2"/>
     </ScalarVariable>
-    <!-- index 68 -->
+    <!-- index 80 -->
     <ScalarVariable name="a_real" valueReference="1003" description="Realised acceleration dw/dt (0 while the brakes hold the car at standstill)" causality="output" variability="continuous" initial="calculated">
       <Real unit="m/s2"/>
     </ScalarVariable>
-    <!-- index 69 -->
+    <!-- index 81 -->
     <ScalarVariable name="e" valueReference="1004" description="Spacing error e = d - h*w - d_r" causality="output" variability="continuous" initial="calculated">
       <Real unit="m"/>
     </ScalarVariable>
-    <!-- index 70 -->
+    <!-- index 82 -->
     <ScalarVariable name="e_dot" valueReference="1005" description="Spacing-error rate de/dt = w_c - w - h*a" causality="output" variability="continuous" initial="calculated">
       <Real unit="m/s"/>
     </ScalarVariable>
-    <!-- index 71 -->
+    <!-- index 83 -->
     <ScalarVariable name="w_c" valueReference="1006" description="Predecessor speed w_c" causality="output" variability="continuous" initial="calculated">
       <Real unit="m/s"/>
     </ScalarVariable>
-    <!-- index 72 -->
+    <!-- index 84 -->
     <ScalarVariable name="a_c" valueReference="1007" description="Predecessor acceleration a_c (true, before the attack)" causality="output" variability="continuous" initial="calculated">
       <Real unit="m/s2"/>
     </ScalarVariable>
-    <!-- index 73 -->
+    <!-- index 85 -->
     <ScalarVariable name="delta_a" valueReference="1008" description="Acceleration attack Delta_a on the communicated a_c" causality="output" variability="continuous" initial="calculated">
       <Real unit="m/s2"/>
     </ScalarVariable>
-    <!-- index 74 -->
+    <!-- index 86 -->
     <ScalarVariable name="delta_i" valueReference="1009" description="Current-sensor attack Delta_I" causality="output" variability="continuous" initial="calculated">
       <Real unit="A"/>
     </ScalarVariable>
-    <!-- index 75 -->
+    <!-- index 87 -->
     <ScalarVariable name="u_req" valueReference="1010" description="CACC request u_req&apos; = kp*e + kd*de/dt + a_c + Delta_a" causality="output" variability="continuous" initial="calculated">
       <Real unit="m/s2"/>
     </ScalarVariable>
-    <!-- index 76 -->
+    <!-- index 88 -->
     <ScalarVariable name="u_rl" valueReference="1011" description="Defender action u_RL (zero-order hold)" causality="output" variability="discrete" initial="calculated">
       <Real unit="m/s2"/>
     </ScalarVariable>
-    <!-- index 77 -->
+    <!-- index 89 -->
     <ScalarVariable name="u_cmd" valueReference="1012" description="Command to the u/P converter u_cmd = u_req&apos; + u_RL" causality="output" variability="continuous" initial="calculated">
       <Real unit="m/s2"/>
     </ScalarVariable>
-    <!-- index 78 -->
+    <!-- index 90 -->
     <ScalarVariable name="p_req" valueReference="1013" description="Power request P_req = kappa*u_cmd" causality="output" variability="continuous" initial="calculated">
       <Real unit="W"/>
     </ScalarVariable>
-    <!-- index 79 -->
+    <!-- index 91 -->
     <ScalarVariable name="current" valueReference="1014" description="Battery current I (&gt; 0 discharge)" causality="output" variability="continuous" initial="calculated">
       <Real unit="A"/>
     </ScalarVariable>
-    <!-- index 80 -->
+    <!-- index 92 -->
     <ScalarVariable name="current_sensed" valueReference="1015" description="Sensed current I + Delta_I" causality="output" variability="continuous" initial="calculated">
       <Real unit="A"/>
     </ScalarVariable>
-    <!-- index 81 -->
+    <!-- index 93 -->
     <ScalarVariable name="voltage" valueReference="1016" description="Terminal voltage V" causality="output" variability="continuous" initial="calculated">
       <Real unit="V"/>
     </ScalarVariable>
-    <!-- index 82 -->
+    <!-- index 94 -->
     <ScalarVariable name="ocv" valueReference="1017" description="Open-circuit voltage at the surface stoichiometries" causality="output" variability="continuous" initial="calculated">
       <Real unit="V"/>
     </ScalarVariable>
-    <!-- index 83 -->
+    <!-- index 95 -->
     <ScalarVariable name="power" valueReference="1018" description="Delivered power P = V*I" causality="output" variability="continuous" initial="calculated">
       <Real unit="W"/>
     </ScalarVariable>
-    <!-- index 84 -->
+    <!-- index 96 -->
     <ScalarVariable name="u" valueReference="1019" description="Powertrain input u = P/kappa" causality="output" variability="continuous" initial="calculated">
       <Real unit="m/s2"/>
     </ScalarVariable>
-    <!-- index 85 -->
+    <!-- index 97 -->
     <ScalarVariable name="bms_limit" valueReference="1020" description="BMS current window active: 0 none, +1 discharge side (I_dis or V = v_min), -1 charge side (-I_ch or V = v_max)" causality="output" variability="continuous" initial="calculated">
       <Real unit="1"/>
     </ScalarVariable>
-    <!-- index 86 -->
+    <!-- index 98 -->
     <ScalarVariable name="cs_anode" valueReference="1021" description="Anode surface concentration c_a (the paper&apos;s anode concentration)" causality="output" variability="continuous" initial="calculated">
       <Real unit="mol/m3"/>
     </ScalarVariable>
-    <!-- index 87 -->
+    <!-- index 99 -->
     <ScalarVariable name="cs_cathode" valueReference="1022" description="Cathode surface concentration" causality="output" variability="continuous" initial="calculated">
       <Real unit="mol/m3"/>
     </ScalarVariable>
-    <!-- index 88 -->
+    <!-- index 100 -->
     <ScalarVariable name="soc" valueReference="1023" description="State of charge (anode mean stoichiometry on its 0-100 % window)" causality="output" variability="continuous" initial="calculated">
       <Real unit="1"/>
     </ScalarVariable>
-    <!-- index 89 -->
+    <!-- index 101 -->
     <ScalarVariable name="r_v_d" valueReference="1024" description="Motion residual, gap component d_m - d_hat (measured gap)" causality="output" variability="continuous" initial="calculated">
       <Real unit="m"/>
     </ScalarVariable>
-    <!-- index 90 -->
+    <!-- index 102 -->
     <ScalarVariable name="r_v_w" valueReference="1025" description="Motion residual, speed component w_m - w_hat (measured speed)" causality="output" variability="continuous" initial="calculated">
       <Real unit="m/s"/>
     </ScalarVariable>
-    <!-- index 91 -->
+    <!-- index 103 -->
     <ScalarVariable name="r_v" valueReference="1026" description="Motion residual r_v = a_m - a_hat (measured acceleration; the agent&apos;s observation)" causality="output" variability="continuous" initial="calculated">
       <Real unit="m/s2"/>
     </ScalarVariable>
-    <!-- index 92 -->
-    <ScalarVariable name="r_b" valueReference="1027" description="Battery residual r_b = V_m - V_hat (measured voltage)" causality="output" variability="continuous" initial="calculated">
+    <!-- index 104 -->
+    <ScalarVariable name="r_b" valueReference="1027" description="Battery residual r_b = V_m - V_hat (measured voltage, with the attack Delta_V)" causality="output" variability="continuous" initial="calculated">
       <Real unit="V"/>
     </ScalarVariable>
-    <!-- index 93 -->
+    <!-- index 105 -->
     <ScalarVariable name="v_hat" valueReference="1028" description="Battery observer&apos;s voltage V_hat" causality="output" variability="continuous" initial="calculated">
       <Real unit="V"/>
     </ScalarVariable>
-    <!-- index 94 -->
+    <!-- index 106 -->
     <ScalarVariable name="charge" valueReference="1029" description="Charge delivered since the start, integral of I dt" causality="output" variability="continuous" initial="calculated">
       <Real unit="C"/>
     </ScalarVariable>
-    <!-- index 95 -->
+    <!-- index 107 -->
     <ScalarVariable name="unsafe_gap" valueReference="1030" description="1 while d &lt; d_r" causality="output" variability="discrete" initial="calculated">
       <Real unit="1"/>
     </ScalarVariable>
-    <!-- index 96 -->
+    <!-- index 108 -->
     <ScalarVariable name="collision" valueReference="1031" description="1 once d &lt;= 0 has occurred" causality="output" variability="discrete" initial="calculated">
       <Real unit="1"/>
     </ScalarVariable>
-    <!-- index 97 -->
+    <!-- index 109 -->
     <ScalarVariable name="min_margin" valueReference="1032" description="Running min(d - d_r)" causality="output" variability="continuous" initial="calculated">
       <Real unit="m"/>
+    </ScalarVariable>
+    <!-- index 110 -->
+    <ScalarVariable name="delta_w" valueReference="1033" description="Speed attack Delta_w on the communicated w_c" causality="output" variability="continuous" initial="calculated">
+      <Real unit="m/s"/>
+    </ScalarVariable>
+    <!-- index 111 -->
+    <ScalarVariable name="delta_v" valueReference="1034" description="Voltage-sensor attack Delta_V" causality="output" variability="continuous" initial="calculated">
+      <Real unit="V"/>
+    </ScalarVariable>
+    <!-- index 112 -->
+    <ScalarVariable name="w_c_rx" valueReference="1035" description="Predecessor speed as received (delayed or held by the link, with Delta_w and the coordinated attacker&apos;s integrated Delta_a)" causality="output" variability="continuous" initial="calculated">
+      <Real unit="m/s"/>
+    </ScalarVariable>
+    <!-- index 113 -->
+    <ScalarVariable name="a_c_rx" valueReference="1036" description="Predecessor acceleration as received (delayed or held by the link, with Delta_a)" causality="output" variability="continuous" initial="calculated">
+      <Real unit="m/s2"/>
+    </ScalarVariable>
+    <!-- index 114 -->
+    <ScalarVariable name="link_lost" valueReference="1037" description="1 while the receiver misses the packets of the link" causality="output" variability="discrete" initial="calculated">
+      <Real unit="1"/>
+    </ScalarVariable>
+    <!-- index 115 -->
+    <ScalarVariable name="r_link_w" valueReference="1038" description="Link residual, speed: received w_c - locally predicted w_c" causality="output" variability="continuous" initial="calculated">
+      <Real unit="m/s"/>
+    </ScalarVariable>
+    <!-- index 116 -->
+    <ScalarVariable name="r_link_a" valueReference="1039" description="Link residual, acceleration: received a_c - locally predicted a_c" causality="output" variability="continuous" initial="calculated">
+      <Real unit="m/s2"/>
+    </ScalarVariable>
+    <!-- index 117 -->
+    <ScalarVariable name="r_u" valueReference="1040" description="Controller residual: the issued request u_req&apos; - the nominal CACC law (untampered k_p, k_d, h) on the measured signals and the received data" causality="output" variability="continuous" initial="calculated">
+      <Real unit="m/s2"/>
     </ScalarVariable>
   </ModelVariables>
   <ModelStructure>
     <Outputs>
-      <Unknown index="65" dependencies=""/>
-      <Unknown index="66" dependencies=""/>
-      <Unknown index="67" dependencies=""/>
-      <Unknown index="68" dependencies=""/>
-      <Unknown index="69" dependencies=""/>
-      <Unknown index="70" dependencies="62"/>
-      <Unknown index="71" dependencies="62"/>
-      <Unknown index="72" dependencies="63"/>
-      <Unknown index="73" dependencies="60"/>
-      <Unknown index="74" dependencies="61"/>
-      <Unknown index="75" dependencies="60 62 63"/>
-      <Unknown index="76" dependencies=""/>
-      <Unknown index="77" dependencies="60 62 63"/>
-      <Unknown index="78" dependencies="60 62 63"/>
-      <Unknown index="79" dependencies="60 61 62 63"/>
-      <Unknown index="80" dependencies="60 61 62 63"/>
-      <Unknown index="81" dependencies="60 61 62 63"/>
-      <Unknown index="82" dependencies="60 61 62 63"/>
-      <Unknown index="83" dependencies="60 61 62 63"/>
-      <Unknown index="84" dependencies="60 61 62 63"/>
-      <Unknown index="85" dependencies="60 61 62 63"/>
-      <Unknown index="86" dependencies="60 61 62 63"/>
-      <Unknown index="87" dependencies="60 61 62 63"/>
+      <Unknown index="77" dependencies=""/>
+      <Unknown index="78" dependencies=""/>
+      <Unknown index="79" dependencies=""/>
+      <Unknown index="80" dependencies=""/>
+      <Unknown index="81" dependencies=""/>
+      <Unknown index="82" dependencies="67"/>
+      <Unknown index="83" dependencies="67"/>
+      <Unknown index="84" dependencies="68"/>
+      <Unknown index="85" dependencies="65"/>
+      <Unknown index="86" dependencies="66"/>
+      <Unknown index="87" dependencies="65 67 68 70 72 73 74 76"/>
       <Unknown index="88" dependencies=""/>
-      <Unknown index="89" dependencies=""/>
-      <Unknown index="90" dependencies=""/>
-      <Unknown index="91" dependencies=""/>
-      <Unknown index="92" dependencies="60 61 62 63"/>
-      <Unknown index="93" dependencies="60 61 62 63"/>
-      <Unknown index="94" dependencies=""/>
-      <Unknown index="95" dependencies=""/>
-      <Unknown index="96" dependencies=""/>
-      <Unknown index="97" dependencies=""/>
+      <Unknown index="89" dependencies="65 67 68 70 72 73 74 76"/>
+      <Unknown index="90" dependencies="65 67 68 70 72 73 74 76"/>
+      <Unknown index="91" dependencies="65 66 67 68 70 71 72 73 74 76"/>
+      <Unknown index="92" dependencies="65 66 67 68 70 71 72 73 74 76"/>
+      <Unknown index="93" dependencies="65 66 67 68 70 71 72 73 74 76"/>
+      <Unknown index="94" dependencies="65 66 67 68 70 71 72 73 74 76"/>
+      <Unknown index="95" dependencies="65 66 67 68 70 71 72 73 74 76"/>
+      <Unknown index="96" dependencies="65 66 67 68 70 71 72 73 74 76"/>
+      <Unknown index="97" dependencies="65 66 67 68 70 71 72 73 74 76"/>
+      <Unknown index="98" dependencies="65 66 67 68 70 71 72 73 74 76"/>
+      <Unknown index="99" dependencies="65 66 67 68 70 71 72 73 74 76"/>
+      <Unknown index="100" dependencies=""/>
+      <Unknown index="101" dependencies=""/>
+      <Unknown index="102" dependencies=""/>
+      <Unknown index="103" dependencies=""/>
+      <Unknown index="104" dependencies="65 66 67 68 70 71 72 73 74 76"/>
+      <Unknown index="105" dependencies="65 66 67 68 70 71 72 73 74 76"/>
+      <Unknown index="106" dependencies=""/>
+      <Unknown index="107" dependencies=""/>
+      <Unknown index="108" dependencies=""/>
+      <Unknown index="109" dependencies=""/>
+      <Unknown index="110" dependencies="70"/>
+      <Unknown index="111" dependencies="71"/>
+      <Unknown index="112" dependencies="67 70 76"/>
+      <Unknown index="113" dependencies="65 68 76"/>
+      <Unknown index="114" dependencies=""/>
+      <Unknown index="115" dependencies="70 76"/>
+      <Unknown index="116" dependencies="65 76"/>
+      <Unknown index="117" dependencies="72 73 74"/>
     </Outputs>
     <InitialUnknowns>
-      <Unknown index="65" dependencies="1 4 34 35 36 62"/>
-      <Unknown index="66" dependencies="34 35 36 62"/>
-      <Unknown index="67" dependencies=""/>
-      <Unknown index="68" dependencies=""/>
-      <Unknown index="69" dependencies=""/>
-      <Unknown index="70" dependencies=""/>
-      <Unknown index="71" dependencies="34 35 36 62"/>
-      <Unknown index="72" dependencies="34 35 63"/>
-      <Unknown index="73" dependencies="60"/>
-      <Unknown index="74" dependencies="61"/>
-      <Unknown index="75" dependencies="34 35 60 63"/>
-      <Unknown index="76" dependencies=""/>
-      <Unknown index="77" dependencies="34 35 60 63"/>
-      <Unknown index="78" dependencies="29 34 35 60 63"/>
-      <Unknown index="79" dependencies="7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 27 28 29 30 34 35 60 61 63"/>
-      <Unknown index="80" dependencies="7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 27 28 29 30 34 35 60 61 63"/>
-      <Unknown index="81" dependencies="7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 27 28 29 30 34 35 60 61 63"/>
-      <Unknown index="82" dependencies="7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 27 28 29 30 34 35 60 61 63"/>
-      <Unknown index="83" dependencies="7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 27 28 29 30 34 35 60 61 63"/>
-      <Unknown index="84" dependencies="7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 27 28 29 30 34 35 60 61 63"/>
-      <Unknown index="85" dependencies=""/>
-      <Unknown index="86" dependencies="7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 27 28 29 30 34 35 60 61 63"/>
-      <Unknown index="87" dependencies="7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 27 28 29 30 34 35 60 61 63"/>
-      <Unknown index="88" dependencies="9 10 11 12 16 17 18 19 25 26"/>
-      <Unknown index="89" dependencies="45"/>
-      <Unknown index="90" dependencies="47"/>
-      <Unknown index="91" dependencies="49"/>
-      <Unknown index="92" dependencies="7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 27 28 29 30 34 35 55 57 60 61 63"/>
-      <Unknown index="93" dependencies="7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 27 28 29 30 34 35 57 60 61 63"/>
-      <Unknown index="94" dependencies=""/>
-      <Unknown index="95" dependencies="34 62"/>
-      <Unknown index="96" dependencies=""/>
-      <Unknown index="97" dependencies="1 34 35 36 62"/>
+      <Unknown index="77" dependencies="1 4 34 35 36 67"/>
+      <Unknown index="78" dependencies="34 35 36 67"/>
+      <Unknown index="79" dependencies=""/>
+      <Unknown index="80" dependencies=""/>
+      <Unknown index="81" dependencies=""/>
+      <Unknown index="82" dependencies=""/>
+      <Unknown index="83" dependencies="34 35 36 67"/>
+      <Unknown index="84" dependencies="34 35 68"/>
+      <Unknown index="85" dependencies="65"/>
+      <Unknown index="86" dependencies="66"/>
+      <Unknown index="87" dependencies="34 35 65 68 70 74 76"/>
+      <Unknown index="88" dependencies=""/>
+      <Unknown index="89" dependencies="34 35 65 68 70 74 76"/>
+      <Unknown index="90" dependencies="29 34 35 65 68 70 74 76"/>
+      <Unknown index="91" dependencies="7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 27 28 29 30 34 35 65 66 68 70 71 74 76"/>
+      <Unknown index="92" dependencies="7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 27 28 29 30 34 35 65 66 68 70 71 74 76"/>
+      <Unknown index="93" dependencies="7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 27 28 29 30 34 35 65 66 68 70 71 74 76"/>
+      <Unknown index="94" dependencies="7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 27 28 29 30 34 35 65 66 68 70 71 74 76"/>
+      <Unknown index="95" dependencies="7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 27 28 29 30 34 35 65 66 68 70 71 74 76"/>
+      <Unknown index="96" dependencies="7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 27 28 29 30 34 35 65 66 68 70 71 74 76"/>
+      <Unknown index="97" dependencies=""/>
+      <Unknown index="98" dependencies="7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 27 28 29 30 34 35 65 66 68 70 71 74 76"/>
+      <Unknown index="99" dependencies="7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 27 28 29 30 34 35 65 66 68 70 71 74 76"/>
+      <Unknown index="100" dependencies="9 10 11 12 16 17 18 19 25 26"/>
+      <Unknown index="101" dependencies="45"/>
+      <Unknown index="102" dependencies="47"/>
+      <Unknown index="103" dependencies="49"/>
+      <Unknown index="104" dependencies="7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 27 28 29 30 34 35 55 57 65 66 68 70 71 74 76"/>
+      <Unknown index="105" dependencies="7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 27 28 29 30 34 35 57 65 66 68 70 71 74 76"/>
+      <Unknown index="106" dependencies=""/>
+      <Unknown index="107" dependencies="34 67"/>
+      <Unknown index="108" dependencies=""/>
+      <Unknown index="109" dependencies="1 34 35 36 67"/>
+      <Unknown index="110" dependencies="70"/>
+      <Unknown index="111" dependencies="71"/>
+      <Unknown index="112" dependencies="34 35 36 67 70"/>
+      <Unknown index="113" dependencies="34 35 65 68 76"/>
+      <Unknown index="114" dependencies=""/>
+      <Unknown index="115" dependencies="51 70"/>
+      <Unknown index="116" dependencies="53 65 76"/>
+      <Unknown index="117" dependencies="45 47 49 74"/>
     </InitialUnknowns>
   </ModelStructure>
 </fmiModelDescription>

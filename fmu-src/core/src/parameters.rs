@@ -72,7 +72,7 @@ impl Parameter {
     }
 }
 
-/// Every scalar parameter, in declaration order (grouped by block as in [`Params`]).
+/// Every scalar parameter, in declaration order (grouped by block; the link's, added last, last).
 pub fn parameters() -> &'static [Parameter] {
     static TABLE: LazyLock<Vec<Parameter>> = LazyLock::new(table);
     &TABLE
@@ -243,6 +243,8 @@ fn table() -> Vec<Parameter> {
         real!(noise.voltage.bias, "V", FINITE, "Measurement noise: constant bias on the terminal voltage V"),
         real!(noise.current.sigma, "A", NON_NEGATIVE, "Measurement noise: standard deviation on the current sensor (observer input)"),
         real!(noise.current.bias, "A", FINITE, "Measurement noise: constant bias on the current sensor (observer input)"),
+        real!(solver.internal_step, "s", Range::left_open(0.0, 1.0), "Internal RK4 step (independent of the communication step)"),
+        enumeration!(solver.voltage_window, WindowPolicy, "When V leaves [v_min, v_max]"),
         real!(link.packet_period, "s", Range::closed(1e-3, 60.0), "Period of the V2V packet slots (where jamming can lose a packet)"),
         enumeration!(link.fallback, Fallback, "What the controller does while packets are lost"),
         Parameter {
@@ -257,8 +259,6 @@ fn table() -> Vec<Parameter> {
         },
         real!(link.max_delay, "s", NON_NEGATIVE, "Largest allowed link delay attack.delay (for the external leader its inputs are kept for the last 256 communication steps)"),
         switch!(link.coordinated, &["independent", "coordinated"], "Speed attack on the link: 0 = independent (w_c + Delta_w), 1 = coordinated (w_c + Delta_w + the integral of Delta_a: a consistent speed/acceleration pair)"),
-        real!(solver.internal_step, "s", Range::left_open(0.0, 1.0), "Internal RK4 step (independent of the communication step)"),
-        enumeration!(solver.voltage_window, WindowPolicy, "When V leaves [v_min, v_max]"),
     ]
 }
 

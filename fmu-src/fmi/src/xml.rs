@@ -10,8 +10,10 @@ use std::sync::LazyLock;
 pub const MODEL_IDENTIFIER: &str = "SecureCaev";
 pub const MODEL_NAME: &str = "SecureCaev";
 pub const DESCRIPTION: &str = "Ego follower of a CACC platoon with a single-particle-model battery \
-     behind a BMS power loop, under acceleration (Delta_a) and current-sensor (Delta_I) attacks, \
-     with motion and battery residuals and a defender adding u_RL";
+     behind a BMS power loop, under acceleration (Delta_a) and current-sensor (Delta_I) attacks \
+     and attacks on the communicated speed, the voltage sensor, the controller's parameters and \
+     the V2V link (jammed, delayed, replayed), with motion, battery, link and controller \
+     residuals and a defender adding u_RL";
 /// Default experiment: the 600-s US06 cycle at the paper's 0.01-s step.
 pub const DEFAULT_STOP_TIME: f64 = 600.0;
 pub const DEFAULT_STEP: f64 = 0.01;
