@@ -131,7 +131,7 @@ impl Defender for Baseline {
     }
 }
 
-/// Cancels the true disturbance at the sample (SPEC §7, §17.6). In the ideal power loop the
+/// Cancels the true disturbance at the sample (SPEC §7, §17.7). In the ideal power loop the
 /// BMS delivers `u = u_cmd·V/(V + ΔV) − (V/κ)ΔI`; making it the attack-free request u_nom, with
 /// `u_cmd = u_req' + u_RL` and `u_req' = u_nom + Δa + ε` (ε the request error of tampering and
 /// the link), gives `u_RL = −(Δa − (V/κ)ΔI) − ε + (u_nom + (V/κ)ΔI)·ΔV/V`: the paper's

@@ -321,7 +321,7 @@ fn out_of_range_attack_inputs_are_errors_naming_the_input_and_range() {
 }
 
 /// What each residual sees of each attack at steady cruise behind a constant-speed leader
-/// (SPEC §17.5). Undetectable by construction — every output the attack-free run's — are the
+/// (SPEC §17.6). Undetectable by construction — every output the attack-free run's — are the
 /// tampered gains k_p, k_d on an error-free trajectory (e = ė = 0: the gains multiply zero), and
 /// a jammed or delayed link of a constant leader (the held or delayed data are the true ones).
 /// A ΔV at cruise leaves the motion alone (the request is 0) but not r_b.
