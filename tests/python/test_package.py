@@ -1,6 +1,8 @@
-"""The `secure_caev` package (harness/python): the scenario runner against `caev simulate`, the
-CSV files the harness writes read by pandas and FMPy, and the README's "From Python" example."""
+"""The `secure_caev` package (harness/python): its vocabulary read from the model description,
+the scenario runner's checks, the CSV files the harness writes read by pandas and FMPy, and the
+README's "From Python" example. The scenario runner against `caev simulate`: test_scenarios.py."""
 
+import dataclasses
 import re
 import subprocess
 from pathlib import Path
@@ -11,6 +13,7 @@ import pytest
 from fmpy.util import read_csv
 
 from conftest import ROOT, cargo_run
+from secure_caev.model import Vocabulary
 from secure_caev.runs import ScenarioError, attack_value, integer_codes, load_scenario, run_scenario
 
 SCENARIOS = ROOT / "harness" / "scenarios"
@@ -23,6 +26,53 @@ def test_codes_come_from_the_fmu(fmu_path):
     assert codes["bms.mode"] == ["ideal", "literal"]
 
 
+def test_the_vocabulary_is_the_model_descriptions(fmu_path, model_description):
+    """Blocks, attack channels and ranges come from modelDescription.xml: every parameter's
+    block is a block, every `attack.*` input a channel, and the declared bounds are read."""
+    vocab = Vocabulary.of(fmu_path)
+    params = [v for v in model_description.modelVariables if v.causality == "parameter"]
+    assert list(vocab.parameters) == [v.name for v in params]
+    assert set(vocab.blocks) == {v.name.split(".")[0] for v in params}
+    assert {"cacc", "battery", "noise", "solver"} <= set(vocab.blocks)
+    inputs = [v.name for v in model_description.modelVariables if v.causality == "input"]
+    assert ["attack." + c for c in vocab.attack_channels] == [n for n in inputs if n.startswith("attack.")]
+    assert vocab.parameters_under("battery")[:2] == ["anode", "cathode"]
+    mode = vocab.parameters["defender.mode"]
+    assert (mode.min, mode.max) == (0, len(integer_codes(fmu_path)["defender.mode"]) - 1)
+    assert vocab.parameters["cacc.h"].min == 0 and vocab.parameters["cacc.h"].max == float("inf")
+
+
+def test_the_sweep_takes_its_defenders_from_the_fmu_and_keeps_to_the_declared_range(fmu_path):
+    from secure_caev import sweep
+
+    with pytest.raises(ValueError, match=r"defender.mode has no code 'clairvoyant'.*ppo_paper"):
+        sweep.Sweeper(fmu_path, "clairvoyant")
+    with pytest.raises(SystemExit):
+        sweep.main(["--fmu", fmu_path, "--defender", "clairvoyant"])
+    vocab = Vocabulary.of(fmu_path)
+    var = vocab.inputs["attack.delta_i"]
+    vocab.inputs[var.name] = dataclasses.replace(var, min=-30.0)
+    with pytest.raises(ValueError, match=r"delta_i = -50 is outside the declared range \[-30, inf\]"):
+        sweep.check_magnitude(vocab, "delta_i", 50.0)
+    sweep.check_magnitude(vocab, "delta_i", 30.0)
+    assert sweep.declared_upper(vocab, "delta_i") == 30.0 and sweep.declared_upper(vocab, "delta_a") == float("inf")
+
+
+def test_the_environment_refuses_attack_ranges_outside_the_declared_ones(fmu_path, monkeypatch):
+    pytest.importorskip("gymnasium")
+    from secure_caev import gym_env
+
+    class Narrow(Vocabulary):
+        def __init__(self, md):
+            super().__init__(md)
+            v = self.inputs["attack.delta_a"]
+            self.inputs[v.name] = dataclasses.replace(v, min=-5.0, max=5.0)
+
+    monkeypatch.setattr(gym_env, "Vocabulary", Narrow)
+    with pytest.raises(ValueError, match=r"attack range \[-12, 12\] of attack.delta_a is outside .*\[-5, 5\]"):
+        gym_env.SecureCaevEnv(fmu=fmu_path)
+
+
 def test_attack_profiles_add_up():
     a = load_scenario(SCENARIOS / "highway-ramp-sine.toml")["attack"]
     # ramp 0.2 /s from 30 s, capped at 12, ends at 200 s
@@ -32,26 +82,6 @@ def test_attack_profiles_add_up():
     # sine 10 A at 0.05 Hz from 60 s, plus a -15 A pulse of 5 s every 20 s on [150, 250)
     assert attack_value(a["delta_i"], 65.0) == pytest.approx(10.0, abs=1e-12)
     assert attack_value(a["delta_i"], 152.0) == pytest.approx(10.0 * np.sin(2 * np.pi * 0.05 * 92.0) - 15.0)
-
-
-@pytest.mark.parametrize("name", ["case1-baseline.toml", "highway-ramp-sine.toml"])
-def test_scenario_through_fmpy_equals_caev_simulate(name, fmu_path, tmp_path):
-    """The same scenario file through the FMU by FMPy and in-process by `caev simulate`: the
-    master is the same (inputs held over each output interval), so every common signal agrees
-    to round-off, and both time columns are the exact grid k*dt."""
-    out = tmp_path / "caev.csv"
-    cargo_run("simulate", str(SCENARIOS / name), "--out", str(out), stdout=subprocess.DEVNULL)
-    ref = pd.read_csv(out)
-    res = run_scenario(fmu_path, SCENARIOS / name)
-    assert len(res) == len(ref)
-    dt = load_scenario(SCENARIOS / name)["output_interval"]
-    k = np.arange(len(ref))
-    np.testing.assert_array_equal(ref["time"].to_numpy(), k * dt)
-    np.testing.assert_array_equal(res["time"], k * dt)
-    common = [n for n in res.dtype.names[1:] if n in ref.columns]
-    assert {"d", "e", "voltage", "min_margin", "u_rl"} <= set(common), common
-    for n in common:
-        np.testing.assert_allclose(res[n], ref[n].to_numpy(), rtol=1e-9, atol=1e-9, err_msg=n)
 
 
 def test_scenario_errors_name_the_field(fmu_path, tmp_path):

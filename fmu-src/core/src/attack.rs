@@ -6,8 +6,9 @@
 //!
 //! The model takes these as inputs of each step ([`Inputs`]); this module describes time
 //! profiles of them for scenario files, so an attack is data, not code. Every profile is zero
-//! outside `[onset, end)`; several profiles on one channel add up (the loss probability's sum is
-//! clipped to [0, 1] and the delay's to ≥ 0). A [`Replay`] of a recorded window is a delay.
+//! outside `[onset, end)`; several profiles on one channel add up (a sum outside the input's
+//! range, e.g. a loss probability above 1, is refused by the model when it takes it). A
+//! [`Replay`] of a recorded window is a delay.
 
 use crate::error::{check, ParamError, Range};
 use crate::model::Inputs;
@@ -226,8 +227,8 @@ impl Attack {
             delta_kp: sum(&self.delta_kp, t),
             delta_kd: sum(&self.delta_kd, t),
             delta_h: sum(&self.delta_h, t),
-            loss: sum(&self.loss, t).clamp(0.0, 1.0),
-            delay: (sum(&self.delay, t) + replay).max(0.0),
+            loss: sum(&self.loss, t),
+            delay: sum(&self.delay, t) + replay,
             ..Default::default()
         }
     }
@@ -273,7 +274,7 @@ mod tests {
             delta_kp: step(0.2),
             delta_kd: step(-0.3),
             delta_h: step(0.4),
-            loss: [step(0.7), step(0.6)].concat(),
+            loss: [step(0.7), step(0.2)].concat(),
             delay: step(0.25),
             replay: vec![Replay { record: 0.5, at: 1.5, duration: 1.0 }],
             ..Default::default()
@@ -283,7 +284,7 @@ mod tests {
         let i = a.inputs(1.6);
         assert_eq!(
             [i.delta_w, i.delta_v, i.delta_kp, i.delta_kd, i.delta_h, i.loss, i.delay],
-            [0.5, -0.1, 0.2, -0.3, 0.4, 1.0, 1.25]
+            [0.5, -0.1, 0.2, -0.3, 0.4, 0.8999999999999999, 1.25]
         );
         assert_eq!(a.inputs(2.2).delay, 1.0, "the replay alone");
         let bad = Attack { replay: vec![Replay { record: 3.0, at: 1.0, duration: 1.0 }], ..Default::default() };
