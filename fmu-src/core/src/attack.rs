@@ -287,9 +287,13 @@ mod tests {
             [0.5, -0.1, 0.2, -0.3, 0.4, 0.8999999999999999, 1.25]
         );
         assert_eq!(a.inputs(2.2).delay, 1.0, "the replay alone");
-        let bad = Attack { replay: vec![Replay { record: 3.0, at: 1.0, duration: 1.0 }], ..Default::default() };
+        let bad =
+            Attack { replay: vec![Replay { record: 3.0, at: 1.0, duration: 1.0 }], ..Default::default() };
         assert_eq!(bad.validate().unwrap_err().name, "attack.replay[0].at");
-        let bad = Attack { loss: vec![Profile::Pulse { amplitude: 1.0, period: 0.0, width: 0.1, onset: 0.0, end: None }], ..Default::default() };
+        let bad = Attack {
+            loss: vec![Profile::Pulse { amplitude: 1.0, period: 0.0, width: 0.1, onset: 0.0, end: None }],
+            ..Default::default()
+        };
         assert_eq!(bad.validate().unwrap_err().name, "attack.loss[0].period");
     }
 }

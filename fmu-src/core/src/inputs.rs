@@ -112,9 +112,10 @@ fn table() -> Vec<Input> {
             name: DELTA_W,
             unit: "m/s",
             range: finite,
-            description: "Speed attack Delta_w, added to the communicated w_c (with link.coordinated = 1 the \
+            description:
+                "Speed attack Delta_w, added to the communicated w_c (with link.coordinated = 1 the \
                           attacker also adds its integrated Delta_a)"
-                .into(),
+                    .into(),
             get: |i| i.delta_w,
             set: |i, v| i.delta_w = v,
         },
@@ -122,9 +123,10 @@ fn table() -> Vec<Input> {
             name: DELTA_V,
             unit: "V",
             range: Range::closed(-MAX_DELTA_V, MAX_DELTA_V),
-            description: "Voltage-sensor attack Delta_V, added to the sensed terminal voltage (the BMS power \
+            description:
+                "Voltage-sensor attack Delta_V, added to the sensed terminal voltage (the BMS power \
                           loop and the battery observer read it)"
-                .into(),
+                    .into(),
             get: |i| i.delta_v,
             set: |i, v| i.delta_v = v,
         },

@@ -52,7 +52,13 @@ pub struct LinkParams {
 
 impl Default for LinkParams {
     fn default() -> Self {
-        LinkParams { packet_period: 0.1, fallback: Fallback::Hold, seed: 1, max_delay: 2.0, coordinated: false }
+        LinkParams {
+            packet_period: 0.1,
+            fallback: Fallback::Hold,
+            seed: 1,
+            max_delay: 2.0,
+            coordinated: false,
+        }
     }
 }
 
@@ -111,14 +117,7 @@ pub struct History {
 
 impl Default for History {
     fn default() -> Self {
-        History {
-            t: [0.0; HISTORY],
-            w: [0.0; HISTORY],
-            a: [0.0; HISTORY],
-            head: 0,
-            len: 0,
-            dropped: false,
-        }
+        History { t: [0.0; HISTORY], w: [0.0; HISTORY], a: [0.0; HISTORY], head: 0, len: 0, dropped: false }
     }
 }
 
@@ -193,7 +192,9 @@ impl History {
             let j = self.slot(k);
             let (t, w, a) = (self.t[j], self.w[j], self.a[j]);
             if !(t.is_finite() && w.is_finite() && a.is_finite()) || !(t > last) {
-                return Err(format!("link history interval {k} ({t} s, {w} m/s, {a} m/s2) is not finite and increasing"));
+                return Err(format!(
+                    "link history interval {k} ({t} s, {w} m/s, {a} m/s2) is not finite and increasing"
+                ));
             }
             last = t;
         }

@@ -131,7 +131,6 @@ fn splitmix64(x: &mut u64) -> u64 {
     z ^ (z >> 31)
 }
 
-
 /// A xoshiro256** state seeded through SplitMix64 (never all zero).
 pub(crate) fn seeded(seed: u64) -> [u64; 4] {
     let mut sm = seed;
@@ -141,16 +140,16 @@ pub(crate) fn seeded(seed: u64) -> [u64; 4] {
 /// xoshiro256**: the next 64 random bits of the state `s`.
 #[inline]
 pub(crate) fn next_u64(s: &mut [u64; 4]) -> u64 {
-        let result = s[1].wrapping_mul(5).rotate_left(7).wrapping_mul(9);
-        let t = s[1] << 17;
-        s[2] ^= s[0];
-        s[3] ^= s[1];
-        s[1] ^= s[2];
-        s[0] ^= s[3];
-        s[2] ^= t;
-        s[3] = s[3].rotate_left(45);
-        result
-    }
+    let result = s[1].wrapping_mul(5).rotate_left(7).wrapping_mul(9);
+    let t = s[1] << 17;
+    s[2] ^= s[0];
+    s[3] ^= s[1];
+    s[1] ^= s[2];
+    s[0] ^= s[3];
+    s[2] ^= t;
+    s[3] = s[3].rotate_left(45);
+    result
+}
 
 impl NoiseState {
     /// The state at the start of a run: the generator seeded, the biases held.

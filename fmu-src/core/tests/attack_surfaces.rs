@@ -294,7 +294,10 @@ fn the_external_leader_is_delayed_from_its_input_history() {
     m.set_inputs(Inputs { w_c: 10.0, delay, ..Default::default() }).unwrap();
     m.initialize();
     let e = (0..1000)
-        .find_map(|k| m.step(0.001, Inputs { w_c: 10.0 + 0.001 * k as f64, a_c: 1.0, delay, ..Default::default() }).err())
+        .find_map(|k| {
+            m.step(0.001, Inputs { w_c: 10.0 + 0.001 * k as f64, a_c: 1.0, delay, ..Default::default() })
+                .err()
+        })
         .expect("the history runs out");
     assert!(matches!(e, ModelError::LinkHistory { capacity: 256, .. }), "{e}");
     assert!(e.to_string().contains("attack.delay"), "{e}");
@@ -366,7 +369,10 @@ fn each_residual_sees_what_its_construction_says() {
         if !seen.contains(&true) {
             // Undetectable by construction: the run is the attack-free one (up to the round-off
             // of the tampered gains times an error that is 0 to round-off).
-            let same = rows.iter().zip(&nominal).all(|(a, b)| (a.d - b.d).abs() < 1e-12 && (a.e - b.e).abs() < 1e-12);
+            let same = rows
+                .iter()
+                .zip(&nominal)
+                .all(|(a, b)| (a.d - b.d).abs() < 1e-12 && (a.e - b.e).abs() < 1e-12);
             assert!(same, "{name}: not the attack-free run");
         }
     }

@@ -25,7 +25,8 @@ fn window(i_ch: f64, i_dis: f64, v_min: f64, v_max: f64) -> CurrentWindow {
 
 /// Delivered power P = V·I and the side for a request (ideal loop, no attack).
 fn deliver(cell: &Cell, b: (f64, f64), w: &CurrentWindow, p_req: f64, delta_i: f64) -> (f64, f64, f64, i8) {
-    let (op, side) = solve_limited(cell, b, cell.current_domain(b), p_req, Sensors::current(delta_i), 0.0, 0.0, w);
+    let (op, side) =
+        solve_limited(cell, b, cell.current_domain(b), p_req, Sensors::current(delta_i), 0.0, 0.0, w);
     (op.current, op.eval.v, op.eval.v * op.current, side)
 }
 
@@ -86,7 +87,8 @@ fn an_infeasible_request_under_a_sensor_attack_saturates_instead_of_failing() {
     let (cell, b) = fresh_cell();
     let w = window(15.0, 30.0, 2.8, 4.2);
     // ΔI = −30 A: the BMS must discharge 30 A before the sensed power is even positive.
-    let (op, side) = solve_limited(&cell, b, cell.current_domain(b), 21.15, Sensors::current(-30.0), 0.0, 0.0, &w);
+    let (op, side) =
+        solve_limited(&cell, b, cell.current_domain(b), 21.15, Sensors::current(-30.0), 0.0, 0.0, &w);
     assert_eq!((op.current, side), (30.0, 1));
     assert!(op.eval.v > 2.8 && op.eval.v < 4.2);
 }

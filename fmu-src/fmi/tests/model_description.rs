@@ -212,8 +212,14 @@ fn declared_initial_dependencies_are_exactly_the_observed_ones() {
         vec![
             (us06, attack),
             (literal, attack),
-            (external, Inputs { delta_a: 0.5, delta_i: 1.0, w_c: 12.0, a_c: 0.7, u_rl: 0.3, ..Default::default() }),
-            (external, Inputs { delta_a: 0.2, delta_i: 0.5, w_c: -0.1, a_c: 0.0, u_rl: 0.0, ..Default::default() }),
+            (
+                external,
+                Inputs { delta_a: 0.5, delta_i: 1.0, w_c: 12.0, a_c: 0.7, u_rl: 0.3, ..Default::default() },
+            ),
+            (
+                external,
+                Inputs { delta_a: 0.2, delta_i: 0.5, w_c: -0.1, a_c: 0.0, u_rl: 0.0, ..Default::default() },
+            ),
             (constant, Inputs { delta_a: -1.0, delta_i: 0.5, ..Default::default() }),
         ]
     };

@@ -151,8 +151,20 @@ impl<'a> Reader<'a> {
 /// Append the inputs ([`INPUTS_LEN`] bytes), in the order of the input table.
 pub fn encode_inputs(i: &Inputs, w: &mut Writer) {
     // Exhaustive destructuring: a new input fails to compile here.
-    let Inputs { delta_a, delta_i, w_c, a_c, u_rl, delta_w, delta_v, delta_kp, delta_kd, delta_h, loss, delay } =
-        *i;
+    let Inputs {
+        delta_a,
+        delta_i,
+        w_c,
+        a_c,
+        u_rl,
+        delta_w,
+        delta_v,
+        delta_kp,
+        delta_kd,
+        delta_h,
+        loss,
+        delay,
+    } = *i;
     w.f64s(&[delta_a, delta_i, w_c, a_c, u_rl, delta_w, delta_v, delta_kp, delta_kd, delta_h, loss, delay]);
 }
 
@@ -194,7 +206,9 @@ fn decode_link(r: &mut Reader) -> Result<LinkState, CodecError> {
         *g = r.u64()?;
     }
     if l.rng == [0; 4] {
-        return Err("the packet-loss generator's state is all zero (not a state xoshiro256** can reach)".into());
+        return Err(
+            "the packet-loss generator's state is all zero (not a state xoshiro256** can reach)".into()
+        );
     }
     l.next_packet = r.u64()?;
     l.lost_packets = r.u64()?;
@@ -398,7 +412,11 @@ pub fn check_consistent(s: &State, params: &Params, t_start: f64) -> Result<(), 
         .into());
     }
     if s.inputs.delay > params.link.max_delay {
-        return Err(format!("input attack.delay = {} exceeds link.max_delay = {}", s.inputs.delay, params.link.max_delay).into());
+        return Err(format!(
+            "input attack.delay = {} exceeds link.max_delay = {}",
+            s.inputs.delay, params.link.max_delay
+        )
+        .into());
     }
     Ok(())
 }

@@ -174,7 +174,12 @@ impl Model {
         let max = self.sys.p.link.max_delay;
         if new.delay > max {
             let range = Range::closed(0.0, max);
-            return Err(ModelError::InputRange { name: DELAY, value: new.delay, range, bound: Some("link.max_delay") });
+            return Err(ModelError::InputRange {
+                name: DELAY,
+                value: new.delay,
+                range,
+                bound: Some("link.max_delay"),
+            });
         }
         let s = &mut self.s;
         if self.sys.p.link.coordinated {
@@ -227,7 +232,14 @@ impl Model {
         let measured = c.kp * (c.h * ns - ng) + c.kd * (ns + c.h * na);
         let u_nominal = c.control(a.e, a.e_dot, a.a_c, 0.0);
         let request_error = if ctl.is_some() { (a.u_req - i.delta_a) - u_nominal } else { 0.0 };
-        Ok(LinkView { w_rx, a_rx: a_raw + i.delta_a, r_link, r_u: tamper + measured, u_nominal, request_error })
+        Ok(LinkView {
+            w_rx,
+            a_rx: a_raw + i.delta_a,
+            r_link,
+            r_u: tamper + measured,
+            u_nominal,
+            request_error,
+        })
     }
 
     /// Packets the link has lost so far.
