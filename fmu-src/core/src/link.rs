@@ -191,7 +191,7 @@ impl History {
         for k in 0..self.len {
             let j = self.slot(k);
             let (t, w, a) = (self.t[j], self.w[j], self.a[j]);
-            if !(t.is_finite() && w.is_finite() && a.is_finite()) || !(t > last) {
+            if !(t.is_finite() && w.is_finite() && a.is_finite() && t > last) {
                 return Err(format!(
                     "link history interval {k} ({t} s, {w} m/s, {a} m/s2) is not finite and increasing"
                 ));
