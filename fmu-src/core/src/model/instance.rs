@@ -237,8 +237,12 @@ impl Model {
 
     /// Set the inputs for the following steps. Non-finite and out-of-range values are rejected.
     pub fn set_inputs(&mut self, inputs: Inputs) -> Result<(), ModelError> {
-        inputs.validate()?;
-        self.link_inputs(&inputs)?;
+        // Inputs equal to the held ones were checked when they were set (or decoded).
+        if inputs != self.s.inputs {
+            inputs.validate()?;
+            self.check_delay(&inputs)?;
+        }
+        self.link_inputs(&inputs);
         if inputs != self.s.inputs {
             self.s.inputs = inputs;
             self.s.aux_valid = false;

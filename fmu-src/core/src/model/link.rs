@@ -74,28 +74,46 @@ pub(super) struct LinkView {
 impl Model {
     /// The controller over a step starting at `t`, or `None` when nothing on its side is
     /// attacked (then the closed loop runs the nominal law, bitwise as without these surfaces).
+    #[inline]
     pub(super) fn controller(&self, t: f64) -> Result<Option<Controller>, ModelError> {
+        if self.nominal_controller() {
+            Ok(None)
+        } else {
+            self.attacked_controller(t).map(Some)
+        }
+    }
+
+    /// Whether nothing on the controller's side is attacked.
+    #[inline]
+    fn nominal_controller(&self) -> bool {
         let (p, s) = (&self.sys.p, &self.s);
         let i = &s.inputs;
-        let coordinated = p.link.coordinated && (s.link.drift != 0.0 || i.delta_a != 0.0);
-        let tampered = i.delta_kp != 0.0 || i.delta_kd != 0.0 || i.delta_h != 0.0;
-        if !(s.link.lost || self.delayed() || coordinated || tampered || i.delta_w != 0.0) {
-            return Ok(None);
-        }
+        let attacked = (i.delta_w != 0.0 || i.delta_kp != 0.0 || i.delta_kd != 0.0 || i.delta_h != 0.0)
+            | s.link.lost
+            | self.delayed()
+            | (p.link.coordinated && (s.link.drift != 0.0 || i.delta_a != 0.0));
+        !attacked
+    }
+
+    #[cold]
+    fn attacked_controller(&self, t: f64) -> Result<Controller, ModelError> {
+        let (p, s) = (&self.sys.p, &self.s);
+        let i = &s.inputs;
         let rx = if s.link.lost { Piece::held(s.t_inputs, s.link.held) } else { self.stream(t)? };
         let (dw0, dw_rate) =
             if p.link.coordinated { (i.delta_w + s.link.drift, i.delta_a) } else { (i.delta_w, 0.0) };
-        Ok(Some(Controller {
+        Ok(Controller {
             cacc: p.cacc.tampered(i.delta_kp, i.delta_kd, i.delta_h),
             acc: s.link.lost && p.link.fallback == Fallback::Acc,
             rx,
             dw0,
             dw_rate,
             t_in: s.t_inputs,
-        }))
+        })
     }
 
     /// Whether the link delays the data (a delay changes nothing for a constant leader).
+    #[inline]
     fn delayed(&self) -> bool {
         self.s.inputs.delay != 0.0 && self.sys.p.leader.profile != LeaderProfile::Constant
     }
@@ -137,11 +155,17 @@ impl Model {
 
     /// The next packet slot to process while the link can lose packets (+inf while it cannot);
     /// brings the slot counter up to the present after a lossless stretch.
+    #[inline]
     pub(super) fn next_link_slot(&mut self) -> f64 {
-        let s = &mut self.s;
-        if !(s.inputs.loss > 0.0 || s.link.lost) {
+        if !(self.s.inputs.loss > 0.0 || self.s.link.lost) {
             return f64::INFINITY;
         }
+        self.slot_due()
+    }
+
+    #[cold]
+    fn slot_due(&mut self) -> f64 {
+        let s = &mut self.s;
         let (t0, period) = (self.sys.t_start, self.sys.p.link.packet_period);
         let due = ((s.t - t0) / period - 1e-9).ceil().max(0.0) as u64;
         s.link.next_packet = s.link.next_packet.max(due);
@@ -168,9 +192,8 @@ impl Model {
         Ok(())
     }
 
-    /// Before new inputs take effect at the current time: the delay's bound, the coordinated
-    /// attacker's accumulated speed offset, the external leader's history.
-    pub(super) fn link_inputs(&mut self, new: &Inputs) -> Result<(), ModelError> {
+    /// The delay's bound `link.max_delay`.
+    pub(super) fn check_delay(&self, new: &Inputs) -> Result<(), ModelError> {
         let max = self.sys.p.link.max_delay;
         if new.delay > max {
             let range = Range::closed(0.0, max);
@@ -181,6 +204,13 @@ impl Model {
                 bound: Some("link.max_delay"),
             });
         }
+        Ok(())
+    }
+
+    /// Before new inputs take effect at the current time: the coordinated attacker's
+    /// accumulated speed offset, the external leader's history.
+    #[inline]
+    pub(super) fn link_inputs(&mut self, new: &Inputs) {
         let s = &mut self.s;
         if self.sys.p.link.coordinated {
             s.link.drift += s.inputs.delta_a * (s.t - s.t_inputs);
@@ -188,7 +218,6 @@ impl Model {
         if self.sys.leader.is_external() {
             s.link.history.push(s.t, new.w_c, new.a_c);
         }
-        Ok(())
     }
 
     /// The link's state at the start of a run (with the external leader's first interval).
