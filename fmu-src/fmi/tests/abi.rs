@@ -501,6 +501,10 @@ fn deserialize_rejects_tampered_blobs_with_a_reason() {
     let mut b = blob.clone();
     b[8] = 9;
     cases.push((b, "version 9"));
+    // A state of the previous format (without the link's fields) is refused, not misread.
+    let mut b = blob.clone();
+    b[8] = 4;
+    cases.push((b, "version 4 is not supported"));
     let mut b = blob.clone();
     let last = b.len() - 1;
     b[last] ^= 1;
