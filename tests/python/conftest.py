@@ -2,6 +2,9 @@
 
 The FMU is built once per session with `cargo run --release -p caev-harness -- pack`
 unless the environment variable CAEV_FMU names an existing .fmu.
+
+Tests marked `slow` (minutes: the Stable-Baselines3 training run) are skipped unless pytest is
+given `--run-slow`.
 """
 
 import os
@@ -13,6 +16,23 @@ import pytest
 
 ROOT = Path(__file__).resolve().parents[2]
 DATA = Path(__file__).resolve().parent / "data"
+
+
+def pytest_addoption(parser):
+    parser.addoption("--run-slow", action="store_true", help="also run the tests marked slow (minutes each)")
+
+
+def pytest_configure(config):
+    config.addinivalue_line("markers", "slow: minutes long; skipped unless pytest is given --run-slow")
+
+
+def pytest_collection_modifyitems(config, items):
+    if config.getoption("--run-slow"):
+        return
+    skip = pytest.mark.skip(reason="slow: run with --run-slow")
+    for item in items:
+        if "slow" in item.keywords:
+            item.add_marker(skip)
 
 
 def cargo_run(*args, **kw):

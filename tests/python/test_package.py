@@ -1,6 +1,7 @@
 """The `secure_caev` package (harness/python): its vocabulary read from the model description,
-the scenario runner's checks, the CSV files the harness writes read by pandas and FMPy, and the
-README's "From Python" example. The scenario runner against `caev simulate`: test_scenarios.py."""
+the scenario runner's checks and the CSV files the harness writes read by pandas and FMPy. The
+scenario runner against `caev simulate`: test_scenarios.py; the installed package and the
+README's "From Python" example: test_install.py."""
 
 import dataclasses
 import re
@@ -135,20 +136,3 @@ def test_pandas_and_fmpy_read_caev_simulate(tmp_path):
     header = out.read_text().splitlines()[0].split(",")
     f = check_plain_csv(out, header)
     np.testing.assert_array_equal(f["time"].to_numpy(), np.arange(len(f)) * 0.01)
-
-
-def readme_example():
-    text = (ROOT / "README.md").read_text()
-    section = text.split("## From Python", 1)[1]
-    return re.search(r"```python\n(.*?)```", section, re.S).group(1)
-
-
-def test_readme_from_python_example_runs(fmu_path, monkeypatch, capsys):
-    code = readme_example()
-    assert "dist/SecureCaev.fmu" in code and 'gymnasium.make("SecureCaev-v0"' in code
-    monkeypatch.chdir(ROOT)
-    exec(compile(code.replace("dist/SecureCaev.fmu", fmu_path), "README.md", "exec"), {})
-    printed = capsys.readouterr().out
-    # Case 1 with the baseline defender: no collision, but d < d_r at the initial standstill.
-    margin = float(re.search(r"min\(d - d_r\) = (-?\d+\.\d+) m", printed).group(1))
-    assert -2.0 < margin < 0.0, printed

@@ -1,16 +1,25 @@
-"""Python side of the Secure CAEV FMU (the FMI 2.0 Co-Simulation unit built by ``caev pack``).
+"""Python side of the Secure CAEV FMU (the FMI 2.0 Co-Simulation unit built by ``caev pack``),
+with the FMU for this platform, the scenario files and the golden cases in the package.
 
+- :func:`paths` (:mod:`secure_caev.files`): where the package's FMU, scenario files and golden
+  cases are (``paths().fmu``, ``paths().scenarios["case1-baseline"]``, ``paths().golden[…]``);
 - :mod:`secure_caev.gym_env`: :class:`SecureCaevEnv`, the Gymnasium environment over the FMU,
-  registered as ``"SecureCaev-v0"`` (``gymnasium.make("SecureCaev-v0", fmu="dist/SecureCaev.fmu")``);
+  registered as ``"SecureCaev-v0"`` (``gymnasium.make("SecureCaev-v0")``; the ``gym`` extra);
+- :mod:`secure_caev.runs`: run scenario files (TOML/JSON, the schema of ``caev simulate``) and
+  golden cases through any FMU with FMPy;
 - :mod:`secure_caev.model`: the FMU's vocabulary read from its ``modelDescription.xml``
   (parameters, inputs and their declared ranges, scenario blocks, attack channels);
-- :mod:`secure_caev.runs`: run the project's scenario files (TOML/JSON, the schema of
-  ``caev simulate``) and golden cases (``tests/golden/<case>/``) through any FMU with FMPy;
+- :mod:`secure_caev.fmu`: one FMU instance whose log messages go to Python's ``logging``;
 - :mod:`secure_caev.sweep`: the Case-2 attack-limit bisection by FMPy
-  (``python -m secure_caev.sweep --help``).
+  (``python -m secure_caev.sweep --help``);
+- :mod:`secure_caev.campaign`, :mod:`secure_caev.ray_driver`: attack campaigns with the ``caev``
+  binary, on Ray (the ``campaign`` extra).
 """
 
+from secure_caev.files import paths
+
 __version__ = "0.1.0"
+__all__ = ["ENV_ID", "paths"]
 
 ENV_ID = "SecureCaev-v0"
 

@@ -1,77 +1,117 @@
-"""A Gymnasium environment over the SecureCaev FMU (FMI 2.0 Co-Simulation) through FMPy.
+"""A Gymnasium environment over the SecureCaev FMU (FMI 2.0 Co-Simulation) through FMPy, made
+to be trained on by RL libraries as they are (Stable-Baselines3 PPO with its defaults:
+``harness/python/examples/train_sb3_ppo.py``).
 
     import gymnasium, secure_caev
-    env = gymnasium.make("SecureCaev-v0", fmu="dist/SecureCaev.fmu")
+    env = gymnasium.make("SecureCaev-v0")          # the FMU the package carries; fmu=PATH for another
     obs, info = env.reset(seed=0)
     obs, reward, terminated, truncated, info = env.step(env.action_space.sample())
-
-The paper's defender problem (docs/SPEC.md §7):
-  observation  [e, r_v]        FMU outputs: spacing error [m], motion residual [m/s2]
-  action       u_RL in [a_min, a_max] = [-10, 10] m/s2, into the FMU input `defender.u_rl`
-               with `defender.mode = 4` (external: the core reads the input at every agent
-               sample and holds it, zero-order hold)
-  agent step   T_s = `defender.sample_time` (0.1 s) = T_s / comm_step FMU doSteps of 0.01 s
-  reward       +10 if |e| <= 1 m else -1000 (the paper's; also info["paper_reward"]);
-               reward_scale multiplies the returned reward only
-  episode      an attack scenario drawn from the seeded np_random: with probability
-               p_nominal no attack, else steps delta_a ~ U[-12, 12] m/s2 and delta_i ~ U[-30, 30] A
-               from onset ~ U[0, 30] s (inputs `attack.delta_a`, `attack.delta_i`, set before every
-               doStep); truncated after max_episode_steps agent steps (300 = the paper's);
-               terminated on a collision (d <= 0) or when the FMU cannot complete a step
-               (fmi2Discard/Error; info["fmu_error"]).
-  reset        restores the FMU state saved right after initialization (fmi2GetFMUstate once,
-               fmi2SetFMUstate on every reset); the instance is never re-created.
-  options      reset(options={"delta_a": .., "delta_i": .., "onset": ..}) forces a scenario.
 """
 
-import shutil
-import tempfile
+import math
 
 import gymnasium
 import numpy as np
-from fmpy import extract, read_model_description
+from fmpy import read_model_description
 from fmpy.fmi1 import FMICallException
-from fmpy.fmi2 import FMU2Slave
 
+from secure_caev.fmu import Instance
 from secure_caev.model import Vocabulary
+from secure_caev.runs import checked_start_values, integer_codes
 
 ACTION_INPUT = "defender.u_rl"
-EXTERNAL_MODE = 4
+# The name of the FMU's `defender.mode` code whose u_RL is the input ACTION_INPUT.
+EXTERNAL = "external"
 REQUIRED = ["e", "r_v", "d", "min_margin", "u_rl", "attack.delta_a", "attack.delta_i",
             "defender.mode", "defender.sample_time", "defender.a_min", "defender.a_max"]
+# The observation box: |e| <= 100 m, |r_v| <= 100 m/s^2 (observations are clipped to it).
+OBS_HIGH = (100.0, 100.0)
+# The returned reward is the paper's times this (+0.01 / -1 per agent step).
+REWARD_SCALE = 1e-3
+OPTIONS = ("delta_a", "delta_i", "onset")
 
 
-def check_model_description(md, action_input=ACTION_INPUT, defender_mode=EXTERNAL_MODE):
+def external_mode(fmu, model_description=None):
+    """The FMU's `defender.mode` code named EXTERNAL (its documentation names the codes)."""
+    modes = integer_codes(fmu).get("defender.mode", [])
+    if EXTERNAL not in modes:
+        raise RuntimeError(f"{fmu}: defender.mode has no code {EXTERNAL!r} (codes: {modes}); the "
+                           f"environment needs the FMU's external defender, which reads {ACTION_INPUT}")
+    return modes.index(EXTERNAL)
+
+
+def check_model_description(md, action_input=ACTION_INPUT):
     """Raise a clear error if the FMU cannot be driven by an external agent."""
     by_name = {v.name: v for v in md.modelVariables}
     missing = [n for n in REQUIRED + [action_input] if n not in by_name]
     if missing:
         raise RuntimeError(
             f"the FMU's modelDescription.xml lacks {', '.join(missing)}; the external-agent "
-            f"environment needs the input {action_input!r} with defender.mode = {defender_mode} "
+            f"environment needs the input {action_input!r} and an external defender.mode "
             "(rebuild/pack the FMU from a tree that has it)")
     v = by_name[action_input]
     if v.causality != "input" or v.type != "Real":
         raise RuntimeError(f"{action_input} must be a Real input, is {v.type} {v.causality}")
-    mode = by_name["defender.mode"]
-    if mode.max is not None and int(mode.max) < defender_mode:
-        raise RuntimeError(f"defender.mode allows at most {mode.max}; external mode {defender_mode} is missing")
     return by_name
 
 
 class SecureCaevEnv(gymnasium.Env):
+    """The paper's defender problem (docs/SPEC.md §7) over the FMU with its external defender
+    (``defender.mode = external``): the agent's action is the FMU input ``defender.u_rl``.
+
+    Spaces
+        action       ``Box(-1, 1, (1,), float32)``; a ∈ [−1, 1] is scaled linearly onto
+                     u_RL ∈ [a_min, a_max] (the FMU's ``defender.a_min``/``defender.a_max``,
+                     [−10, 10] m/s² by default): u = a_min + (a + 1)·(a_max − a_min)/2, a
+                     clipped to [−1, 1] first. The FMU reads u at the agent sample and holds it.
+        observation  ``Box(-OBS_HIGH, OBS_HIGH, (2,), float32)``: [e, r_v], the FMU outputs spacing
+                     error [m] and motion residual [m/s²], clipped to |e| ≤ 100 m,
+                     |r_v| ≤ 100 m/s² (``obs_high``); ``info`` has them unclipped.
+    Step
+        one agent sample T_s = ``defender.sample_time`` (0.1 s), T_s / comm_step FMU steps
+        of ``comm_step`` (0.01 s), attack inputs set before every FMU step.
+    Reward
+        ``reward_scale`` × the paper's reward (+10 if |e| ≤ 1 m after the step else −1000);
+        ``reward_scale = 1e-3`` by default (+0.01 / −1), the scale at which Stable-Baselines3's
+        default PPO learns. ``info["paper_reward"]`` is always the paper's, unscaled.
+    Episode
+        starts at t = 0 (the FMU state saved after initialization, restored by
+        fmi2SetFMUstate on every reset) with an attack drawn from the seeded ``np_random``: none
+        with probability ``p_nominal``, else steps Δa ~ U(``delta_a_range``) m/s² and
+        ΔI ~ U(``delta_i_range``) A from an onset ~ U(``onset_range``) s;
+        ``reset(options={"delta_a": …, "delta_i": …, "onset": …})`` forces any of the three.
+        Ends ``terminated`` on a collision (d ≤ 0) or a step the FMU cannot complete
+        (``info["fmu_error"]``; step() then needs a reset()), ``truncated`` after
+        ``max_episode_steps`` agent steps (300 = 30 s, the paper's).
+    Options
+        ``start_values``: the FMU's parameters by dotted name (as in a scenario file; a code's
+        name or number; checked against the declared range); ``defender.mode`` is the
+        environment's own and refused. ``log_categories``: the FMU's log categories to switch
+        on (all off by default; messages go to the logger ``secure_caev.fmu``).
+    """
+
     metadata = {"render_modes": []}
 
-    def __init__(self, fmu="dist/SecureCaev.fmu", max_episode_steps=300, comm_step=0.01,
+    def __init__(self, fmu=None, max_episode_steps=300, comm_step=0.01,
                  delta_a_range=(-12.0, 12.0), delta_i_range=(-30.0, 30.0), onset_range=(0.0, 30.0),
-                 p_nominal=0.1, reward_scale=1.0, start_values=None,
-                 action_input=ACTION_INPUT, defender_mode=EXTERNAL_MODE):
+                 p_nominal=0.1, reward_scale=REWARD_SCALE, obs_high=OBS_HIGH, start_values=None,
+                 log_categories=(), action_input=ACTION_INPUT):
         super().__init__()
+        if fmu is None:
+            from secure_caev.files import paths
+
+            fmu = paths().fmu
         fmu_path = str(fmu)
         self.md = read_model_description(fmu_path)
-        by_name = check_model_description(self.md, action_input, defender_mode)
+        by_name = check_model_description(self.md, action_input)
         self.vr = {n: v.valueReference for n, v in by_name.items()}
-        start_values = dict(start_values or {})
+        vocab = Vocabulary(self.md)
+        codes = integer_codes(fmu_path)
+        self.external_mode = external_mode(fmu_path)
+        reserved = {"defender.mode": f"the environment sets it to {EXTERNAL} (code {self.external_mode}) so "
+                                     f"that the agent's action is u_RL; other defenders run through "
+                                     "secure_caev.runs or `caev simulate`"}
+        start_values = checked_start_values(dict(start_values or {}), vocab, codes, "start_values", reserved)
         start = lambda n: float(start_values.get(n, by_name[n].start))  # noqa: E731
 
         self.h = comm_step
@@ -82,16 +122,19 @@ class SecureCaevEnv(gymnasium.Env):
         self.a_min, self.a_max = start("defender.a_min"), start("defender.a_max")
         self.max_episode_steps = max_episode_steps
         self.delta_a_range, self.delta_i_range, self.onset_range = delta_a_range, delta_i_range, onset_range
-        vocab = Vocabulary(self.md)
         for name, (lo, hi) in (("attack.delta_a", delta_a_range), ("attack.delta_i", delta_i_range)):
             var = vocab.inputs[name]
             if not (var.in_range(lo) and var.in_range(hi)):
                 raise ValueError(f"the attack range [{lo:g}, {hi:g}] of {name} is outside the FMU's declared "
                                  f"range {var.range_text()}")
-        self.p_nominal, self.reward_scale = p_nominal, reward_scale
+        self.p_nominal, self.reward_scale = p_nominal, float(reward_scale)
+        self._vocab = vocab
 
-        self.observation_space = gymnasium.spaces.Box(-np.inf, np.inf, shape=(2,), dtype=np.float64)
-        self.action_space = gymnasium.spaces.Box(self.a_min, self.a_max, shape=(1,), dtype=np.float32)
+        high = np.asarray(obs_high, dtype=np.float32)
+        if high.shape != (2,) or not np.all(np.isfinite(high) & (high > 0)):
+            raise ValueError(f"obs_high {obs_high!r}: need two finite positive bounds (|e| [m], |r_v| [m/s2])")
+        self.observation_space = gymnasium.spaces.Box(-high, high, shape=(2,), dtype=np.float32)
+        self.action_space = gymnasium.spaces.Box(-1.0, 1.0, shape=(1,), dtype=np.float32)
 
         self._vr_obs = [self.vr["e"], self.vr["r_v"]]
         self._vr_info = [self.vr["d"], self.vr["min_margin"], self.vr["u_rl"]]
@@ -99,20 +142,18 @@ class SecureCaevEnv(gymnasium.Env):
         self._vr_action = [self.vr[action_input]]
 
         # One instance for the environment's lifetime; its post-initialization state is kept.
-        self._unzipdir = extract(fmu_path, tempfile.mkdtemp(prefix="caev_gym_"))
-        self.fmu = FMU2Slave(guid=self.md.guid, unzipDirectory=self._unzipdir,
-                             modelIdentifier=self.md.coSimulation.modelIdentifier, instanceName="caev_gym")
-        self.fmu.instantiate()
+        self._instance = Instance(fmu_path, "caev_gym", log_categories, self.md)
+        self.fmu = self._instance.slave
         self.fmu.setupExperiment(startTime=0.0)
-        self.fmu.setInteger([self.vr["defender.mode"]], [defender_mode])
+        self.fmu.setInteger([self.vr["defender.mode"]], [self.external_mode])
         for name, value in start_values.items():
-            var = by_name[name]
+            var = vocab.parameters[name]
             if var.type in ("Integer", "Enumeration"):
-                self.fmu.setInteger([var.valueReference], [int(value)])
+                self.fmu.setInteger([var.value_reference], [int(value)])
             elif var.type == "Boolean":
-                self.fmu.setBoolean([var.valueReference], [bool(value)])
+                self.fmu.setBoolean([var.value_reference], [bool(value)])
             else:
-                self.fmu.setReal([var.valueReference], [float(value)])
+                self.fmu.setReal([var.value_reference], [float(value)])
         self.fmu.enterInitializationMode()
         self.fmu.setReal(self._vr_attack + self._vr_action, [0.0, 0.0, 0.0])
         self.fmu.exitInitializationMode()
@@ -121,6 +162,17 @@ class SecureCaevEnv(gymnasium.Env):
         self._steps = 0      # agent steps in this episode
         self._failed = False
         self.scenario = {"delta_a": 0.0, "delta_i": 0.0, "onset": 0.0}
+
+    # -- scaling --------------------------------------------------------------------------
+    def u_of(self, action):
+        """u_RL [m/s2] of a normalised action in [-1, 1] (clipped first)."""
+        a = float(np.clip(np.asarray(action, dtype=np.float64).reshape(-1)[0], -1.0, 1.0))
+        return self.a_min + (a + 1.0) * 0.5 * (self.a_max - self.a_min)
+
+    def action_of(self, u):
+        """The normalised action whose u_RL is `u` (the inverse of u_of within the bounds)."""
+        a = 2.0 * (float(u) - self.a_min) / (self.a_max - self.a_min) - 1.0
+        return np.array([a], dtype=np.float32)
 
     # -- scenario -------------------------------------------------------------------------
     def _draw_scenario(self):
@@ -131,6 +183,27 @@ class SecureCaevEnv(gymnasium.Env):
                 "delta_i": float(rng.uniform(*self.delta_i_range)),
                 "onset": float(rng.uniform(*self.onset_range))}
 
+    def _forced(self, options):
+        unknown = [k for k in options if k not in OPTIONS]
+        if unknown:
+            raise ValueError(f"reset(options=...): unknown option(s) {', '.join(map(repr, unknown))} "
+                             f"(allowed: {', '.join(OPTIONS)})")
+        out = {}
+        for k, v in options.items():
+            try:
+                x = float(v)
+            except (TypeError, ValueError):
+                raise ValueError(f"reset(options=...): {k} = {v!r} must be a number") from None
+            if not math.isfinite(x) or (k == "onset" and x < 0):
+                raise ValueError(f"reset(options=...): {k} = {v!r} must be finite{' and >= 0' if k == 'onset' else ''}")
+            if k != "onset":
+                var = self._vocab.attack_input(k)
+                if not var.in_range(x):
+                    raise ValueError(f"reset(options=...): {k} = {x:g} is outside the declared range "
+                                     f"{var.range_text()} of {var.name}")
+            out[k] = x
+        return out
+
     def _attack_at(self, t):
         s = self.scenario
         return [s["delta_a"], s["delta_i"]] if t >= s["onset"] else [0.0, 0.0]
@@ -138,19 +211,19 @@ class SecureCaevEnv(gymnasium.Env):
     # -- gymnasium API --------------------------------------------------------------------
     def reset(self, *, seed=None, options=None):
         super().reset(seed=seed)
+        forced = self._forced(options or {})
         self.fmu.setFMUstate(self._state0)
         self._k, self._steps, self._failed = 0, 0, False
         scenario = self._draw_scenario()
-        if options:
-            scenario.update({k: float(v) for k, v in options.items() if k in scenario})
+        scenario.update(forced)
         self.scenario = scenario
-        obs = np.array(self.fmu.getReal(self._vr_obs), dtype=np.float64)
-        return obs, self._info(reward=None)
+        raw = self.fmu.getReal(self._vr_obs)
+        return self._observe(raw), self._info(raw, reward=None)
 
     def step(self, action):
         if self._failed:
             raise RuntimeError("the FMU could not complete the last step; call reset()")
-        u = float(np.clip(np.asarray(action, dtype=np.float64).reshape(-1)[0], self.a_min, self.a_max))
+        u = self.u_of(action)
         self.fmu.setReal(self._vr_action, [u])   # read by the core at this agent sample, then held
         error = None
         for _ in range(self.substeps):
@@ -159,31 +232,37 @@ class SecureCaevEnv(gymnasium.Env):
             try:
                 self.fmu.doStep(t, self.h)
             except FMICallException as err:
-                error, self._failed = str(err), True
+                reason = self._instance.last_failure
+                error, self._failed = f"{err}{': ' + reason if reason else ''}", True
                 break
             self._k += 1
         self._steps += 1
-        obs = np.array(self.fmu.getReal(self._vr_obs), dtype=np.float64)
-        paper_reward = 10.0 if abs(obs[0]) <= 1.0 else -1000.0
-        info = self._info(reward=paper_reward, u=u)
+        raw = self.fmu.getReal(self._vr_obs)
+        paper_reward = 10.0 if abs(raw[0]) <= 1.0 else -1000.0
+        info = self._info(raw, reward=paper_reward, u=u)
         if error:
             info["fmu_error"] = error
         terminated = bool(error) or info["d"] <= 0.0
         truncated = self._steps >= self.max_episode_steps
-        return obs, paper_reward * self.reward_scale, terminated, truncated, info
+        return self._observe(raw), paper_reward * self.reward_scale, terminated, truncated, info
 
-    def _info(self, reward, u=None):
+    def _observe(self, raw):
+        high = self.observation_space.high
+        return np.clip(np.asarray(raw, dtype=np.float32), -high, high)
+
+    def _info(self, raw, reward, u=None):
         d, min_margin, u_rl = self.fmu.getReal(self._vr_info)
-        info = {"time": self._k * self.h, "d": d, "min_margin": min_margin, "u_rl": u_rl, **self.scenario}
+        info = {"time": self._k * self.h, "e": raw[0], "r_v": raw[1], "d": d, "min_margin": min_margin,
+                "u_rl": u_rl, **self.scenario}
         if reward is not None:
             info["paper_reward"] = reward
             info["action"] = u
         return info
 
     def close(self):
-        fmu, self.fmu = getattr(self, "fmu", None), None
-        if fmu is not None:
-            fmu.freeFMUstate(self._state0)
-            fmu.freeInstance()
-            shutil.rmtree(self._unzipdir, ignore_errors=True)
+        inst, self._instance = getattr(self, "_instance", None), None
+        if inst is not None and inst.slave is not None:
+            inst.slave.freeFMUstate(self._state0)
+            inst.close()
+            self.fmu = None
         super().close()

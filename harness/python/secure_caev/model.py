@@ -7,8 +7,9 @@ module types no name in: a scenario block is the first part of a dotted paramete
 (``battery`` of ``battery.anode.radius``), a nested table is a longer prefix
 (``[battery.anode]``), and an attack channel is an input named ``attack.<channel>``.
 
+    import secure_caev
     from secure_caev.model import Vocabulary
-    vocab = Vocabulary.of("dist/SecureCaev.fmu")
+    vocab = Vocabulary.of(secure_caev.paths().fmu)
     vocab.blocks                       # ('cacc', 'vehicle', 'battery', ..., 'noise')
     vocab.attack_channels              # ('delta_a', 'delta_i')
     vocab.inputs["attack.delta_a"].min # the declared lower bound (-inf where none is declared)

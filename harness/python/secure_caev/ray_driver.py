@@ -100,7 +100,7 @@ def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("spec")
     ap.add_argument("--out", default="out/campaign-ray")
-    ap.add_argument("--fmu", default="dist/SecureCaev.fmu")
+    ap.add_argument("--fmu", help="the FMU (default: the one the package carries, secure_caev.paths().fmu)")
     ap.add_argument("--shards", type=int, help="default: the spec's run.shards")
     ap.add_argument("--address", help="Ray cluster (default: $RAY_ADDRESS, else a local one)")
     ap.add_argument("--num-cpus", type=int, help="CPUs of a local cluster")
@@ -119,6 +119,10 @@ def main(argv=None):
         help="also run the spec single-process (caev campaign run) and print both rates",
     )
     a = ap.parse_args(argv)
+    if a.fmu is None:
+        from secure_caev.files import paths
+
+        a.fmu = str(paths().fmu)
     if not a.bench:
         r = run_campaign(
             a.spec, a.out, a.fmu, a.shards, a.address, a.num_cpus, a.max_retries, a.threads_per_task, a.caev

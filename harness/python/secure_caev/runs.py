@@ -1,8 +1,11 @@
 """Run the project's scenario files and golden cases through any SecureCaev-compatible FMU by FMPy.
 
+    import secure_caev
     from secure_caev.runs import run_scenario, run_golden_case
-    result = run_scenario("dist/SecureCaev.fmu", "harness/scenarios/case1-baseline.toml")
+    files = secure_caev.paths()                 # the FMU, scenario files and golden cases carried
+    result = run_scenario(files.fmu, files.scenarios["case1-baseline"])
     result["time"], result["d"], result["min_margin"]          # a numpy structured array
+    reference, replayed, options = run_golden_case(files.fmu, files.golden["case1_oracle"])
 
 Scenario files (TOML or JSON) have the schema `caev simulate` reads: `name`, `stop_time`,
 `output_interval`, one table per block of the FMU's parameters and `attack`. The blocks, their
@@ -21,6 +24,7 @@ The master is the one `caev simulate` and the FMI cross-check use: inputs sample
 of every output interval and held over it, `fmi2DoStep(k*dt, dt)`, the time column k*dt exact.
 """
 
+import difflib
 import json
 import re
 import shutil
@@ -176,6 +180,33 @@ def _start_value(var, value, codes, where):
     return value
 
 
+def _check_leader(start_values, codes, where):
+    leaders = codes.get("leader.profile", [])
+    leader = start_values.get("leader.profile")
+    if leader is not None and leader < len(leaders) and leaders[leader] == "external":
+        raise ScenarioError(f"{where}: the external leader needs a master that drives leader.w_c and leader.a_c")
+
+
+def checked_start_values(values, vocab, codes, where="start_values", reserved=None):
+    """{dotted parameter name: value} checked as a scenario file's values are: each a parameter
+    the FMU declares (`reserved` maps the names a caller sets itself to why), a code's name
+    resolved, the FMI type's Python type, within the declared range. Returns the typed dict."""
+    reserved = reserved or {}
+    taken = [n for n in values if n in reserved]
+    if taken:
+        raise ScenarioError(f"{where}: `{taken[0]}` cannot be set here: {reserved[taken[0]]}")
+    unknown = [n for n in values if n not in vocab.parameters]
+    if unknown:
+        allowed = [n for n in vocab.parameters if n not in reserved]
+        close = difflib.get_close_matches(unknown[0], allowed, n=1)
+        hint = f"did you mean `{close[0]}`? " if close else ""
+        raise ScenarioError(f"{where}: {', '.join(f'`{n}`' for n in unknown)} is not a parameter of the FMU "
+                            f"({hint}allowed: {', '.join(allowed)})")
+    out = {name: _start_value(vocab.parameters[name], value, codes, where) for name, value in values.items()}
+    _check_leader(out, codes, where)
+    return out
+
+
 def scenario_settings(scenario, model_description, codes, where="scenario"):
     """(start_values, stop_time, output_interval, attack) for the FMU, every field checked;
     `attack` maps each attack channel the FMU declares to its (possibly empty) profile list."""
@@ -188,10 +219,7 @@ def scenario_settings(scenario, model_description, codes, where="scenario"):
     for block in vocab.blocks:
         for name, value in _parameters(scenario.get(block, {}), block, vocab, where):
             start_values[name] = _start_value(vocab.parameters[name], value, codes, where)
-    leaders = codes.get("leader.profile", [])
-    leader = start_values.get("leader.profile")
-    if leader is not None and leader < len(leaders) and leaders[leader] == "external":
-        raise ScenarioError(f"{where}: the external leader needs a master that drives leader.w_c and leader.a_c")
+    _check_leader(start_values, codes, where)
     stop_time = float(scenario.get("stop_time", 600.0))
     dt = float(scenario.get("output_interval", 0.01))
     if not (stop_time > 0 and 0 < dt <= stop_time):

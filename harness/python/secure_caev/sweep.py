@@ -1,6 +1,6 @@
 """One 1-D attack sweep of the SecureCaev FMU by scripted FMPy simulation with bisection.
 
-    python -m secure_caev.sweep --fmu dist/SecureCaev.fmu --channel delta_a --defender oracle
+    python -m secure_caev.sweep --channel delta_a --defender oracle     # --fmu PATH: another FMU
 
 prints the threshold: the largest attack magnitude for which the ego keeps d >= d_r for the
 whole run. The FMU output `min_margin` is the running min(d - d_r), so a run is safe iff its
@@ -146,7 +146,7 @@ def threshold(fmu, channel, defender, lo=0.0, hi=None, tol=0.01, verbose=False, 
 
 def main(argv=None):
     ap = argparse.ArgumentParser(prog="python -m secure_caev.sweep", description=__doc__.split("\n\n")[0])
-    ap.add_argument("--fmu", default="dist/SecureCaev.fmu")
+    ap.add_argument("--fmu", help="the FMU (default: the one the package carries, secure_caev.paths().fmu)")
     ap.add_argument("--channel", choices=sorted(CHANNELS), default="delta_a")
     ap.add_argument("--defender", default="oracle", help="a defender.mode name of the FMU (default oracle)")
     ap.add_argument("--upper", type=float,
@@ -157,6 +157,10 @@ def main(argv=None):
                     help="safe iff min_margin >= -MARGIN_TOL [m] (default 1e-6, as caev sweep)")
     ap.add_argument("-v", "--verbose", action="store_true", help="print every bisection run")
     a = ap.parse_args(argv)
+    if a.fmu is None:
+        from secure_caev.files import paths
+
+        a.fmu = str(paths().fmu)
     t0 = time.perf_counter()
     try:
         value, at_upper, runs = threshold(a.fmu, a.channel, a.defender, hi=a.upper, tol=a.tol,
