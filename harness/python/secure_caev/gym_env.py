@@ -144,10 +144,21 @@ class SecureCaevEnv(gymnasium.Env):
         # One instance for the environment's lifetime; its post-initialization state is kept.
         self._instance = Instance(fmu_path, "caev_gym", log_categories, self.md)
         self.fmu = self._instance.slave
+        try:
+            self._initialize(start_values)
+        except Exception:
+            self._instance.close()
+            raise
+        self._k = 0          # communication steps since t = 0
+        self._steps = 0      # agent steps in this episode
+        self._failed = False
+        self.scenario = {"delta_a": 0.0, "delta_i": 0.0, "onset": 0.0}
+
+    def _initialize(self, start_values):
         self.fmu.setupExperiment(startTime=0.0)
         self.fmu.setInteger([self.vr["defender.mode"]], [self.external_mode])
         for name, value in start_values.items():
-            var = vocab.parameters[name]
+            var = self._vocab.parameters[name]
             if var.type in ("Integer", "Enumeration"):
                 self.fmu.setInteger([var.value_reference], [int(value)])
             elif var.type == "Boolean":
@@ -158,10 +169,6 @@ class SecureCaevEnv(gymnasium.Env):
         self.fmu.setReal(self._vr_attack + self._vr_action, [0.0, 0.0, 0.0])
         self.fmu.exitInitializationMode()
         self._state0 = self.fmu.getFMUstate()
-        self._k = 0          # communication steps since t = 0
-        self._steps = 0      # agent steps in this episode
-        self._failed = False
-        self.scenario = {"delta_a": 0.0, "delta_i": 0.0, "onset": 0.0}
 
     # -- scaling --------------------------------------------------------------------------
     def u_of(self, action):
