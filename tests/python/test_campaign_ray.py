@@ -5,7 +5,6 @@ is retried and resumed to the same complete result."""
 import os
 import signal
 import subprocess
-import sys
 import threading
 import time
 from pathlib import Path
@@ -13,7 +12,8 @@ from pathlib import Path
 import pytest
 
 ROOT = Path(__file__).resolve().parents[2]
-sys.path.insert(0, str(ROOT / "harness" / "python"))
+# This checkout's caev (the installed package runs whichever binary it is given).
+CAEV = str(ROOT / "target" / "release" / "caev")
 
 ray = pytest.importorskip("ray")
 pq = pytest.importorskip("pyarrow.parquet")
@@ -50,7 +50,7 @@ def write_spec(tmp_path, stop, shards, na):
 
 def single(spec, out, fmu):
     subprocess.run(
-        [campaign.find_caev(), "campaign", "run", str(spec), "--out", str(out), "--fmu", fmu],
+        [campaign.find_caev(CAEV), "campaign", "run", str(spec), "--out", str(out), "--fmu", fmu],
         check=True,
         capture_output=True,
     )
@@ -60,7 +60,7 @@ def single(spec, out, fmu):
 def test_ray_merge_equals_single_process_and_resumes(cluster, fmu_path, tmp_path):
     spec = write_spec(tmp_path, stop=2.0, shards=4, na=9)
     ref = single(spec, tmp_path / "single", fmu_path)
-    r = ray_driver.run_campaign(spec, tmp_path / "ray", fmu_path)
+    r = ray_driver.run_campaign(spec, tmp_path / "ray", fmu_path, caev=CAEV)
     assert r["plan"]["scenarios"] == 2 * 2 * 9 * 5 and r["shards_run"] == 4
     assert r["paths"]["csv"].read_bytes() == ref
     table = pq.read_table(r["paths"]["parquet"])
@@ -71,7 +71,7 @@ def test_ray_merge_equals_single_process_and_resumes(cluster, fmu_path, tmp_path
     assert all(x["status"] == "safe" for x in rows if x["delta_a"] == 0 and x["delta_i"] == 0)
     assert all(x["min_gap"] <= 0 for x in rows if x["status"] == "unsafe")
     # A rerun resumes from the completed shards: nothing is submitted.
-    again = ray_driver.run_campaign(spec, tmp_path / "ray", fmu_path)
+    again = ray_driver.run_campaign(spec, tmp_path / "ray", fmu_path, caev=CAEV)
     assert again["shards_run"] == 0 and again["paths"]["csv"].read_bytes() == ref
 
 
@@ -82,7 +82,7 @@ def test_killed_worker_is_retried_and_the_result_is_complete(cluster, fmu_path, 
     result = {}
 
     def drive():
-        result["r"] = ray_driver.run_campaign(spec, out, fmu_path, pid_dir=pids, parquet=False)
+        result["r"] = ray_driver.run_campaign(spec, out, fmu_path, caev=CAEV, pid_dir=pids, parquet=False)
 
     th = threading.Thread(target=drive)
     th.start()

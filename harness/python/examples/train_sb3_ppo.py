@@ -48,6 +48,8 @@ def main(argv=None):
     ap.add_argument("--seed", type=int, default=0, help="PPO's seed (default 0)")
     ap.add_argument("--episodes", type=int, default=20, help="evaluation episodes (default 20)")
     ap.add_argument("--eval-seed", type=int, default=10_000, help="first evaluation seed (default 10000)")
+    ap.add_argument("--reward-scale", type=float, help="the training environment's reward_scale "
+                    "(default: the environment's, 1e-3); the evaluation reports the paper's reward")
     ap.add_argument("--threads", type=int, default=1, help="torch threads (default 1)")
     ap.add_argument("--out", help="write the result as JSON here")
     a = ap.parse_args(argv)
@@ -57,7 +59,8 @@ def main(argv=None):
 
     torch.set_num_threads(a.threads)
     kw = {} if a.fmu is None else {"fmu": a.fmu}
-    env = gymnasium.make("SecureCaev-v0", **kw)
+    train_kw = kw if a.reward_scale is None else {**kw, "reward_scale": a.reward_scale}
+    env = gymnasium.make("SecureCaev-v0", **train_kw)
     model = PPO("MlpPolicy", env, seed=a.seed, device="cpu", verbose=0)
     t0 = time.perf_counter()
     model.learn(total_timesteps=a.steps)
@@ -73,6 +76,7 @@ def main(argv=None):
 
     beats = ppo["mean_return"] > off["mean_return"] and ppo["mean_min_margin"] > off["mean_min_margin"]
     result = {"steps": a.steps, "seed": a.seed, "eval_seeds": [seeds.start, seeds.stop - 1],
+              "reward_scale": env.unwrapped.reward_scale,
               "train_seconds": round(train_s, 1), "steps_per_second": round(a.steps / train_s, 1),
               "torch": torch.__version__, "ppo": ppo, "u_rl_zero": off, "ppo_beats_zero": beats}
     print(f"PPO, {a.steps} steps in {train_s:.0f} s ({a.steps / train_s:.0f} steps/s), "
