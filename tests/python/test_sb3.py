@@ -1,7 +1,7 @@
 """Stable-Baselines3 PPO trains on SecureCaev-v0 as it is: the committed example
 harness/python/examples/train_sb3_ppo.py (PPO's default hyperparameters, CPU, 100 000 agent
-steps, about 7 minutes on 2 cores) beats u_RL = 0 on the paper's reward and on min(d - d_r)
-over the same 20 seeded episodes.
+steps; 181 s of CPU time on one core, BENCHMARKS.md) beats u_RL = 0 on the paper's reward and
+on min(d - d_r) over the same 20 seeded episodes.
 
 Slow: skipped unless pytest is given --run-slow, after `pip install "./harness/python[sb3]"`
 into the venv that runs pytest (docs/PYTHON.md).
