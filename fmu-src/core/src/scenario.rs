@@ -26,8 +26,9 @@ use crate::cacc::CaccParams;
 use crate::defender::{DefenderMode, DefenderParams};
 use crate::error::{check, ModelError, ParamError, Range};
 use crate::leader::LeaderParams;
+use crate::link::LinkParams;
 use crate::metrics::Metrics;
-use crate::model::{Inputs, Model, Outputs, Params, SolverParams};
+use crate::model::{Model, Outputs, Params, SolverParams};
 use crate::noise::NoiseParams;
 use crate::nominal::NominalParams;
 use crate::residual::ResidualParams;
@@ -57,6 +58,8 @@ pub struct Scenario {
     pub solver: SolverParams,
     /// Measurement noise of the detection layer (off by default).
     pub noise: NoiseParams,
+    /// The V2V link (packet slots, fallback, delay bound, coordinated attacker).
+    pub link: LinkParams,
     /// The defender's model of the plant (defaults: the plant's default values).
     pub nominal: NominalParams,
     pub attack: Attack,
@@ -78,6 +81,7 @@ impl Default for Scenario {
             defender: p.defender,
             solver: p.solver,
             noise: p.noise,
+            link: p.link,
             nominal: p.nominal,
             attack: Attack::default(),
         }
@@ -121,6 +125,7 @@ impl Scenario {
             defender: self.defender,
             solver: self.solver,
             noise: self.noise,
+            link: self.link,
             nominal: self.nominal,
         }
     }
@@ -175,10 +180,7 @@ pub fn run(
     let dt = sc.output_interval;
     let n = (sc.stop_time / dt - 1e-9).ceil() as u64;
     let mut error = None;
-    let apply = |model: &mut Model, t: f64| {
-        let (da, di) = sc.attack.value(t);
-        model.set_inputs(Inputs::attack(da, di))
-    };
+    let apply = |model: &mut Model, t: f64| model.set_inputs(sc.attack.inputs(t));
     let first = apply(&mut model, 0.0).and_then(|_| model.outputs());
     match first {
         Ok(o) => sink(&o),

@@ -246,6 +246,11 @@ impl TrainConfig {
         e.mismatch = 0.2;
         e.noise_max = 2.0;
         e.threshold = 0.3;
+        // The further attack surfaces the plant has: the communicated speed and the voltage
+        // sensor, in 30 % of the attacked episodes.
+        e.p_extra_surface = 0.3;
+        e.delta_w_max = 3.0;
+        e.delta_v_max = 0.2;
         c.ppo.total_steps = e.episodes * e.episode_steps;
         c.ppo.log_std_init = -2.0;
         c.select = SelectConfig { episodes: 48, every: 20 };
@@ -361,6 +366,14 @@ pub struct CaevEnvConfig {
     /// Detector threshold θ at typical noise [m/s²]: an episode at noise level k runs with
     /// `defender.threshold` = k·θ (SPEC §7; 0 without noise, the detector off).
     pub threshold: f64,
+    /// Probability that an attacked episode also attacks the communicated speed (Δw, up to
+    /// `delta_w_max`) or the voltage sensor (ΔV, up to `delta_v_max`), 50/50, with a profile of
+    /// the same families (0: Δa and ΔI only).
+    pub p_extra_surface: f64,
+    /// |Δw| ~ U(0, delta_w_max) [m/s].
+    pub delta_w_max: f64,
+    /// |ΔV| ~ U(0, delta_v_max) [V] (the input's range is ±1 V).
+    pub delta_v_max: f64,
 }
 
 impl Default for CaevEnvConfig {
@@ -392,6 +405,9 @@ impl Default for CaevEnvConfig {
             mismatch: 0.0,
             noise_max: 0.0,
             threshold: 0.0,
+            p_extra_surface: 0.0,
+            delta_w_max: 0.0,
+            delta_v_max: 0.0,
         }
     }
 }
@@ -423,6 +439,7 @@ impl CaevEnvConfig {
             ("env.p_sine", self.p_sine),
             ("env.p_pulse", self.p_pulse),
             ("env.p_attack_end", self.p_attack_end),
+            ("env.p_extra_surface", self.p_extra_surface),
         ] {
             if !(0.0..=1.0).contains(&v) {
                 return bad(f, format!("{v} is not a probability"));
@@ -443,10 +460,14 @@ impl CaevEnvConfig {
             ("env.gate", self.gate.unwrap_or(0.0)),
             ("env.noise_max", self.noise_max),
             ("env.threshold", self.threshold),
+            ("env.delta_w_max", self.delta_w_max),
         ] {
             if !(v.is_finite() && v >= 0.0) {
                 return bad(f, format!("{v} must be finite and ≥ 0"));
             }
+        }
+        if !(0.0..=1.0).contains(&self.delta_v_max) {
+            return bad("env.delta_v_max", format!("{} must be in [0, 1] V (the input's range)", self.delta_v_max));
         }
         if !(0.0..0.5).contains(&self.mismatch) {
             return bad("env.mismatch", format!("{} must be in [0, 0.5)", self.mismatch));

@@ -23,7 +23,7 @@ use crate::episodes::{self, reward};
 use crate::ppo::{Env, StepResult};
 use crate::rng::Stream;
 use caev_core::policy::{compose, quiet_action, Base, Structure};
-use caev_core::{Defender, DefenderMode, Inputs, Model, Observation, Params};
+use caev_core::{Defender, DefenderMode, Model, Observation, Params};
 use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::Arc;
 
@@ -323,12 +323,12 @@ impl Env for CaevEnv {
         };
         let t0 = model.start_time();
         let t = t0 + k as f64 * ts;
-        let (da, di) = self.spec.attack.value(t - t0);
+        let inputs = self.spec.attack.inputs(t - t0);
         // r_v at this sample becomes the next sample's r_v_prev.
         let r_now = model.outputs().map(|o| o.r_v).unwrap_or(0.0);
         self.action.set(action);
         let r = model
-            .set_inputs(Inputs::attack(da, di))
+            .set_inputs(inputs)
             .and_then(|_| model.advance_to(t0 + (k + 1) as f64 * ts))
             .map_err(|e| e.to_string())
             .and_then(|_| model.outputs().map_err(|e| e.to_string()));
@@ -370,6 +370,7 @@ mod tests {
     use caev_core::attack::{Attack, Profile};
     use caev_core::leader::LeaderProfile as Leader;
     use caev_core::policy::Policy;
+    use caev_core::Inputs;
 
     /// The agent's action really reaches the model as u_RL: a constant u_RL = c applied with no
     /// attack drives the residual like an attack of +c (SPEC §6: DC gain 1).

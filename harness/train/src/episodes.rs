@@ -146,7 +146,8 @@ impl EpisodeSpec {
     }
     /// Whether the episode has no attack at all.
     pub fn is_nominal(&self) -> bool {
-        self.attack.delta_a.is_empty() && self.attack.delta_i.is_empty()
+        let a = &self.attack;
+        a.delta_a.is_empty() && a.delta_i.is_empty() && a.delta_w.is_empty() && a.delta_v.is_empty()
     }
     /// The attack family of the episode (for the tables): `none`, or the profile kinds of
     /// the attacked channels (`step`, `ramp`, …; two channels joined by `+`).
@@ -157,7 +158,10 @@ impl EpisodeSpec {
             Profile::Sine { .. } => "sine",
             Profile::Pulse { .. } => "pulse",
         };
-        let names: Vec<&str> = self.attack.delta_a.iter().chain(&self.attack.delta_i).map(kind).collect();
+        let a = &self.attack;
+        let mut names: Vec<String> = a.delta_a.iter().chain(&a.delta_i).map(|p| kind(p).to_string()).collect();
+        names.extend(a.delta_w.iter().map(|p| format!("Δw {}", kind(p))));
+        names.extend(a.delta_v.iter().map(|p| format!("ΔV {}", kind(p))));
         if names.is_empty() {
             "none".into()
         } else {
@@ -197,11 +201,34 @@ pub fn draw_episode(rng: &mut Stream, c: &CaevEnvConfig) -> EpisodeSpec {
     if c.mismatch > 0.0 {
         ep.plant = PlantVariation::draw(rng, c.mismatch);
     }
+    if c.p_extra_surface > 0.0 {
+        add_extra_surface(rng, c, &mut ep.attack);
+    }
     if c.noise_max > 0.0 {
         ep.noise = rng.range(0.0, c.noise_max);
         ep.noise_seed = 1 + rng.below(1 << 30) as u64;
     }
     ep
+}
+
+/// With probability `c.p_extra_surface` (attacked episodes only) a Δw or a ΔV profile (50/50)
+/// of the same families, up to `delta_w_max` or `delta_v_max`.
+fn add_extra_surface(rng: &mut Stream, c: &CaevEnvConfig, attack: &mut Attack) {
+    let attacked = !(attack.delta_a.is_empty() && attack.delta_i.is_empty());
+    if !(attacked && rng.uniform() < c.p_extra_surface) {
+        return;
+    }
+    let on_speed = rng.uniform() < 0.5;
+    let one = CaevEnvConfig { p_nominal: 0.0, p_single_channel: 1.0, ..c.clone() };
+    let m = if on_speed { c.delta_w_max } else { c.delta_v_max };
+    let extra = draw_attack(rng, &one, m, m);
+    if let Some(p) = extra.delta_a.into_iter().chain(extra.delta_i).next() {
+        if on_speed {
+            attack.delta_w.push(p);
+        } else {
+            attack.delta_v.push(p);
+        }
+    }
 }
 
 /// An attack of the distribution `c` with magnitudes up to `a_max`, `i_max`.
@@ -241,7 +268,7 @@ fn draw_attack(rng: &mut Stream, c: &CaevEnvConfig, a_max: f64, i_max: f64) -> A
     let pa = profile(ma, rng);
     let pi = profile(mi, rng);
     let u = rng.uniform();
-    let mut attack = Attack { delta_a: vec![pa], delta_i: vec![pi] };
+    let mut attack = Attack { delta_a: vec![pa], delta_i: vec![pi], ..Default::default() };
     if u < c.p_nominal {
         attack = Attack::default();
     } else if u < c.p_nominal + (1.0 - c.p_nominal) * c.p_single_channel {
@@ -303,7 +330,7 @@ pub const TEST_DELTA_I_MAX: f64 = 20.0;
 ///   a quarter beyond it (level U(1, 1.5)·`train_mismatch`, at least 0.05);
 /// - attacks of the training families (steps, ramps, sines, pulses; one or both channels;
 ///   15 % none) with |Δa| ≤ [`TEST_DELTA_A_MAX`], |ΔI| ≤ [`TEST_DELTA_I_MAX`], onsets 0 or
-///   in (0, 10] s.
+///   in (0, 10] s; 30 % of the attacked ones also attack Δw (≤ 3 m/s) or ΔV (≤ 0.2 V).
 pub fn test_set(cfg: &CaevEnvConfig, train_mismatch: f64) -> Vec<EpisodeSpec> {
     let mut rng = Stream::from_u64(0x7E57_5E7_0FF1CE);
     let mut c = cfg.clone();
@@ -325,7 +352,9 @@ pub fn test_set(cfg: &CaevEnvConfig, train_mismatch: f64) -> Vec<EpisodeSpec> {
                 let cycle = leader.table().map_or(0.0, |t| t.len() as f64 - 1.0);
                 (leader, rng.range(1.0, cycle - duration).floor(), rng.range(2.0, 6.0))
             };
-            let attack = draw_attack(&mut rng, &c, TEST_DELTA_A_MAX, TEST_DELTA_I_MAX);
+            let mut attack = draw_attack(&mut rng, &c, TEST_DELTA_A_MAX, TEST_DELTA_I_MAX);
+            let extra = CaevEnvConfig { p_extra_surface: 0.3, delta_w_max: 3.0, delta_v_max: 0.2, ..c.clone() };
+            add_extra_surface(&mut rng, &extra, &mut attack);
             let m = train_mismatch.max(0.05);
             let plant = match k % 4 {
                 0 => PlantVariation::exact(),

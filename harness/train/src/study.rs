@@ -103,8 +103,8 @@ pub fn run_episode(cfg: &TrainConfig, ep: &EpisodeSpec, who: &Who) -> Result<(Ep
     let mut acc = MetricsAcc::new(ts);
     let (mut shaping, mut u_prev, mut stopped) = (0.0, 0.0, false);
     for k in 0..env.episode_steps {
-        let (da, di) = if matches!(who, Who::AttackFree) { (0.0, 0.0) } else { ep.attack.value(k as f64 * ts) };
-        let step = m.set_inputs(Inputs::attack(da, di)).and_then(|_| m.advance_to((k + 1) as f64 * ts));
+        let inputs = if matches!(who, Who::AttackFree) { Inputs::default() } else { ep.attack.inputs(k as f64 * ts) };
+        let step = m.set_inputs(inputs).and_then(|_| m.advance_to((k + 1) as f64 * ts));
         match step.and_then(|_| m.outputs()) {
             Ok(o) => {
                 acc.push(o.e, o.u_rl);
@@ -296,6 +296,26 @@ pub fn run(args: &TrainArgs, cfg: &TrainConfig) -> Result<()> {
     contenders.push(Contender::custom("untrained net", Arc::new(untrained(cfg, seeds[0])?)));
     contenders.push(Contender::custom("no base", Arc::new(no_base)));
     contenders.push(Contender::builtin(DefenderMode::PpoPaper));
+    // The policies trained on Δa and ΔI only (an earlier study of the same configuration
+    // without the further surfaces, kept in `da_di_only/`): its seed best on its validation.
+    let older = out.join("da_di_only");
+    let mut best_old: Option<(f64, u64, Policy)> = None;
+    for s in 1..=32u64 {
+        let dir = older.join(format!("seed_{s}"));
+        let (Ok(sum), Ok(pol)) =
+            (std::fs::read_to_string(dir.join("summary.json")), std::fs::read_to_string(dir.join("ppo_defender.json")))
+        else {
+            continue;
+        };
+        let score = serde_json::from_str::<serde_json::Value>(&sum)?["validation_score"].as_f64().unwrap_or(f64::NEG_INFINITY);
+        if best_old.as_ref().is_none_or(|b| score > b.0) {
+            let p = Policy::from_json(&pol).map_err(|e| anyhow::anyhow!("{}: {e}", dir.display()))?;
+            best_old = Some((score, s, p));
+        }
+    }
+    if let Some((_, s, p)) = best_old {
+        contenders.push(Contender::custom(&format!("ppo trained on Δa/ΔI only (seed {s})"), Arc::new(p)));
+    }
     let previous = out.join("previous_ppo_defender.json");
     if previous.exists() {
         let p =
