@@ -147,7 +147,8 @@ fn input_table(rows: &[[f64; 3]]) -> Table {
     t
 }
 
-/// Attacks and leaders the learned policies never trained or were validated on.
+/// Whole 600-s runs on leaders and attacks of the training distribution's families (the
+/// training episodes are 30-s windows at random points of the cycles).
 fn generalisation(fmu: &Fmu, defenders: &[DefenderMode]) -> Result<String> {
     let mut sine = input_table(&[]);
     for k in 0..=6000 {
@@ -477,16 +478,17 @@ pub fn reproduce(fmu_path: &Path, out: &Path, map_grid: usize) -> Result<()> {
            uncancelled — the one-sample delay of a residual-based defender, or the oracle's zero-order hold of V — puts d below \
            d_r at once, which is why the paper's criterion gives 0 for the residual-based baseline and the recommended PPO policy \
            there (both exactly 0 without an attack, one sample late with one). The paper-faithful PPO policy (memoryless on \
-           [e, r_v]) brakes at t = 0 and then holds a small negative bias without an attack, so it builds its own margin at the \
-           start; it acts without an attack. Where the ego does not stop during the attack (cruise, cycle + 5 m/s) the time-headway \
+           [e, r_v]) acts at t = 0 without an attack: π(0, 0) is not 0 (it accelerates at the first sample, then brakes), so it \
+           leaves d = d_r on its own. Where the ego does not stop during the attack (cruise, cycle + 5 m/s) the time-headway \
            part of the gap absorbs what the saturated action leaves, so the thresholds reach the closed form Δa* = a_max + k_p·h·w_min; \
            the no-collision criterion tolerates the overshoot beyond the bound.\n\n";
     md += "Case 1 (Δa = 10, ΔI = −2 A from t = 0) in the \"modified US06\" reading (cycle + 5 m/s):\n\n";
     md += &case1_mod;
     md += "\n![Δa sweep](case2_delta_a.png)\n![ΔI sweep](case2_delta_i.png)\n\n";
-    md += "## Generalisation: attacks and leaders the PPO policy never trained on\n\n";
-    md += "These 600-s runs are not in any training or validation set (those are 30-s windows at random points of the \
-           cycles); regret is the paper reward's shortfall from the oracle on the same run (0 = as good as the oracle).\n\n";
+    md += "## Generalisation: whole 600-s runs\n\n";
+    md += "UDDS, HWFET and sine attacks are in the training distribution; these whole 600-s runs are not in any training \
+           or validation set (those are 30-s windows at random points of the cycles); the held-out test set is \
+           docs/results/defenders/report.md. Regret is the paper reward's shortfall from the oracle on the same run (0 = as good as the oracle).\n\n";
     md += &general;
     md += "\n";
     md += &robust;

@@ -127,7 +127,7 @@ pub fn cases() -> Vec<Case> {
         Case {
             name: "case1_ppo",
             readme: "Paper Case 1 with the learned PPO defender embedded in the FMU (fmu-src/core/policy/ppo_defender.json, \
-                     observation [e, r_v]): like the baseline it needs one agent sample to see the step, then saturates \
+                     incremental on the baseline's increment, observation [e, r_v, r_v_prev, u_prev]): like the baseline it needs one agent sample to see the step, then saturates \
                      u_RL near −10 m/s²; the net disturbance beyond the bound leaves d − d_r ≈ −1.4 m at standstill.",
             start: vec![("defender.mode", code(DefenderMode::Ppo))],
             inputs: case1.clone(),
