@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="SecureCaev" guid="{0dee8403-fa4f-b8ac-c614-9f1da4f88856}" description="Ego follower of a CACC platoon with a single-particle-model battery behind a BMS power loop, under acceleration (Delta_a) and current-sensor (Delta_I) attacks and attacks on the communicated speed, the voltage sensor, the controller&apos;s parameters and the V2V link (jammed, delayed, replayed), with motion, battery, link and controller residuals and a defender adding u_RL" version="0.1.0" license="Apache-2.0" generationTool="caev-fmu 0.1.0" variableNamingConvention="structured" numberOfEventIndicators="0">
+<fmiModelDescription fmiVersion="2.0" modelName="SecureCaev" guid="{edf4b24a-cd84-6190-4542-5e131a240494}" description="Ego follower of a CACC platoon with a single-particle-model battery behind a BMS power loop, under acceleration (Delta_a) and current-sensor (Delta_I) attacks and attacks on the communicated speed, the voltage sensor, the controller&apos;s parameters and the V2V link (jammed, delayed, replayed), with motion, battery, link and controller residuals and a defender adding u_RL" version="0.1.0" license="Apache-2.0" generationTool="caev-fmu 0.1.0" variableNamingConvention="structured" numberOfEventIndicators="0">
   <CoSimulation modelIdentifier="SecureCaev" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>
   <UnitDefinitions>
     <Unit name="1"/>
@@ -327,304 +327,332 @@
       <Integer start="0" min="0" max="1"/>
     </ScalarVariable>
     <!-- index 65 -->
+    <ScalarVariable name="defender.threshold" valueReference="65" description="Detector threshold theta on |r_v|: at an agent sample with |r_v| &lt;= theta the baseline and the incremental policy hold u_RL (u_k = u_k-1) and the memoryless policy gives 0; the oracle and the external agent always act. 0 = off (act at every sample). Pick it from the false-alarm table of the noise level" causality="parameter" variability="tunable" initial="exact">
+      <Real unit="m/s2" start="0.0" min="0.0"/>
+    </ScalarVariable>
+    <!-- index 66 -->
+    <ScalarVariable name="nominal.tau" valueReference="66" description="Defender&apos;s model: powertrain lag tau the motion estimator and the baseline assume (default = the plant&apos;s default; set vehicle.tau alone for a mismatched plant)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="s" start="0.6" min="0.0"/>
+    </ScalarVariable>
+    <!-- index 67 -->
+    <ScalarVariable name="nominal.kappa" valueReference="67" description="Defender&apos;s model: u/P gain kappa the oracle converts the current attack with (default = the plant&apos;s default bms.kappa)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="W.s2/m" start="10.0" min="0.0"/>
+    </ScalarVariable>
+    <!-- index 68 -->
+    <ScalarVariable name="nominal.anode_active_fraction" valueReference="68" description="Defender&apos;s model: anode active volume fraction of the battery observer&apos;s cell (capacity; default = the plant&apos;s default; lower the plant&apos;s for an aged cell)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="1" start="0.49" min="0.0" max="1.0"/>
+    </ScalarVariable>
+    <!-- index 69 -->
+    <ScalarVariable name="nominal.cathode_active_fraction" valueReference="69" description="Defender&apos;s model: cathode active volume fraction of the battery observer&apos;s cell (default = the plant&apos;s default)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="1" start="0.59" min="0.0" max="1.0"/>
+    </ScalarVariable>
+    <!-- index 70 -->
+    <ScalarVariable name="nominal.contact_resistance" valueReference="70" description="Defender&apos;s model: film resistance of the battery observer&apos;s cell (default = the plant&apos;s default; raise the plant&apos;s for an aged cell)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="Ohm" start="0.0" min="0.0"/>
+    </ScalarVariable>
+    <!-- index 71 -->
+    <ScalarVariable name="nominal.temperature" valueReference="71" description="Defender&apos;s model: temperature of the battery observer&apos;s cell (default = the plant&apos;s default)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="K" start="298.15" min="0.0"/>
+    </ScalarVariable>
+    <!-- index 72 -->
     <ScalarVariable name="attack.delta_a" valueReference="100" description="Acceleration attack Delta_a, added to the communicated a_c" causality="input" variability="continuous">
       <Real unit="m/s2" start="0.0"/>
     </ScalarVariable>
-    <!-- index 66 -->
+    <!-- index 73 -->
     <ScalarVariable name="attack.delta_i" valueReference="101" description="Current-sensor attack Delta_I, added to the sensed battery current" causality="input" variability="continuous">
       <Real unit="A" start="0.0"/>
     </ScalarVariable>
-    <!-- index 67 -->
+    <!-- index 74 -->
     <ScalarVariable name="leader.w_c" valueReference="102" description="Predecessor speed w_c (used when leader.profile = 4, external)" causality="input" variability="continuous">
       <Real unit="m/s" start="0.0"/>
     </ScalarVariable>
-    <!-- index 68 -->
+    <!-- index 75 -->
     <ScalarVariable name="leader.a_c" valueReference="103" description="Predecessor acceleration a_c (used when leader.profile = 4, external)" causality="input" variability="continuous">
       <Real unit="m/s2" start="0.0"/>
     </ScalarVariable>
-    <!-- index 69 -->
+    <!-- index 76 -->
     <ScalarVariable name="defender.u_rl" valueReference="104" description="Defender action u_RL from an external agent (used when defender.mode = 4, sampled every T_s)" causality="input" variability="continuous">
       <Real unit="m/s2" start="0.0"/>
     </ScalarVariable>
-    <!-- index 70 -->
+    <!-- index 77 -->
     <ScalarVariable name="attack.delta_w" valueReference="105" description="Speed attack Delta_w, added to the communicated w_c (with link.coordinated = 1 the attacker also adds its integrated Delta_a)" causality="input" variability="continuous">
       <Real unit="m/s" start="0.0"/>
     </ScalarVariable>
-    <!-- index 71 -->
+    <!-- index 78 -->
     <ScalarVariable name="attack.delta_v" valueReference="106" description="Voltage-sensor attack Delta_V, added to the sensed terminal voltage (the BMS power loop and the battery observer read it)" causality="input" variability="continuous">
       <Real unit="V" start="0.0" min="-1.0" max="1.0"/>
     </ScalarVariable>
-    <!-- index 72 -->
+    <!-- index 79 -->
     <ScalarVariable name="attack.delta_kp" valueReference="107" description="Tampering of the controller&apos;s proportional gain: it uses k_p*(1 + value); 0 = untampered (the motion estimator keeps the nominal k_p)" causality="input" variability="continuous">
       <Real unit="1" start="0.0" min="-1.0" max="10.0"/>
     </ScalarVariable>
-    <!-- index 73 -->
+    <!-- index 80 -->
     <ScalarVariable name="attack.delta_kd" valueReference="108" description="Tampering of the controller&apos;s derivative gain: it uses k_d*(1 + value); 0 = untampered (the motion estimator keeps the nominal k_d)" causality="input" variability="continuous">
       <Real unit="1" start="0.0" min="-1.0" max="10.0"/>
     </ScalarVariable>
-    <!-- index 74 -->
+    <!-- index 81 -->
     <ScalarVariable name="attack.delta_h" valueReference="109" description="Tampering of the controller&apos;s time headway: it uses h*(1 + value); 0 = untampered (the motion estimator keeps the nominal h)" causality="input" variability="continuous">
       <Real unit="1" start="0.0" min="-1.0" max="10.0"/>
     </ScalarVariable>
-    <!-- index 75 -->
+    <!-- index 82 -->
     <ScalarVariable name="attack.loss" valueReference="110" description="Jamming of the link: probability that a packet (every link.packet_period) is lost; 1 = every packet, 0 = the ideal link" causality="input" variability="continuous">
       <Real unit="1" start="0.0" min="0.0" max="1.0"/>
     </ScalarVariable>
-    <!-- index 76 -->
+    <!-- index 83 -->
     <ScalarVariable name="attack.delay" valueReference="111" description="Delay of the link: the controller receives the predecessor&apos;s data of t - delay (at most link.max_delay; a replay of a recorded window is a delay)" causality="input" variability="continuous">
       <Real unit="s" start="0.0" min="0.0"/>
     </ScalarVariable>
-    <!-- index 77 -->
+    <!-- index 84 -->
     <ScalarVariable name="d" valueReference="1000" description="Gap to the predecessor d" causality="output" variability="continuous" initial="calculated">
       <Real unit="m"/>
     </ScalarVariable>
-    <!-- index 78 -->
+    <!-- index 85 -->
     <ScalarVariable name="w" valueReference="1001" description="Ego speed w" causality="output" variability="continuous" initial="calculated">
       <Real unit="m/s"/>
     </ScalarVariable>
-    <!-- index 79 -->
+    <!-- index 86 -->
     <ScalarVariable name="a" valueReference="1002" description="Ego acceleration a (the powertrain/brake actuator&apos;s, first-order lag of u)" causality="output" variability="continuous" initial="calculated">
       <Real unit="m/s2"/>
     </ScalarVariable>
-    <!-- index 80 -->
+    <!-- index 87 -->
     <ScalarVariable name="a_real" valueReference="1003" description="Realised acceleration dw/dt (0 while the brakes hold the car at standstill)" causality="output" variability="continuous" initial="calculated">
       <Real unit="m/s2"/>
     </ScalarVariable>
-    <!-- index 81 -->
+    <!-- index 88 -->
     <ScalarVariable name="e" valueReference="1004" description="Spacing error e = d - h*w - d_r" causality="output" variability="continuous" initial="calculated">
       <Real unit="m"/>
     </ScalarVariable>
-    <!-- index 82 -->
+    <!-- index 89 -->
     <ScalarVariable name="e_dot" valueReference="1005" description="Spacing-error rate de/dt = w_c - w - h*a" causality="output" variability="continuous" initial="calculated">
       <Real unit="m/s"/>
     </ScalarVariable>
-    <!-- index 83 -->
+    <!-- index 90 -->
     <ScalarVariable name="w_c" valueReference="1006" description="Predecessor speed w_c" causality="output" variability="continuous" initial="calculated">
       <Real unit="m/s"/>
     </ScalarVariable>
-    <!-- index 84 -->
+    <!-- index 91 -->
     <ScalarVariable name="a_c" valueReference="1007" description="Predecessor acceleration a_c (true, before the attack)" causality="output" variability="continuous" initial="calculated">
       <Real unit="m/s2"/>
     </ScalarVariable>
-    <!-- index 85 -->
+    <!-- index 92 -->
     <ScalarVariable name="delta_a" valueReference="1008" description="Acceleration attack Delta_a on the communicated a_c" causality="output" variability="continuous" initial="calculated">
       <Real unit="m/s2"/>
     </ScalarVariable>
-    <!-- index 86 -->
+    <!-- index 93 -->
     <ScalarVariable name="delta_i" valueReference="1009" description="Current-sensor attack Delta_I" causality="output" variability="continuous" initial="calculated">
       <Real unit="A"/>
     </ScalarVariable>
-    <!-- index 87 -->
+    <!-- index 94 -->
     <ScalarVariable name="u_req" valueReference="1010" description="CACC request u_req&apos; = kp*e + kd*de/dt + a_c + Delta_a" causality="output" variability="continuous" initial="calculated">
       <Real unit="m/s2"/>
     </ScalarVariable>
-    <!-- index 88 -->
+    <!-- index 95 -->
     <ScalarVariable name="u_rl" valueReference="1011" description="Defender action u_RL (zero-order hold)" causality="output" variability="discrete" initial="calculated">
       <Real unit="m/s2"/>
     </ScalarVariable>
-    <!-- index 89 -->
+    <!-- index 96 -->
     <ScalarVariable name="u_cmd" valueReference="1012" description="Command to the u/P converter u_cmd = u_req&apos; + u_RL" causality="output" variability="continuous" initial="calculated">
       <Real unit="m/s2"/>
     </ScalarVariable>
-    <!-- index 90 -->
+    <!-- index 97 -->
     <ScalarVariable name="p_req" valueReference="1013" description="Power request P_req = kappa*u_cmd" causality="output" variability="continuous" initial="calculated">
       <Real unit="W"/>
     </ScalarVariable>
-    <!-- index 91 -->
+    <!-- index 98 -->
     <ScalarVariable name="current" valueReference="1014" description="Battery current I (&gt; 0 discharge)" causality="output" variability="continuous" initial="calculated">
       <Real unit="A"/>
     </ScalarVariable>
-    <!-- index 92 -->
+    <!-- index 99 -->
     <ScalarVariable name="current_sensed" valueReference="1015" description="Sensed current I + Delta_I" causality="output" variability="continuous" initial="calculated">
       <Real unit="A"/>
     </ScalarVariable>
-    <!-- index 93 -->
+    <!-- index 100 -->
     <ScalarVariable name="voltage" valueReference="1016" description="Terminal voltage V" causality="output" variability="continuous" initial="calculated">
       <Real unit="V"/>
     </ScalarVariable>
-    <!-- index 94 -->
+    <!-- index 101 -->
     <ScalarVariable name="ocv" valueReference="1017" description="Open-circuit voltage at the surface stoichiometries" causality="output" variability="continuous" initial="calculated">
       <Real unit="V"/>
     </ScalarVariable>
-    <!-- index 95 -->
+    <!-- index 102 -->
     <ScalarVariable name="power" valueReference="1018" description="Delivered power P = V*I" causality="output" variability="continuous" initial="calculated">
       <Real unit="W"/>
     </ScalarVariable>
-    <!-- index 96 -->
+    <!-- index 103 -->
     <ScalarVariable name="u" valueReference="1019" description="Powertrain input u = P/kappa" causality="output" variability="continuous" initial="calculated">
       <Real unit="m/s2"/>
     </ScalarVariable>
-    <!-- index 97 -->
+    <!-- index 104 -->
     <ScalarVariable name="bms_limit" valueReference="1020" description="BMS current window active: 0 none, +1 discharge side (I_dis or V = v_min), -1 charge side (-I_ch or V = v_max)" causality="output" variability="continuous" initial="calculated">
       <Real unit="1"/>
     </ScalarVariable>
-    <!-- index 98 -->
+    <!-- index 105 -->
     <ScalarVariable name="cs_anode" valueReference="1021" description="Anode surface concentration c_a (the paper&apos;s anode concentration)" causality="output" variability="continuous" initial="calculated">
       <Real unit="mol/m3"/>
     </ScalarVariable>
-    <!-- index 99 -->
+    <!-- index 106 -->
     <ScalarVariable name="cs_cathode" valueReference="1022" description="Cathode surface concentration" causality="output" variability="continuous" initial="calculated">
       <Real unit="mol/m3"/>
     </ScalarVariable>
-    <!-- index 100 -->
+    <!-- index 107 -->
     <ScalarVariable name="soc" valueReference="1023" description="State of charge (anode mean stoichiometry on its 0-100 % window)" causality="output" variability="continuous" initial="calculated">
       <Real unit="1"/>
     </ScalarVariable>
-    <!-- index 101 -->
+    <!-- index 108 -->
     <ScalarVariable name="r_v_d" valueReference="1024" description="Motion residual, gap component d_m - d_hat (measured gap)" causality="output" variability="continuous" initial="calculated">
       <Real unit="m"/>
     </ScalarVariable>
-    <!-- index 102 -->
+    <!-- index 109 -->
     <ScalarVariable name="r_v_w" valueReference="1025" description="Motion residual, speed component w_m - w_hat (measured speed)" causality="output" variability="continuous" initial="calculated">
       <Real unit="m/s"/>
     </ScalarVariable>
-    <!-- index 103 -->
+    <!-- index 110 -->
     <ScalarVariable name="r_v" valueReference="1026" description="Motion residual r_v = a_m - a_hat (measured acceleration; the agent&apos;s observation)" causality="output" variability="continuous" initial="calculated">
       <Real unit="m/s2"/>
     </ScalarVariable>
-    <!-- index 104 -->
+    <!-- index 111 -->
     <ScalarVariable name="r_b" valueReference="1027" description="Battery residual r_b = V_m - V_hat (measured voltage, with the attack Delta_V)" causality="output" variability="continuous" initial="calculated">
       <Real unit="V"/>
     </ScalarVariable>
-    <!-- index 105 -->
+    <!-- index 112 -->
     <ScalarVariable name="v_hat" valueReference="1028" description="Battery observer&apos;s voltage V_hat" causality="output" variability="continuous" initial="calculated">
       <Real unit="V"/>
     </ScalarVariable>
-    <!-- index 106 -->
+    <!-- index 113 -->
     <ScalarVariable name="charge" valueReference="1029" description="Charge delivered since the start, integral of I dt" causality="output" variability="continuous" initial="calculated">
       <Real unit="C"/>
     </ScalarVariable>
-    <!-- index 107 -->
+    <!-- index 114 -->
     <ScalarVariable name="unsafe_gap" valueReference="1030" description="1 while d &lt; d_r" causality="output" variability="discrete" initial="calculated">
       <Real unit="1"/>
     </ScalarVariable>
-    <!-- index 108 -->
+    <!-- index 115 -->
     <ScalarVariable name="collision" valueReference="1031" description="1 once d &lt;= 0 has occurred" causality="output" variability="discrete" initial="calculated">
       <Real unit="1"/>
     </ScalarVariable>
-    <!-- index 109 -->
+    <!-- index 116 -->
     <ScalarVariable name="min_margin" valueReference="1032" description="Running min(d - d_r)" causality="output" variability="continuous" initial="calculated">
       <Real unit="m"/>
     </ScalarVariable>
-    <!-- index 110 -->
+    <!-- index 117 -->
     <ScalarVariable name="delta_w" valueReference="1033" description="Speed attack Delta_w on the communicated w_c" causality="output" variability="continuous" initial="calculated">
       <Real unit="m/s"/>
     </ScalarVariable>
-    <!-- index 111 -->
+    <!-- index 118 -->
     <ScalarVariable name="delta_v" valueReference="1034" description="Voltage-sensor attack Delta_V" causality="output" variability="continuous" initial="calculated">
       <Real unit="V"/>
     </ScalarVariable>
-    <!-- index 112 -->
+    <!-- index 119 -->
     <ScalarVariable name="w_c_rx" valueReference="1035" description="Predecessor speed as received (delayed or held by the link, with Delta_w and the coordinated attacker&apos;s integrated Delta_a)" causality="output" variability="continuous" initial="calculated">
       <Real unit="m/s"/>
     </ScalarVariable>
-    <!-- index 113 -->
+    <!-- index 120 -->
     <ScalarVariable name="a_c_rx" valueReference="1036" description="Predecessor acceleration as received (delayed or held by the link, with Delta_a)" causality="output" variability="continuous" initial="calculated">
       <Real unit="m/s2"/>
     </ScalarVariable>
-    <!-- index 114 -->
+    <!-- index 121 -->
     <ScalarVariable name="link_lost" valueReference="1037" description="1 while the receiver misses the packets of the link" causality="output" variability="discrete" initial="calculated">
       <Real unit="1"/>
     </ScalarVariable>
-    <!-- index 115 -->
+    <!-- index 122 -->
     <ScalarVariable name="r_link_w" valueReference="1038" description="Link residual, speed: received w_c - locally predicted w_c" causality="output" variability="continuous" initial="calculated">
       <Real unit="m/s"/>
     </ScalarVariable>
-    <!-- index 116 -->
+    <!-- index 123 -->
     <ScalarVariable name="r_link_a" valueReference="1039" description="Link residual, acceleration: received a_c - locally predicted a_c" causality="output" variability="continuous" initial="calculated">
       <Real unit="m/s2"/>
     </ScalarVariable>
-    <!-- index 117 -->
+    <!-- index 124 -->
     <ScalarVariable name="r_u" valueReference="1040" description="Controller residual: the issued request u_req&apos; - the nominal CACC law (untampered k_p, k_d, h) on the measured signals and the received data" causality="output" variability="continuous" initial="calculated">
       <Real unit="m/s2"/>
     </ScalarVariable>
   </ModelVariables>
   <ModelStructure>
     <Outputs>
-      <Unknown index="77" dependencies=""/>
-      <Unknown index="78" dependencies=""/>
-      <Unknown index="79" dependencies=""/>
-      <Unknown index="80" dependencies=""/>
-      <Unknown index="81" dependencies=""/>
-      <Unknown index="82" dependencies="67"/>
-      <Unknown index="83" dependencies="67"/>
-      <Unknown index="84" dependencies="68"/>
-      <Unknown index="85" dependencies="65"/>
-      <Unknown index="86" dependencies="66"/>
-      <Unknown index="87" dependencies="65 67 68 70 72 73 74 76"/>
+      <Unknown index="84" dependencies=""/>
+      <Unknown index="85" dependencies=""/>
+      <Unknown index="86" dependencies=""/>
+      <Unknown index="87" dependencies=""/>
       <Unknown index="88" dependencies=""/>
-      <Unknown index="89" dependencies="65 67 68 70 72 73 74 76"/>
-      <Unknown index="90" dependencies="65 67 68 70 72 73 74 76"/>
-      <Unknown index="91" dependencies="65 66 67 68 70 71 72 73 74 76"/>
-      <Unknown index="92" dependencies="65 66 67 68 70 71 72 73 74 76"/>
-      <Unknown index="93" dependencies="65 66 67 68 70 71 72 73 74 76"/>
-      <Unknown index="94" dependencies="65 66 67 68 70 71 72 73 74 76"/>
-      <Unknown index="95" dependencies="65 66 67 68 70 71 72 73 74 76"/>
-      <Unknown index="96" dependencies="65 66 67 68 70 71 72 73 74 76"/>
-      <Unknown index="97" dependencies="65 66 67 68 70 71 72 73 74 76"/>
-      <Unknown index="98" dependencies="65 66 67 68 70 71 72 73 74 76"/>
-      <Unknown index="99" dependencies="65 66 67 68 70 71 72 73 74 76"/>
-      <Unknown index="100" dependencies=""/>
-      <Unknown index="101" dependencies=""/>
-      <Unknown index="102" dependencies=""/>
-      <Unknown index="103" dependencies=""/>
-      <Unknown index="104" dependencies="65 66 67 68 70 71 72 73 74 76"/>
-      <Unknown index="105" dependencies="65 66 67 68 70 71 72 73 74 76"/>
-      <Unknown index="106" dependencies=""/>
+      <Unknown index="89" dependencies="74"/>
+      <Unknown index="90" dependencies="74"/>
+      <Unknown index="91" dependencies="75"/>
+      <Unknown index="92" dependencies="72"/>
+      <Unknown index="93" dependencies="73"/>
+      <Unknown index="94" dependencies="72 74 75 77 79 80 81 83"/>
+      <Unknown index="95" dependencies=""/>
+      <Unknown index="96" dependencies="72 74 75 77 79 80 81 83"/>
+      <Unknown index="97" dependencies="72 74 75 77 79 80 81 83"/>
+      <Unknown index="98" dependencies="72 73 74 75 77 78 79 80 81 83"/>
+      <Unknown index="99" dependencies="72 73 74 75 77 78 79 80 81 83"/>
+      <Unknown index="100" dependencies="72 73 74 75 77 78 79 80 81 83"/>
+      <Unknown index="101" dependencies="72 73 74 75 77 78 79 80 81 83"/>
+      <Unknown index="102" dependencies="72 73 74 75 77 78 79 80 81 83"/>
+      <Unknown index="103" dependencies="72 73 74 75 77 78 79 80 81 83"/>
+      <Unknown index="104" dependencies="72 73 74 75 77 78 79 80 81 83"/>
+      <Unknown index="105" dependencies="72 73 74 75 77 78 79 80 81 83"/>
+      <Unknown index="106" dependencies="72 73 74 75 77 78 79 80 81 83"/>
       <Unknown index="107" dependencies=""/>
       <Unknown index="108" dependencies=""/>
       <Unknown index="109" dependencies=""/>
-      <Unknown index="110" dependencies="70"/>
-      <Unknown index="111" dependencies="71"/>
-      <Unknown index="112" dependencies="67 70 76"/>
-      <Unknown index="113" dependencies="65 68 76"/>
+      <Unknown index="110" dependencies=""/>
+      <Unknown index="111" dependencies="72 73 74 75 77 78 79 80 81 83"/>
+      <Unknown index="112" dependencies="72 73 74 75 77 78 79 80 81 83"/>
+      <Unknown index="113" dependencies=""/>
       <Unknown index="114" dependencies=""/>
-      <Unknown index="115" dependencies="70 76"/>
-      <Unknown index="116" dependencies="65 76"/>
-      <Unknown index="117" dependencies="72 73 74"/>
+      <Unknown index="115" dependencies=""/>
+      <Unknown index="116" dependencies=""/>
+      <Unknown index="117" dependencies="77"/>
+      <Unknown index="118" dependencies="78"/>
+      <Unknown index="119" dependencies="74 77 83"/>
+      <Unknown index="120" dependencies="72 75 83"/>
+      <Unknown index="121" dependencies=""/>
+      <Unknown index="122" dependencies="77 83"/>
+      <Unknown index="123" dependencies="72 83"/>
+      <Unknown index="124" dependencies="79 80 81"/>
     </Outputs>
     <InitialUnknowns>
-      <Unknown index="77" dependencies="1 4 34 35 36 67"/>
-      <Unknown index="78" dependencies="34 35 36 67"/>
-      <Unknown index="79" dependencies=""/>
-      <Unknown index="80" dependencies=""/>
-      <Unknown index="81" dependencies=""/>
-      <Unknown index="82" dependencies=""/>
-      <Unknown index="83" dependencies="34 35 36 67"/>
-      <Unknown index="84" dependencies="34 35 68"/>
-      <Unknown index="85" dependencies="65"/>
-      <Unknown index="86" dependencies="66"/>
-      <Unknown index="87" dependencies="34 35 65 68 70 74 76"/>
+      <Unknown index="84" dependencies="1 4 34 35 36 74"/>
+      <Unknown index="85" dependencies="34 35 36 74"/>
+      <Unknown index="86" dependencies=""/>
+      <Unknown index="87" dependencies=""/>
       <Unknown index="88" dependencies=""/>
-      <Unknown index="89" dependencies="34 35 65 68 70 74 76"/>
-      <Unknown index="90" dependencies="29 34 35 65 68 70 74 76"/>
-      <Unknown index="91" dependencies="7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 27 28 29 30 34 35 65 66 68 70 71 74 76"/>
-      <Unknown index="92" dependencies="7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 27 28 29 30 34 35 65 66 68 70 71 74 76"/>
-      <Unknown index="93" dependencies="7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 27 28 29 30 34 35 65 66 68 70 71 74 76"/>
-      <Unknown index="94" dependencies="7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 27 28 29 30 34 35 65 66 68 70 71 74 76"/>
-      <Unknown index="95" dependencies="7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 27 28 29 30 34 35 65 66 68 70 71 74 76"/>
-      <Unknown index="96" dependencies="7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 27 28 29 30 34 35 65 66 68 70 71 74 76"/>
-      <Unknown index="97" dependencies=""/>
-      <Unknown index="98" dependencies="7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 27 28 29 30 34 35 65 66 68 70 71 74 76"/>
-      <Unknown index="99" dependencies="7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 27 28 29 30 34 35 65 66 68 70 71 74 76"/>
-      <Unknown index="100" dependencies="9 10 11 12 16 17 18 19 25 26"/>
-      <Unknown index="101" dependencies="45"/>
-      <Unknown index="102" dependencies="47"/>
-      <Unknown index="103" dependencies="49"/>
-      <Unknown index="104" dependencies="7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 27 28 29 30 34 35 55 57 65 66 68 70 71 74 76"/>
-      <Unknown index="105" dependencies="7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 27 28 29 30 34 35 57 65 66 68 70 71 74 76"/>
-      <Unknown index="106" dependencies=""/>
-      <Unknown index="107" dependencies="34 67"/>
-      <Unknown index="108" dependencies=""/>
-      <Unknown index="109" dependencies="1 34 35 36 67"/>
-      <Unknown index="110" dependencies="70"/>
-      <Unknown index="111" dependencies="71"/>
-      <Unknown index="112" dependencies="34 35 36 67 70"/>
-      <Unknown index="113" dependencies="34 35 65 68 76"/>
-      <Unknown index="114" dependencies=""/>
-      <Unknown index="115" dependencies="51 70"/>
-      <Unknown index="116" dependencies="53 65 76"/>
-      <Unknown index="117" dependencies="45 47 49 74"/>
+      <Unknown index="89" dependencies=""/>
+      <Unknown index="90" dependencies="34 35 36 74"/>
+      <Unknown index="91" dependencies="34 35 75"/>
+      <Unknown index="92" dependencies="72"/>
+      <Unknown index="93" dependencies="73"/>
+      <Unknown index="94" dependencies="34 35 72 75 77 81 83"/>
+      <Unknown index="95" dependencies=""/>
+      <Unknown index="96" dependencies="34 35 72 75 77 81 83"/>
+      <Unknown index="97" dependencies="29 34 35 72 75 77 81 83"/>
+      <Unknown index="98" dependencies="7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 27 28 29 30 34 35 72 73 75 77 78 81 83"/>
+      <Unknown index="99" dependencies="7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 27 28 29 30 34 35 72 73 75 77 78 81 83"/>
+      <Unknown index="100" dependencies="7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 27 28 29 30 34 35 72 73 75 77 78 81 83"/>
+      <Unknown index="101" dependencies="7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 27 28 29 30 34 35 72 73 75 77 78 81 83"/>
+      <Unknown index="102" dependencies="7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 27 28 29 30 34 35 72 73 75 77 78 81 83"/>
+      <Unknown index="103" dependencies="7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 27 28 29 30 34 35 72 73 75 77 78 81 83"/>
+      <Unknown index="104" dependencies=""/>
+      <Unknown index="105" dependencies="7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 27 28 29 30 34 35 72 73 75 77 78 81 83"/>
+      <Unknown index="106" dependencies="7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 27 28 29 30 34 35 72 73 75 77 78 81 83"/>
+      <Unknown index="107" dependencies="9 10 11 12 16 17 18 19 25 26"/>
+      <Unknown index="108" dependencies="45"/>
+      <Unknown index="109" dependencies="47"/>
+      <Unknown index="110" dependencies="49"/>
+      <Unknown index="111" dependencies="7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 27 28 29 30 34 35 55 57 68 69 70 71 72 73 75 77 78 81 83"/>
+      <Unknown index="112" dependencies="7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 27 28 29 30 34 35 57 68 69 70 71 72 73 75 77 78 81 83"/>
+      <Unknown index="113" dependencies=""/>
+      <Unknown index="114" dependencies="34 74"/>
+      <Unknown index="115" dependencies=""/>
+      <Unknown index="116" dependencies="1 34 35 36 74"/>
+      <Unknown index="117" dependencies="77"/>
+      <Unknown index="118" dependencies="78"/>
+      <Unknown index="119" dependencies="34 35 36 74 77"/>
+      <Unknown index="120" dependencies="34 35 72 75 83"/>
+      <Unknown index="121" dependencies=""/>
+      <Unknown index="122" dependencies="51 77"/>
+      <Unknown index="123" dependencies="53 72 83"/>
+      <Unknown index="124" dependencies="45 47 49 81"/>
     </InitialUnknowns>
   </ModelStructure>
 </fmiModelDescription>
