@@ -229,9 +229,18 @@ def test_provenance_lists_exactly_the_generated_files():
     for key in ("commit", "command", "machine", "date", "wall time"):
         assert re.search(rf"^\| {key} \| .+ \|$", text, re.M), f"PROVENANCE.md has no {key}"
     listed = set(re.findall(r"^- `([^`]+)`$", text, re.M))
+    # defenders/ is written by `caev train --study`, with its own provenance (checked below).
     present = {p.relative_to(RESULTS).as_posix() for p in RESULTS.rglob("*")
-               if p.is_file() and p.name not in ("refresh.py", "PROVENANCE.md") and "__pycache__" not in p.parts}
+               if p.is_file() and p.name not in ("refresh.py", "PROVENANCE.md") and "__pycache__" not in p.parts
+               and p.relative_to(RESULTS).parts[0] != "defenders"}
     assert "report.md" in listed and listed == present, (sorted(listed ^ present))
+
+
+def test_defender_study_has_its_provenance():
+    text = (RESULTS / "defenders" / "PROVENANCE.md").read_text(encoding="utf-8")
+    for key in ("command: `caev train --study", "commit: ", "seeds: "):
+        assert key in text, f"defenders/PROVENANCE.md has no {key!r}"
+    assert (RESULTS / "defenders" / "report.md").is_file()
 
 
 REPORT = """# Report

@@ -467,7 +467,10 @@ impl CaevEnvConfig {
             }
         }
         if !(0.0..=1.0).contains(&self.delta_v_max) {
-            return bad("env.delta_v_max", format!("{} must be in [0, 1] V (the input's range)", self.delta_v_max));
+            return bad(
+                "env.delta_v_max",
+                format!("{} must be in [0, 1] V (the input's range)", self.delta_v_max),
+            );
         }
         if !(0.0..0.5).contains(&self.mismatch) {
             return bad("env.mismatch", format!("{} must be in [0, 0.5)", self.mismatch));

@@ -159,7 +159,8 @@ impl EpisodeSpec {
             Profile::Pulse { .. } => "pulse",
         };
         let a = &self.attack;
-        let mut names: Vec<String> = a.delta_a.iter().chain(&a.delta_i).map(|p| kind(p).to_string()).collect();
+        let mut names: Vec<String> =
+            a.delta_a.iter().chain(&a.delta_i).map(|p| kind(p).to_string()).collect();
         names.extend(a.delta_w.iter().map(|p| format!("Δw {}", kind(p))));
         names.extend(a.delta_v.iter().map(|p| format!("ΔV {}", kind(p))));
         if names.is_empty() {
@@ -353,7 +354,8 @@ pub fn test_set(cfg: &CaevEnvConfig, train_mismatch: f64) -> Vec<EpisodeSpec> {
                 (leader, rng.range(1.0, cycle - duration).floor(), rng.range(2.0, 6.0))
             };
             let mut attack = draw_attack(&mut rng, &c, TEST_DELTA_A_MAX, TEST_DELTA_I_MAX);
-            let extra = CaevEnvConfig { p_extra_surface: 0.3, delta_w_max: 3.0, delta_v_max: 0.2, ..c.clone() };
+            let extra =
+                CaevEnvConfig { p_extra_surface: 0.3, delta_w_max: 3.0, delta_v_max: 0.2, ..c.clone() };
             add_extra_surface(&mut rng, &extra, &mut attack);
             let m = train_mismatch.max(0.05);
             let plant = match k % 4 {

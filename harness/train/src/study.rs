@@ -103,7 +103,8 @@ pub fn run_episode(cfg: &TrainConfig, ep: &EpisodeSpec, who: &Who) -> Result<(Ep
     let mut acc = MetricsAcc::new(ts);
     let (mut shaping, mut u_prev, mut stopped) = (0.0, 0.0, false);
     for k in 0..env.episode_steps {
-        let inputs = if matches!(who, Who::AttackFree) { Inputs::default() } else { ep.attack.inputs(k as f64 * ts) };
+        let inputs =
+            if matches!(who, Who::AttackFree) { Inputs::default() } else { ep.attack.inputs(k as f64 * ts) };
         let step = m.set_inputs(inputs).and_then(|_| m.advance_to((k + 1) as f64 * ts));
         match step.and_then(|_| m.outputs()) {
             Ok(o) => {
@@ -302,12 +303,15 @@ pub fn run(args: &TrainArgs, cfg: &TrainConfig) -> Result<()> {
     let mut best_old: Option<(f64, u64, Policy)> = None;
     for s in 1..=32u64 {
         let dir = older.join(format!("seed_{s}"));
-        let (Ok(sum), Ok(pol)) =
-            (std::fs::read_to_string(dir.join("summary.json")), std::fs::read_to_string(dir.join("ppo_defender.json")))
-        else {
+        let (Ok(sum), Ok(pol)) = (
+            std::fs::read_to_string(dir.join("summary.json")),
+            std::fs::read_to_string(dir.join("ppo_defender.json")),
+        ) else {
             continue;
         };
-        let score = serde_json::from_str::<serde_json::Value>(&sum)?["validation_score"].as_f64().unwrap_or(f64::NEG_INFINITY);
+        let score = serde_json::from_str::<serde_json::Value>(&sum)?["validation_score"]
+            .as_f64()
+            .unwrap_or(f64::NEG_INFINITY);
         if best_old.as_ref().is_none_or(|b| score > b.0) {
             let p = Policy::from_json(&pol).map_err(|e| anyhow::anyhow!("{}: {e}", dir.display()))?;
             best_old = Some((score, s, p));
@@ -346,7 +350,8 @@ pub fn run(args: &TrainArgs, cfg: &TrainConfig) -> Result<()> {
     let core: Vec<Contender> = contenders
         .iter()
         .filter(|c| {
-            ["off", "baseline", "oracle", "oracle with the exact plant", "ppo (selected seed)"].contains(&c.name.as_str())
+            ["off", "baseline", "oracle", "oracle with the exact plant", "ppo (selected seed)"]
+                .contains(&c.name.as_str())
                 || c.name.ends_with("(linear)")
         })
         .cloned()

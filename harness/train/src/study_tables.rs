@@ -238,9 +238,10 @@ fn targets(
         met(mean_ratio <= 1.1),
         met(ratio <= 1.1)
     )?;
-    if let (Some(f), Some(o)) =
-        (index(contenders, "floor: attack removed, no defender"), index(contenders, "oracle with the exact plant"))
-    {
+    if let (Some(f), Some(o)) = (
+        index(contenders, "floor: attack removed, no defender"),
+        index(contenders, "oracle with the exact plant"),
+    ) {
         let avg = |x: usize| results[x].iter().map(|m| m.ise).sum::<f64>() / results[x].len() as f64;
         let room = |x: usize| 100.0 * (1.0 - avg(x) / avg(b));
         writeln!(
