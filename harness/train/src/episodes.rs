@@ -333,7 +333,7 @@ pub const TEST_DELTA_I_MAX: f64 = 20.0;
 ///   15 % none) with |Δa| ≤ [`TEST_DELTA_A_MAX`], |ΔI| ≤ [`TEST_DELTA_I_MAX`], onsets 0 or
 ///   in (0, 10] s; 30 % of the attacked ones also attack Δw (≤ 3 m/s) or ΔV (≤ 0.2 V).
 pub fn test_set(cfg: &CaevEnvConfig, train_mismatch: f64) -> Vec<EpisodeSpec> {
-    let mut rng = Stream::from_u64(0x7E57_5E7_0FF1CE);
+    let mut rng = Stream::from_u64(0x0007_E575_E70F_F1CE);
     let mut c = cfg.clone();
     c.p_nominal = 0.15;
     c.p_single_channel = 0.5;

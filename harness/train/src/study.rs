@@ -136,7 +136,10 @@ fn validation_score(cfg: &TrainConfig, specs: &[EpisodeSpec], who: &Who) -> Resu
 }
 
 /// The metrics the tables report: (column, unit, accessor, higher is better).
-pub const METRICS: [(&str, &str, fn(&EpisodeMetrics) -> f64, bool); 9] = [
+/// A table metric: column, unit, accessor, whether higher is better.
+pub type Metric = (&'static str, &'static str, fn(&EpisodeMetrics) -> f64, bool);
+
+pub const METRICS: [Metric; 9] = [
     ("∫e²", "m²·s", |m| m.ise, false),
     ("max |e|", "m", |m| m.max_abs_e, false),
     ("min(d − d_r)", "m", |m| m.min_margin, true),

@@ -65,6 +65,9 @@ fn delay(delta_a: f64, delta_i: f64, theta: f64) -> Result<(f64, f64)> {
     Ok((first - onset, r.metrics.max_abs_e))
 }
 
+/// A shipped defender of the check: name, mode, the policy it runs (for a caller's policy).
+type Entry = (&'static str, DefenderMode, Option<Arc<dyn Defender>>);
+
 /// Write `quiet.md` and `detection.md` for the selected policy and threshold `theta`.
 pub fn write(out: &Path, selected: Arc<dyn Defender>, theta: f64) -> Result<(String, String)> {
     let leaders = [Leader::Us06, Leader::Udds, Leader::Hwfet, Leader::Constant];
@@ -77,7 +80,7 @@ pub fn write(out: &Path, selected: Arc<dyn Defender>, theta: f64) -> Result<(Str
     for leader in leaders {
         let (off, _, _) = quiet_run(leader, DefenderMode::Off, None, 0.0)?;
         writeln!(md, "| {} | off | – | {off:.3} | 0.000 | 0.000 | – | – |", leader.name())?;
-        let defenders: [(&str, DefenderMode, Option<Arc<dyn Defender>>); 3] = [
+        let defenders: [Entry; 3] = [
             ("baseline", DefenderMode::Baseline, None),
             ("ppo (selected seed)", DefenderMode::Policy, Some(selected.clone())),
             ("ppo_paper", DefenderMode::PpoPaper, None),
