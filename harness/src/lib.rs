@@ -6,21 +6,15 @@
 // `!(x <= y)` is how NaN is counted as a failure along with out-of-tolerance values; keep it.
 #![allow(clippy::neg_cmp_op_on_partial_ord)]
 
-pub mod boundary;
 pub mod campaign;
-pub mod crosscheck;
 pub mod csvout;
 pub mod error;
-pub mod fmi2;
 pub mod importer;
 pub mod modes;
-pub mod pack;
-pub mod platform;
+pub mod package;
 pub mod platoon;
 pub mod plots;
-pub mod reference;
-pub mod reference_loop;
 pub mod report;
-pub mod robustness;
+pub mod ssp;
 pub mod sweep;
 pub mod verify;

@@ -3,11 +3,11 @@
 
 use caev_core::enumeration::Enumeration;
 use caev_core::DefenderMode;
-use caev_harness::boundary;
 use caev_harness::campaign::plan::{fnv1a64, Plan, Shard};
 use caev_harness::campaign::runner::{self, Status};
 use caev_harness::campaign::spec::{Kind, Spec};
 use caev_harness::importer::Fmu;
+use caev_harness::sweep::boundary;
 use caev_harness::sweep::{self, Criterion, Settings};
 use std::collections::HashSet;
 use std::path::{Path, PathBuf};

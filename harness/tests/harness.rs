@@ -2,9 +2,9 @@
 //! cross-check files, and the sweeps (physics of the thresholds, resume after interruption).
 
 use caev_core::DefenderMode;
-use caev_harness::crosscheck::Table;
 use caev_harness::importer::{Fmu, ImportError, REQUIRED_SYMBOLS};
 use caev_harness::sweep::{self, Channel, Criterion, Settings};
+use caev_harness::verify::crosscheck::Table;
 use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::process::Command;

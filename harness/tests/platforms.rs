@@ -9,10 +9,10 @@
 //! Where one is missing the tests say so and pass — except under CI (`CI` set), where
 //! `tests/run` has installed them, and a missing tool fails.
 
-use caev_harness::crosscheck::{compare, Table};
 use caev_harness::importer::{Fmu, VarType};
-use caev_harness::platform::{check_binary, Platform};
-use caev_harness::verify::{case_dirs, Golden};
+use caev_harness::package::platform::{check_binary, Platform};
+use caev_harness::verify::crosscheck::{compare, Table};
+use caev_harness::verify::golden::{case_dirs, Golden};
 use std::io::Read;
 use std::path::{Path, PathBuf};
 use std::process::Command;

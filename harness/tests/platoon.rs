@@ -2,11 +2,11 @@
 //! its `.ssd` element and line), the master's semantics, and the string-stability claims
 //! checked against the CACC's transfer function.
 
-use caev_harness::platoon::master::{Loaded, Options};
-use caev_harness::platoon::ssp::{self, Connection, Connector, Kind, Package, System, Type, Value};
 use caev_harness::platoon::system::{Follower, Platoon, FMU_SOURCE};
 use caev_harness::platoon::theory::{self, Gains};
 use caev_harness::platoon::{cli, study};
+use caev_harness::ssp::master::{Loaded, Options};
+use caev_harness::ssp::{self, Connection, Connector, Kind, Package, System, Type, Value};
 
 mod common;
 use common::{caev, fmu, tmp};

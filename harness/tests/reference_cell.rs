@@ -1,7 +1,7 @@
 //! Our cell against PyBaMM's SPM (tests/reference/cell, committed traces; no Python needed).
 
 use caev_core::battery::{CellParams, ElectrodeParams};
-use caev_harness::reference::{cell_case_dirs, check_case, shells_study, CellCase, STUDY_SHELLS};
+use caev_harness::verify::cell::{cell_case_dirs, check_case, shells_study, CellCase, STUDY_SHELLS};
 use std::path::PathBuf;
 
 fn cases() -> Vec<CellCase> {
@@ -33,7 +33,7 @@ fn tolerances_are_the_measured_shells_study() {
         let stored = case.tolerances().unwrap();
         let fresh = shells_study(&case).unwrap();
         assert_eq!(stored.shells, STUDY_SHELLS.to_vec());
-        let studies = |t: &caev_harness::reference::Tolerances| {
+        let studies = |t: &caev_harness::verify::cell::Tolerances| {
             let mut v = vec![t.voltage.clone(), t.cs_anode.clone(), t.cs_cathode.clone()];
             v.extend(t.cutoff_time.clone());
             v

@@ -3,8 +3,8 @@
 //! golden and reference folders.
 
 use caev_harness::importer::Fmu;
-use caev_harness::reference_loop::{check_case, step_halving, LoopTolerances};
-use caev_harness::verify::case_dirs;
+use caev_harness::verify::closed_loop::{check_case, step_halving, LoopTolerances};
+use caev_harness::verify::golden::case_dirs;
 use std::path::{Path, PathBuf};
 use std::process::Command;
 use std::sync::OnceLock;

@@ -3,7 +3,7 @@
 
 use caev_core::DefenderMode;
 use caev_harness::importer::Fmu;
-use caev_harness::robustness;
+use caev_harness::report::robustness;
 use caev_harness::sweep::{self, Channel, Settings};
 
 mod common;

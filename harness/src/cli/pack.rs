@@ -1,7 +1,7 @@
 //! `caev pack`: build the release cdylib and write the FMU.
 
 use anyhow::Result;
-use caev_harness::pack;
+use caev_harness::package::pack;
 use std::path::PathBuf;
 use std::process::ExitCode;
 

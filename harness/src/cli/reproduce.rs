@@ -1,7 +1,7 @@
 //! `caev reproduce`: pack the FMU into dist/, run Case 1 and the report's studies through it.
 
 use anyhow::Result;
-use caev_harness::pack;
+use caev_harness::package::pack;
 use std::path::PathBuf;
 use std::process::ExitCode;
 

@@ -1,7 +1,7 @@
 //! `caev verify`: the golden cases (regression) and the external references through an FMU.
 
 use anyhow::{bail, Result};
-use caev_harness::{reference, reference_loop, verify};
+use caev_harness::verify::{cell as reference, closed_loop as reference_loop, golden as verify};
 use std::path::PathBuf;
 use std::process::ExitCode;
 

@@ -1,5 +1,5 @@
 //! A Rust importer for any FMI 2.0 Co-Simulation FMU, over `libloading` (the function types in
-//! [`crate::fmi2`]) and `quick-xml` (the model description): it builds with Rust alone.
+//! [`fmi2`]) and `quick-xml` (the model description): it builds with Rust alone.
 //!
 //! [`Fmu::open`] unpacks the archive, reads the model description, checks the FMI version,
 //! the Co-Simulation interface, the platform binary, and that **every** FMI 2.0 function a
@@ -8,10 +8,10 @@
 //! Every error names the FMU, and where it applies the function, the variable, the status and
 //! the FMU's last log message.
 
-pub mod master;
+pub mod fmi2;
 
-use crate::fmi2::{
-    self, fmi2CallbackFunctions, fmi2Component, fmi2ComponentEnvironment, fmi2Status, fmi2String, Api,
+use self::fmi2::{
+    fmi2CallbackFunctions, fmi2Component, fmi2ComponentEnvironment, fmi2Status, fmi2String, Api,
 };
 use std::cell::RefCell;
 use std::collections::HashMap;
@@ -20,7 +20,7 @@ use std::io::Read;
 use std::path::{Path, PathBuf};
 use thiserror::Error;
 
-pub use crate::fmi2::REQUIRED_SYMBOLS;
+pub use self::fmi2::REQUIRED_SYMBOLS;
 
 /// Why an FMU could not be used.
 #[derive(Debug, Error)]
@@ -147,7 +147,7 @@ impl Drop for TempDir {
 }
 
 fn platform_folder() -> &'static str {
-    crate::platform::Platform::host().map_or("unknown", crate::platform::Platform::folder)
+    crate::package::platform::Platform::host().map_or("unknown", crate::package::platform::Platform::folder)
 }
 
 /// What the importer needs from `modelDescription.xml`.

@@ -1,11 +1,11 @@
 //! `caev platoon`: write a platoon as an SSP package and run it with the master.
 
-use super::master::{Loaded, Options};
-use super::ssp::{self, Value};
 use super::system::{self, Follower, Platoon, FMU_SOURCE};
 use super::{figures, study};
 use crate::importer::{Fmu, VarType};
 use crate::modes;
+use crate::ssp::master::{Loaded, Options};
+use crate::ssp::{self, Value};
 use anyhow::{bail, Context, Result};
 use caev_core::leader::LeaderProfile;
 use caev_core::scenario::Scenario;
@@ -182,7 +182,7 @@ pub fn run_package(ssp_path: &Path, out: &Path, every: usize, serial: bool, sign
 pub fn main(args: &PlatoonArgs) -> Result<bool> {
     if args.study {
         let t0 = std::time::Instant::now();
-        let md = super::reproduce::section(&args.fmu, &args.out)?;
+        let md = super::string_stability::section(&args.fmu, &args.out)?;
         let p = args.out.join("study.md");
         std::fs::write(&p, &md).with_context(|| format!("{}: write", p.display()))?;
         print!("{md}");

@@ -6,9 +6,7 @@
 
 pub mod cli;
 pub mod figures;
-pub mod master;
-pub mod reproduce;
-pub mod ssp;
+pub mod string_stability;
 pub mod study;
 pub mod system;
 pub mod theory;
@@ -19,7 +17,7 @@ use crate::importer::ImportError;
 #[derive(Debug, thiserror::Error)]
 pub enum PlatoonError {
     #[error(transparent)]
-    Ssp(#[from] ssp::SspError),
+    Ssp(#[from] crate::ssp::SspError),
     #[error(transparent)]
     Import(#[from] ImportError),
     /// Settings the platoon or the master refuses (the message names them).

@@ -3,9 +3,9 @@
 //! over the communication points), ‖e_i‖₂ / ‖e_(i−1)‖₂ and min(d_i − d_r) (the FMU's running
 //! `min_margin`, which sees every internal step).
 
-use super::master::{self, Loaded, Options, Outcome};
 use super::system::instance;
 use super::{io, Result};
+use crate::ssp::master::{self, Loaded, Options, Outcome};
 use std::fmt::Write as _;
 use std::io::Write as _;
 use std::path::Path;

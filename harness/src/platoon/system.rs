@@ -5,8 +5,8 @@
 //! bindings (the attack as the start values of the inputs `attack.delta_a`, `attack.delta_i`:
 //! constant from t = 0, which is what a standard SSP can carry without a signal source).
 
-use super::ssp::{Binding, Component, Connection, Connector, Kind, System, Type, Value};
 use super::{PlatoonError, Result};
+use crate::ssp::{Binding, Component, Connection, Connector, Kind, System, Type, Value};
 use caev_core::attack::Profile;
 use caev_core::leader::LeaderProfile;
 use caev_core::scenario::Scenario;
@@ -166,7 +166,7 @@ impl Platoon {
             start_time: 0.0,
             stop_time: Some(self.stop_time),
             step_size: Some(self.step),
-            file: super::ssp::SSD_NAME.into(),
+            file: crate::ssp::SSD_NAME.into(),
         })
     }
 }

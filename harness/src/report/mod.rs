@@ -1,13 +1,15 @@
 //! `caev reproduce`: the paper's case studies run through the FMU, with figures in the spirit of
 //! the paper's and a `report.md` linking them with the metrics tables.
 
-use crate::crosscheck::{Opt, Table};
+pub mod robustness;
+
 use crate::error::{At, IoError};
-use crate::importer::master;
 use crate::importer::Fmu;
 use crate::importer::ImportError;
 use crate::plots::{self, Panel, Series};
 use crate::sweep::{self, Channel, Criterion, Settings};
+use crate::verify::crosscheck::{Opt, Table};
+use crate::verify::master;
 use caev_core::enumeration::Enumeration;
 use caev_core::leader::LeaderProfile;
 use caev_core::DefenderMode;
@@ -22,13 +24,13 @@ pub enum ReportError {
     #[error(transparent)]
     Sweep(#[from] crate::sweep::SweepError),
     #[error(transparent)]
-    Robustness(#[from] crate::robustness::RobustnessError),
+    Robustness(#[from] robustness::RobustnessError),
     #[error(transparent)]
     Campaign(#[from] crate::campaign::CampaignError),
     #[error(transparent)]
     Platoon(#[from] crate::platoon::PlatoonError),
     #[error(transparent)]
-    Reference(#[from] crate::reference::ReferenceError),
+    Reference(#[from] crate::verify::cell::ReferenceError),
     #[error(transparent)]
     Plot(#[from] plots::PlotError),
     #[error(transparent)]
@@ -420,7 +422,7 @@ pub fn reproduce(fmu_path: &Path, out: &Path, map_grid: usize) -> Result<()> {
     case2_figure(&fmu, best, Channel::DeltaI, &out.join("case2_delta_i.png"))?;
     let general = generalisation(&fmu, &defenders)?;
     // Issue 11: the same studies under measurement noise.
-    let robust = crate::robustness::section(&fmu, &defenders, &variants)?;
+    let robust = robustness::section(&fmu, &defenders, &variants)?;
     let onset_md = onset_figure(fmu_path, out, &defenders)?;
     // The 2-D safe-region maps.
     let mut maps = String::new();
@@ -442,7 +444,7 @@ pub fn reproduce(fmu_path: &Path, out: &Path, map_grid: usize) -> Result<()> {
         }
     }
     // The platoon's string-stability study (issue 13).
-    let platoon = crate::platoon::reproduce::section(fmu_path, out)?;
+    let platoon = crate::platoon::string_stability::section(fmu_path, out)?;
     // The report.
     let mut md = String::from("# Secure CAEV — reproduction of the paper's case studies through the FMU\n\n");
     writeln!(
@@ -505,8 +507,8 @@ pub fn reproduce(fmu_path: &Path, out: &Path, map_grid: usize) -> Result<()> {
 /// our code (tests/reference: PyBaMM for the cell, the independent solver for the closed loop),
 /// checked here, and which only on this FMU's own runs (regression goldens).
 pub fn claims_markdown(fmu: &Fmu, references: &Path) -> Result<String> {
-    use crate::reference::{cell_case_dirs, check_case as cell_check, CellCase};
-    use crate::reference_loop::check_case as loop_check;
+    use crate::verify::cell::{cell_case_dirs, check_case as cell_check, CellCase};
+    use crate::verify::closed_loop::check_case as loop_check;
     let mut md = String::from("## Which claims rest on reference agreement\n\n");
     md += "Checked now against `tests/reference/` (traces from outside this code; the goldens in `tests/golden/` are \
            regression traces recorded from this FMU). Tolerances: each case's `tolerance.json`.\n\n";

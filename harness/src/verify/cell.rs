@@ -9,16 +9,16 @@
 //! state as PyBaMM's `Ramadass2004`) on every profile and compares voltage, both surface
 //! concentrations and the cut-off time with those tolerances. No Python is needed to compare.
 
-use crate::crosscheck::FileError;
-use crate::crosscheck::Table;
+use super::crosscheck::FileError;
+use super::crosscheck::Table;
+use super::golden::VerifyError;
 use crate::error::{At, IoError};
 use crate::importer::ImportError;
-use crate::verify::VerifyError;
 use caev_core::battery::{Cell, CellParams, CellRun, CellRunEnd, CurrentProfile};
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
 
-/// Why a reference case could not be read, run or checked (shared by [`crate::reference_loop`]).
+/// Why a reference case could not be read, run or checked (shared by [`super::closed_loop`]).
 #[derive(Debug, thiserror::Error)]
 pub enum ReferenceError {
     #[error(transparent)]

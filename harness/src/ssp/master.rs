@@ -13,9 +13,9 @@
 //!   connections. An input therefore holds its source's output at t_k during the step: one
 //!   communication step of delay along every connection, whatever the order of the components.
 
-use super::ssp::{Kind, Package, SspError, Type, Value};
-use super::{io, PlatoonError, Result};
+use super::{Kind, Package, SspError, Type, Value};
 use crate::importer::{Fmu, ImportError, Slave, VarType};
+use crate::platoon::{io, PlatoonError, Result};
 use rayon::prelude::*;
 use std::path::Path;
 

@@ -13,6 +13,8 @@
 //! Anything outside it that would change the meaning (an external `.ssv` file, a nested
 //! system, a signal dictionary) is refused with an error, never ignored.
 
+pub mod master;
+
 use quick_xml::events::{BytesStart, Event};
 use quick_xml::Reader;
 use std::collections::{HashMap, HashSet};
@@ -805,8 +807,12 @@ impl<'a> Parser<'a> {
 }
 
 /// Write a package: the description plus each `(path inside the package, file)`.
-pub fn write_package(path: &Path, system: &System, resources: &[(String, &Path)]) -> super::Result<()> {
-    use super::{io, zip_err};
+pub fn write_package(
+    path: &Path,
+    system: &System,
+    resources: &[(String, &Path)],
+) -> crate::platoon::Result<()> {
+    use crate::platoon::{io, zip_err};
     if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
         std::fs::create_dir_all(dir).map_err(io(format!("{}: cannot create", dir.display())))?;
     }
@@ -835,8 +841,8 @@ pub struct Package {
 
 impl Package {
     /// Read a `.ssp` zip, or a `.ssd` file whose sources are relative to its folder.
-    pub fn open(path: &Path) -> super::Result<Package> {
-        use super::{io, zip_err};
+    pub fn open(path: &Path) -> crate::platoon::Result<Package> {
+        use crate::platoon::{io, zip_err};
         let shown = path.display().to_string();
         if path.extension().is_some_and(|e| e == "ssd") {
             let text = std::fs::read_to_string(path).map_err(io(format!("{shown}: cannot read")))?;

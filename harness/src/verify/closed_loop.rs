@@ -3,18 +3,18 @@
 //! The traces come from `tests/reference/closed_loop.py` (the plant and residual generators
 //! written again from the spec in Python, integrated by an adaptive solver at tight tolerance);
 //! they use the FMI cross-check layout, so the FMU runs them exactly like the golden cases
-//! ([`crate::importer::master::simulate`]). The tolerance is the FMU's own time-integration error at its
+//! ([`super::master::simulate`]). The tolerance is the FMU's own time-integration error at its
 //! default internal step, measured by step halving (h, h/2, h/4: observed order and the
 //! Richardson estimate of the error at h), plus the reference's own error (its run at a looser
 //! tolerance, from `provenance.json`), times a safety factor; [`convergence`] writes it to
 //! `tolerance.json` next to the traces.
 
-use crate::crosscheck::Table;
+use super::cell::{json, ReferenceError, Result};
+use super::crosscheck::Table;
+use super::golden::{case_dirs, Golden};
+use super::master::simulate;
 use crate::error::At;
-use crate::importer::master::simulate;
 use crate::importer::Fmu;
-use crate::reference::{json, ReferenceError, Result};
-use crate::verify::{case_dirs, Golden};
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 use std::path::Path;

@@ -9,7 +9,7 @@
 //!   passes [`check_binary`] (34 fmi2 exports, system libraries only) before it is packed;
 //! - `documentation/index.html` — the variables table and a model summary.
 
-use crate::platform::{check_binary, BinaryReport, Platform, PlatformError, ALL};
+use super::platform::{check_binary, BinaryReport, Platform, PlatformError, ALL};
 use secure_caev::{docs, model_description, MODEL_IDENTIFIER};
 use std::ffi::OsString;
 use std::io::Write;

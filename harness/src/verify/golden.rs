@@ -3,13 +3,13 @@
 //! Each case folder holds `SecureCaev_ref.csv`, `SecureCaev_ref.opt`, `SecureCaev_in.csv`, a
 //! README saying what it shows, and `start_values.json` (the parameters that differ from the
 //! FMU's defaults — the cross-check layout has no place for them). Every run goes through an
-//! FMU file ([`crate::importer::master::simulate`]): the master sets the inputs, linearly interpolated from `_in.csv`, at every
+//! FMU file ([`super::master::simulate`]): the master sets the inputs, linearly interpolated from `_in.csv`, at every
 //! communication point t_k = t₀ + k·StepSize before `fmi2DoStep`, and records the outputs every
 //! `OutputIntervalLength` — exactly what FMPy's `simulate_fmu(output_interval=StepSize)` does.
 
-use crate::crosscheck::{compare, FileError, Opt, SignalCheck, Table};
+use super::crosscheck::{compare, FileError, Opt, SignalCheck, Table};
+use super::master::simulate;
 use crate::error::{At, IoError};
-use crate::importer::master::simulate;
 use crate::importer::{Fmu, ImportError};
 use caev_core::bms::PowerLoop;
 use caev_core::enumeration::Enumeration;

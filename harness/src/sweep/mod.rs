@@ -10,6 +10,8 @@
 //! 0.01 (lo safe, hi unsafe). Every run is appended to `sweep_points.csv` as it finishes, with
 //! the settings in its key, so an interrupted sweep resumes from the cache.
 
+pub mod boundary;
+
 use crate::error::{At, IoError};
 use crate::importer::{Fmu, ImportError};
 use caev_core::enumeration::Enumeration;
@@ -625,18 +627,18 @@ pub fn thresholds_markdown(th: &[Threshold], s: &Settings) -> String {
 }
 
 /// The 2-D safe-region map: an n × n grid of (Δa, |ΔI|) per defender, by tracing its boundary
-/// (crate::boundary) instead of running every cell.
+/// ([`boundary`]) instead of running every cell.
 pub fn sweep_map(
     fmu_path: &Path,
     out: &Path,
     defenders: &[DefenderMode],
     n: usize,
     s: &Settings,
-) -> Result<Vec<crate::boundary::MapCell>> {
+) -> Result<Vec<boundary::MapCell>> {
     let fmu = Fmu::open(fmu_path)?;
     let cache = Cache::open(&out.join("map_points.csv"), s)?;
     let t0 = std::time::Instant::now();
-    let cells = crate::boundary::trace_map(&fmu, &cache, defenders, n, s)?;
+    let cells = boundary::trace_map(&fmu, &cache, defenders, n, s)?;
     let runs = cells.iter().filter(|c| c.run).count();
     eprintln!(
         "map: {} cells from {runs} runs (boundary traced) in {:.1} s",

@@ -4,8 +4,8 @@
 //! `simulate_fmu(output_interval=StepSize)` does. The golden cases, the closed-loop references
 //! and the report's traces run through it.
 
-use super::{Fmu, ImportError, Slave};
-use crate::crosscheck::{Opt, Table};
+use super::crosscheck::{Opt, Table};
+use crate::importer::{Fmu, ImportError, Slave};
 
 /// Simulate through `fmu`: start values, inputs from `inputs`, settings from `opt`; returns
 /// the outputs at every output interval (t₀ included) for `signals`.

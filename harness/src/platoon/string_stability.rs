@@ -2,13 +2,13 @@
 //! follower 1 (the paper's Case 1 and a Case-2 magnitude) under every defender mode, through
 //! the FMU with the master; tables, figures and the comparison with the CACC's condition.
 
-use super::master::{Loaded, Options};
 use super::study::{self, PlatoonRun};
 use super::system::{Follower, Platoon};
 use super::theory::{self, Gains};
 use super::{cli, figures};
 use super::{io, Result};
 use crate::importer::Fmu;
+use crate::ssp::master::{Loaded, Options};
 use caev_core::DefenderMode;
 use std::fmt::Write as _;
 use std::path::Path;
