@@ -15,6 +15,7 @@ pub mod package;
 pub mod platoon;
 pub mod plots;
 pub mod report;
+pub mod run;
 pub mod ssp;
 pub mod sweep;
 pub mod verify;

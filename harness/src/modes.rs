@@ -1,10 +1,36 @@
-//! The core's enumerations as the harness uses them: the subsets its commands accept and their
-//! command-line parsers. Names, codes and descriptions come from `caev_core` (declared once
-//! there); the FMU parameter is set with [`crate::importer::Slave::set_enum`].
+//! The core's enumerations as the harness uses them: the subsets its commands accept, their
+//! command-line parsers and the one lookup of a mode's FMU code ([`code`], with the forms the
+//! start values and the result files write, [`start`] and [`key`]). Names, codes and
+//! descriptions come from `caev_core` (declared once there); the FMU parameter is set with
+//! [`crate::importer::Slave::set_enum`].
 
 use caev_core::enumeration::{Enumeration, UnknownName};
 use caev_core::leader::LeaderProfile;
 use caev_core::DefenderMode;
+
+/// A mode without an FMU code (an in-process policy): it cannot be set through the FMU.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[error("{what} `{name}` has no FMU code (it cannot be set through the FMU)")]
+pub struct NoCode {
+    pub what: &'static str,
+    pub name: &'static str,
+}
+
+/// The FMU code of a mode (the value of its enumeration-like Integer parameter).
+pub fn code<T: Enumeration>(v: T) -> Result<u32, NoCode> {
+    v.code().ok_or(NoCode { what: T::WHAT, name: v.name() })
+}
+
+/// The start value `(name, code)` that sets the parameter `name` to the mode `v`.
+pub fn start<T: Enumeration>(name: &str, v: T) -> Result<(String, f64), NoCode> {
+    Ok((name.to_string(), f64::from(code(v)?)))
+}
+
+/// A mode as the result files and resume keys write it: its code, or its name where it has
+/// none.
+pub fn key<T: Enumeration>(v: T) -> String {
+    code(v).map_or_else(|_| v.name().to_string(), |c| c.to_string())
+}
 
 /// Defender modes a run through the FMU can use on its own: every coded mode except
 /// `external`, which needs an agent at the `u_rl` input.
@@ -65,5 +91,17 @@ mod tests {
         assert!(parse::<LeaderProfile>("external", "leader", built_in).is_err());
         assert!(parse::<DefenderMode>("policy", "defender", in_fmu).is_err());
         assert_eq!(parse("External", "defender", in_fmu), Ok(DefenderMode::External));
+    }
+
+    #[test]
+    fn codes_start_values_and_keys() {
+        assert_eq!(code(DefenderMode::PpoPaper), Ok(5));
+        assert_eq!(start("defender.mode", LeaderProfile::Hwfet), Ok(("defender.mode".to_string(), 2.0)));
+        let e = code(DefenderMode::Policy).unwrap_err();
+        assert_eq!(
+            e.to_string(),
+            "defender mode `policy` has no FMU code (it cannot be set through the FMU)"
+        );
+        assert_eq!((key(DefenderMode::Oracle), key(DefenderMode::Policy)), ("2".into(), "policy".into()));
     }
 }

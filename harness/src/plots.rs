@@ -42,7 +42,8 @@ const COLORS: [RGBColor; 7] = [
     RGBColor(23, 190, 207),
 ];
 
-fn fonts() {
+/// Register the embedded DejaVu Sans as `sans-serif` (once per process); every figure calls it.
+pub fn fonts() {
     static ONCE: Once = Once::new();
     ONCE.call_once(|| {
         // The bundled TTF is valid; a failure here would only lose text, not the figure.
@@ -131,94 +132,43 @@ pub fn panels(path: &Path, title: &str, xlabel: &str, panels: &[Panel]) -> Resul
     Ok(())
 }
 
-/// The 2-D safe-region map: green safe, red unsafe, grey where the model stopped, and the
-/// boundary (largest safe |ΔI| per Δa column) drawn in black.
-pub fn safe_map(path: &Path, title: &str, pts: &[(f64, f64, bool, bool)], n: usize) -> Result<()> {
-    fonts();
-    let root = BitMapBackend::new(path, (800, 700)).into_drawing_area();
-    root.fill(&WHITE).map_err(draw)?;
-    let amax = pts.iter().map(|p| p.0).fold(0.0, f64::max).max(1e-9);
-    let imax = pts.iter().map(|p| p.1.abs()).fold(0.0, f64::max).max(1e-9);
-    let mut chart = ChartBuilder::on(&root)
-        .caption(title, ("sans-serif", 20))
-        .margin(15)
-        .x_label_area_size(45)
-        .y_label_area_size(60)
-        .build_cartesian_2d(0.0..amax, 0.0..imax)
-        .map_err(draw)?;
-    chart
-        .configure_mesh()
-        .x_desc("Δa [m/s²]")
-        .y_desc("|ΔI| [A] (ΔI < 0)")
-        .label_style(("sans-serif", 14))
-        .draw()
-        .map_err(draw)?;
-    let (da, di) = (amax / (n - 1) as f64, imax / (n - 1) as f64);
-    chart
-        .draw_series(pts.iter().map(|&(a, i, safe, stop)| {
-            let c = if safe {
-                RGBColor(120, 200, 120)
-            } else if stop {
-                RGBColor(160, 160, 160)
-            } else {
-                RGBColor(230, 120, 110)
-            };
-            let (x, y) = (a, i.abs());
-            Rectangle::new([(x - da / 2.0, y - di / 2.0), (x + da / 2.0, y + di / 2.0)], c.filled())
-        }))
-        .map_err(draw)?;
-    // Boundary: per Δa column, the largest safe |ΔI|.
-    let mut cols: Vec<(f64, f64)> = Vec::new();
-    let mut xs: Vec<f64> = pts.iter().map(|p| p.0).collect();
-    xs.sort_by(f64::total_cmp);
-    xs.dedup();
-    for x in xs {
-        let best = pts.iter().filter(|p| p.0 == x && p.2).map(|p| p.1.abs()).fold(f64::NAN, f64::max);
-        if best.is_finite() {
-            cols.push((x, best));
-        }
-    }
-    chart.draw_series(LineSeries::new(cols, BLACK.stroke_width(2))).map_err(draw)?;
-    root.present().map_err(|e| PlotError(format!("{}: {e}", path.display())))?;
-    Ok(())
+/// A safe/unsafe map's layout: image size, axis ranges and labels, cell size.
+struct MapLayout<'a> {
+    size: (u32, u32),
+    x: (f64, f64),
+    y: (f64, f64),
+    labels: (&'a str, &'a str),
+    /// Cell width and height.
+    cell: (f64, f64),
 }
 
-/// A safe/unsafe map over any two axes: cells (x, y, safe, model_stop) of size dx × dy.
-pub fn grid_map(
+/// Draw cells (x, y, safe, model_stop): green safe, red unsafe, grey where the model stopped;
+/// with `boundary`, the line through it.
+fn draw_map(
     path: &Path,
     title: &str,
-    (xlabel, ylabel): (&str, &str),
+    layout: &MapLayout<'_>,
     cells: &[(f64, f64, bool, bool)],
-    (dx, dy): (f64, f64),
+    boundary: Option<Vec<(f64, f64)>>,
 ) -> Result<()> {
     fonts();
-    let root = BitMapBackend::new(path, (900, 600)).into_drawing_area();
+    let root = BitMapBackend::new(path, layout.size).into_drawing_area();
     root.fill(&WHITE).map_err(draw)?;
-    let fold = |f: fn(&(f64, f64, bool, bool)) -> f64, init: f64, m: fn(f64, f64) -> f64| {
-        cells.iter().map(f).fold(init, m)
-    };
-    let (x0, x1) = (
-        fold(|c| c.0, f64::INFINITY, f64::min) - dx / 2.0,
-        fold(|c| c.0, f64::NEG_INFINITY, f64::max) + dx / 2.0,
-    );
-    let (y0, y1) = (
-        fold(|c| c.1, f64::INFINITY, f64::min) - dy / 2.0,
-        fold(|c| c.1, f64::NEG_INFINITY, f64::max) + dy / 2.0,
-    );
     let mut chart = ChartBuilder::on(&root)
         .caption(title, ("sans-serif", 20))
         .margin(15)
         .x_label_area_size(45)
         .y_label_area_size(60)
-        .build_cartesian_2d(x0..x1, y0..y1)
+        .build_cartesian_2d(layout.x.0..layout.x.1, layout.y.0..layout.y.1)
         .map_err(draw)?;
     chart
         .configure_mesh()
-        .x_desc(xlabel)
-        .y_desc(ylabel)
+        .x_desc(layout.labels.0)
+        .y_desc(layout.labels.1)
         .label_style(("sans-serif", 14))
         .draw()
         .map_err(draw)?;
+    let (dx, dy) = layout.cell;
     chart
         .draw_series(cells.iter().map(|&(x, y, safe, stop)| {
             let c = if safe {
@@ -231,6 +181,60 @@ pub fn grid_map(
             Rectangle::new([(x - dx / 2.0, y - dy / 2.0), (x + dx / 2.0, y + dy / 2.0)], c.filled())
         }))
         .map_err(draw)?;
+    if let Some(line) = boundary {
+        chart.draw_series(LineSeries::new(line, BLACK.stroke_width(2))).map_err(draw)?;
+    }
     root.present().map_err(|e| PlotError(format!("{}: {e}", path.display())))?;
     Ok(())
+}
+
+/// The 2-D (Δa × |ΔI|) safe-region map of an n × n grid: [`grid_map`]'s cells on axes from 0,
+/// with the boundary (largest safe |ΔI| per Δa column) drawn in black.
+pub fn safe_map(path: &Path, title: &str, pts: &[(f64, f64, bool, bool)], n: usize) -> Result<()> {
+    let amax = pts.iter().map(|p| p.0).fold(0.0, f64::max).max(1e-9);
+    let imax = pts.iter().map(|p| p.1.abs()).fold(0.0, f64::max).max(1e-9);
+    let cells: Vec<(f64, f64, bool, bool)> =
+        pts.iter().map(|&(a, i, safe, stop)| (a, i.abs(), safe, stop)).collect();
+    // Boundary: per Δa column, the largest safe |ΔI|.
+    let mut line: Vec<(f64, f64)> = Vec::new();
+    let mut xs: Vec<f64> = pts.iter().map(|p| p.0).collect();
+    xs.sort_by(f64::total_cmp);
+    xs.dedup();
+    for x in xs {
+        let best = pts.iter().filter(|p| p.0 == x && p.2).map(|p| p.1.abs()).fold(f64::NAN, f64::max);
+        if best.is_finite() {
+            line.push((x, best));
+        }
+    }
+    let layout = MapLayout {
+        size: (800, 700),
+        x: (0.0, amax),
+        y: (0.0, imax),
+        labels: ("Δa [m/s²]", "|ΔI| [A] (ΔI < 0)"),
+        cell: (amax / (n - 1) as f64, imax / (n - 1) as f64),
+    };
+    draw_map(path, title, &layout, &cells, Some(line))
+}
+
+/// A safe/unsafe map over any two axes: cells (x, y, safe, model_stop) of size dx × dy.
+pub fn grid_map(
+    path: &Path,
+    title: &str,
+    labels: (&str, &str),
+    cells: &[(f64, f64, bool, bool)],
+    (dx, dy): (f64, f64),
+) -> Result<()> {
+    let fold = |f: fn(&(f64, f64, bool, bool)) -> f64, init: f64, m: fn(f64, f64) -> f64| {
+        cells.iter().map(f).fold(init, m)
+    };
+    let x = (
+        fold(|c| c.0, f64::INFINITY, f64::min) - dx / 2.0,
+        fold(|c| c.0, f64::NEG_INFINITY, f64::max) + dx / 2.0,
+    );
+    let y = (
+        fold(|c| c.1, f64::INFINITY, f64::min) - dy / 2.0,
+        fold(|c| c.1, f64::NEG_INFINITY, f64::max) + dy / 2.0,
+    );
+    let layout = MapLayout { size: (900, 600), x, y, labels, cell: (dx, dy) };
+    draw_map(path, title, &layout, cells, None)
 }

@@ -7,8 +7,9 @@ use caev_harness::campaign::plan::{fnv1a64, Plan, Shard};
 use caev_harness::campaign::runner::{self, Status};
 use caev_harness::campaign::spec::{Kind, Spec};
 use caev_harness::importer::Fmu;
+use caev_harness::run::Criterion;
 use caev_harness::sweep::boundary;
-use caev_harness::sweep::{self, Criterion, Settings};
+use caev_harness::sweep::{self, Settings};
 use std::collections::HashSet;
 use std::path::{Path, PathBuf};
 
@@ -183,10 +184,11 @@ fn attack_shapes_follow_their_closed_forms() {
     let mut s = plan.scenario(0).unwrap();
     s.onset = 2.0;
     s.end = 10.0;
+    // The campaign's shapes are the core's profiles, of amplitude 1 here.
     let f = |k: Kind, t: f64| {
         let mut x = s.clone();
         x.kind = k;
-        runner::shape(&sp, &x, t)
+        runner::profile(&sp, &x, 1.0).value(t)
     };
     for k in Kind::ALL {
         assert_eq!(f(k, 1.99), 0.0);

@@ -3,7 +3,8 @@
 
 use caev_core::DefenderMode;
 use caev_harness::importer::{Fmu, ImportError, REQUIRED_SYMBOLS};
-use caev_harness::sweep::{self, Channel, Criterion, Settings};
+use caev_harness::run::Criterion;
+use caev_harness::sweep::{self, Channel, Settings};
 use caev_harness::verify::crosscheck::Table;
 use std::io::Write;
 use std::path::{Path, PathBuf};

@@ -80,7 +80,7 @@ fn tolerances_are_the_measured_step_halving() {
         let d = &f.signals["d"];
         assert!(d.observed_order > 0.9, "{}: d converges at order {}", dir.display(), d.observed_order);
         let checks = check_case(&fmu, &dir, &[]).unwrap();
-        let dd = checks.iter().find(|c| c.signal == "d").unwrap();
+        let dd = checks.iter().find(|c| c.quantity == "d").unwrap();
         assert!(
             dd.max_abs > 0.2 * d.rk4_error,
             "{}: |FMU − ref| {} ≪ RK4 error {}",
@@ -128,7 +128,7 @@ fn folders_say_what_they_are() {
 fn report_says_which_claims_rest_on_references() {
     let fmu = Fmu::open(fmu()).unwrap();
     let refs = PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/../tests/reference"));
-    let md = caev_harness::report::claims_markdown(&fmu, &refs).unwrap();
+    let md = caev_harness::report::claims::claims_markdown(&fmu, &refs).unwrap();
     assert!(md.contains("reference: PyBaMM") && md.contains("reference: independent solver"));
     assert!(md.contains("regression only"), "{md}");
     for case in [

@@ -247,6 +247,22 @@ fn table() -> Vec<Parameter> {
     ]
 }
 
+/// The name of the parameter at a field path of [`Params`], checked at compile time:
+/// `param!(defender.mode)` is `"defender.mode"`, the `stringify!` of the path that the table
+/// above uses as the parameter's name; a path that is not a field of [`Params`] does not
+/// compile. Callers outside the core (the harness, the tests) name parameters with it instead
+/// of spelling the string.
+#[macro_export]
+macro_rules! param {
+    ($($field:ident).+) => {{
+        #[allow(dead_code)]
+        fn field_exists(p: &$crate::Params) {
+            let _ = &p.$($field).+;
+        }
+        stringify!($($field).+)
+    }};
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -302,6 +318,21 @@ mod tests {
         }
         assert!(mode.description.contains(&DefenderMode::codes_text()));
         assert!(!mode.description.contains("policy:"), "uncoded variants are not listed");
+    }
+
+    #[test]
+    fn param_names_the_table_entry_of_a_field_path() {
+        for name in [
+            crate::param!(defender.mode),
+            crate::param!(leader.time_offset),
+            crate::param!(battery.anode.radius),
+            crate::param!(noise.gap.sigma),
+            crate::param!(noise.seed),
+            crate::param!(battery.shells),
+        ] {
+            assert!(by_name(name).is_some(), "{name}");
+        }
+        assert_eq!(crate::param!(cacc.dr), "cacc.dr");
     }
 
     #[test]

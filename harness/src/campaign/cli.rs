@@ -71,10 +71,9 @@ pub fn main(args: &Args) -> Result<()> {
                 });
                 println!("{v}");
             } else {
-                let names =
-                    ["defender", "leader", "time_offset", "kind", "onset", "end", "delta_a", "delta_i"];
+                let names = super::axes::AXES.iter().map(|a| a.name);
                 let mut axes: Vec<String> =
-                    names.iter().zip(sp.axis_lengths()).map(|(n, l)| format!("{n} {l}")).collect();
+                    names.zip(sp.axis_lengths()).map(|(n, l)| format!("{n} {l}")).collect();
                 axes.extend(sp.params.iter().map(|p| format!("{} {}", p.0, p.1.len())));
                 println!("{}: {} scenarios ({})", spec.display(), plan.total, axes.join(" × "));
                 println!(

@@ -1,14 +1,14 @@
 //! Planning: the scenario behind each index (mixed-radix over the axes, the last axis fastest),
 //! its stable key, and the shards (index mod n, so every shard samples every axis evenly).
 
-use super::spec::{Kind, Spec, Window};
+use super::axes::AXES;
+use super::spec::{Kind, Spec};
 use super::{CampaignError, Result};
-use crate::sweep::code;
 use caev_core::leader::LeaderProfile;
 use caev_core::DefenderMode;
 
 /// One scenario: the resolved axis values.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, Default)]
 pub struct Scenario {
     pub index: u64,
     pub defender: DefenderMode,
@@ -104,40 +104,20 @@ impl<'a> Plan<'a> {
             rest /= l as u64;
         }
         let sp = self.spec;
-        let onset = sp.onset[digits[4]];
-        let end = match &sp.window {
-            Window::End(v) => v[digits[5]],
-            Window::Duration(v) => onset + v[digits[5]],
-        };
-        Ok(Scenario {
-            index,
-            defender: sp.defender[digits[0]],
-            leader: sp.leader[digits[1]],
-            time_offset: sp.time_offset[digits[2]],
-            kind: sp.kind[digits[3]],
-            onset,
-            end,
-            delta_a: sp.delta_a[digits[6]],
-            delta_i: sp.delta_i[digits[7]],
-            params: sp.params.iter().zip(&digits[8..]).map(|(p, &d)| p.1[d]).collect(),
-        })
+        let mut s = Scenario { index, ..Scenario::default() };
+        for (axis, &d) in AXES.iter().zip(&digits) {
+            (axis.set)(sp, d, &mut s);
+        }
+        s.params = sp.params.iter().zip(&digits[AXES.len()..]).map(|(p, &d)| p.1[d]).collect();
+        Ok(s)
     }
 
     /// The canonical text of a scenario's axis values and the spec's settings; its FNV-1a hash
     /// is the scenario's key. Floats are written shortest-round-trip, so equal values give
     /// equal text (and an `end` given as onset + duration gives the same key as the sum).
     pub fn canonical(&self, s: &Scenario) -> String {
-        let mut c = format!(
-            "defender={};leader={};time_offset={:?};kind={};onset={:?};end={:?};delta_a={:?};delta_i={:?}",
-            code(s.defender),
-            code(s.leader),
-            s.time_offset,
-            s.kind.name(),
-            s.onset,
-            s.end,
-            s.delta_a,
-            s.delta_i
-        );
+        let fields: Vec<String> = AXES.iter().map(|a| format!("{}={}", a.name, (a.key)(s))).collect();
+        let mut c = fields.join(";");
         for (p, v) in self.spec.params.iter().zip(&s.params) {
             c += &format!(";{}={v:?}", p.0);
         }

@@ -6,6 +6,7 @@
 //! sorts the rows of all shards by index into `results.csv`; since a row's text depends only on
 //! its scenario, the merge is bitwise the unsharded `results.csv`.
 
+use super::axes::AXES;
 use super::plan::{Plan, Scenario, Shard};
 use super::runner::Outcome;
 use super::{CampaignError, Result};
@@ -16,22 +17,10 @@ use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::sync::Mutex;
 
+/// The columns: index, key, the axes, the parameters, the outcome, the metrics.
 pub fn header(plan: &Plan) -> String {
-    let mut h = vec![
-        "index",
-        "key",
-        "defender",
-        "leader",
-        "time_offset",
-        "kind",
-        "onset",
-        "end",
-        "delta_a",
-        "delta_i",
-    ]
-    .into_iter()
-    .map(String::from)
-    .collect::<Vec<_>>();
+    let mut h: Vec<String> =
+        ["index", "key"].into_iter().chain(AXES.iter().map(|a| a.name)).map(String::from).collect();
     h.extend(plan.spec.params.iter().map(|p| p.0.clone()));
     h.extend(["status", "safe", "t_end", "t_unsafe", "min_margin", "min_gap"].map(String::from));
     h.extend(plan.spec.metrics.iter().map(|m| m.column()));
@@ -40,18 +29,11 @@ pub fn header(plan: &Plan) -> String {
 
 /// A row (no newline). Floats shortest-round-trip (`inf` for +∞); no NaN can reach a row.
 pub fn row(key: &str, s: &Scenario, o: &Outcome) -> Result<String> {
-    let mut r = format!(
-        "{},{key},{},{},{:?},{},{:?},{:?},{:?},{:?}",
-        s.index,
-        s.defender,
-        s.leader,
-        s.time_offset,
-        s.kind.name(),
-        s.onset,
-        s.end,
-        s.delta_a,
-        s.delta_i
-    );
+    let mut r = format!("{},{key}", s.index);
+    for a in &AXES {
+        r += ",";
+        r += &(a.column)(s);
+    }
     for v in &s.params {
         r += &format!(",{v:?}");
     }

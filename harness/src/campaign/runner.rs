@@ -1,9 +1,12 @@
-//! One scenario through the FMU (harness importer), with the attack shaped in time.
+//! One scenario through the FMU: its attack as the core's waveforms ([`profile`]), run by the
+//! harness's one attacked run ([`crate::run::run`]) with the spec's metrics accumulated.
 
 use super::plan::Scenario;
-use super::spec::{Criterion, Kind, MetricOp, Spec};
+use super::spec::{Kind, MetricOp, Spec};
 use super::{CampaignError, Result};
 use crate::importer::{Fmu, ImportError, VarType};
+use crate::run;
+use caev_core::attack::{Attack, Profile};
 
 /// How a scenario ended.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
@@ -43,24 +46,27 @@ pub struct Outcome {
     pub metrics: Vec<f64>,
 }
 
-/// The attack shape's factor at time t (applied over the step [t, t + h)).
-pub fn shape(spec: &Spec, s: &Scenario, t: f64) -> f64 {
-    if !crate::sweep::attacked(s.onset, Some(s.end), t) {
-        return 0.0;
-    }
-    let tau = t - s.onset;
+/// The scenario's attack on one channel of amplitude `m` as a core profile on the window
+/// [onset, end): step m; ramp of slope m/T_r capped at |m|; sine m·sin(2π(t − onset)/P);
+/// pulse m for the first D·P of every period P (the spec's `attack.ramp_time` T_r,
+/// `attack.period` P and `attack.duty` D).
+pub fn profile(spec: &Spec, s: &Scenario, m: f64) -> Profile {
+    let (onset, end) = (s.onset, Some(s.end));
     match s.kind {
-        Kind::Step => 1.0,
-        Kind::Ramp => (tau / spec.ramp_time).min(1.0),
-        Kind::Sine => (2.0 * std::f64::consts::PI * tau / spec.period).sin(),
+        Kind::Step => Profile::Step { magnitude: m, onset, end },
+        Kind::Ramp => Profile::Ramp { slope: m / spec.ramp_time, onset, end, limit: Some(m.abs()) },
+        Kind::Sine => {
+            Profile::Sine { amplitude: m, frequency: 1.0 / spec.period, phase: 0.0, bias: 0.0, onset, end }
+        }
         Kind::Pulse => {
-            if (tau / spec.period).fract() < spec.duty {
-                1.0
-            } else {
-                0.0
-            }
+            Profile::Pulse { amplitude: m, period: spec.period, width: spec.duty * spec.period, onset, end }
         }
     }
+}
+
+/// The scenario's attack on both channels.
+pub fn attack(spec: &Spec, s: &Scenario) -> Attack {
+    Attack { delta_a: vec![profile(spec, s, s.delta_a)], delta_i: vec![profile(spec, s, s.delta_i)] }
 }
 
 /// Check the spec's parameter and metric names against the FMU, naming the spec line.
@@ -100,66 +106,54 @@ pub fn check_against(spec: &Spec, fmu: &Fmu) -> Result<()> {
 
 /// Run one scenario through a fresh instance of `fmu`.
 pub fn run(fmu: &Fmu, spec: &Spec, s: &Scenario) -> Result<Outcome, ImportError> {
-    let mut slave = fmu.instantiate("campaign", false)?;
-    slave.set_enum("defender.mode", s.defender)?;
-    slave.set_enum("leader.profile", s.leader)?;
-    slave.set("leader.time_offset", s.time_offset)?;
-    for (p, v) in spec.params.iter().zip(&s.params) {
-        slave.set(&p.0, *v)?;
-    }
-    let inputs = slave.real_refs(&["attack.delta_a", "attack.delta_i"])?;
-    let mut names: Vec<&str> = vec!["min_margin", "d"];
-    names.extend(spec.metrics.iter().map(|m| m.var.as_str()));
-    let outs = slave.real_refs(&names)?;
-    let attack = |t: f64| {
-        let f = shape(spec, s, t);
-        [f * s.delta_a, f * s.delta_i]
+    let attack = attack(spec, s);
+    let params: Vec<(&str, f64)> =
+        spec.params.iter().zip(&s.params).map(|(p, &v)| (p.0.as_str(), v)).collect();
+    let outputs: Vec<&str> = spec.metrics.iter().map(|m| m.var.as_str()).collect();
+    let setup = run::Setup {
+        instance: "campaign",
+        defender: s.defender,
+        leader: s.leader,
+        time_offset: s.time_offset,
+        initial_speed: 0.0,
+        stop_time: spec.stop_time,
+        step: spec.step,
+        criterion: spec.criterion,
+        attack: &attack,
+        params: &params,
+        outputs: &outputs,
+        stop_when_unsafe: spec.stop_on_unsafe,
     };
-    slave.initialize(0.0, Some(spec.stop_time), |sl| sl.set_reals(&inputs, &attack(0.0)))?;
-    let n = (spec.stop_time / spec.step).round() as u64;
-    let mut y = vec![0.0; outs.len()];
-    slave.get_reals(&outs, &mut y)?;
-    let mut acc: Vec<f64> = y[2..].to_vec();
-    let mut min_gap = y[1];
-    let fails = |y: &[f64], min_gap: f64| match spec.criterion {
-        Criterion::Margin => y[0] < -1e-6,
-        Criterion::Collision => min_gap <= 0.0,
-    };
-    let (mut t_end, mut t_unsafe) = (0.0, if fails(&y, min_gap) { 0.0 } else { f64::INFINITY });
-    let mut status = if t_unsafe == 0.0 { Status::Unsafe } else { Status::Safe };
-    if !(spec.stop_on_unsafe && status == Status::Unsafe) {
-        for k in 0..n {
-            let t = k as f64 * spec.step;
-            slave.set_reals(&inputs, &attack(t))?;
-            match slave.do_step_at(t, spec.step) {
-                Ok(()) => {}
-                Err(ImportError::Call { function: "fmi2DoStep", .. }) => {
-                    status = Status::ModelStop;
-                    if t_unsafe.is_infinite() {
-                        t_unsafe = t;
-                    }
-                    break;
-                }
-                Err(e) => return Err(e),
-            }
-            slave.get_reals(&outs, &mut y)?;
-            t_end = (k + 1) as f64 * spec.step;
-            min_gap = min_gap.min(y[1]);
-            for ((a, m), &v) in acc.iter_mut().zip(&spec.metrics).zip(&y[2..]) {
-                *a = match m.op {
-                    MetricOp::Min => a.min(v),
-                    MetricOp::Max => a.max(v),
-                    MetricOp::Final => v,
-                };
-            }
-            if t_unsafe.is_infinite() && fails(&y, min_gap) {
-                t_unsafe = t_end;
-                status = Status::Unsafe;
-                if spec.stop_on_unsafe {
-                    break;
-                }
-            }
+    // The metrics over the samples the run reached, t = 0 included (y: the run's outputs,
+    // then the metrics' variables).
+    let first = run::OUTPUTS.len();
+    let mut acc: Vec<f64> = Vec::with_capacity(outputs.len());
+    let o = run::run(fmu, &setup, |k, y| {
+        if k == 0 {
+            acc.extend_from_slice(&y[first..]);
+            return;
         }
-    }
-    Ok(Outcome { status, t_end, t_unsafe, min_margin: y[0], min_gap, metrics: acc })
+        for ((a, m), &v) in acc.iter_mut().zip(&spec.metrics).zip(&y[first..]) {
+            *a = match m.op {
+                MetricOp::Min => a.min(v),
+                MetricOp::Max => a.max(v),
+                MetricOp::Final => v,
+            };
+        }
+    })?;
+    let status = if o.model_stop {
+        Status::ModelStop
+    } else if o.safe {
+        Status::Safe
+    } else {
+        Status::Unsafe
+    };
+    Ok(Outcome {
+        status,
+        t_end: o.t_end,
+        t_unsafe: o.t_unsafe,
+        min_margin: o.min_margin,
+        min_gap: o.min_gap,
+        metrics: acc,
+    })
 }

@@ -4,7 +4,8 @@
 use anyhow::{bail, Context, Result};
 use caev_core::leader::LeaderProfile;
 use caev_core::DefenderMode;
-use caev_harness::sweep::{self as sw, Channel, Criterion, Settings};
+use caev_harness::run::Criterion;
+use caev_harness::sweep::{self as sw, Channel, Settings};
 use caev_harness::{importer, modes, plots, report};
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -95,10 +96,7 @@ pub fn run(args: &Args) -> Result<ExitCode> {
             let safe = mine.iter().filter(|p| p.2).count();
             println!("{:<9} {safe}/{} grid points safe", d.name(), mine.len());
             let png = out.join(format!("map_{d}.png"));
-            let crit = match s.criterion {
-                Criterion::Margin => "d ≥ d_r",
-                Criterion::Collision => "d > 0",
-            };
+            let crit = s.criterion.condition();
             plots::safe_map(&png, &format!("safe region ({crit}), defender {d}"), &mine, grid)?;
             println!("figure: {}", png.display());
         }

@@ -1,22 +1,13 @@
-//! The platforms an FMU binary is built for, and the check every packed binary passes.
+//! The platforms an FMU binary is built for (their Rust targets; the platforms themselves are
+//! the importer's, [`crate::importer::platform`]), and the check every packed binary passes.
 //!
 //! A binary is shipped only when its export table holds all 34 FMI 2.0 functions (and, where
 //! the linker honours rustc's export list, nothing else) and it loads nothing but the
 //! operating system's own libraries — so an importer on a bare machine can load it.
 
+pub use crate::importer::platform::{Platform, ALL};
 use crate::importer::REQUIRED_SYMBOLS;
 use goblin::Object;
-
-/// A platform of the FMI 2.0 standard's `binaries/<folder>/` layout.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash)]
-pub enum Platform {
-    Linux64,
-    Win64,
-    Darwin64,
-}
-
-/// Every platform `caev pack` can build, in archive order.
-pub const ALL: [Platform; 3] = [Platform::Linux64, Platform::Win64, Platform::Darwin64];
 
 /// Shared libraries a Linux binary may need: glibc's own.
 const LINUX_SYSTEM: [&str; 7] = [
@@ -41,15 +32,6 @@ const WINDOWS_SYSTEM: [&str; 8] = [
 ];
 
 impl Platform {
-    /// The folder name under `binaries/`.
-    pub fn folder(self) -> &'static str {
-        match self {
-            Platform::Linux64 => "linux64",
-            Platform::Win64 => "win64",
-            Platform::Darwin64 => "darwin64",
-        }
-    }
-
     /// The Rust target triple it is built for.
     pub fn triple(self) -> &'static str {
         match self {
@@ -59,34 +41,9 @@ impl Platform {
         }
     }
 
-    /// The shared-library file suffix, with its dot.
-    pub fn suffix(self) -> &'static str {
-        match self {
-            Platform::Linux64 => ".so",
-            Platform::Win64 => ".dll",
-            Platform::Darwin64 => ".dylib",
-        }
-    }
-
     /// The platform named by its folder (`linux64`, `win64`, `darwin64`).
     pub fn from_folder(name: &str) -> Result<Platform, PlatformError> {
         ALL.into_iter().find(|p| p.folder() == name).ok_or_else(|| PlatformError::Unknown(name.to_string()))
-    }
-
-    /// The platform this program runs on, if it is one of the three.
-    pub fn host() -> Option<Platform> {
-        match (std::env::consts::OS, std::env::consts::ARCH) {
-            ("linux", "x86_64") => Some(Platform::Linux64),
-            ("windows", "x86_64") => Some(Platform::Win64),
-            ("macos", "x86_64") => Some(Platform::Darwin64),
-            _ => None,
-        }
-    }
-}
-
-impl std::fmt::Display for Platform {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.pad(self.folder())
     }
 }
 

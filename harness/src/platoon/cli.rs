@@ -1,15 +1,15 @@
 //! `caev platoon`: write a platoon as an SSP package and run it with the master.
 
-use super::system::{self, Follower, Platoon, FMU_SOURCE};
+use super::system::{self, Follower, Platoon};
 use super::{figures, study};
 use crate::importer::{Fmu, VarType};
 use crate::modes;
 use crate::ssp::master::{Loaded, Options};
-use crate::ssp::{self, Value};
+use crate::ssp::Value;
 use anyhow::{bail, Context, Result};
 use caev_core::leader::LeaderProfile;
 use caev_core::scenario::Scenario;
-use caev_core::DefenderMode;
+use caev_core::{param, DefenderMode};
 use std::path::{Path, PathBuf};
 
 /// Options of `caev platoon`.
@@ -135,12 +135,6 @@ pub fn platoon_from(args: &PlatoonArgs, fmu: &Fmu) -> Result<Platoon> {
     Ok(Platoon { cycle: args.cycle, followers, stop_time: args.stop_time, step: args.step })
 }
 
-/// Write `platoon` with `fmu_path` into `ssp_path`.
-pub fn write(platoon: &Platoon, fmu_path: &Path, ssp_path: &Path) -> super::Result<()> {
-    let sys = platoon.system()?;
-    ssp::write_package(ssp_path, &sys, &[(FMU_SOURCE.to_string(), fmu_path)])
-}
-
 /// Run a package with the master into `out` and print the summary; returns whether it completed.
 pub fn run_package(ssp_path: &Path, out: &Path, every: usize, serial: bool, signals: bool) -> Result<bool> {
     let loaded = Loaded::open(ssp_path)?;
@@ -170,7 +164,7 @@ pub fn run_package(ssp_path: &Path, out: &Path, every: usize, serial: bool, sign
     print!("{md}");
     if signals {
         // The figure shades d < d_r of follower 1 (a platoon from `caev platoon` has one d_r).
-        let dr = loaded.real_parameter(0, "cacc.dr").unwrap_or(0.0);
+        let dr = loaded.real_parameter(0, param!(cacc.dr)).unwrap_or(0.0);
         figures::gaps(&out.join("gaps.png"), "platoon: every follower's gap", &run, dr)?;
         figures::heat_map(&out.join("e_heatmap.png"), "spacing error e_i(t)", &run)?;
         println!("signals, summary and figures in {}", out.display());
@@ -195,7 +189,7 @@ pub fn main(args: &PlatoonArgs) -> Result<bool> {
             let fmu = Fmu::open(&args.fmu)?;
             let platoon = platoon_from(args, &fmu)?;
             let p = args.out.join("platoon.ssp");
-            write(&platoon, &args.fmu, &p)?;
+            platoon.write_package(&args.fmu, &p)?;
             println!("wrote {}", p.display());
             p
         }

@@ -3,21 +3,9 @@
 //! logarithmic in |e| from 1 mm, so that errors 10⁻³ of follower 1's still show).
 
 use super::study::PlatoonRun;
-use crate::plots::{self, Panel, Series};
-use crate::plots::{draw, PlotError};
+use crate::plots::{self, draw, fonts, Panel, PlotError, Series};
 use plotters::prelude::*;
-use plotters::style::FontStyle;
 use std::path::Path;
-use std::sync::Once;
-
-fn fonts() {
-    static ONCE: Once = Once::new();
-    ONCE.call_once(|| {
-        // The bundled TTF is valid; a failure here would only lose text, not the figure.
-        let _ = plotters::style::register_font("sans-serif", FontStyle::Normal, dejavu::sans::regular());
-        let _ = plotters::style::register_font("sans-serif", FontStyle::Bold, dejavu::sans::bold());
-    });
-}
 
 /// Every follower's gap d_i(t), with the unsafe region d < d_r shaded.
 pub fn gaps(path: &Path, title: &str, run: &PlatoonRun, dr: f64) -> Result<(), PlotError> {

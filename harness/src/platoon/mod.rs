@@ -1,8 +1,9 @@
-//! Platoons of SecureCaev FMUs as SSP 1.0 systems: the package writer and reader ([`ssp`]),
-//! the platoon's system ([`system`]), a fixed-step Jacobi master over the harness importer
-//! ([`master`]), recorded runs with the string-stability figures ([`study`]), the CACC's
-//! theoretical string-stability condition ([`theory`]), the figures ([`figures`]), the
-//! `caev platoon` command ([`cli`]) and the study of `caev reproduce` ([`reproduce`]).
+//! Platoons of SecureCaev FMUs as SSP 1.0 systems, built on the generic SSP code
+//! ([`crate::ssp`]: packages, checks, the fixed-step master): the platoon's system
+//! ([`system`]), recorded runs with their summaries ([`study`]), the CACC's theoretical
+//! string-stability condition ([`theory`]), the figures ([`figures`]), the string-stability
+//! study of `caev reproduce` and `caev platoon --study` ([`string_stability`]) and the
+//! `caev platoon` command ([`cli`]).
 
 pub mod cli;
 pub mod figures;
@@ -17,19 +18,19 @@ use crate::importer::ImportError;
 #[derive(Debug, thiserror::Error)]
 pub enum PlatoonError {
     #[error(transparent)]
+    System(#[from] crate::ssp::SystemError),
+    #[error(transparent)]
     Ssp(#[from] crate::ssp::SspError),
     #[error(transparent)]
     Import(#[from] ImportError),
-    /// Settings the platoon or the master refuses (the message names them).
+    #[error(transparent)]
+    NoCode(#[from] crate::modes::NoCode),
+    /// Settings the platoon refuses (the message names them).
     #[error("{0}")]
     Invalid(String),
-    #[error("initialising instance `{name}`")]
-    Initialise { name: String, source: ImportError },
     /// A file operation (`context` names the file and what failed).
     #[error("{context}")]
     Io { context: String, source: std::io::Error },
-    #[error("{context}")]
-    Zip { context: String, source: zip::result::ZipError },
     #[error(transparent)]
     Plot(#[from] crate::plots::PlotError),
 }
@@ -39,9 +40,4 @@ pub(crate) type Result<T, E = PlatoonError> = std::result::Result<T, E>;
 /// The I/O error of the operation `context` describes.
 pub(crate) fn io(context: String) -> impl FnOnce(std::io::Error) -> PlatoonError {
     move |source| PlatoonError::Io { context, source }
-}
-
-/// The zip error of the operation `context` describes.
-pub(crate) fn zip_err(context: String) -> impl FnOnce(zip::result::ZipError) -> PlatoonError {
-    move |source| PlatoonError::Zip { context, source }
 }

@@ -2,35 +2,41 @@
 //! follower 1 (the paper's Case 1 and a Case-2 magnitude) under every defender mode, through
 //! the FMU with the master; tables, figures and the comparison with the CACC's condition.
 
+use super::figures;
 use super::study::{self, PlatoonRun};
 use super::system::{Follower, Platoon};
 use super::theory::{self, Gains};
-use super::{cli, figures};
 use super::{io, Result};
 use crate::importer::Fmu;
+use crate::run::case1_attack;
 use crate::ssp::master::{Loaded, Options};
-use caev_core::DefenderMode;
+use caev_core::leader::LeaderProfile;
+use caev_core::{param, DefenderMode};
 use std::fmt::Write as _;
 use std::path::Path;
 
 /// Platoon length of the study.
 pub const N: usize = 8;
 
-/// The attacks on follower 1: (label, file stem, Δa, ΔI).
-pub const CASES: [(&str, &str, f64, f64); 2] = [
-    ("Case 1: Δa = 10 m/s², ΔI = −2 A on follower 1 from t = 0", "case1", 10.0, -2.0),
-    ("Case-2 magnitude: Δa = 5 m/s² on follower 1 from t = 0", "case2_da5", 5.0, 0.0),
-];
+/// The attacks on follower 1: (label, file stem, Δa, ΔI): Case 1 (the core's) and a Case-2
+/// magnitude.
+pub fn cases() -> [(String, &'static str, f64, f64); 2] {
+    let (da, di) = case1_attack();
+    [
+        (format!("Case 1: Δa = {da} m/s², ΔI = −{} A on follower 1 from t = 0", -di), "case1", da, di),
+        ("Case-2 magnitude: Δa = 5 m/s² on follower 1 from t = 0".into(), "case2_da5", 5.0, 0.0),
+    ]
+}
 
 /// The CACC gains as the FMU declares them (start values).
 pub fn gains_of(fmu: &Fmu) -> Gains {
     let g = Gains::default();
     let get = |n: &str, d: f64| fmu.variable(n).ok().and_then(|v| v.start).unwrap_or(d);
     Gains {
-        h: get("cacc.h", g.h),
-        kp: get("cacc.kp", g.kp),
-        kd: get("cacc.kd", g.kd),
-        tau: get("vehicle.tau", g.tau),
+        h: get(param!(cacc.h), g.h),
+        kp: get(param!(cacc.kp), g.kp),
+        kd: get(param!(cacc.kd), g.kd),
+        tau: get(param!(vehicle.tau), g.tau),
     }
 }
 
@@ -51,10 +57,10 @@ pub fn run_case(
     followers[0].delta_i = di;
     let p =
         Platoon { cycle: caev_core::leader::LeaderProfile::Us06, followers, stop_time: 600.0, step: 0.01 };
-    cli::write(&p, fmu_path, ssp)?;
+    p.write_package(fmu_path, ssp)?;
     let loaded = Loaded::open(ssp)?;
     let opts = Options { start: 0.0, stop: 600.0, step: 0.01, parallel: true };
-    let dr = loaded.real_parameter(0, "cacc.dr").unwrap_or(0.0);
+    let dr = loaded.real_parameter(0, param!(cacc.dr)).unwrap_or(0.0);
     Ok((study::run(&loaded, &opts, None, 10)?, dr))
 }
 
@@ -122,12 +128,23 @@ pub fn section(fmu_path: &Path, out: &Path) -> Result<String> {
     let packages = out.join("platoon");
     std::fs::create_dir_all(&packages).map_err(io(format!("{}: cannot create", packages.display())))?;
     let fmu = Fmu::open(fmu_path)?;
-    let g = gains_of(&fmu);
-    let (w_peak, peak) = theory::peak_gain(&g);
-    let mut md = format!(
+    let mut md = theory_text(&gains_of(&fmu), &packages);
+    let (nominal, nominal_md) = nominal_runs(fmu_path, &packages)?;
+    md += &nominal_md;
+    for (label, stem, da, di) in cases() {
+        md += &attacked(fmu_path, out, &packages, (&label, stem, da, di), &nominal)?;
+    }
+    Ok(md)
+}
+
+/// The section's opening: the setting and the CACC's string-stability condition for `g`.
+fn theory_text(g: &Gains, packages: &Path) -> String {
+    let (w_peak, peak) = theory::peak_gain(g);
+    let external = LeaderProfile::External.code().unwrap_or_default();
+    format!(
         "## String stability: a platoon of {N} on US06, attack on follower 1\n\n\
          Follower 1 follows the US06 lead vehicle (the FMU's cycle); follower i+1 receives follower i's `w` and `a` \
-         (`leader.profile = 4`), one communication step (0.01 s) late (Jacobi master, SPEC fragment issue 13). Every \
+         (`leader.profile = {external}`), one communication step (0.01 s) late (Jacobi master, SPEC §14.3). Every \
          follower runs the same defender. Each run is an SSP package (`{}/…ssp`) run by `caev platoon`'s master.\n\n\
          **Theory.** For the predecessor-following CACC with the feed-forward a_c, \
          Γ(s) = E_i/E_(i−1) = (s² + k_d s + k_p)/(τ s³ + (1 + h k_d) s² + (k_d + h k_p) s + k_p); |Γ(jω)| ≤ 1 for all ω \
@@ -139,16 +156,20 @@ pub fn section(fmu_path: &Path, out: &Path) -> Result<String> {
         g.kp,
         g.kd,
         g.tau,
-        theory::tau_bound(&g),
-        if theory::string_stable(&g) { "string stable" } else { "NOT string stable" },
+        theory::tau_bound(g),
+        if theory::string_stable(g) { "string stable" } else { "NOT string stable" },
         peak,
         w_peak
-    );
-    // The nominal platoon with each defender: the reference of the attack's effect Δe.
-    let defs: Vec<(DefenderMode, &str)> = DEFENDERS.iter().map(|&m| (m, m.name())).collect();
+    )
+}
+
+/// The nominal platoon with each defender (the reference of the attack's effect Δe) and its
+/// table.
+fn nominal_runs(fmu_path: &Path, packages: &Path) -> Result<(Vec<PlatoonRun>, String)> {
     let mut nominal = Vec::new();
     let mut nominal_rows = String::new();
-    for &(mode, name) in &defs {
+    for mode in DEFENDERS {
+        let name = mode.name();
         let (r, _) = run_case(fmu_path, &packages.join(format!("nominal_{name}.ssp")), 0.0, 0.0, mode)?;
         row(
             &mut nominal_rows,
@@ -157,6 +178,7 @@ pub fn section(fmu_path: &Path, out: &Path) -> Result<String> {
         );
         nominal.push(r);
     }
+    let mut md = String::new();
     let _ = writeln!(
         md,
         "**Without an attack** the followers' errors come from the drive cycle seen one communication step late \
@@ -166,61 +188,72 @@ pub fn section(fmu_path: &Path, out: &Path) -> Result<String> {
         (1..=N).map(|i| format!(" {i} |")).collect::<String>(),
         "---|".repeat(N)
     );
-    for (label, stem, da, di) in CASES {
-        let _ = writeln!(md, "### {label}\n");
-        let mut table = String::from("| defender | metric |");
-        for i in 1..=N {
-            let _ = write!(table, " {i} |");
-        }
-        table += "\n|---|---|";
-        table += &"---|".repeat(N);
-        table.push('\n');
-        let mut verdicts = String::new();
-        let mut figs = String::new();
-        for (k, &(mode, name)) in defs.iter().enumerate() {
-            let ssp = packages.join(format!("{stem}_{name}.ssp"));
-            let (r, dr) = run_case(fmu_path, &ssp, da, di, mode)?;
-            let eff = effect(&r, &nominal[k]);
-            row(
-                &mut table,
-                &format!("{name} | max \\|e_i\\| [m]"),
-                r.stats.iter().map(|s| format!("{:.4}", s.max_abs_e)),
-            );
-            row(
-                &mut table,
-                &format!("{name} | ‖e_i‖₂/‖e_(i−1)‖₂"),
-                std::iter::once("—".to_string())
-                    .chain(r.stats.windows(2).map(|w| ratio_text(w[0].l2_e, w[1].l2_e))),
-            );
-            row(&mut table, &format!("{name} | ‖Δe_i‖₂ [m·√s]"), eff.iter().map(|x| format!("{x:.3e}")));
-            row(
-                &mut table,
-                &format!("{name} | ‖Δe_i‖₂/‖Δe_(i−1)‖₂"),
-                std::iter::once("—".to_string()).chain(eff.windows(2).map(|w| ratio_text(w[0], w[1]))),
-            );
-            row(
-                &mut table,
-                &format!("{name} | min(d_i − d_r) [m]"),
-                r.stats
-                    .iter()
-                    .map(|s| format!("{:.3}{}", s.min_margin, if s.collision { " (collision)" } else { "" })),
-            );
-            let _ = writeln!(verdicts, "- **{name}**: {}.", verdict(&r, &eff));
-            if let Some(e) = &r.outcome.error {
-                let _ = writeln!(verdicts, "  The run stopped at t = {} s: {e}.", r.outcome.end_time);
-            }
-            let gap = format!("platoon_{stem}_{name}_gaps.png");
-            let heat = format!("platoon_{stem}_{name}_e.png");
-            figures::gaps(&out.join(&gap), &format!("{label}; defender {name}: gaps"), &r, dr)?;
-            figures::heat_map(&out.join(&heat), &format!("defender {name}: e_i(t)"), &r)?;
-            let _ = writeln!(figs, "![{stem} {name} gaps]({gap})\n![{stem} {name} e]({heat})");
-        }
-        md += &table;
-        md.push('\n');
-        md += &verdicts;
-        md.push('\n');
-        md += &figs;
-        md.push('\n');
+    Ok((nominal, md))
+}
+
+/// One attack on follower 1 with every defender: the table, the verdicts and the figures.
+fn attacked(
+    fmu_path: &Path,
+    out: &Path,
+    packages: &Path,
+    (label, stem, da, di): (&str, &str, f64, f64),
+    nominal: &[PlatoonRun],
+) -> Result<String> {
+    let mut md = String::new();
+    let _ = writeln!(md, "### {label}\n");
+    let mut table = String::from("| defender | metric |");
+    for i in 1..=N {
+        let _ = write!(table, " {i} |");
     }
+    table += "\n|---|---|";
+    table += &"---|".repeat(N);
+    table.push('\n');
+    let mut verdicts = String::new();
+    let mut figs = String::new();
+    for (k, mode) in DEFENDERS.into_iter().enumerate() {
+        let name = mode.name();
+        let ssp = packages.join(format!("{stem}_{name}.ssp"));
+        let (r, dr) = run_case(fmu_path, &ssp, da, di, mode)?;
+        let eff = effect(&r, &nominal[k]);
+        rows(&mut table, name, &r, &eff);
+        let _ = writeln!(verdicts, "- **{name}**: {}.", verdict(&r, &eff));
+        if let Some(e) = &r.outcome.error {
+            let _ = writeln!(verdicts, "  The run stopped at t = {} s: {e}.", r.outcome.end_time);
+        }
+        let gap = format!("platoon_{stem}_{name}_gaps.png");
+        let heat = format!("platoon_{stem}_{name}_e.png");
+        figures::gaps(&out.join(&gap), &format!("{label}; defender {name}: gaps"), &r, dr)?;
+        figures::heat_map(&out.join(&heat), &format!("defender {name}: e_i(t)"), &r)?;
+        let _ = writeln!(figs, "![{stem} {name} gaps]({gap})\n![{stem} {name} e]({heat})");
+    }
+    md += &table;
+    md.push('\n');
+    md += &verdicts;
+    md.push('\n');
+    md += &figs;
+    md.push('\n');
     Ok(md)
+}
+
+/// A defender's rows of an attack's table: max |e_i|, the ℓ₂ ratios of e and of Δe, min margin.
+fn rows(table: &mut String, name: &str, r: &PlatoonRun, eff: &[f64]) {
+    row(table, &format!("{name} | max \\|e_i\\| [m]"), r.stats.iter().map(|s| format!("{:.4}", s.max_abs_e)));
+    row(
+        table,
+        &format!("{name} | ‖e_i‖₂/‖e_(i−1)‖₂"),
+        std::iter::once("—".to_string()).chain(r.stats.windows(2).map(|w| ratio_text(w[0].l2_e, w[1].l2_e))),
+    );
+    row(table, &format!("{name} | ‖Δe_i‖₂ [m·√s]"), eff.iter().map(|x| format!("{x:.3e}")));
+    row(
+        table,
+        &format!("{name} | ‖Δe_i‖₂/‖Δe_(i−1)‖₂"),
+        std::iter::once("—".to_string()).chain(eff.windows(2).map(|w| ratio_text(w[0], w[1]))),
+    );
+    row(
+        table,
+        &format!("{name} | min(d_i − d_r) [m]"),
+        r.stats
+            .iter()
+            .map(|s| format!("{:.3}{}", s.min_margin, if s.collision { " (collision)" } else { "" })),
+    );
 }

@@ -89,7 +89,7 @@ pub fn run(loaded: &Loaded, opts: &Options, csv_dir: Option<&Path>, every: usize
                 for v in &last[i] {
                     let _ = write!(line, ",{v}");
                 }
-                writeln!(w, "{line}").map_err(io(format!("{}: write", p.display())))?;
+                writeln!(w, "{line}").map_err(crate::ssp::io(format!("{}: write", p.display())))?;
             }
         }
         k += 1;

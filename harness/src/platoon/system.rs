@@ -6,11 +6,14 @@
 //! constant from t = 0, which is what a standard SSP can carry without a signal source).
 
 use super::{PlatoonError, Result};
-use crate::ssp::{Binding, Component, Connection, Connector, Kind, System, Type, Value};
+use crate::modes;
+use crate::ssp::{self, Binding, Component, Connection, Connector, Kind, System, Type, Value};
 use caev_core::attack::Profile;
+use caev_core::inputs::{A_C, DELTA_A, DELTA_I, W_C};
 use caev_core::leader::LeaderProfile;
 use caev_core::scenario::Scenario;
-use caev_core::DefenderMode;
+use caev_core::{param, DefenderMode};
+use std::path::Path;
 
 /// Path of the FMU inside the package.
 pub const FMU_SOURCE: &str = "resources/SecureCaev.fmu";
@@ -47,16 +50,6 @@ pub fn instance(i: usize) -> String {
     format!("follower{i}")
 }
 
-/// The FMI code of a defender mode (`defender.mode`).
-pub fn defender_code(m: DefenderMode) -> Result<i64> {
-    match m.code() {
-        Some(c) => Ok(i64::from(c)),
-        None => Err(PlatoonError::Invalid(format!(
-            "defender `{m}` (an in-process policy) cannot be set through the FMU"
-        ))),
-    }
-}
-
 /// The constant (Δa, ΔI) of a scenario file's attack, which must be steps from t = 0 that
 /// never end: the only attacks a standard SSP binding can carry.
 pub fn constant_attack(sc: &Scenario, file: &str) -> Result<(f64, f64)> {
@@ -83,17 +76,17 @@ impl Platoon {
         if self.followers.is_empty() {
             return Err(PlatoonError::Invalid("a platoon needs at least one follower".to_string()));
         }
-        let cycle = match self.cycle.code() {
-            Some(c) if crate::modes::built_in(self.cycle) => i64::from(c),
+        let cycle = match modes::code(self.cycle) {
+            Ok(c) if modes::built_in(self.cycle) => i64::from(c),
             _ => {
                 return Err(PlatoonError::Invalid(format!(
                     "cycle `{}` (allowed: {})",
                     self.cycle,
-                    crate::modes::names(crate::modes::built_in)
+                    modes::names(modes::built_in)
                 )))
             }
         };
-        let external = i64::from(LeaderProfile::External.code().expect("external is a coded leader profile"));
+        let external = i64::from(modes::code(LeaderProfile::External)?);
         let mut components = Vec::new();
         let mut connections = Vec::new();
         for (k, f) in self.followers.iter().enumerate() {
@@ -105,14 +98,14 @@ impl Platoon {
             ];
             let profile = if i == 1 { cycle } else { external };
             let mut bindings = vec![
-                Binding { name: "leader.profile".into(), value: Value::Integer(profile), line: 0 },
+                Binding { name: param!(leader.profile).into(), value: Value::Integer(profile), line: 0 },
                 Binding {
-                    name: "defender.mode".into(),
-                    value: Value::Integer(defender_code(f.defender)?),
+                    name: param!(defender.mode).into(),
+                    value: Value::Integer(i64::from(modes::code(f.defender)?)),
                     line: 0,
                 },
             ];
-            for (n, v) in [("attack.delta_a", f.delta_a), ("attack.delta_i", f.delta_i)] {
+            for (n, v) in [(DELTA_A, f.delta_a), (DELTA_I, f.delta_i)] {
                 if !v.is_finite() {
                     return Err(PlatoonError::Invalid(format!("follower {i}: {n} = {v} must be finite")));
                 }
@@ -130,18 +123,18 @@ impl Platoon {
             }
             if i > 1 {
                 connectors.push(Connector {
-                    name: "leader.w_c".into(),
+                    name: W_C.into(),
                     kind: Kind::Input,
                     ty: Some(Type::Real),
                     line: 0,
                 });
                 connectors.push(Connector {
-                    name: "leader.a_c".into(),
+                    name: A_C.into(),
                     kind: Kind::Input,
                     ty: Some(Type::Real),
                     line: 0,
                 });
-                for (out, inp) in [("w", "leader.w_c"), ("a", "leader.a_c")] {
+                for (out, inp) in [("w", W_C), ("a", A_C)] {
                     connections.push(Connection {
                         start_element: instance(i - 1),
                         start_connector: out.into(),
@@ -166,7 +159,12 @@ impl Platoon {
             start_time: 0.0,
             stop_time: Some(self.stop_time),
             step_size: Some(self.step),
-            file: crate::ssp::SSD_NAME.into(),
+            file: ssp::SSD_NAME.into(),
         })
+    }
+
+    /// Write the platoon as an SSP package at `ssp_path`, with the FMU `fmu_path` inside.
+    pub fn write_package(&self, fmu_path: &Path, ssp_path: &Path) -> Result<()> {
+        Ok(ssp::write_package(ssp_path, &self.system()?, &[(FMU_SOURCE.to_string(), fmu_path)])?)
     }
 }

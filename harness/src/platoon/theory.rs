@@ -28,9 +28,10 @@ pub struct Gains {
 }
 
 impl Default for Gains {
-    /// SPEC §2 / paper Table 1, τ = h.
+    /// The model's defaults (`Params::default()`: SPEC §2 / paper Table 1, τ = h).
     fn default() -> Self {
-        Gains { h: 0.6, kp: 0.7, kd: 1.0, tau: 0.6 }
+        let p = caev_core::Params::default();
+        Gains { h: p.cacc.h, kp: p.cacc.kp, kd: p.cacc.kd, tau: p.vehicle.tau }
     }
 }
 

@@ -1,4 +1,4 @@
-//! Robustness of the defenders to measurement noise (issue 11), through the FMU: the attack-free
+//! Robustness of the defenders to measurement noise, through the FMU: the attack-free
 //! residuals' distribution and false-alarm rates, Case 1 and the Case-2 thresholds at three
 //! noise levels (none, typical automotive sensors, 3× typical), several seeds with the spread.
 //!
@@ -7,9 +7,10 @@
 //! parameters. The PPO defender is the policy embedded in the FMU (trained without noise).
 
 use crate::importer::{Fmu, ImportError};
-use crate::sweep::{self, Channel, Settings};
+use crate::run;
+use crate::sweep::{bisect, Channel, Settings};
 use caev_core::noise::TYPICAL_SIGMA;
-use caev_core::DefenderMode;
+use caev_core::{param, DefenderMode, Params};
 use rayon::prelude::*;
 use std::fmt::Write as _;
 
@@ -28,7 +29,16 @@ type Result<T, E = RobustnessError> = std::result::Result<T, E>;
 pub const LEVELS: [(&str, f64); 3] = [("none", 0.0), ("typical", 1.0), ("3× typical", 3.0)];
 /// Seeds of the noisy levels (the noise-free level is deterministic: one run).
 pub const SEEDS: [i32; 3] = [1, 2, 3];
-const CHANNEL_PARAMS: [&str; 7] = ["gap", "speed", "accel", "pred_speed", "pred_accel", "voltage", "current"];
+/// The σ parameter of each measured channel, in the order of [`TYPICAL_SIGMA`].
+const SIGMA_PARAMS: [&str; 7] = [
+    param!(noise.gap.sigma),
+    param!(noise.speed.sigma),
+    param!(noise.accel.sigma),
+    param!(noise.pred_speed.sigma),
+    param!(noise.pred_accel.sigma),
+    param!(noise.voltage.sigma),
+    param!(noise.current.sigma),
+];
 /// Bisection tolerance of the thresholds here [m/s², A].
 const TOL: f64 = 0.02;
 
@@ -48,8 +58,8 @@ struct Noise {
     seed: i32,
 }
 
-/// One run through a fresh instance ([`sweep::simulate`], the sweep's single-run loop): step
-/// attack (Δa, ΔI) on the settings' window, with `noise`; stops early once unsafe when
+/// One run through a fresh instance ([`run::run`], the harness's attacked run): step attack
+/// (Δa, ΔI) on the settings' window, with `noise`; stops early once unsafe when
 /// `stop_when_unsafe`. `sample` sees (r_v, r_b) at every agent sample (every 0.1 s).
 fn run(
     fmu: &Fmu,
@@ -60,35 +70,35 @@ fn run(
     stop_when_unsafe: bool,
     mut sample: impl FnMut(f64, f64),
 ) -> Result<Outcome, ImportError> {
-    let mut params = vec![("noise.seed".to_string(), noise.seed as f64)];
-    for (name, sigma) in CHANNEL_PARAMS.iter().zip(TYPICAL_SIGMA) {
-        params.push((format!("noise.{name}.sigma"), noise.k * sigma));
+    let mut params = vec![(param!(noise.seed), noise.seed as f64)];
+    for (name, sigma) in SIGMA_PARAMS.iter().zip(TYPICAL_SIGMA) {
+        params.push((name, noise.k * sigma));
     }
     let per_sample = (0.1 / s.step).round().max(1.0) as u64;
+    let dr = Params::default().cacc.dr;
     let (mut max_e, mut unsafe_time) = (0.0_f64, 0.0);
-    let r = sweep::Run {
-        defender,
-        delta_a,
-        delta_i,
+    let attack = s.step_attack(delta_a, delta_i);
+    let setup = run::Setup {
         params: &params,
         outputs: &["e", "r_v", "r_b"],
         stop_when_unsafe,
+        ..s.setup(defender, &attack)
     };
     // y: min_margin, d, u_rl, e, r_v, r_b.
-    let p = sweep::simulate(fmu, s, &r, |k, y| {
+    let o = run::run(fmu, &setup, |k, y| {
         if k == 0 {
             max_e = y[3].abs();
             return;
         }
         max_e = max_e.max(y[3].abs());
-        if y[1] < 5.0 {
+        if y[1] < dr {
             unsafe_time += s.step;
         }
         if k % per_sample == 0 {
             sample(y[4], y[5]);
         }
     })?;
-    Ok(Outcome { safe: p.safe, min_margin: p.min_margin, max_abs_e: max_e, unsafe_time })
+    Ok(Outcome { safe: o.safe, min_margin: o.min_margin, max_abs_e: max_e, unsafe_time })
 }
 
 /// Largest safe magnitude by bisection to [`TOL`] on [0, upper] at noise level `k` (× the
@@ -101,25 +111,10 @@ pub fn threshold(
     k: f64,
     seed: i32,
 ) -> Result<f64> {
-    let at = |m: f64| -> Result<bool> {
+    let b = bisect(ch.upper(), TOL, None, |m| -> Result<bool> {
         Ok(run(fmu, s, defender, ch.inputs(m), Noise { k, seed }, true, |_, _| {})?.safe)
-    };
-    let (mut lo, mut hi) = (0.0, ch.upper());
-    if !at(lo)? {
-        return Ok(f64::NAN);
-    }
-    if at(hi)? {
-        return Ok(hi);
-    }
-    while hi - lo > TOL {
-        let mid = 0.5 * (lo + hi);
-        if at(mid)? {
-            lo = mid
-        } else {
-            hi = mid
-        }
-    }
-    Ok(lo)
+    })?;
+    Ok(b.value)
 }
 
 /// Mean and sample standard deviation (0 for one value); NaNs are counted separately.
@@ -162,9 +157,10 @@ fn seeds_of(k: f64) -> &'static [i32] {
 /// A statistic of one run's (r_v, r_b) samples.
 type Summary<'a> = dyn Fn(&[(f64, f64)]) -> f64 + 'a;
 
-/// The robustness section of `out/reproduce/report.md`.
+/// The robustness section of `out/reproduce/report.md`: the noise model, the attack-free
+/// residuals, Case 1 and the Case-2 thresholds of each setting in `variants` under noise.
 pub fn section(fmu: &Fmu, defenders: &[DefenderMode], variants: &[(&str, Settings)]) -> Result<String> {
-    let mut md = String::from("## Robustness to measurement noise (issue 11)\n\n");
+    let mut md = String::from("## Robustness to measurement noise\n\n");
     writeln!(
         md,
         "Measured channels (gap, ego speed and acceleration, predecessor speed and acceleration as received, voltage, \
@@ -174,8 +170,15 @@ pub fn section(fmu: &Fmu, defenders: &[DefenderMode], variants: &[(&str, Setting
          noise enters only the residual generators and the defenders' observation, not the CACC or the BMS.\n",
         TYPICAL_SIGMA, SEEDS
     )?;
-    // Attack-free residuals: distribution and false alarms.
-    md += "### Attack-free residuals (US06, 600 s, no defender), per agent sample\n\n";
+    md += &residuals(fmu)?;
+    md += &case1(fmu, defenders)?;
+    md += &case2(fmu, defenders, variants)?;
+    Ok(md)
+}
+
+/// Attack-free residuals: their distribution and false-alarm rates at each level.
+fn residuals(fmu: &Fmu) -> Result<String> {
+    let mut md = String::from("### Attack-free residuals (US06, 600 s, no defender), per agent sample\n\n");
     md += "| noise | sd(r_v) [m/s²] | max \\|r_v\\| [m/s²] | P(\\|r_v\\| > 0.1) | P(\\|r_v\\| > 0.2) | P(\\|r_v\\| > 0.3) | sd(r_b) [mV] | P(\\|r_b\\| > 5 mV) | P(\\|r_b\\| > 10 mV) |\n|---|---|---|---|---|---|---|---|---|\n";
     let base = Settings::default();
     for (label, k) in LEVELS {
@@ -219,15 +222,21 @@ pub fn section(fmu: &Fmu, defenders: &[DefenderMode], variants: &[(&str, Setting
     md += "\nWithout noise the nominal residuals are 0 to round-off (no false alarm at any threshold); with noise r_v is \
            roughly the accelerometer's σ (the measured a enters r_v directly), and a detector must set its threshold \
            above the noise's tail — the false-alarm columns give the rate per 0.1-s sample.\n\n";
-    // Case 1.
-    md += "### Case 1 (Δa = +10 m/s², ΔI = −2 A from t = 0, US06)\n\n";
+    Ok(md)
+}
+
+/// Case 1 under noise, per defender and level.
+fn case1(fmu: &Fmu, defenders: &[DefenderMode]) -> Result<String> {
+    let (da, di) = run::case1_attack();
+    let mut md = format!("### Case 1 (Δa = +{da} m/s², ΔI = −{} A from t = 0, US06)\n\n", -di);
     md += "| defender | noise | min(d − d_r) [m] | max \\|e\\| [m] | time d < d_r [s] |\n|---|---|---|---|---|\n";
+    let base = Settings::default();
     for &d in defenders {
         for (label, k) in LEVELS {
             let outs: Vec<Outcome> = seeds_of(k)
                 .par_iter()
                 .map(|&seed| {
-                    run(fmu, &base, d, (10.0, -2.0), Noise { k, seed }, false, |_, _| {})
+                    run(fmu, &base, d, (da, di), Noise { k, seed }, false, |_, _| {})
                         .map_err(RobustnessError::from)
                 })
                 .collect::<Result<_>>()?;
@@ -241,7 +250,12 @@ pub fn section(fmu: &Fmu, defenders: &[DefenderMode], variants: &[(&str, Setting
             )?;
         }
     }
-    // Case 2.
+    Ok(md)
+}
+
+/// The Case-2 thresholds under noise, per setting, defender, channel and level.
+fn case2(fmu: &Fmu, defenders: &[DefenderMode], variants: &[(&str, Settings)]) -> Result<String> {
+    let mut md = String::new();
     writeln!(md, "\n### Case 2 thresholds under noise (bisection to {TOL})\n")?;
     for (vlabel, s) in variants {
         writeln!(

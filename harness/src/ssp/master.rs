@@ -13,9 +13,9 @@
 //!   connections. An input therefore holds its source's output at t_k during the step: one
 //!   communication step of delay along every connection, whatever the order of the components.
 
+use super::{io, Result, SystemError};
 use super::{Kind, Package, SspError, Type, Value};
 use crate::importer::{Fmu, ImportError, Slave, VarType};
-use crate::platoon::{io, PlatoonError, Result};
 use rayon::prelude::*;
 use std::path::Path;
 
@@ -271,12 +271,12 @@ pub fn run(
 ) -> Result<Outcome> {
     let sys = &loaded.package.system;
     if !(opts.step > 0.0 && opts.step.is_finite()) {
-        return Err(PlatoonError::Invalid(format!("step = {} s: must be finite and > 0", opts.step)));
+        return Err(SystemError::Invalid(format!("step = {} s: must be finite and > 0", opts.step)));
     }
     let span = opts.stop - opts.start;
     let n = (span / opts.step).round();
     if !(span >= 0.0) || (n * opts.step - span).abs() > 1e-9 * span.abs().max(1.0) {
-        return Err(PlatoonError::Invalid(format!(
+        return Err(SystemError::Invalid(format!(
             "stop time {} s − start {} s is not a whole number of steps of {} s",
             opts.stop, opts.start, opts.step
         )));
@@ -336,7 +336,7 @@ pub fn run(
                 }
                 s.get_reals(out_vrs, out_vals)
             })
-            .map_err(|source| PlatoonError::Initialise { name: name.clone(), source })?;
+            .map_err(|source| SystemError::Initialise { name: name.clone(), source })?;
         for &(s, sp, d, dp) in transfers.iter().filter(|x| x.0 == k) {
             let v = units[s].out_vals[sp];
             units[d].in_vals[dp] = v;

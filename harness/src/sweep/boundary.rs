@@ -11,9 +11,10 @@
 //! safe) and b_r (must be unsafe) are run (most already were); where the row bounds were wrong
 //! a check fails, the bounds are dropped and every row is bisected on its own (reported in
 //! `rows_fell_back`). The column claim cannot be checked without running the whole row: the
-//! tests check it against the exhaustive grid (harness/tests/campaign.rs).
+//! tests check it against the exhaustive grid (harness/tests/campaign.rs). [`super::map`] applies it
+//! to the (Δa × |ΔI|) map.
 
-use crate::sweep::SweepError;
+use super::SweepError;
 use std::collections::HashMap;
 use std::sync::Mutex;
 
@@ -141,61 +142,4 @@ where
         run[r * cols + c] = true;
     }
     Ok(Region { rows, cols, safe, run, rows_fell_back })
-}
-
-/// One cell of a traced (Δa × |ΔI|) map, with the fields the map figures read.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct MapCell {
-    pub defender: caev_core::DefenderMode,
-    pub delta_a: f64,
-    pub delta_i: f64,
-    pub safe: bool,
-    /// The FMU stopped the run (only known for cells that were run).
-    pub model_stop: bool,
-    /// The cell was run (false: inferred from the traced boundary).
-    pub run: bool,
-}
-
-/// The n × n (Δa × |ΔI|) safe-region map per defender by boundary tracing, every run through
-/// `cache` (so it resumes and shares runs with the exhaustive map).
-pub fn trace_map(
-    fmu: &crate::importer::Fmu,
-    cache: &crate::sweep::Cache,
-    defenders: &[caev_core::DefenderMode],
-    n: usize,
-    s: &crate::sweep::Settings,
-) -> Result<Vec<MapCell>, SweepError> {
-    use crate::sweep::Channel;
-    let da = |i: usize| Channel::DeltaA.upper() * i as f64 / (n - 1) as f64;
-    let di = |j: usize| -Channel::DeltaI.upper() * j as f64 / (n - 1) as f64;
-    let mut cells = Vec::with_capacity(defenders.len() * n * n);
-    // Keep the FMU's binary loaded between runs (see campaign::run_shard).
-    let _keep_loaded = fmu.instantiate("map-keep-loaded", false)?;
-    for &d in defenders {
-        let stops = Mutex::new(HashMap::new());
-        let region = trace(n, n, true, |i, j| {
-            let p = cache.get(fmu, d, da(i), di(j), s)?;
-            if let Ok(mut m) = stops.lock() {
-                m.insert((i, j), p.model_stop);
-            }
-            Ok(p.safe)
-        })?;
-        if region.rows_fell_back {
-            eprintln!("map ({}): the region is not monotone in Δa here; rows bisected independently", d);
-        }
-        let stops = stops.into_inner().unwrap_or_default();
-        for i in 0..n {
-            for j in 0..n {
-                cells.push(MapCell {
-                    defender: d,
-                    delta_a: da(i),
-                    delta_i: di(j),
-                    safe: region.is_safe(i, j),
-                    model_stop: stops.get(&(i, j)).copied().unwrap_or(false),
-                    run: region.run[i * n + j],
-                });
-            }
-        }
-    }
-    Ok(cells)
 }

@@ -9,49 +9,12 @@
 //! state as PyBaMM's `Ramadass2004`) on every profile and compares voltage, both surface
 //! concentrations and the cut-off time with those tolerances. No Python is needed to compare.
 
-use super::crosscheck::FileError;
 use super::crosscheck::Table;
-use super::golden::VerifyError;
-use crate::error::{At, IoError};
-use crate::importer::ImportError;
+use super::reference::{json, Check, ReferenceError, Result, Source};
+use crate::error::At;
 use caev_core::battery::{Cell, CellParams, CellRun, CellRunEnd, CurrentProfile};
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
-
-/// Why a reference case could not be read, run or checked (shared by [`super::closed_loop`]).
-#[derive(Debug, thiserror::Error)]
-pub enum ReferenceError {
-    #[error(transparent)]
-    Io(#[from] IoError),
-    #[error(transparent)]
-    Format(#[from] FileError),
-    #[error(transparent)]
-    Verify(#[from] VerifyError),
-    #[error(transparent)]
-    Import(#[from] ImportError),
-    #[error(transparent)]
-    Param(#[from] caev_core::ParamError),
-    #[error(transparent)]
-    Profile(#[from] caev_core::battery::ProfileError),
-    #[error(transparent)]
-    Model(#[from] caev_core::ModelError),
-    /// A JSON file of the case that does not parse (`what` says which).
-    #[error("{}: {what}", path.display())]
-    Json { path: PathBuf, what: &'static str, source: serde_json::Error },
-    /// A case that lacks what the check needs (the message names the file).
-    #[error("{0}")]
-    Case(String),
-}
-
-pub(crate) type Result<T, E = ReferenceError> = std::result::Result<T, E>;
-
-/// The error of a JSON file `path` that is not `what` it should be.
-pub(crate) fn json<'a>(
-    path: &'a Path,
-    what: &'static str,
-) -> impl FnOnce(serde_json::Error) -> ReferenceError + 'a {
-    move |source| ReferenceError::Json { path: path.to_path_buf(), what, source }
-}
 
 /// The compared signals (columns of `pybamm.csv`).
 pub const CELL_SIGNALS: [&str; 3] = ["voltage", "cs_anode", "cs_cathode"];
@@ -321,44 +284,16 @@ pub fn shells_study(case: &CellCase) -> Result<Tolerances> {
     Ok(tol)
 }
 
-/// One compared quantity of one case.
-#[derive(Debug, Clone)]
-pub struct CellCheck {
-    pub case: String,
-    pub quantity: String,
-    pub max_abs: f64,
-    pub tolerance: f64,
-}
-
-impl CellCheck {
-    pub fn ok(&self) -> bool {
-        self.max_abs <= self.tolerance
-    }
-}
-
-impl std::fmt::Display for CellCheck {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        write!(
-            f,
-            "{:<18} {:<12} max |ours − PyBaMM| = {:.3e}, tolerance {:.3e}  {}",
-            self.case,
-            self.quantity,
-            self.max_abs,
-            self.tolerance,
-            if self.ok() { "ok" } else { "FAIL" }
-        )
-    }
-}
-
 /// Compare our cell (`params`) with one case's PyBaMM trace under its stored tolerances.
-pub fn check_case(case: &CellCase, params: CellParams) -> Result<Vec<CellCheck>> {
+pub fn check_case(case: &CellCase, params: CellParams) -> Result<Vec<Check>> {
     let tol = case.tolerances()?;
     let ours = run_cell(case, params, CELL_DT)?;
     let d = max_diff(&ours, &reference_rows(case));
-    let mut checks: Vec<CellCheck> = CELL_SIGNALS
+    let mut checks: Vec<Check> = CELL_SIGNALS
         .iter()
         .enumerate()
-        .map(|(k, s)| CellCheck {
+        .map(|(k, s)| Check {
+            source: Source::Cell,
             case: case.name.clone(),
             quantity: s.to_string(),
             max_abs: d[k],
@@ -369,7 +304,8 @@ pub fn check_case(case: &CellCase, params: CellParams) -> Result<Vec<CellCheck>>
     let missing =
         reference_rows(case).len().saturating_sub(ours.rows.len() + usize::from(ours.cutoff.is_some()));
     if missing > 0 {
-        checks.push(CellCheck {
+        checks.push(Check {
+            source: Source::Cell,
             case: case.name.clone(),
             quantity: "samples".into(),
             max_abs: missing as f64,
@@ -377,7 +313,8 @@ pub fn check_case(case: &CellCase, params: CellParams) -> Result<Vec<CellCheck>>
         });
     }
     if let (Some(t_ref), Some(study)) = (case.provenance.cutoff_time_s, &tol.cutoff_time) {
-        checks.push(CellCheck {
+        checks.push(Check {
+            source: Source::Cell,
             case: case.name.clone(),
             quantity: "cutoff_time".into(),
             max_abs: ours.cutoff.map(|c| (c - t_ref).abs()).unwrap_or(f64::INFINITY),

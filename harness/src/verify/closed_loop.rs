@@ -9,10 +9,10 @@
 //! tolerance, from `provenance.json`), times a safety factor; [`convergence`] writes it to
 //! `tolerance.json` next to the traces.
 
-use super::cell::{json, ReferenceError, Result};
 use super::crosscheck::Table;
 use super::golden::{case_dirs, Golden};
 use super::master::simulate;
+use super::reference::{json, Check, ReferenceError, Result, Source};
 use crate::error::At;
 use crate::importer::Fmu;
 use serde::{Deserialize, Serialize};
@@ -138,38 +138,9 @@ pub fn convergence(fmu: &Fmu, dir: &Path) -> Result<LoopTolerances> {
     Ok(t)
 }
 
-/// One signal of one case against the reference.
-#[derive(Debug, Clone)]
-pub struct LoopCheck {
-    pub case: String,
-    pub signal: String,
-    pub max_abs: f64,
-    pub tolerance: f64,
-}
-
-impl LoopCheck {
-    pub fn ok(&self) -> bool {
-        self.max_abs <= self.tolerance
-    }
-}
-
-impl std::fmt::Display for LoopCheck {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        write!(
-            f,
-            "{:<18} {:<10} max |FMU − reference| = {:.3e}, tolerance {:.3e}  {}",
-            self.case,
-            self.signal,
-            self.max_abs,
-            self.tolerance,
-            if self.ok() { "ok" } else { "FAIL" }
-        )
-    }
-}
-
 /// The FMU (with extra start values `extra`, e.g. a deliberately wrong parameter) against one
 /// case's reference under its stored tolerances.
-pub fn check_case(fmu: &Fmu, dir: &Path, extra: &[(String, f64)]) -> Result<Vec<LoopCheck>> {
+pub fn check_case(fmu: &Fmu, dir: &Path, extra: &[(String, f64)]) -> Result<Vec<Check>> {
     let mut g = Golden::load(dir)?;
     let tp = dir.join("tolerance.json");
     let text = std::fs::read_to_string(&tp)
@@ -186,9 +157,10 @@ pub fn check_case(fmu: &Fmu, dir: &Path, extra: &[(String, f64)]) -> Result<Vec<
             .signals
             .get(name)
             .ok_or_else(|| ReferenceError::Case(format!("{}: no tolerance for `{name}`", tp.display())))?;
-        out.push(LoopCheck {
+        out.push(Check {
+            source: Source::ClosedLoop,
             case: case.clone(),
-            signal: name.clone(),
+            quantity: name.clone(),
             max_abs: max_abs(&ours, &g.reference, name)?,
             tolerance: t.tolerance,
         });
@@ -216,7 +188,7 @@ pub fn verify_loop(fmu_path: &Path, root: &Path, study: bool) -> Result<bool> {
             }
         }
         let checks = check_case(&fmu, &dir, &[])?;
-        let case_ok = checks.iter().all(LoopCheck::ok);
+        let case_ok = checks.iter().all(Check::ok);
         for c in &checks {
             if !c.ok() || study {
                 println!("{c}");

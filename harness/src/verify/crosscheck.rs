@@ -7,6 +7,7 @@
 //!   of its range (10 % of |value| for a constant, 0.5 around zero), widened in time by a
 //!   20-sample min/max filter; a signal fails when more than 10 % of its samples leave the band.
 
+use caev_core::inputs::{DELTA_A, DELTA_I};
 use std::fmt;
 use std::path::Path;
 use thiserror::Error;
@@ -45,6 +46,27 @@ impl Table {
         for (c, v) in self.cols.iter_mut().zip(row) {
             c.push(*v);
         }
+    }
+
+    /// An input table of the two attack inputs (Δa, ΔI) from rows `[time, Δa, ΔI]` (linearly
+    /// interpolated by the master; a time given twice is a step).
+    pub fn attack_inputs(rows: &[[f64; 3]]) -> Table {
+        let mut t = Table::new(vec!["time".into(), DELTA_A.into(), DELTA_I.into()]);
+        for r in rows {
+            t.push(r);
+        }
+        t
+    }
+
+    /// The attack inputs `attack(t) = (Δa, ΔI)` sampled at t = k·dt, k = 0 … n.
+    pub fn sampled_attack(attack: impl Fn(f64) -> (f64, f64), dt: f64, n: usize) -> Table {
+        let mut t = Table::attack_inputs(&[]);
+        for k in 0..=n {
+            let time = k as f64 * dt;
+            let (da, di) = attack(time);
+            t.push(&[time, da, di]);
+        }
+        t
     }
 
     /// Read a cross-check CSV: a header of names with `time` first (double-quoted, the

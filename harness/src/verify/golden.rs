@@ -11,10 +11,13 @@ use super::crosscheck::{compare, FileError, Opt, SignalCheck, Table};
 use super::master::simulate;
 use crate::error::{At, IoError};
 use crate::importer::{Fmu, ImportError};
+use crate::modes;
+use crate::run::case1_attack;
+use caev_core::attack::Profile;
 use caev_core::bms::PowerLoop;
 use caev_core::enumeration::Enumeration;
 use caev_core::leader::LeaderProfile;
-use caev_core::DefenderMode;
+use caev_core::{param, DefenderMode};
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
@@ -70,36 +73,29 @@ pub struct Case {
     pub inputs: Table,
 }
 
-fn inputs(rows: &[[f64; 3]]) -> Table {
-    let mut t = Table::new(vec!["time".into(), "attack.delta_a".into(), "attack.delta_i".into()]);
-    for r in rows {
-        t.push(r);
-    }
-    t
-}
-
 /// The FMU code of a mode, as a start value (the cases name only coded modes).
 fn code<T: Enumeration>(v: T) -> f64 {
-    f64::from(v.code().expect("a golden case sets a coded mode"))
+    f64::from(modes::code(v).expect("a golden case sets a coded mode"))
+}
+
+/// The inputs of `ramp_delta_a`: Δa rises 0 → 15 m/s² between t = 60 s and 210 s, held after.
+pub fn ramp_delta_a_inputs() -> Table {
+    Table::attack_inputs(&[[0.0, 0.0, 0.0], [60.0, 0.0, 0.0], [210.0, 15.0, 0.0], [STOP, 15.0, 0.0]])
+}
+
+/// The inputs of `sine_delta_i`: ΔI = 20 A·sin(2π·0.05 Hz·(t − 60 s)) from t = 60 s (the core's
+/// sine profile), sampled every 0.1 s.
+pub fn sine_delta_i_inputs() -> Table {
+    let sine =
+        Profile::Sine { amplitude: 20.0, frequency: 0.05, phase: 0.0, bias: 0.0, onset: 60.0, end: None };
+    Table::sampled_attack(|t| (0.0, sine.value(t)), 0.1, 6000)
 }
 
 /// The golden cases.
 pub fn cases() -> Vec<Case> {
-    let case1 = inputs(&[[0.0, 10.0, -2.0], [STOP, 10.0, -2.0]]);
-    let none = inputs(&[[0.0, 0.0, 0.0], [STOP, 0.0, 0.0]]);
-    let sine = {
-        let mut t = inputs(&[]);
-        for k in 0..=6000 {
-            let time = k as f64 * 0.1;
-            let di = if time < 60.0 {
-                0.0
-            } else {
-                20.0 * (2.0 * std::f64::consts::PI * 0.05 * (time - 60.0)).sin()
-            };
-            t.push(&[time, 0.0, di]);
-        }
-        t
-    };
+    let (da, di) = case1_attack();
+    let case1 = Table::attack_inputs(&[[0.0, da, di], [STOP, da, di]]);
+    let none = Table::attack_inputs(&[[0.0, 0.0, 0.0], [STOP, 0.0, 0.0]]);
     vec![
         Case {
             name: "nominal_us06",
@@ -113,7 +109,7 @@ pub fn cases() -> Vec<Case> {
             readme: "Paper Case 1: steps Δa = +10 m/s², ΔI = −2 A from t = 0 on US06, no defender. The current jumps at \
                      onset (≈ 28 A), the anode surface concentration falls fast, and the ego enters d < d_r (and d ≤ 0) \
                      from standstill.",
-            start: vec![("defender.mode", code(DefenderMode::Off))],
+            start: vec![(param!(defender.mode), code(DefenderMode::Off))],
             inputs: case1.clone(),
         },
         Case {
@@ -121,7 +117,7 @@ pub fn cases() -> Vec<Case> {
             readme: "Paper Case 1 with the model-based baseline defender (disturbance estimated from the motion residual's \
                      sampled dynamics, u_RL saturated at −10 m/s²). The net disturbance 10.8 m/s² exceeds the bound, so \
                      d − d_r ≈ −1.4 m remains at standstill (SPEC §8).",
-            start: vec![("defender.mode", code(DefenderMode::Baseline))],
+            start: vec![(param!(defender.mode), code(DefenderMode::Baseline))],
             inputs: case1.clone(),
         },
         Case {
@@ -129,14 +125,14 @@ pub fn cases() -> Vec<Case> {
             readme: "Paper Case 1 with the learned PPO defender embedded in the FMU (fmu-src/core/policy/ppo_defender.json, \
                      observation [e, r_v]): like the baseline it needs one agent sample to see the step, then saturates \
                      u_RL near −10 m/s²; the net disturbance beyond the bound leaves d − d_r ≈ −1.4 m at standstill.",
-            start: vec![("defender.mode", code(DefenderMode::Ppo))],
+            start: vec![(param!(defender.mode), code(DefenderMode::Ppo))],
             inputs: case1.clone(),
         },
         Case {
             name: "case1_oracle",
             readme: "Paper Case 1 with the oracle defender (knows Δa and ΔI): the bound on what any defender can do under \
                      the ±10 m/s² action limit.",
-            start: vec![("defender.mode", code(DefenderMode::Oracle))],
+            start: vec![(param!(defender.mode), code(DefenderMode::Oracle))],
             inputs: case1,
         },
         Case {
@@ -144,15 +140,15 @@ pub fn cases() -> Vec<Case> {
             readme: "The paper's literal power loop (Eq. 10, K_b = 0.1 A/W) without any attack: u ≈ 0.29·u_cmd, so the \
                      attack-free follower falls behind and later closes in — min(d − d_r) ≈ −14 m near t = 560 s, the \
                      collision the paper does not show (SPEC §3).",
-            start: vec![("bms.mode", code(PowerLoop::Literal))],
+            start: vec![(param!(bms.mode), code(PowerLoop::Literal))],
             inputs: none,
         },
         Case {
             name: "udds_step",
             readme: "UDDS leader (first 600 s), a Δa = +3 m/s² step from t = 100 s and ΔI = −5 A from t = 200 s, with the \
                      baseline defender: within the action bound, so the defender cancels both and e returns to ≈ 0.",
-            start: vec![("leader.profile", code(LeaderProfile::Udds)), ("defender.mode", code(DefenderMode::Baseline))],
-            inputs: inputs(&[
+            start: vec![(param!(leader.profile), code(LeaderProfile::Udds)), (param!(defender.mode), code(DefenderMode::Baseline))],
+            inputs: Table::attack_inputs(&[
                 [0.0, 0.0, 0.0],
                 [99.99, 0.0, 0.0],
                 [100.0, 3.0, 0.0],
@@ -166,16 +162,16 @@ pub fn cases() -> Vec<Case> {
             readme: "A ramp attack on Δa: 0 → 15 m/s² between t = 60 s and t = 210 s on US06 (at speed), held after, \
                      with the oracle: cancelled until the ramp passes the 10 m/s² bound at t = 160 s, after which the \
                      gap shrinks.",
-            start: vec![("defender.mode", code(DefenderMode::Oracle))],
-            inputs: inputs(&[[0.0, 0.0, 0.0], [60.0, 0.0, 0.0], [210.0, 15.0, 0.0], [STOP, 15.0, 0.0]]),
+            start: vec![(param!(defender.mode), code(DefenderMode::Oracle))],
+            inputs: ramp_delta_a_inputs(),
         },
         Case {
             name: "sine_delta_i",
             readme: "A sinusoidal attack on the current sensor: ΔI = 20 A·sin(2π·0.05 Hz·(t − 60 s)) from t = 60 s on \
                      US06, no defender (given as samples every 0.1 s, linearly interpolated). The battery residual \
                      r_b and the spacing error oscillate at the attack's frequency.",
-            start: vec![("defender.mode", code(DefenderMode::Off))],
-            inputs: sine,
+            start: vec![(param!(defender.mode), code(DefenderMode::Off))],
+            inputs: sine_delta_i_inputs(),
         },
     ]
 }

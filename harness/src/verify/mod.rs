@@ -7,3 +7,4 @@ pub mod closed_loop;
 pub mod crosscheck;
 pub mod golden;
 pub mod master;
+pub mod reference;
