@@ -223,7 +223,7 @@ impl TrainConfig {
         let mut c = TrainConfig::paper();
         let e = &mut c.env;
         e.episodes = 1000;
-        e.leaders = vec!["us06".into(), "udds".into(), "hwfet".into()];
+        e.leaders = vec![Leader::Us06, Leader::Udds, Leader::Hwfet];
         e.time_offset_max = 10_000.0;
         e.delta_a_max = 16.0;
         e.delta_i_max = 50.0;
@@ -236,8 +236,8 @@ impl TrainConfig {
         e.p_attack_end = 0.3;
         e.shaping_e2 = 100.0;
         e.shaping_margin2 = 1000.0;
-        e.structure = "incremental-odd".into();
-        e.base = "baseline".into();
+        e.structure = Structure::IncrementalOdd;
+        e.base = Base::Baseline;
         e.observation = vec!["e".into(), "r_v".into(), "r_v_prev".into(), "u_prev".into()];
         c.ppo.total_steps = e.episodes * e.episode_steps;
         c.ppo.log_std_init = -2.0;
@@ -325,7 +325,7 @@ pub struct CaevEnvConfig {
     /// on a 1-s grid (0: always from the cycle's start, the standstill of Case 1).
     pub time_offset_max: f64,
     /// Leader cycles episodes are drawn from (uniformly): `us06`, `udds`, `hwfet`.
-    pub leaders: Vec<String>,
+    pub leaders: Vec<Leader>,
     /// Probability that a channel's profile is a ramp `±m/T_r·t` capped at m (T_r ~ U(1, 10) s).
     pub p_ramp: f64,
     /// … a sine of amplitude m, frequency ~ U(0.02, 0.5) Hz, random phase.
@@ -335,9 +335,9 @@ pub struct CaevEnvConfig {
     /// Probability that an attack ends inside the episode (end uniform after the onset).
     pub p_attack_end: f64,
     /// Policy structure: `memoryless` (the paper's) or `incremental-odd`.
-    pub structure: String,
+    pub structure: Structure,
     /// Increment the incremental structure adds to: `none` or `baseline`.
-    pub base: String,
+    pub base: Base,
     /// The policy's inputs, distinct names from `e`, `r_v`, `r_v_prev`, `u_prev`.
     pub observation: Vec<String>,
     /// The paper's gate "if r_v = 0 the agent takes u_RL = 0" (u = 0 when |r_v| ≤ gate);
@@ -363,13 +363,13 @@ impl Default for CaevEnvConfig {
             shaping_u2: 0.0,
             shaping_du2: 0.0,
             shaping_margin2: 0.0,
-            leaders: vec!["us06".into()],
+            leaders: vec![Leader::Us06],
             p_ramp: 0.0,
             p_sine: 0.0,
             p_pulse: 0.0,
             p_attack_end: 0.0,
-            structure: "memoryless".into(),
-            base: "none".into(),
+            structure: Structure::Memoryless,
+            base: Base::None,
             observation: vec!["e".into(), "r_v".into()],
             gate: None,
         }
@@ -433,7 +433,7 @@ impl CaevEnvConfig {
             return bad("env.leaders", "needs at least one of us06, udds, hwfet".into());
         }
         for l in &self.leaders {
-            if Leader::from_name(l).and_then(|p| p.table()).is_none() {
+            if l.table().is_none() {
                 let cycles: Vec<&str> =
                     Leader::all().filter(|p| p.table().is_some()).map(|p| p.name()).collect();
                 return bad(
@@ -448,19 +448,7 @@ impl CaevEnvConfig {
     /// The structure, base, gate and inputs, checked.
     pub fn structure_spec(&self) -> Result<StructureSpec, ConfigError> {
         use ConfigError::Field;
-        // Names as the policy file spells them (exact, as serde reads them there).
-        let Some(structure) = Structure::all().find(|v| v.name() == self.structure) else {
-            return Err(Field {
-                field: "env.structure",
-                why: format!("`{}` (allowed: {})", self.structure, Structure::names_text()),
-            });
-        };
-        let Some(base) = Base::all().find(|v| v.name() == self.base) else {
-            return Err(Field {
-                field: "env.base",
-                why: format!("`{}` (allowed: {})", self.base, Base::names_text()),
-            });
-        };
+        let (structure, base) = (self.structure, self.base);
         if base == Base::Baseline && structure != Structure::IncrementalOdd {
             return Err(Field {
                 field: "env.base",
@@ -526,5 +514,10 @@ mod tests {
         assert!(e.contains("bad.toml") && e.contains("ppo.gamma"), "{e}");
         let e = TrainConfig::from_str_named("[ppo]\ngama = 0.9\n", "typo.toml").unwrap_err().to_string();
         assert!(e.contains("typo.toml") && e.contains("gama"), "{e}");
+        // The modes are the core's typed enumerations: an unknown name is refused with the allowed ones.
+        let e = TrainConfig::from_str_named("[env]\nstructure = \"odd\"\n", "s.toml").unwrap_err().to_string();
+        assert!(e.contains("s.toml") && e.contains("structure") && e.contains("incremental-odd"), "{e}");
+        let e = TrainConfig::from_str_named("[env]\nleaders = [\"constant\"]\n", "l.toml").unwrap_err().to_string();
+        assert!(e.contains("env.leaders") && e.contains("not a drive cycle"), "{e}");
     }
 }

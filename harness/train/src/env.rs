@@ -235,8 +235,7 @@ impl CaevEnv {
             Source::Random(rng) => {
                 let ts = c.sample_time;
                 let duration = c.episode_steps as f64 * ts;
-                let leader =
-                    Leader::from_name(&c.leaders[rng.below(c.leaders.len())]).unwrap_or(Leader::Us06);
+                let leader = c.leaders[rng.below(c.leaders.len())];
                 let cycle = leader.table().map_or(0.0, |t| t.len() as f64 - 1.0);
                 let max_offset = c.time_offset_max.min(cycle - duration).max(0.0);
                 let time_offset = if max_offset > 0.0 { rng.range(0.0, max_offset).floor() } else { 0.0 };
@@ -487,7 +486,7 @@ mod tests {
     fn incremental_structure_integrates_and_saturates() {
         let cfg = CaevEnvConfig {
             episode_steps: 40,
-            structure: "incremental-odd".into(),
+            structure: Structure::IncrementalOdd,
             observation: vec!["r_v".into(), "u_prev".into()],
             ..Default::default()
         };
@@ -541,14 +540,14 @@ mod tests {
     fn env_and_deployed_policy_agree_bitwise() {
         let cfg = CaevEnvConfig {
             episode_steps: 200,
-            structure: "incremental-odd".into(),
-            base: "baseline".into(),
+            structure: Structure::IncrementalOdd,
+            base: Base::Baseline,
             observation: vec!["e".into(), "r_v".into(), "r_v_prev".into(), "u_prev".into()],
             ..Default::default()
         };
         let mut rng = Stream::new(4, StreamId::Init);
         let ppo = crate::PpoConfig { hidden: vec![8, 8], ..Default::default() };
-        let mut agent = crate::ppo::Agent::new(4, 10.0, &ppo, &mut rng);
+        let mut agent = crate::agent::Agent::new(4, 10.0, &ppo, &mut rng);
         agent.actor.w[2].apply(|w| *w *= 30.0);
         agent.mirror = vec![false, true, true, false];
         agent.clip = false;
@@ -668,7 +667,7 @@ mod tests {
     #[test]
     fn exported_memoryless_policy_loads() {
         let mut rng = Stream::new(6, StreamId::Init);
-        let agent = crate::ppo::Agent::new(2, 10.0, &crate::PpoConfig::default(), &mut rng);
+        let agent = crate::agent::Agent::new(2, 10.0, &crate::PpoConfig::default(), &mut rng);
         let spec = CaevEnvConfig::default().structure_spec().unwrap();
         let doc = crate::export::policy_json(&agent, &spec, -10.0, 10.0, serde_json::json!({}));
         let text = serde_json::to_string(&doc).unwrap();

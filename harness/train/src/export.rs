@@ -3,7 +3,7 @@
 //! scaling and the training provenance. The value network is not exported.
 
 use crate::config::StructureSpec;
-use crate::ppo::Agent;
+use crate::agent::Agent;
 use caev_core::policy::{Policy, PolicyError, FEATURES, FORMAT_TAG, FORMAT_VERSION};
 use serde_json::{json, Value};
 

@@ -6,16 +6,22 @@
 //! core model, and the `caev train` command. Seeded and deterministic: the same seed and
 //! configuration give bit-identical weights.
 //!
-//! - [`mlp`]: the networks; [`ppo`]: the algorithm (CleanRL / SB3 semantics);
+//! - [`mlp`]: the networks; [`ppo`]: the algorithm (CleanRL / SB3 semantics), over the
+//!   [`agent`], its [`loss`], the [`adam`] optimiser and the observation normaliser
+//!   ([`normalize`]);
 //! - [`env`](mod@env): the CAEV environment; [`pendulum`]: Pendulum-v1;
 //! - [`config`]: hyperparameters (TOML/JSON, documented defaults, presets);
 //! - [`export`]: the `caev-ppo-policy` file the core embeds; [`cli`]: `caev train`.
 
+pub mod adam;
+pub mod agent;
 pub mod cli;
 pub mod config;
 pub mod env;
 pub mod export;
+pub mod loss;
 pub mod mlp;
+pub mod normalize;
 pub mod pendulum;
 pub mod plot;
 pub mod ppo;
