@@ -71,7 +71,7 @@ pub fn main(args: &Args) -> Result<()> {
                 });
                 println!("{v}");
             } else {
-                let names = super::axes::AXES.iter().map(|a| a.name);
+                let names = super::spec::AXES.iter().map(|a| a.name);
                 let mut axes: Vec<String> =
                     names.zip(sp.axis_lengths()).map(|(n, l)| format!("{n} {l}")).collect();
                 axes.extend(sp.params.iter().map(|p| format!("{} {}", p.0, p.1.len())));

@@ -4,7 +4,6 @@
 //! ([`cli`]) is the command line; `harness/python/secure_caev/ray_driver.py` fans the shards
 //! out on Ray.
 
-pub mod axes;
 pub mod cli;
 mod parse;
 pub mod plan;

@@ -1,28 +1,8 @@
 //! Planning: the scenario behind each index (mixed-radix over the axes, the last axis fastest),
 //! its stable key, and the shards (index mod n, so every shard samples every axis evenly).
 
-use super::axes::AXES;
-use super::spec::{Kind, Spec};
+use super::spec::{Scenario, Spec, AXES};
 use super::{CampaignError, Result};
-use caev_core::leader::LeaderProfile;
-use caev_core::DefenderMode;
-
-/// One scenario: the resolved axis values.
-#[derive(Debug, Clone, PartialEq, Default)]
-pub struct Scenario {
-    pub index: u64,
-    pub defender: DefenderMode,
-    pub leader: LeaderProfile,
-    pub time_offset: f64,
-    pub kind: Kind,
-    pub onset: f64,
-    /// Absolute end of the attack window [s] (onset + duration when the spec gives durations).
-    pub end: f64,
-    pub delta_a: f64,
-    pub delta_i: f64,
-    /// Values of the spec's FMU parameters, in the spec's (sorted) order.
-    pub params: Vec<f64>,
-}
 
 /// `--shard i/n`: shard i (0-based) of n.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]

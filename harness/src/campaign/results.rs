@@ -6,9 +6,9 @@
 //! sorts the rows of all shards by index into `results.csv`; since a row's text depends only on
 //! its scenario, the merge is bitwise the unsharded `results.csv`.
 
-use super::axes::AXES;
-use super::plan::{Plan, Scenario, Shard};
+use super::plan::{Plan, Shard};
 use super::runner::Outcome;
+use super::spec::{Scenario, AXES};
 use super::{CampaignError, Result};
 use crate::error::At;
 use std::collections::HashMap;

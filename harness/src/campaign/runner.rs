@@ -1,8 +1,7 @@
 //! One scenario through the FMU: its attack as the core's waveforms ([`profile`]), run by the
 //! harness's one attacked run ([`crate::run::run`]) with the spec's metrics accumulated.
 
-use super::plan::Scenario;
-use super::spec::{Kind, MetricOp, Spec};
+use super::spec::{Kind, MetricOp, Scenario, Spec};
 use super::{CampaignError, Result};
 use crate::importer::{Fmu, ImportError, VarType};
 use crate::run;

@@ -106,17 +106,7 @@ pub(super) fn parse_description(xml: &str) -> Result<Description, String> {
                 d.cs_identifier = Some(id.clone());
             }
             b"ScalarVariable" => {
-                let name = at.get("name").ok_or("a ScalarVariable has no name")?.clone();
-                let vr =
-                    at.get("valueReference").and_then(|s| s.trim().parse::<u32>().ok()).ok_or_else(|| {
-                        format!("variable `{name}`: valueReference missing or not an unsigned integer")
-                    })?;
-                let causality = match at.get("causality") {
-                    None => Causality::Local,
-                    Some(c) => Causality::parse(c)
-                        .ok_or_else(|| format!("variable `{name}`: unknown causality `{c}`"))?,
-                };
-                let v = Variable { name, value_reference: vr, kind: VarType::Real, causality, start: None };
+                let v = scalar_variable(&at)?;
                 if empty {
                     return Err(format!("variable `{}` has no type element (Real, Integer, …)", v.name));
                 }
@@ -124,30 +114,7 @@ pub(super) fn parse_description(xml: &str) -> Result<Description, String> {
             }
             b"Real" | b"Integer" | b"Boolean" | b"String" | b"Enumeration" => {
                 if let Some(mut v) = open.take() {
-                    v.kind = match tag.as_slice() {
-                        b"Real" => VarType::Real,
-                        b"Integer" => VarType::Integer,
-                        b"Boolean" => VarType::Boolean,
-                        b"String" => VarType::String,
-                        _ => VarType::Enumeration,
-                    };
-                    v.start =
-                        match (v.kind, at.get("start")) {
-                            (_, None) | (VarType::String, _) => None,
-                            (VarType::Boolean, Some(s)) => match s.trim() {
-                                "true" | "1" => Some(1.0),
-                                "false" | "0" => Some(0.0),
-                                other => {
-                                    return Err(format!(
-                                        "variable `{}`: start `{other}` is not a boolean",
-                                        v.name
-                                    ))
-                                }
-                            },
-                            (_, Some(s)) => Some(s.trim().parse::<f64>().map_err(|_| {
-                                format!("variable `{}`: start `{s}` is not a number", v.name)
-                            })?),
-                        };
+                    type_element(&mut v, &tag, &at)?;
                     d.variables.push(v);
                 }
             }
@@ -158,4 +125,46 @@ pub(super) fn parse_description(xml: &str) -> Result<Description, String> {
         return Err("no fmiModelDescription element".into());
     }
     Ok(d)
+}
+
+/// A `ScalarVariable`'s name, value reference and causality (its type comes with the type
+/// element).
+fn scalar_variable(at: &HashMap<String, String>) -> Result<Variable, String> {
+    let name = at.get("name").ok_or("a ScalarVariable has no name")?.clone();
+    let vr = at
+        .get("valueReference")
+        .and_then(|s| s.trim().parse::<u32>().ok())
+        .ok_or_else(|| format!("variable `{name}`: valueReference missing or not an unsigned integer"))?;
+    let causality = match at.get("causality") {
+        None => Causality::Local,
+        Some(c) => {
+            Causality::parse(c).ok_or_else(|| format!("variable `{name}`: unknown causality `{c}`"))?
+        }
+    };
+    Ok(Variable { name, value_reference: vr, kind: VarType::Real, causality, start: None })
+}
+
+/// The type element (`Real`, `Integer`, …) of variable `v`: its type and start value.
+fn type_element(v: &mut Variable, tag: &[u8], at: &HashMap<String, String>) -> Result<(), String> {
+    v.kind = match tag {
+        b"Real" => VarType::Real,
+        b"Integer" => VarType::Integer,
+        b"Boolean" => VarType::Boolean,
+        b"String" => VarType::String,
+        _ => VarType::Enumeration,
+    };
+    v.start = match (v.kind, at.get("start")) {
+        (_, None) | (VarType::String, _) => None,
+        (VarType::Boolean, Some(s)) => match s.trim() {
+            "true" | "1" => Some(1.0),
+            "false" | "0" => Some(0.0),
+            other => return Err(format!("variable `{}`: start `{other}` is not a boolean", v.name)),
+        },
+        (_, Some(s)) => Some(
+            s.trim()
+                .parse::<f64>()
+                .map_err(|_| format!("variable `{}`: start `{s}` is not a number", v.name))?,
+        ),
+    };
+    Ok(())
 }

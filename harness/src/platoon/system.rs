@@ -91,60 +91,19 @@ impl Platoon {
         let mut connections = Vec::new();
         for (k, f) in self.followers.iter().enumerate() {
             let i = k + 1;
-            let name = instance(i);
-            let mut connectors = vec![
-                Connector { name: "w".into(), kind: Kind::Output, ty: Some(Type::Real), line: 0 },
-                Connector { name: "a".into(), kind: Kind::Output, ty: Some(Type::Real), line: 0 },
-            ];
             let profile = if i == 1 { cycle } else { external };
-            let mut bindings = vec![
-                Binding { name: param!(leader.profile).into(), value: Value::Integer(profile), line: 0 },
-                Binding {
-                    name: param!(defender.mode).into(),
-                    value: Value::Integer(i64::from(modes::code(f.defender)?)),
-                    line: 0,
-                },
-            ];
-            for (n, v) in [(DELTA_A, f.delta_a), (DELTA_I, f.delta_i)] {
-                if !v.is_finite() {
-                    return Err(PlatoonError::Invalid(format!("follower {i}: {n} = {v} must be finite")));
-                }
-                if v != 0.0 {
-                    bindings.push(Binding { name: n.into(), value: Value::Real(v), line: 0 });
-                }
-            }
-            for (n, v) in &f.params {
-                if bindings.iter().any(|b| &b.name == n) {
-                    return Err(PlatoonError::Invalid(format!(
-                        "follower {i}: `{n}` is set by the platoon itself (leader, defender, attack options)"
-                    )));
-                }
-                bindings.push(Binding { name: n.clone(), value: *v, line: 0 });
-            }
+            components.push(follower(i, f, profile)?);
             if i > 1 {
-                connectors.push(Connector {
-                    name: W_C.into(),
-                    kind: Kind::Input,
-                    ty: Some(Type::Real),
-                    line: 0,
-                });
-                connectors.push(Connector {
-                    name: A_C.into(),
-                    kind: Kind::Input,
-                    ty: Some(Type::Real),
-                    line: 0,
-                });
                 for (out, inp) in [("w", W_C), ("a", A_C)] {
                     connections.push(Connection {
                         start_element: instance(i - 1),
                         start_connector: out.into(),
-                        end_element: name.clone(),
+                        end_element: instance(i),
                         end_connector: inp.into(),
                         line: 0,
                     });
                 }
             }
-            components.push(Component { name, source: FMU_SOURCE.into(), connectors, bindings, line: 0 });
         }
         if !(self.step > 0.0 && self.step.is_finite() && self.stop_time.is_finite() && self.stop_time > 0.0) {
             return Err(PlatoonError::Invalid(format!(
@@ -167,4 +126,48 @@ impl Platoon {
     pub fn write_package(&self, fmu_path: &Path, ssp_path: &Path) -> Result<()> {
         Ok(ssp::write_package(ssp_path, &self.system()?, &[(FMU_SOURCE.to_string(), fmu_path)])?)
     }
+}
+
+/// Follower `i` (1-based) as a component: its outputs `w`, `a`, the external-leader inputs
+/// (from follower 2 on), and its bindings (leader `profile`, defender, attack, parameters).
+fn follower(i: usize, f: &Follower, profile: i64) -> Result<Component> {
+    let mut connectors = vec![
+        Connector { name: "w".into(), kind: Kind::Output, ty: Some(Type::Real), line: 0 },
+        Connector { name: "a".into(), kind: Kind::Output, ty: Some(Type::Real), line: 0 },
+    ];
+    let mut bindings = vec![
+        Binding { name: param!(leader.profile).into(), value: Value::Integer(profile), line: 0 },
+        Binding {
+            name: param!(defender.mode).into(),
+            value: Value::Integer(i64::from(modes::code(f.defender)?)),
+            line: 0,
+        },
+    ];
+    for (n, v) in [(DELTA_A, f.delta_a), (DELTA_I, f.delta_i)] {
+        if !v.is_finite() {
+            return Err(PlatoonError::Invalid(format!("follower {i}: {n} = {v} must be finite")));
+        }
+        if v != 0.0 {
+            bindings.push(Binding { name: n.into(), value: Value::Real(v), line: 0 });
+        }
+    }
+    for (n, v) in &f.params {
+        if bindings.iter().any(|b| &b.name == n) {
+            return Err(PlatoonError::Invalid(format!(
+                "follower {i}: `{n}` is set by the platoon itself (leader, defender, attack options)"
+            )));
+        }
+        bindings.push(Binding { name: n.clone(), value: *v, line: 0 });
+    }
+    if i > 1 {
+        for input in [W_C, A_C] {
+            connectors.push(Connector {
+                name: input.into(),
+                kind: Kind::Input,
+                ty: Some(Type::Real),
+                line: 0,
+            });
+        }
+    }
+    Ok(Component { name: instance(i), source: FMU_SOURCE.into(), connectors, bindings, line: 0 })
 }

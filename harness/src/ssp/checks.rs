@@ -9,6 +9,32 @@ impl System {
     /// and no cycle (the master initialises the components in the connections' topological
     /// order). Returns that order (indices into `components`).
     pub fn check(&self) -> Result<Vec<usize>, SspError> {
+        let index = self.check_components()?;
+        let mut driven: HashMap<(&str, &str), &Connection> = HashMap::new();
+        let mut edges: Vec<Vec<(usize, &Connection)>> = vec![Vec::new(); self.components.len()];
+        for con in &self.connections {
+            let (s, e) = self.check_connection(con, &index)?;
+            if let Some(prev) = driven.insert((con.end_element.as_str(), con.end_connector.as_str()), con) {
+                return Err(self.error(
+                    con.line,
+                    con.describe(),
+                    format!(
+                        "input `{}.{}` is already driven by {} (line {})",
+                        con.end_element,
+                        con.end_connector,
+                        prev.describe(),
+                        prev.line
+                    ),
+                ));
+            }
+            edges[s].push((e, con));
+        }
+        self.topological_order(&edges)
+    }
+
+    /// Unique, non-empty component names; per component unique, typed connectors and
+    /// parameters bound once. Returns each component's index by name.
+    fn check_components(&self) -> Result<HashMap<&str, usize>, SspError> {
         let mut index = HashMap::new();
         for (k, c) in self.components.iter().enumerate() {
             if c.name.is_empty() {
@@ -41,88 +67,77 @@ impl System {
                 }
             }
         }
-        let mut driven: HashMap<(&str, &str), &Connection> = HashMap::new();
-        let mut edges: Vec<Vec<(usize, &Connection)>> = vec![Vec::new(); self.components.len()];
-        for con in &self.connections {
-            let el = || con.describe();
-            let s = *index.get(con.start_element.as_str()).ok_or_else(|| {
-                self.error(con.line, el(), format!("unknown instance `{}` (startElement)", con.start_element))
-            })?;
-            let e = *index.get(con.end_element.as_str()).ok_or_else(|| {
-                self.error(con.line, el(), format!("unknown instance `{}` (endElement)", con.end_element))
-            })?;
-            let sc = self.components[s].connector(&con.start_connector).ok_or_else(|| {
-                self.error(
-                    con.line,
-                    el(),
-                    format!(
-                        "component `{}` declares no connector `{}`",
-                        con.start_element, con.start_connector
-                    ),
-                )
-            })?;
-            let ec = self.components[e].connector(&con.end_connector).ok_or_else(|| {
-                self.error(
-                    con.line,
-                    el(),
-                    format!("component `{}` declares no connector `{}`", con.end_element, con.end_connector),
-                )
-            })?;
-            if !matches!(sc.kind, Kind::Output | Kind::Inout | Kind::CalculatedParameter) {
-                return Err(self.error(
-                    con.line,
-                    el(),
-                    format!(
-                        "causality mismatch: the start connector `{}.{}` is an {} (a connection starts at an output)",
-                        con.start_element,
-                        con.start_connector,
-                        sc.kind.name()
-                    ),
-                ));
-            }
-            if !matches!(ec.kind, Kind::Input | Kind::Inout) {
-                return Err(self.error(
-                    con.line,
-                    el(),
-                    format!(
-                        "causality mismatch: the end connector `{}.{}` is a {} (a connection ends at an input)",
-                        con.end_element,
-                        con.end_connector,
-                        ec.kind.name()
-                    ),
-                ));
-            }
-            if sc.ty != ec.ty {
-                return Err(self.error(
-                    con.line,
-                    el(),
-                    format!(
-                        "type mismatch: `{}.{}` is {} but `{}.{}` is {}",
-                        con.start_element,
-                        con.start_connector,
-                        sc.ty.map_or("untyped", Type::name),
-                        con.end_element,
-                        con.end_connector,
-                        ec.ty.map_or("untyped", Type::name)
-                    ),
-                ));
-            }
-            if let Some(prev) = driven.insert((con.end_element.as_str(), con.end_connector.as_str()), con) {
-                return Err(self.error(
-                    con.line,
-                    el(),
-                    format!(
-                        "input `{}.{}` is already driven by {} (line {})",
-                        con.end_element,
-                        con.end_connector,
-                        prev.describe(),
-                        prev.line
-                    ),
-                ));
-            }
-            edges[s].push((e, con));
+        Ok(index)
+    }
+
+    /// A connection between declared connectors of existing components, output → input, of
+    /// equal types. Returns the (start, end) component indices.
+    fn check_connection(
+        &self,
+        con: &Connection,
+        index: &HashMap<&str, usize>,
+    ) -> Result<(usize, usize), SspError> {
+        let el = || con.describe();
+        let s = *index.get(con.start_element.as_str()).ok_or_else(|| {
+            self.error(con.line, el(), format!("unknown instance `{}` (startElement)", con.start_element))
+        })?;
+        let e = *index.get(con.end_element.as_str()).ok_or_else(|| {
+            self.error(con.line, el(), format!("unknown instance `{}` (endElement)", con.end_element))
+        })?;
+        let sc = self.components[s].connector(&con.start_connector).ok_or_else(|| {
+            self.error(
+                con.line,
+                el(),
+                format!("component `{}` declares no connector `{}`", con.start_element, con.start_connector),
+            )
+        })?;
+        let ec = self.components[e].connector(&con.end_connector).ok_or_else(|| {
+            self.error(
+                con.line,
+                el(),
+                format!("component `{}` declares no connector `{}`", con.end_element, con.end_connector),
+            )
+        })?;
+        if !matches!(sc.kind, Kind::Output | Kind::Inout | Kind::CalculatedParameter) {
+            return Err(self.error(
+                con.line,
+                el(),
+                format!(
+                    "causality mismatch: the start connector `{}.{}` is an {} (a connection starts at an output)",
+                    con.start_element,
+                    con.start_connector,
+                    sc.kind.name()
+                ),
+            ));
         }
-        self.topological_order(&edges)
+        if !matches!(ec.kind, Kind::Input | Kind::Inout) {
+            return Err(self.error(
+                con.line,
+                el(),
+                format!(
+                    "causality mismatch: the end connector `{}.{}` is a {} (a connection ends at an input)",
+                    con.end_element,
+                    con.end_connector,
+                    ec.kind.name()
+                ),
+            ));
+        }
+        if sc.ty != ec.ty {
+            return Err(self.error(
+                con.line,
+                el(),
+                format!(
+                    "type mismatch: `{}.{}` is {} but `{}.{}` is {}",
+                    con.start_element,
+                    con.start_connector,
+                    sc.ty.map_or("untyped", Type::name),
+                    con.end_element,
+                    con.end_connector,
+                    ec.ty.map_or("untyped", Type::name)
+                ),
+            ));
+        }
+        Ok((s, e))
     }
 
     /// Depth-first topological sort; a back edge is a cycle, reported with its connections.

@@ -14,7 +14,7 @@
 //!   communication step of delay along every connection, whatever the order of the components.
 
 use super::{io, Result, SystemError};
-use super::{Kind, Package, SspError, Type, Value};
+use super::{Component, Kind, Package, SspError, System, Type, Value};
 use crate::importer::{Fmu, ImportError, Slave, VarType};
 use rayon::prelude::*;
 use std::path::Path;
@@ -110,86 +110,8 @@ impl Loaded {
         let sys = &self.package.system;
         for (k, c) in sys.components.iter().enumerate() {
             let fmu = self.fmu_of(k);
-            for con in &c.connectors {
-                let el = con.describe(&c.name);
-                let v = fmu.variable(&con.name).map_err(|_| {
-                    sys.error(
-                        con.line,
-                        el.clone(),
-                        format!("unknown variable: `{}` has no variable `{}`", c.source, con.name),
-                    )
-                })?;
-                let caus = causality_name(&v.causality);
-                let want = match con.kind {
-                    Kind::Input => "input",
-                    Kind::Output => "output",
-                    Kind::Parameter => "parameter",
-                    Kind::CalculatedParameter => "calculatedparameter",
-                    Kind::Inout => "(none: FMI 2.0 has no inout variables)",
-                };
-                if caus != want {
-                    return Err(sys.error(
-                        con.line,
-                        el,
-                        format!(
-                            "causality mismatch: kind `{}` but the FMU's `{}` has causality {caus}",
-                            con.kind.name(),
-                            con.name
-                        ),
-                    ));
-                }
-                let ty = con.ty.unwrap_or(Type::Real);
-                if !type_matches(ty, v.kind) {
-                    return Err(sys.error(
-                        con.line,
-                        el,
-                        format!(
-                            "type mismatch: the connector is ssc:{} but the FMU's `{}` is {}",
-                            ty.name(),
-                            con.name,
-                            var_type_name(v.kind)
-                        ),
-                    ));
-                }
-            }
-            for b in &c.bindings {
-                let el = b.describe(&c.name);
-                let v = fmu.variable(&b.name).map_err(|_| {
-                    sys.error(
-                        b.line,
-                        el.clone(),
-                        format!("unknown variable: `{}` has no variable `{}`", c.source, b.name),
-                    )
-                })?;
-                let caus = causality_name(&v.causality);
-                if caus != "parameter" && caus != "input" {
-                    return Err(sys.error(
-                        b.line,
-                        el,
-                        format!(
-                            "causality mismatch: `{}` has causality {caus}; only parameters and inputs take a value",
-                            b.name
-                        ),
-                    ));
-                }
-                if !type_matches(b.value.ty(), v.kind) {
-                    return Err(sys.error(
-                        b.line,
-                        el,
-                        format!(
-                            "type mismatch: bound as ssv:{} but the FMU's `{}` is {}",
-                            b.value.ty().name(),
-                            b.name,
-                            var_type_name(v.kind)
-                        ),
-                    ));
-                }
-                if let Value::Real(x) = b.value {
-                    if !x.is_finite() {
-                        return Err(sys.error(b.line, el, "the value must be finite"));
-                    }
-                }
-            }
+            check_connectors(sys, c, fmu)?;
+            check_bindings(sys, c, fmu)?;
         }
         for con in &sys.connections {
             let s = sys.component(&con.start_element).and_then(|c| c.connector(&con.start_connector));
@@ -269,7 +191,41 @@ pub fn run(
     record: &[&str],
     mut observe: impl FnMut(f64, &Frame) -> Result<()>,
 ) -> Result<Outcome> {
-    let sys = &loaded.package.system;
+    let n = steps(opts)?;
+    let mut units = instantiate(loaded, record)?;
+    let transfers = transfers(loaded, &units)?;
+    initialise(loaded, opts, &mut units, &transfers)?;
+    observe(opts.start, &Frame { units: &units })?;
+    let min_len = (units.len() / (4 * rayon::current_num_threads().max(1))).max(1);
+    for k in 0..n {
+        let t = opts.start + k as f64 * opts.step;
+        let res = if opts.parallel && units.len() > 1 {
+            units
+                .par_iter_mut()
+                .with_min_len(min_len)
+                .try_for_each(|u| u.step(t, opts.step).map_err(|e| format!("instance `{}`: {e}", u.name)))
+        } else {
+            units
+                .iter_mut()
+                .try_for_each(|u| u.step(t, opts.step).map_err(|e| format!("instance `{}`: {e}", u.name)))
+        };
+        if let Err(e) = res {
+            return Ok(Outcome { steps: k, end_time: t, error: Some(e) });
+        }
+        for &(s, sp, d, dp) in &transfers {
+            let v = units[s].out_vals[sp];
+            units[d].in_vals[dp] = v;
+        }
+        observe(opts.start + (k + 1) as f64 * opts.step, &Frame { units: &units })?;
+    }
+    for u in &mut units {
+        u.slave.terminate()?;
+    }
+    Ok(Outcome { steps: n, end_time: opts.stop, error: None })
+}
+
+/// The number of communication steps, which must fill [start, stop] exactly.
+fn steps(opts: &Options) -> Result<usize> {
     if !(opts.step > 0.0 && opts.step.is_finite()) {
         return Err(SystemError::Invalid(format!("step = {} s: must be finite and > 0", opts.step)));
     }
@@ -281,7 +237,13 @@ pub fn run(
             opts.stop, opts.start, opts.step
         )));
     }
-    let n = n as usize;
+    Ok(n as usize)
+}
+
+/// One instance per component with its bindings set, and its buffers: the recorded outputs and
+/// those its connections start at, the inputs they end at.
+fn instantiate<'a>(loaded: &'a Loaded, record: &[&str]) -> Result<Vec<Unit<'a>>> {
+    let sys = &loaded.package.system;
     let mut units = Vec::with_capacity(sys.components.len());
     for (k, c) in sys.components.iter().enumerate() {
         let fmu = loaded.fmu_of(k);
@@ -315,7 +277,16 @@ pub fn run(
             out_vrs,
         });
     }
-    // (source unit, position in its out_vals, destination unit, position in its in_vals)
+    Ok(units)
+}
+
+/// A connection's copy: (source unit, position in its out_vals, destination unit, position in
+/// its in_vals).
+type Transfer = (usize, usize, usize, usize);
+
+/// The copies the connections make after every step.
+fn transfers(loaded: &Loaded, units: &[Unit<'_>]) -> Result<Vec<Transfer>> {
+    let sys = &loaded.package.system;
     let mut transfers = Vec::with_capacity(sys.connections.len());
     for con in &sys.connections {
         let s = sys.components.iter().position(|c| c.name == con.start_element).unwrap_or(0);
@@ -326,7 +297,12 @@ pub fn run(
         let dp = units[d].in_vrs.iter().position(|&v| v == dvr).unwrap_or(0);
         transfers.push((s, sp, d, dp));
     }
-    // Initialisation in topological order.
+    Ok(transfers)
+}
+
+/// Initialisation in the connections' topological order: each instance gets its sources'
+/// initial outputs as inputs before it leaves initialisation mode.
+fn initialise(loaded: &Loaded, opts: &Options, units: &mut [Unit<'_>], transfers: &[Transfer]) -> Result<()> {
     for &k in &loaded.order {
         let Unit { slave, in_vrs, in_vals, out_vrs, out_vals, name } = &mut units[k];
         slave
@@ -342,31 +318,95 @@ pub fn run(
             units[d].in_vals[dp] = v;
         }
     }
-    observe(opts.start, &Frame { units: &units })?;
-    let min_len = (units.len() / (4 * rayon::current_num_threads().max(1))).max(1);
-    for k in 0..n {
-        let t = opts.start + k as f64 * opts.step;
-        let res = if opts.parallel && units.len() > 1 {
-            units
-                .par_iter_mut()
-                .with_min_len(min_len)
-                .try_for_each(|u| u.step(t, opts.step).map_err(|e| format!("instance `{}`: {e}", u.name)))
-        } else {
-            units
-                .iter_mut()
-                .try_for_each(|u| u.step(t, opts.step).map_err(|e| format!("instance `{}`: {e}", u.name)))
+    Ok(())
+}
+
+/// Each connector of `c` is a variable of its FMU with the same causality and a matching type.
+fn check_connectors(sys: &System, c: &Component, fmu: &Fmu) -> Result<(), SspError> {
+    for con in &c.connectors {
+        let el = con.describe(&c.name);
+        let v = fmu.variable(&con.name).map_err(|_| {
+            sys.error(
+                con.line,
+                el.clone(),
+                format!("unknown variable: `{}` has no variable `{}`", c.source, con.name),
+            )
+        })?;
+        let caus = causality_name(&v.causality);
+        let want = match con.kind {
+            Kind::Input => "input",
+            Kind::Output => "output",
+            Kind::Parameter => "parameter",
+            Kind::CalculatedParameter => "calculatedparameter",
+            Kind::Inout => "(none: FMI 2.0 has no inout variables)",
         };
-        if let Err(e) = res {
-            return Ok(Outcome { steps: k, end_time: t, error: Some(e) });
+        if caus != want {
+            return Err(sys.error(
+                con.line,
+                el,
+                format!(
+                    "causality mismatch: kind `{}` but the FMU's `{}` has causality {caus}",
+                    con.kind.name(),
+                    con.name
+                ),
+            ));
         }
-        for &(s, sp, d, dp) in &transfers {
-            let v = units[s].out_vals[sp];
-            units[d].in_vals[dp] = v;
+        let ty = con.ty.unwrap_or(Type::Real);
+        if !type_matches(ty, v.kind) {
+            return Err(sys.error(
+                con.line,
+                el,
+                format!(
+                    "type mismatch: the connector is ssc:{} but the FMU's `{}` is {}",
+                    ty.name(),
+                    con.name,
+                    var_type_name(v.kind)
+                ),
+            ));
         }
-        observe(opts.start + (k + 1) as f64 * opts.step, &Frame { units: &units })?;
     }
-    for u in &mut units {
-        u.slave.terminate()?;
+    Ok(())
+}
+
+/// Each binding of `c` sets a parameter or input of its FMU with a value of its type.
+fn check_bindings(sys: &System, c: &Component, fmu: &Fmu) -> Result<(), SspError> {
+    for b in &c.bindings {
+        let el = b.describe(&c.name);
+        let v = fmu.variable(&b.name).map_err(|_| {
+            sys.error(
+                b.line,
+                el.clone(),
+                format!("unknown variable: `{}` has no variable `{}`", c.source, b.name),
+            )
+        })?;
+        let caus = causality_name(&v.causality);
+        if caus != "parameter" && caus != "input" {
+            return Err(sys.error(
+                b.line,
+                el,
+                format!(
+                    "causality mismatch: `{}` has causality {caus}; only parameters and inputs take a value",
+                    b.name
+                ),
+            ));
+        }
+        if !type_matches(b.value.ty(), v.kind) {
+            return Err(sys.error(
+                b.line,
+                el,
+                format!(
+                    "type mismatch: bound as ssv:{} but the FMU's `{}` is {}",
+                    b.value.ty().name(),
+                    b.name,
+                    var_type_name(v.kind)
+                ),
+            ));
+        }
+        if let Value::Real(x) = b.value {
+            if !x.is_finite() {
+                return Err(sys.error(b.line, el, "the value must be finite"));
+            }
+        }
     }
-    Ok(Outcome { steps: n, end_time: opts.stop, error: None })
+    Ok(())
 }

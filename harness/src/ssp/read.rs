@@ -114,184 +114,199 @@ impl<'a> Parser<'a> {
     }
 
     fn start(&mut self, e: &BytesStart, line: usize) -> Result<(), SspError> {
-        let local = String::from_utf8_lossy(e.local_name().as_ref()).into_owned();
-        let raw = String::from_utf8_lossy(e.name().as_ref()).into_owned();
-        let mut attrs: Vec<(String, String)> = Vec::new();
-        for a in e.attributes() {
-            let a = a.map_err(|x| self.err(line, format!("<{raw}>"), format!("bad attribute: {x}")))?;
-            let v = a
-                .unescape_value()
-                .map_err(|x| self.err(line, format!("<{raw}>"), format!("bad attribute value: {x}")))?;
-            attrs.push((String::from_utf8_lossy(a.key.local_name().as_ref()).into_owned(), v.into_owned()));
-        }
-        let shown = {
-            let mut s = format!("<{raw}");
-            for (k, v) in &attrs {
-                if k != "xmlns" && !k.is_empty() {
-                    let _ = write!(s, " {k}=\"{v}\"");
-                }
-            }
-            s + ">"
-        };
-        let get = |k: &str| attrs.iter().find(|(n, _)| n == k).map(|(_, v)| v.clone());
-        let file = self.file.clone();
-        let mk = |message: String| SspError { file: file.clone(), line, element: shown.clone(), message };
-        let need = |k: &str| get(k).ok_or_else(|| mk(format!("missing attribute `{k}`")));
-        let real = |k: &str, v: &str| -> Result<f64, SspError> {
-            v.trim()
-                .parse::<f64>()
-                .ok()
-                .filter(|x| x.is_finite())
-                .ok_or_else(|| mk(format!("`{k}` = `{v}` is not a finite number")))
-        };
+        let el = Element::read(e, line, &self.file)?;
         let parent = self.stack.last().map(String::as_str).unwrap_or("");
-        match local.as_str() {
+        match el.local.as_str() {
             "System" => {
                 if self.saw_system {
-                    return Err(self.err(
-                        line,
-                        shown,
+                    return Err(el.err(
                         "nested or second <ssd:System>: only one flat system of components is supported",
                     ));
                 }
                 self.saw_system = true;
-                self.sys.name = get("name").unwrap_or_default();
+                self.sys.name = el.get("name").unwrap_or_default();
             }
-            "Component" => {
-                let name = need("name")?;
-                let source = need("source")?;
-                if let Some(t) = get("type") {
-                    if t != "application/x-fmu-sharedlibrary" {
-                        return Err(self.err(
-                            line,
-                            shown,
-                            format!("component type `{t}`: only FMUs (application/x-fmu-sharedlibrary) are supported"),
-                        ));
-                    }
-                }
-                self.sys.components.push(Component {
-                    name,
-                    source,
-                    connectors: Vec::new(),
-                    bindings: Vec::new(),
-                    line,
-                });
-            }
-            "Connector" if parent == "Connectors" => {
-                let name = need("name")?;
-                let kind_s = need("kind")?;
-                let kind = Kind::parse(&kind_s).ok_or_else(|| {
-                    self.err(
-                        line,
-                        shown.clone(),
-                        format!(
-                            "kind `{kind_s}` (allowed: input, output, parameter, calculatedParameter, inout)"
-                        ),
-                    )
-                })?;
-                let c = self.sys.components.last_mut().ok_or_else(|| SspError {
-                    file: self.file.clone(),
-                    line,
-                    element: shown.clone(),
-                    message: "connector outside a component (system-level connectors are not supported)"
-                        .into(),
-                })?;
-                c.connectors.push(Connector { name, kind, ty: None, line });
-            }
+            "Component" => self.component(&el)?,
+            "Connector" if parent == "Connectors" => self.connector(&el)?,
             "Real" | "Integer" | "Boolean" | "String" | "Enumeration" if parent == "Connector" => {
-                let ty = Type::parse(&local).unwrap_or(Type::Real);
+                let ty = Type::parse(&el.local).unwrap_or(Type::Real);
                 if let Some(c) = self.sys.components.last_mut().and_then(|c| c.connectors.last_mut()) {
                     c.ty = Some(ty);
                 }
             }
             "ParameterBinding" => {
-                if let Some(src) = get("source") {
-                    return Err(self.err(
-                        line,
-                        shown,
-                        format!(
-                            "external parameter file `{src}`: only inline ssd:ParameterValues are supported"
-                        ),
-                    ));
+                if let Some(src) = el.get("source") {
+                    return Err(el.err(format!(
+                        "external parameter file `{src}`: only inline ssd:ParameterValues are supported"
+                    )));
                 }
                 if self.sys.components.is_empty() || !self.stack.iter().any(|s| s == "Component") {
-                    return Err(self.err(line, shown, "parameter binding outside a component"));
+                    return Err(el.err("parameter binding outside a component"));
                 }
             }
             "Parameter" if parent == "Parameters" => {
-                self.param = Some((need("name")?, line));
+                self.param = Some((el.need("name")?, line));
             }
             "Real" | "Integer" | "Boolean" | "String" | "Enumeration" if parent == "Parameter" => {
-                let Some((name, pline)) = self.param.take() else {
-                    return Err(self.err(line, shown, "a second value element for one parameter"));
-                };
-                let v = need("value")?;
-                let value = match local.as_str() {
-                    "Real" => Value::Real(real("value", &v)?),
-                    "Integer" => Value::Integer(v.trim().parse::<i64>().map_err(|_| {
-                        self.err(line, shown.clone(), format!("`value` = `{v}` is not an integer"))
-                    })?),
-                    "Boolean" => Value::Boolean(match v.trim() {
-                        "true" | "1" => true,
-                        "false" | "0" => false,
-                        _ => {
-                            return Err(self.err(
-                                line,
-                                shown,
-                                format!("`value` = `{v}` is not true or false"),
-                            ))
-                        }
-                    }),
-                    other => {
-                        return Err(self.err(
-                            line,
-                            shown,
-                            format!("ssv:{other} parameters are not supported (Real, Integer, Boolean)"),
-                        ))
-                    }
-                };
-                let c = self.sys.components.last_mut().ok_or_else(|| SspError {
-                    file: self.file.clone(),
-                    line,
-                    element: shown.clone(),
-                    message: "parameter outside a component".into(),
-                })?;
-                c.bindings.push(Binding { name, value, line: pline });
+                self.parameter_value(&el)?
             }
             "Connection" => {
                 self.sys.connections.push(Connection {
-                    start_element: need("startElement")?,
-                    start_connector: need("startConnector")?,
-                    end_element: need("endElement")?,
-                    end_connector: need("endConnector")?,
+                    start_element: el.need("startElement")?,
+                    start_connector: el.need("startConnector")?,
+                    end_element: el.need("endElement")?,
+                    end_connector: el.need("endConnector")?,
                     line,
                 });
             }
-            "DefaultExperiment" => {
-                if let Some(v) = get("startTime") {
-                    self.sys.start_time = real("startTime", &v)?;
-                }
-                if let Some(v) = get("stopTime") {
-                    let s = real("stopTime", &v)?;
-                    if s < self.sys.start_time {
-                        return Err(self.err(line, shown, format!("stopTime = {s} is before startTime")));
-                    }
-                    self.sys.stop_time = Some(s);
-                }
-            }
+            "DefaultExperiment" => self.experiment(&el)?,
             "FixedStepAlgorithm" => {
-                let v = need("baseStepSize")?;
-                let h = real("baseStepSize", &v)?;
+                let h = el.real("baseStepSize", &el.need("baseStepSize")?)?;
                 if h <= 0.0 {
-                    return Err(self.err(line, shown, format!("baseStepSize = {h} must be > 0")));
+                    return Err(el.err(format!("baseStepSize = {h} must be > 0")));
                 }
                 self.sys.step_size = Some(h);
             }
             "SignalDictionaries" | "SignalDictionary" | "SignalDictionaryReference" => {
-                return Err(self.err(line, shown, "signal dictionaries are not supported"));
+                return Err(el.err("signal dictionaries are not supported"));
             }
             _ => {}
         }
         Ok(())
+    }
+
+    /// `<ssd:Component name source [type]>`: an FMU instance.
+    fn component(&mut self, el: &Element) -> Result<(), SspError> {
+        let name = el.need("name")?;
+        let source = el.need("source")?;
+        if let Some(t) = el.get("type") {
+            if t != "application/x-fmu-sharedlibrary" {
+                return Err(el.err(format!(
+                    "component type `{t}`: only FMUs (application/x-fmu-sharedlibrary) are supported"
+                )));
+            }
+        }
+        self.sys.components.push(Component {
+            name,
+            source,
+            connectors: Vec::new(),
+            bindings: Vec::new(),
+            line: el.line,
+        });
+        Ok(())
+    }
+
+    /// `<ssd:Connector name kind>` of the current component (its type element follows).
+    fn connector(&mut self, el: &Element) -> Result<(), SspError> {
+        let name = el.need("name")?;
+        let kind_s = el.need("kind")?;
+        let kind = Kind::parse(&kind_s).ok_or_else(|| {
+            el.err(format!("kind `{kind_s}` (allowed: input, output, parameter, calculatedParameter, inout)"))
+        })?;
+        let c = self.sys.components.last_mut().ok_or_else(|| {
+            el.err("connector outside a component (system-level connectors are not supported)")
+        })?;
+        c.connectors.push(Connector { name, kind, ty: None, line: el.line });
+        Ok(())
+    }
+
+    /// The value element (`ssv:Real value=…` and its siblings) of the open `ssv:Parameter`.
+    fn parameter_value(&mut self, el: &Element) -> Result<(), SspError> {
+        let Some((name, pline)) = self.param.take() else {
+            return Err(el.err("a second value element for one parameter"));
+        };
+        let v = el.need("value")?;
+        let value = match el.local.as_str() {
+            "Real" => Value::Real(el.real("value", &v)?),
+            "Integer" => Value::Integer(
+                v.trim().parse::<i64>().map_err(|_| el.err(format!("`value` = `{v}` is not an integer")))?,
+            ),
+            "Boolean" => Value::Boolean(match v.trim() {
+                "true" | "1" => true,
+                "false" | "0" => false,
+                _ => return Err(el.err(format!("`value` = `{v}` is not true or false"))),
+            }),
+            other => {
+                return Err(
+                    el.err(format!("ssv:{other} parameters are not supported (Real, Integer, Boolean)"))
+                )
+            }
+        };
+        let c = self.sys.components.last_mut().ok_or_else(|| el.err("parameter outside a component"))?;
+        c.bindings.push(Binding { name, value, line: pline });
+        Ok(())
+    }
+
+    /// `<ssd:DefaultExperiment startTime stopTime>`.
+    fn experiment(&mut self, el: &Element) -> Result<(), SspError> {
+        if let Some(v) = el.get("startTime") {
+            self.sys.start_time = el.real("startTime", &v)?;
+        }
+        if let Some(v) = el.get("stopTime") {
+            let s = el.real("stopTime", &v)?;
+            if s < self.sys.start_time {
+                return Err(el.err(format!("stopTime = {s} is before startTime")));
+            }
+            self.sys.stop_time = Some(s);
+        }
+        Ok(())
+    }
+}
+
+/// A start tag as read: its local name, line, attributes and how messages show it.
+struct Element {
+    local: String,
+    line: usize,
+    file: String,
+    attrs: Vec<(String, String)>,
+    /// The tag as written (without namespace declarations), for messages.
+    shown: String,
+}
+
+impl Element {
+    fn read(e: &BytesStart, line: usize, file: &str) -> Result<Element, SspError> {
+        let local = String::from_utf8_lossy(e.local_name().as_ref()).into_owned();
+        let raw = String::from_utf8_lossy(e.name().as_ref()).into_owned();
+        let fail =
+            |message: String| SspError { file: file.to_string(), line, element: format!("<{raw}>"), message };
+        let mut attrs: Vec<(String, String)> = Vec::new();
+        for a in e.attributes() {
+            let a = a.map_err(|x| fail(format!("bad attribute: {x}")))?;
+            let v = a.unescape_value().map_err(|x| fail(format!("bad attribute value: {x}")))?;
+            attrs.push((String::from_utf8_lossy(a.key.local_name().as_ref()).into_owned(), v.into_owned()));
+        }
+        let mut shown = format!("<{raw}");
+        for (k, v) in &attrs {
+            if k != "xmlns" && !k.is_empty() {
+                let _ = write!(shown, " {k}=\"{v}\"");
+            }
+        }
+        shown += ">";
+        Ok(Element { local, line, file: file.to_string(), attrs, shown })
+    }
+
+    fn err(&self, message: impl Into<String>) -> SspError {
+        SspError {
+            file: self.file.clone(),
+            line: self.line,
+            element: self.shown.clone(),
+            message: message.into(),
+        }
+    }
+
+    fn get(&self, k: &str) -> Option<String> {
+        self.attrs.iter().find(|(n, _)| n == k).map(|(_, v)| v.clone())
+    }
+
+    fn need(&self, k: &str) -> Result<String, SspError> {
+        self.get(k).ok_or_else(|| self.err(format!("missing attribute `{k}`")))
+    }
+
+    fn real(&self, k: &str, v: &str) -> Result<f64, SspError> {
+        v.trim()
+            .parse::<f64>()
+            .ok()
+            .filter(|x| x.is_finite())
+            .ok_or_else(|| self.err(format!("`{k}` = `{v}` is not a finite number")))
     }
 }

@@ -1,6 +1,6 @@
 //! Writing a system description as `.ssd` text.
 
-use super::model::{System, Type};
+use super::model::{Component, System, Type};
 use std::fmt::Write as _;
 
 /// The name of every inline parameter set written: Ecos applies the sets of one name
@@ -29,48 +29,7 @@ impl System {
         let _ = writeln!(s, "  <ssd:System name=\"{}\">", esc(&self.name));
         let _ = writeln!(s, "    <ssd:Elements>");
         for c in &self.components {
-            let _ = writeln!(
-                s,
-                "      <ssd:Component name=\"{}\" type=\"application/x-fmu-sharedlibrary\" source=\"{}\">",
-                esc(&c.name),
-                esc(&c.source)
-            );
-            if !c.connectors.is_empty() {
-                let _ = writeln!(s, "        <ssd:Connectors>");
-                for k in &c.connectors {
-                    let _ = writeln!(
-                        s,
-                        "          <ssd:Connector name=\"{}\" kind=\"{}\"><ssc:{}/></ssd:Connector>",
-                        esc(&k.name),
-                        k.kind.name(),
-                        k.ty.unwrap_or(Type::Real).name()
-                    );
-                }
-                let _ = writeln!(s, "        </ssd:Connectors>");
-            }
-            if !c.bindings.is_empty() {
-                let _ = writeln!(s, "        <ssd:ParameterBindings>");
-                let _ = writeln!(s, "          <ssd:ParameterBinding>");
-                let _ = writeln!(s, "            <ssd:ParameterValues>");
-                let _ =
-                    writeln!(s, "              <ssv:ParameterSet version=\"1.0\" name=\"{PARAMETER_SET}\">");
-                let _ = writeln!(s, "                <ssv:Parameters>");
-                for b in &c.bindings {
-                    let _ = writeln!(
-                        s,
-                        "                  <ssv:Parameter name=\"{}\"><ssv:{} value=\"{}\"/></ssv:Parameter>",
-                        esc(&b.name),
-                        b.value.ty().name(),
-                        b.value.text()
-                    );
-                }
-                let _ = writeln!(s, "                </ssv:Parameters>");
-                let _ = writeln!(s, "              </ssv:ParameterSet>");
-                let _ = writeln!(s, "            </ssd:ParameterValues>");
-                let _ = writeln!(s, "          </ssd:ParameterBinding>");
-                let _ = writeln!(s, "        </ssd:ParameterBindings>");
-            }
-            let _ = writeln!(s, "      </ssd:Component>");
+            component_xml(&mut s, c);
         }
         let _ = writeln!(s, "    </ssd:Elements>");
         if !self.connections.is_empty() {
@@ -88,6 +47,13 @@ impl System {
             let _ = writeln!(s, "    </ssd:Connections>");
         }
         let _ = writeln!(s, "  </ssd:System>");
+        self.experiment_xml(&mut s);
+        let _ = writeln!(s, "</ssd:SystemStructureDescription>");
+        s
+    }
+
+    /// `ssd:DefaultExperiment`, with OSP's fixed step as an annotation when there is one.
+    fn experiment_xml(&self, s: &mut String) {
         let stop = self.stop_time.map(|t| format!(" stopTime=\"{t:?}\"")).unwrap_or_default();
         match self.step_size {
             Some(h) => {
@@ -106,7 +72,51 @@ impl System {
                 let _ = writeln!(s, "  <ssd:DefaultExperiment startTime=\"{:?}\"{stop}/>", self.start_time);
             }
         }
-        let _ = writeln!(s, "</ssd:SystemStructureDescription>");
-        s
     }
+}
+
+/// One `ssd:Component` with its connectors and its inline parameter set.
+fn component_xml(s: &mut String, c: &Component) {
+    let esc = |x: &str| quick_xml::escape::escape(x).into_owned();
+    let _ = writeln!(
+        s,
+        "      <ssd:Component name=\"{}\" type=\"application/x-fmu-sharedlibrary\" source=\"{}\">",
+        esc(&c.name),
+        esc(&c.source)
+    );
+    if !c.connectors.is_empty() {
+        let _ = writeln!(s, "        <ssd:Connectors>");
+        for k in &c.connectors {
+            let _ = writeln!(
+                s,
+                "          <ssd:Connector name=\"{}\" kind=\"{}\"><ssc:{}/></ssd:Connector>",
+                esc(&k.name),
+                k.kind.name(),
+                k.ty.unwrap_or(Type::Real).name()
+            );
+        }
+        let _ = writeln!(s, "        </ssd:Connectors>");
+    }
+    if !c.bindings.is_empty() {
+        let _ = writeln!(s, "        <ssd:ParameterBindings>");
+        let _ = writeln!(s, "          <ssd:ParameterBinding>");
+        let _ = writeln!(s, "            <ssd:ParameterValues>");
+        let _ = writeln!(s, "              <ssv:ParameterSet version=\"1.0\" name=\"{PARAMETER_SET}\">");
+        let _ = writeln!(s, "                <ssv:Parameters>");
+        for b in &c.bindings {
+            let _ = writeln!(
+                s,
+                "                  <ssv:Parameter name=\"{}\"><ssv:{} value=\"{}\"/></ssv:Parameter>",
+                esc(&b.name),
+                b.value.ty().name(),
+                b.value.text()
+            );
+        }
+        let _ = writeln!(s, "                </ssv:Parameters>");
+        let _ = writeln!(s, "              </ssv:ParameterSet>");
+        let _ = writeln!(s, "            </ssd:ParameterValues>");
+        let _ = writeln!(s, "          </ssd:ParameterBinding>");
+        let _ = writeln!(s, "        </ssd:ParameterBindings>");
+    }
+    let _ = writeln!(s, "      </ssd:Component>");
 }

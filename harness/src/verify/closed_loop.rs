@@ -15,12 +15,15 @@ use super::master::simulate;
 use super::reference::{json, Check, ReferenceError, Result, Source};
 use crate::error::At;
 use crate::importer::Fmu;
+use caev_core::{param, Params};
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 use std::path::Path;
 
 /// The FMU's default internal RK4 step [s] (parameter `solver.internal_step`).
-pub const INTERNAL_STEP: f64 = 0.01;
+pub fn internal_step() -> f64 {
+    Params::default().solver.internal_step
+}
 /// Tolerance = SAFETY × (RK4 error at the default step + the reference's own error).
 pub const SAFETY: f64 = 2.0;
 
@@ -77,8 +80,8 @@ fn max_abs(a: &Table, b: &Table, name: &str) -> Result<f64> {
 
 fn run(fmu: &Fmu, g: &Golden, h: f64) -> Result<Table> {
     let mut start = g.start.clone();
-    start.retain(|(n, _)| n != "solver.internal_step");
-    start.push(("solver.internal_step".into(), h));
+    start.retain(|(n, _)| n != param!(solver.internal_step));
+    start.push((param!(solver.internal_step).into(), h));
     let signals: Vec<&str> = g.reference.names[1..].iter().map(String::as_str).collect();
     Ok(simulate(fmu, &start, &g.inputs, &g.opt, &signals)?)
 }
@@ -94,7 +97,7 @@ pub fn step_halving(fmu: &Fmu, dir: &Path) -> Result<LoopTolerances> {
     let g = Golden::load(dir)?;
     let prov = provenance(dir)?;
     let runs: Vec<Table> =
-        [1.0, 0.5, 0.25].iter().map(|f| run(fmu, &g, f * INTERNAL_STEP)).collect::<Result<_>>()?;
+        [1.0, 0.5, 0.25].iter().map(|f| run(fmu, &g, f * internal_step())).collect::<Result<_>>()?;
     let mut signals = BTreeMap::new();
     for name in &g.reference.names[1..] {
         let d1 = max_abs(&runs[0], &runs[1], name)?;
@@ -119,11 +122,12 @@ pub fn step_halving(fmu: &Fmu, dir: &Path) -> Result<LoopTolerances> {
     }
     Ok(LoopTolerances {
         how: format!(
-            "the FMU at internal steps h, h/2, h/4 (h = {INTERNAL_STEP} s); order p from the two differences; RK4 error at h \
-             = max|y(h) − y(h/2)|/(1 − 2^−p); tolerance = {SAFETY} × (that + the reference's own error)"
+            "the FMU at internal steps h, h/2, h/4 (h = {} s); order p from the two differences; RK4 error at h \
+             = max|y(h) − y(h/2)|/(1 − 2^−p); tolerance = {SAFETY} × (that + the reference's own error)",
+            internal_step()
         ),
         command: "caev verify --loop --convergence".into(),
-        internal_step: INTERNAL_STEP,
+        internal_step: internal_step(),
         safety_factor: SAFETY,
         signals,
     })
@@ -148,7 +152,11 @@ pub fn check_case(fmu: &Fmu, dir: &Path, extra: &[(String, f64)]) -> Result<Vec<
     let tol: LoopTolerances = serde_json::from_str(&text).map_err(json(&tp, "not a tolerance file"))?;
     g.start.extend(extra.iter().cloned());
     // An internal step among the extras replaces the default one.
-    let h = extra.iter().rev().find(|(n, _)| n == "solver.internal_step").map_or(INTERNAL_STEP, |(_, v)| *v);
+    let h = extra
+        .iter()
+        .rev()
+        .find(|(n, _)| n == param!(solver.internal_step))
+        .map_or(internal_step(), |(_, v)| *v);
     let ours = run(fmu, &g, h)?;
     let case = dir.file_name().map(|n| n.to_string_lossy().to_string()).unwrap_or_default();
     let mut out = Vec::new();

@@ -91,7 +91,8 @@ pub fn sine_delta_i_inputs() -> Table {
     Table::sampled_attack(|t| (0.0, sine.value(t)), 0.1, 6000)
 }
 
-/// The golden cases.
+/// The golden cases. (A table: one literal per case, each with its README text; longer than
+/// 80 lines because there are nine cases, not because it does several things.)
 pub fn cases() -> Vec<Case> {
     let (da, di) = case1_attack();
     let case1 = Table::attack_inputs(&[[0.0, da, di], [STOP, da, di]]);

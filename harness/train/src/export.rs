@@ -2,8 +2,8 @@
 //! `caev_core::policy`): the policy network, the frozen observation normaliser, the action
 //! scaling and the training provenance. The value network is not exported.
 
-use crate::config::StructureSpec;
 use crate::agent::Agent;
+use crate::config::StructureSpec;
 use caev_core::policy::{Policy, PolicyError, FEATURES, FORMAT_TAG, FORMAT_VERSION};
 use serde_json::{json, Value};
 

@@ -9,15 +9,18 @@
 //! - [`mlp`]: the networks; [`ppo`]: the algorithm (CleanRL / SB3 semantics), over the
 //!   [`agent`], its [`loss`], the [`adam`] optimiser and the observation normaliser
 //!   ([`normalize`]);
-//! - [`env`](mod@env): the CAEV environment; [`pendulum`]: Pendulum-v1;
+//! - [`env`](mod@env): the CAEV environment, its [`episodes`]; [`pendulum`]: Pendulum-v1;
 //! - [`config`]: hyperparameters (TOML/JSON, documented defaults, presets);
-//! - [`export`]: the `caev-ppo-policy` file the core embeds; [`cli`]: `caev train`.
+//! - [`export`]: the `caev-ppo-policy` file the core embeds; [`defender`]: training the CAEV
+//!   defender end to end; [`cli`]: `caev train`.
 
 pub mod adam;
 pub mod agent;
 pub mod cli;
 pub mod config;
+pub mod defender;
 pub mod env;
+pub mod episodes;
 pub mod export;
 pub mod loss;
 pub mod mlp;

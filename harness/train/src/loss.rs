@@ -31,7 +31,9 @@ pub struct LossStats {
 }
 
 /// PPO loss of a minibatch and its gradient with respect to every agent parameter (added
-/// into `g`). `loss = pg − c_e·H + c_v·L_V`.
+/// into `g`). `loss = pg − c_e·H + c_v·L_V`. (Longer than 80 lines on purpose: one pass over
+/// the samples computes each term and its derivative side by side, which is what the
+/// finite-difference tests check term by term.)
 pub fn loss_and_grad(agent: &Agent, mb: &Minibatch, cfg: &PpoConfig, g: &mut AgentGrads) -> LossStats {
     let n = mb.actions.len();
     let nf = n as f64;

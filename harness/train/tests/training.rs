@@ -3,10 +3,11 @@
 //! whose exported policy the core accepts.
 
 use caev_core::policy::Policy;
-use caev_train::cli::{pendulum_benchmark, train_caev};
+use caev_train::agent::Agent;
+use caev_train::cli::pendulum_benchmark;
+use caev_train::defender::train_caev;
 use caev_train::env::{CaevEnv, CaevEnvConfig};
 use caev_train::pendulum::Pendulum;
-use caev_train::agent::Agent;
 use caev_train::ppo::train;
 use caev_train::rng::Stream;
 use caev_train::{PpoConfig, TrainConfig};
@@ -45,8 +46,9 @@ fn same_seed_gives_identical_weights_caev() {
     let a = train_caev(&cfg, ProgressBar::hidden()).expect("trains");
     let b = train_caev(&cfg, ProgressBar::hidden()).expect("trains");
     assert_eq!(weights(&a.outcome.agent), weights(&b.outcome.agent));
-    let rewards =
-        |r: &caev_train::cli::CaevResult| r.outcome.episodes.iter().map(|e| e.reward).collect::<Vec<_>>();
+    let rewards = |r: &caev_train::defender::CaevResult| {
+        r.outcome.episodes.iter().map(|e| e.reward).collect::<Vec<_>>()
+    };
     assert_eq!(rewards(&a), rewards(&b));
     let mut other = cfg.clone();
     other.ppo.seed = 2;
