@@ -31,7 +31,7 @@ fn stored(dir: &Path) -> LoopTolerances {
     serde_json::from_str(&std::fs::read_to_string(dir.join("tolerance.json")).unwrap()).unwrap()
 }
 
-/// The issue's case list is there, and the FMU agrees with every reference within the FMU's own
+/// The reference cases are all there, and the FMU agrees with every reference within the FMU's own
 /// RK4 error (twice the step-halving estimate plus the reference's error) on every signal.
 #[test]
 fn fmu_agrees_with_the_independent_solver() {
@@ -74,8 +74,8 @@ fn tolerances_are_the_measured_step_halving() {
                 fr.tolerance
             );
         }
-        // The FMU converges as h → 0 (measured order ≥ 1). Before issue 11's plant the gap
-        // converged at RK4's fourth order; with its brake hold and BMS window the measured order is
+        // The FMU converges as h → 0 (measured order ≥ 1). Before the plant limits the gap
+        // converged at RK4's fourth order; with the brake hold and BMS window the measured order is
         // 1…3.9 (docs/SPEC.md §16, findings).
         let d = &f.signals["d"];
         assert!(d.observed_order > 0.9, "{}: d converges at order {}", dir.display(), d.observed_order);

@@ -8,6 +8,7 @@ use super::system::{Follower, Platoon};
 use super::theory::{self, Gains};
 use super::{io, Result};
 use crate::importer::Fmu;
+use crate::modes;
 use crate::run::case1_attack;
 use crate::ssp::master::{Loaded, Options};
 use caev_core::leader::LeaderProfile;
@@ -128,7 +129,8 @@ pub fn section(fmu_path: &Path, out: &Path) -> Result<String> {
     let packages = out.join("platoon");
     std::fs::create_dir_all(&packages).map_err(io(format!("{}: cannot create", packages.display())))?;
     let fmu = Fmu::open(fmu_path)?;
-    let mut md = theory_text(&gains_of(&fmu), &packages);
+    let external = modes::code(LeaderProfile::External)?;
+    let mut md = theory_text(&gains_of(&fmu), &packages, external);
     let (nominal, nominal_md) = nominal_runs(fmu_path, &packages)?;
     md += &nominal_md;
     for (label, stem, da, di) in cases() {
@@ -137,10 +139,10 @@ pub fn section(fmu_path: &Path, out: &Path) -> Result<String> {
     Ok(md)
 }
 
-/// The section's opening: the setting and the CACC's string-stability condition for `g`.
-fn theory_text(g: &Gains, packages: &Path) -> String {
+/// The section's opening: the setting (`external`: the external leader's code) and the CACC's
+/// string-stability condition for `g`.
+fn theory_text(g: &Gains, packages: &Path, external: u32) -> String {
     let (w_peak, peak) = theory::peak_gain(g);
-    let external = LeaderProfile::External.code().unwrap_or_default();
     format!(
         "## String stability: a platoon of {N} on US06, attack on follower 1\n\n\
          Follower 1 follows the US06 lead vehicle (the FMU's cycle); follower i+1 receives follower i's `w` and `a` \
