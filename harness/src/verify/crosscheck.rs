@@ -451,6 +451,18 @@ mod tests {
     }
 
     #[test]
+    fn attack_input_tables() {
+        let t = Table::attack_inputs(&[[0.0, 1.0, -2.0], [5.0, 1.0, -2.0]]);
+        assert_eq!(t.names, ["time", "attack.delta_a", "attack.delta_i"]);
+        let mut o = [0.0; 2];
+        t.interpolate(2.5, &mut o);
+        assert_eq!(o, [1.0, -2.0]);
+        let s = Table::sampled_attack(|t| (t, -t * t), 0.5, 4);
+        assert_eq!(s.time(), [0.0, 0.5, 1.0, 1.5, 2.0]);
+        assert_eq!(s.column("attack.delta_i").unwrap(), [0.0, -0.25, -1.0, -2.25, -4.0]);
+    }
+
+    #[test]
     fn opt_round_trip_and_errors() {
         let o = Opt {
             start_time: 0.0,

@@ -231,7 +231,7 @@ fn collect<E: Env>(
 ) {
     let (ne, scale, odd) = (cfg.n_envs, agent.action_scale, !agent.mirror.is_empty());
     for step in 0..cfg.n_steps {
-        for e in 0..ne {
+        for (e, env) in envs.iter_mut().enumerate() {
             let k = step * ne + e;
             agent.obs_norm.apply(&st.raw_obs[e], &mut st.norm_obs);
             buf.obs.column_mut(k).copy_from_slice(&st.norm_obs);
@@ -247,7 +247,7 @@ fn collect<E: Env>(
             buf.logp[k] = log_prob(a, mu, agent.log_std);
             buf.val[k] = val;
             let sent = if agent.clip { a.clamp(-1.0, 1.0) } else { a };
-            let r = envs[e].step(sent * scale, &mut st.next_raw);
+            let r = env.step(sent * scale, &mut st.next_raw);
             st.total += 1;
             st.ep_reward[e] += r.reward;
             st.ep_len[e] += 1;
@@ -277,7 +277,7 @@ fn collect<E: Env>(
                 st.ep_reward[e] = 0.0;
                 st.ep_len[e] = 0;
                 st.disc_return[e] = 0.0;
-                envs[e].reset(&mut st.next_raw);
+                env.reset(&mut st.next_raw);
                 if cfg.norm_obs {
                     agent.obs_norm.rms.update(&st.next_raw);
                 }
