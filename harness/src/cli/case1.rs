@@ -37,7 +37,10 @@ pub fn run(args: &Args) -> Result<ExitCode> {
         table.push((label, res.metrics));
     }
     let (da, di) = caev_harness::run::case1_attack();
-    println!("Paper Case 1: US06 leader, Δa = +{da} m/s² and ΔI = −{} A from t = 0 (ideal power loop)\n", -di);
+    println!(
+        "Paper Case 1: US06 leader, Δa = +{da} m/s² and ΔI = −{} A from t = 0 (ideal power loop)\n",
+        -di
+    );
     print!("{:<22}", "metric");
     for (label, _) in &table {
         print!(" {label:>20}");
