@@ -2,7 +2,7 @@
 //! shortest round-trip decimals (Rust's `{}` for f64: `27.715659388807616`, never `2.77e1`), no
 //! units row — what pandas, FMPy's `read_csv` and spreadsheets read as is. Time columns are
 //! written on their exact grid k·Δt ([`on_grid`]). The FMI cross-check files (goldens) keep their
-//! own convention: `crate::crosscheck::Table::write`.
+//! own convention: `crate::verify::crosscheck::Table::write`.
 
 use crate::error::{At, IoError};
 use std::fs::File;

@@ -1,5 +1,6 @@
-//! Attack campaigns: a scenario space given by a TOML spec ([`spec`]), planned into stably keyed
-//! scenarios and shards ([`plan`]), run through the FMU with rayon inside a shard ([`runner`]),
+//! Attack campaigns: a scenario space given by a spec ([`spec`], with its axes; read from TOML by
+//! `parse.rs`), planned into stably keyed scenarios and shards ([`plan`]), run through the FMU
+//! with rayon inside a shard ([`runner`], over the harness's one attacked run),
 //! written one row per scenario with resume and a bitwise merge ([`results`]). `caev campaign`
 //! ([`cli`]) is the command line; `harness/python/secure_caev/ray_driver.py` fans the shards
 //! out on Ray.

@@ -1,7 +1,7 @@
 //! `caev verify`: the golden cases (regression) and the external references through an FMU.
 
 use anyhow::{bail, Result};
-use caev_harness::verify::{cell as reference, closed_loop as reference_loop, golden as verify};
+use caev_harness::verify::{cell, closed_loop, golden};
 use std::path::PathBuf;
 use std::process::ExitCode;
 
@@ -43,30 +43,30 @@ pub fn run(args: &Args) -> Result<ExitCode> {
     let ok = if args.battery || args.closed_loop {
         let mut ok = true;
         if args.battery {
-            ok &= reference::verify_cells(&cells, args.convergence)?;
+            ok &= cell::verify_cells(&cells, args.convergence)?;
         }
         if args.closed_loop {
-            ok &= reference_loop::verify_loop(&args.fmu, &loops, args.convergence)?;
+            ok &= closed_loop::verify_loop(&args.fmu, &loops, args.convergence)?;
         }
         ok
     } else if args.regenerate {
-        verify::regenerate(&args.fmu, &args.golden)?;
+        golden::regenerate(&args.fmu, &args.golden)?;
         true
     } else {
         // Regression (goldens recorded from this FMU), then the references from outside.
-        let regression = verify::verify(&args.fmu, &args.golden, args.out.as_deref())?;
+        let regression = golden::verify(&args.fmu, &args.golden, args.out.as_deref())?;
         println!();
-        let cell = reference::verify_cells(&cells, false)?;
+        let cell_ok = cell::verify_cells(&cells, false)?;
         println!();
-        let lp = reference_loop::verify_loop(&args.fmu, &loops, false)?;
+        let lp = closed_loop::verify_loop(&args.fmu, &loops, false)?;
         println!(
             "\nverify summary: regression (tests/golden, recorded from this FMU) {}; reference: cell vs PyBaMM {}, \
              closed loop vs independent solver {}",
             if regression { "pass" } else { "FAIL" },
-            if cell { "pass" } else { "FAIL" },
+            if cell_ok { "pass" } else { "FAIL" },
             if lp { "pass" } else { "FAIL" }
         );
-        regression && cell && lp
+        regression && cell_ok && lp
     };
     Ok(super::exit(ok))
 }

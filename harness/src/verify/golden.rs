@@ -3,9 +3,10 @@
 //! Each case folder holds `SecureCaev_ref.csv`, `SecureCaev_ref.opt`, `SecureCaev_in.csv`, a
 //! README saying what it shows, and `start_values.json` (the parameters that differ from the
 //! FMU's defaults — the cross-check layout has no place for them). Every run goes through an
-//! FMU file ([`super::master::simulate`]): the master sets the inputs, linearly interpolated from `_in.csv`, at every
-//! communication point t_k = t₀ + k·StepSize before `fmi2DoStep`, and records the outputs every
-//! `OutputIntervalLength` — exactly what FMPy's `simulate_fmu(output_interval=StepSize)` does.
+//! FMU file ([`super::master::simulate`]): the master sets the inputs, linearly interpolated from
+//! `_in.csv`, at every communication point t_k = t₀ + k·StepSize before `fmi2DoStep`, and
+//! records the outputs every `OutputIntervalLength` — exactly what FMPy's
+//! `simulate_fmu(output_interval=StepSize)` does.
 
 use super::crosscheck::{compare, FileError, Opt, SignalCheck, Table};
 use super::master::simulate;
