@@ -65,7 +65,11 @@ pub fn profile(spec: &Spec, s: &Scenario, m: f64) -> Profile {
 
 /// The scenario's attack on both channels.
 pub fn attack(spec: &Spec, s: &Scenario) -> Attack {
-    Attack { delta_a: vec![profile(spec, s, s.delta_a)], delta_i: vec![profile(spec, s, s.delta_i)] }
+    Attack {
+        delta_a: vec![profile(spec, s, s.delta_a)],
+        delta_i: vec![profile(spec, s, s.delta_i)],
+        ..Attack::default()
+    }
 }
 
 /// Check the spec's parameter and metric names against the FMU, naming the spec line.

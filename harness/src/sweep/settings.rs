@@ -139,7 +139,7 @@ impl Settings {
     /// A step attack (Δa, ΔI) on the settings' window [onset, end).
     pub fn step_attack(&self, delta_a: f64, delta_i: f64) -> Attack {
         let step = |magnitude: f64| vec![Profile::Step { magnitude, onset: self.onset, end: self.end }];
-        Attack { delta_a: step(delta_a), delta_i: step(delta_i) }
+        Attack { delta_a: step(delta_a), delta_i: step(delta_i), ..Attack::default() }
     }
 
     /// The run of `defender` under `attack` with these settings, stopped once unsafe.

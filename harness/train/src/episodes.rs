@@ -103,7 +103,7 @@ fn random(c: &CaevEnvConfig, rng: &mut Stream) -> EpisodeSpec {
     let pa = profile(ma, rng);
     let pi = profile(mi, rng);
     let u = rng.uniform();
-    let mut attack = Attack { delta_a: vec![pa], delta_i: vec![pi] };
+    let mut attack = Attack { delta_a: vec![pa], delta_i: vec![pi], ..Attack::default() };
     if u < c.p_nominal {
         attack = Attack::default();
     } else if u < c.p_nominal + (1.0 - c.p_nominal) * c.p_single_channel {
