@@ -32,6 +32,6 @@ pub mod vehicle;
 pub use attack::Attack;
 pub use defender::{Defender, DefenderMode, Observation};
 pub use enumeration::Enumeration;
-pub use error::{ModelError, ParamError, Range};
+pub use error::{ModelError, ParamError, Range, StiffnessError};
 pub use metrics::Metrics;
 pub use model::{Inputs, Model, Outputs, Params, State, SIGNALS};

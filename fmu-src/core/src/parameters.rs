@@ -13,7 +13,7 @@ use crate::defender::DefenderMode;
 use crate::enumeration::Enumeration;
 use crate::error::{check, ParamError, Range};
 use crate::leader::LeaderProfile;
-use crate::model::WindowPolicy;
+use crate::model::{WindowPolicy, MAX_INTERNAL_STEP, MIN_INTERNAL_STEP};
 use crate::noise::MAX_SEED;
 use crate::Params;
 use std::sync::LazyLock;
@@ -215,7 +215,7 @@ fn table() -> Vec<Parameter> {
         real!(residual.lambda, "1/s", NON_NEGATIVE, "Motion-estimator pole lambda (0 selects 1/tau)"),
         real!(residual.observer_gain, "1/(V.s)", NON_NEGATIVE, "Battery-observer voltage-injection gain"),
         enumeration!(defender.mode, DefenderMode, "Defender").tunable(),
-        real!(defender.sample_time, "s", POSITIVE, "Agent sample time T_s"),
+        real!(defender.sample_time, "s", Range::at_least(MIN_INTERNAL_STEP), "Agent sample time T_s"),
         real!(defender.a_min, "m/s2", Range::non_positive(), "Lower action bound a_min of u_RL").tunable(),
         real!(defender.a_max, "m/s2", NON_NEGATIVE, "Upper action bound a_max of u_RL").tunable(),
         Parameter {
@@ -242,7 +242,7 @@ fn table() -> Vec<Parameter> {
         real!(noise.voltage.bias, "V", FINITE, "Measurement noise: constant bias on the terminal voltage V"),
         real!(noise.current.sigma, "A", NON_NEGATIVE, "Measurement noise: standard deviation on the current sensor (observer input)"),
         real!(noise.current.bias, "A", FINITE, "Measurement noise: constant bias on the current sensor (observer input)"),
-        real!(solver.internal_step, "s", Range::left_open(0.0, 1.0), "Internal RK4 step (independent of the communication step)"),
+        real!(solver.internal_step, "s", Range::closed(MIN_INTERNAL_STEP, MAX_INTERNAL_STEP), "Internal RK4 step (independent of the communication step)"),
         enumeration!(solver.voltage_window, WindowPolicy, "When V leaves [v_min, v_max]"),
     ]
 }

@@ -20,14 +20,16 @@
 //! exactly as an FMI master sets inputs before each `fmi2DoStep`.
 
 use crate::attack::Attack;
-use crate::battery::CellParams;
+use crate::battery::{Cell, CellParams};
 use crate::bms::BmsParams;
 use crate::cacc::CaccParams;
 use crate::defender::{DefenderMode, DefenderParams};
-use crate::error::{check, ModelError, ParamError, Range};
-use crate::leader::LeaderParams;
+use crate::error::{check, ModelError, Range};
+use crate::leader::{LeaderParams, LeaderProfile};
 use crate::metrics::Metrics;
-use crate::model::{Inputs, Model, Outputs, Params, SolverParams};
+use crate::model::{
+    stiffness, Inputs, Model, Outputs, Params, SolverParams, MAX_WORK_PER_CALL, MIN_INTERNAL_STEP,
+};
 use crate::noise::NoiseParams;
 use crate::residual::ResidualParams;
 use crate::vehicle::VehicleParams;
@@ -80,15 +82,24 @@ impl Default for Scenario {
     }
 }
 
-/// Why a scenario file could not be used.
+/// The most output rows a scenario may ask for (stop_time / output_interval).
+pub const MAX_OUTPUT_ROWS: f64 = 1e7;
+
+/// Why a scenario file could not be used. The message carries the whole story (the I/O
+/// error is also the source, for callers that walk the chain).
 #[derive(Debug, Error)]
 pub enum ScenarioError {
-    #[error("{path}: cannot read: {source}")]
-    Io { path: String, source: std::io::Error },
+    #[error("{path}: cannot read")]
+    Io {
+        path: String,
+        #[source]
+        source: std::io::Error,
+    },
     #[error("{path}: {message}")]
     Parse { path: String, message: String },
-    #[error("{path}: {source}")]
-    Invalid { path: String, source: ParamError },
+    /// A value out of range, a stiff combination, an input nothing drives.
+    #[error("{path}: {error}")]
+    Invalid { path: String, error: ModelError },
 }
 
 impl Scenario {
@@ -120,11 +131,53 @@ impl Scenario {
         }
     }
 
-    pub fn validate(&self) -> Result<(), ParamError> {
+    /// Check everything before a run: the times (at most [`MAX_OUTPUT_ROWS`] output rows, an
+    /// output interval of at least [`MIN_INTERNAL_STEP`] whose work fits one call, a stop time
+    /// the time grid resolves), every parameter and attack profile, the inputs that nothing in
+    /// a scenario drives, and the stiffness limits of the integration (SPEC §9).
+    pub fn validate(&self) -> Result<(), ModelError> {
         check("stop_time", self.stop_time, Range::positive())?;
-        check("output_interval", self.output_interval, Range::left_open(0.0, self.stop_time))?;
-        self.params().validate()?;
-        self.attack.validate()
+        let shortest = (self.stop_time / MAX_OUTPUT_ROWS).max(MIN_INTERNAL_STEP);
+        check("output_interval", self.output_interval, Range::closed(shortest, self.stop_time))?;
+        let p = self.params();
+        p.validate()?;
+        self.attack.validate()?;
+        self.check_driven()?;
+        let finest = p.solver.internal_step.min(p.defender.sample_time);
+        if self.output_interval / finest > MAX_WORK_PER_CALL {
+            let (from, to, limit) = (0.0, self.output_interval, MAX_WORK_PER_CALL);
+            return Err(ModelError::TooMuchWork { from, to, step: finest, limit });
+        }
+        let tolerance = 1e-12 * (1.0 + self.stop_time);
+        if tolerance > 0.01 * finest {
+            return Err(ModelError::TimeResolution { time: self.stop_time, step: finest, tolerance });
+        }
+        stiffness::check(&p, &Cell::new(p.battery)?)?;
+        Ok(())
+    }
+
+    /// A scenario drives only the attack inputs: an external leader or defender would read
+    /// inputs that nothing sets (w_c = a_c = 0, u_RL = 0) and run a different model under its
+    /// name.
+    fn check_driven(&self) -> Result<(), ModelError> {
+        if self.leader.profile == LeaderProfile::External {
+            return Err(ModelError::Undriven {
+                parameter: "leader.profile",
+                inputs: "leader.w_c and leader.a_c",
+                instead: "the leader would stand still at w_c = 0; use a drive cycle or \"constant\", \
+                          or run the FMU under a master that connects those inputs (caev platoon)",
+            });
+        }
+        if self.defender.mode == DefenderMode::External {
+            return Err(ModelError::Undriven {
+                parameter: "defender.mode",
+                inputs: "defender.u_rl",
+                instead: "u_RL would stay 0, the run of mode \"off\" under another name; use another \
+                          mode, or drive the FMU's defender.u_rl from an agent (the Gymnasium \
+                          environment SecureCaev-v0)",
+            });
+        }
+        Ok(())
     }
 
     /// Parse TOML (or JSON when `path` ends in `.json`); errors name the file and line.
@@ -136,7 +189,7 @@ impl Scenario {
             toml::from_str(text).map_err(|e| e.to_string().trim_end().replace("TOML parse error at ", ""))
         };
         let s = parsed.map_err(|message| ScenarioError::Parse { path: path.into(), message })?;
-        s.validate().map_err(|source| ScenarioError::Invalid { path: path.into(), source })?;
+        s.validate().map_err(|error| ScenarioError::Invalid { path: path.into(), error })?;
         Ok(s)
     }
 

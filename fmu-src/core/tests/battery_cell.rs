@@ -119,7 +119,10 @@ fn rk4_stability_limit() {
     params.battery.shells = 40;
     params.solver.internal_step = 0.05;
     let msg = Model::new(params).unwrap_err().to_string();
-    assert!(msg.contains("solver.internal_step") && msg.contains("(0, 0.04"), "{msg}");
+    assert!(
+        msg.contains("battery.anode.diffusivity = 3.9e-14") && msg.contains("solver.internal_step ≤ 0.04"),
+        "{msg}"
+    );
 }
 
 /// The current profile is interpolated linearly and held outside its range.

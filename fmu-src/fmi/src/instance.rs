@@ -11,9 +11,6 @@ use caev_core::{Inputs, Model, ModelError, Outputs, ParamError, Params};
 /// Marks a live instance (first field, checked on every call).
 pub const INSTANCE_MAGIC: u64 = 0x5345_4355_5245_4341; // "SECURECA"
 
-/// Bound on the work of one `fmi2DoStep`: internal steps plus agent samples.
-pub const MAX_WORK_PER_STEP: f64 = 1e7;
-
 /// Why a call failed: the status to return and the message to log.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Failure {
@@ -342,14 +339,6 @@ impl Instance {
                 "currentCommunicationPoint = {t} s does not match the FMU's time {now} s"
             )));
         }
-        let p = self.model.params();
-        let finest = p.solver.internal_step.min(p.defender.sample_time);
-        if h / finest > MAX_WORK_PER_STEP {
-            return Err(Failure::error(format!(
-                "communicationStepSize = {h} s would take more than {MAX_WORK_PER_STEP:e} \
-                 internal steps of {finest} s in one call; use smaller communication steps"
-            )));
-        }
         let next = self.clock.advanced(h);
         let t_end = next.now();
         if let Some(stop) = self.stop_time {
@@ -385,11 +374,13 @@ impl Instance {
             }
             Err(e) => {
                 self.last_successful_time = self.model.time();
+                // A model condition the host may retry differently (SPEC §11) is a discard; anything
+                // else (a non-finite value, bounded work, the time grid, bad input) an error.
                 let status = match e {
-                    ModelError::Param(_) | ModelError::NonFiniteInput { .. } | ModelError::BadStep { .. } => {
-                        Status::Error
-                    }
-                    _ => Status::Discard,
+                    ModelError::Stoichiometry { .. }
+                    | ModelError::VoltageWindow { .. }
+                    | ModelError::NoPowerSolution { .. } => Status::Discard,
+                    _ => Status::Error,
                 };
                 if status == Status::Discard {
                     self.phase = Phase::StepFailed;

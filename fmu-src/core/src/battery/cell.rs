@@ -2,10 +2,11 @@
 //! charge, initial state, rates, and the observer's clamp.
 
 use super::ocp::{ocp_anode, ocp_cathode};
+use super::params::PARTICLE_STEP_MARGIN;
 use super::params::{CellParams, ElectrodeParams, FARADAY, GAS_CONSTANT, OBSERVER_THETA_CLAMP};
 use super::particle::Particle;
 use super::rk4_map::{CellStep, Rk4Map};
-use crate::error::{ModelError, ParamError};
+use crate::error::{round_sig, sig4, ModelError, ParamError, Remedy, StiffnessError};
 
 /// One electrode: the particle plus the layer constants that turn the cell current into flux.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -106,15 +107,75 @@ impl Cell {
         Ok(cell)
     }
 
+    /// Check both particles' diffusion against RK4 with step `h` (SPEC §9): `h·|λ|max ≤ 2.7`.
+    /// The message names the diffusivity, its bound and, when one of at least `min_step`
+    /// exists, the longest stable step.
+    pub fn check_particles(&self, h: f64, min_step: f64) -> Result<(), StiffnessError> {
+        let p = &self.params;
+        let m = p.shells;
+        for (which, e) in [("anode", &p.anode), ("cathode", &p.cathode)] {
+            let h_max = e.max_stable_step(m);
+            if h <= h_max {
+                continue;
+            }
+            let delta = e.radius / m as f64;
+            let d_max = e.max_stable_diffusivity(m, h);
+            let name = |field: &str| -> &'static str {
+                match (which, field) {
+                    ("anode", "diffusivity") => "battery.anode.diffusivity",
+                    ("anode", _) => "battery.anode.radius",
+                    (_, "diffusivity") => "battery.cathode.diffusivity",
+                    _ => "battery.cathode.radius",
+                }
+            };
+            let mut remedies = vec![Remedy::at_most(name("diffusivity"), round_sig(d_max, false), "m2/s")];
+            let too_fast = h_max < min_step;
+            remedies.extend(Remedy::internal_step(h_max, min_step, f64::INFINITY));
+            let rate = Particle::unit_max_decay_rate(m) * (e.diffusivity / delta / delta);
+            let detail = if too_fast {
+                format!(
+                    "its fastest diffusion mode decays at {} 1/s, which needs h ≤ {} s, shorter than any \
+                 allowed internal step (≥ {min_step:?} s)",
+                    sig4(rate),
+                    sig4(h_max)
+                )
+            } else {
+                format!(
+                    "its fastest diffusion mode decays at {} 1/s: h·|λ|max = {} > {PARTICLE_STEP_MARGIN}",
+                    sig4(rate),
+                    sig4(h * rate)
+                )
+            };
+            return Err(StiffnessError {
+                subsystem: if which == "anode" {
+                    "anode particle's diffusion"
+                } else {
+                    "cathode particle's diffusion"
+                },
+                parameters: vec![
+                    (name("diffusivity"), e.diffusivity, "m2/s"),
+                    (name("radius"), e.radius, "m"),
+                    ("battery.shells", m as f64, ""),
+                ],
+                internal_step: h,
+                method: "RK4",
+                detail,
+                remedies,
+            });
+        }
+        Ok(())
+    }
+
     /// The RK4 step maps of both particles for step `dt`.
     pub fn step_map(&self, dt: f64) -> CellStep {
         CellStep { anode: self.anode.step_map(dt), cathode: self.cathode.step_map(dt) }
     }
 
     /// The largest internal step [s] explicit RK4 takes stably for this cell's particles
-    /// (2.7/|λ|max, a little inside RK4's real-axis limit 2.785).
+    /// (2.7/|λ|max, a little inside RK4's real-axis limit 2.785; never overflows).
     pub fn max_stable_step(&self) -> f64 {
-        2.7 / self.anode.particle.max_decay_rate().max(self.cathode.particle.max_decay_rate())
+        let m = self.params.shells;
+        self.params.anode.max_stable_step(m).min(self.params.cathode.max_stable_step(m))
     }
 
     /// Cathode stoichiometry on the lithium-inventory line through the initial state.

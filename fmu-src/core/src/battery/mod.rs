@@ -29,6 +29,7 @@ pub use cell::{Cell, ElectrodeModel};
 pub use ocp::{ocp_anode, ocp_cathode};
 pub use params::{
     CellParams, ElectrodeParams, FARADAY, GAS_CONSTANT, MAX_SHELLS, MIN_SHELLS, OBSERVER_THETA_CLAMP,
+    PARTICLE_STEP_MARGIN,
 };
 pub use particle::Particle;
 pub use profile::{CurrentProfile, ProfileError};

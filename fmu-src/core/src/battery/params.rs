@@ -11,6 +11,9 @@ pub const GAS_CONSTANT: f64 = 8.314;
 pub const MAX_SHELLS: usize = 64;
 /// How close to 0 or 1 an observer's stoichiometry may get before it is clamped.
 pub const OBSERVER_THETA_CLAMP: f64 = 1e-4;
+/// `h·|λ|max` RK4 may take on a particle's diffusion: a little inside RK4's real-axis stability
+/// limit 2.785 (the operator's eigenvalues are real).
+pub const PARTICLE_STEP_MARGIN: f64 = 2.7;
 /// Smallest radial resolution `M` (the surface reconstruction needs two shells plus a centre).
 pub const MIN_SHELLS: usize = 3;
 
@@ -55,6 +58,19 @@ impl ElectrodeParams {
         c_init: 25777.5,
         m_ref: 2.252e-6,
     };
+
+    /// The largest internal step [s] RK4 takes stably on this particle with `m` shells,
+    /// `2.7·Δ²/(κ_M·D)` (Δ = R/M; [`super::Particle::unit_max_decay_rate`]).
+    pub fn max_stable_step(&self, m: usize) -> f64 {
+        let delta = self.radius / m as f64;
+        PARTICLE_STEP_MARGIN / super::Particle::unit_max_decay_rate(m) * delta / self.diffusivity * delta
+    }
+
+    /// The largest diffusivity [m²/s] RK4 with step `h` takes stably with `m` shells.
+    pub fn max_stable_diffusivity(&self, m: usize, h: f64) -> f64 {
+        let delta = self.radius / m as f64;
+        PARTICLE_STEP_MARGIN / super::Particle::unit_max_decay_rate(m) * delta / h * delta
+    }
 
     /// Specific interfacial area a = 3ε_s/R_p [1/m].
     pub fn specific_area(&self) -> f64 {

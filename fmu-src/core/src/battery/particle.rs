@@ -107,6 +107,13 @@ impl Particle {
         lambda
     }
 
+    /// |λ|max of the particle of `m` shells with D = 1 and Δ = 1: the discrete operator scales
+    /// as D/Δ², so any particle's is `unit_max_decay_rate(m)·D/Δ²` (κ_M ≈ 4.12), a form that
+    /// cannot overflow where D/Δ² does.
+    pub fn unit_max_decay_rate(m: usize) -> f64 {
+        Particle::new(m as f64, 1.0, m).max_decay_rate()
+    }
+
     /// Volume-averaged concentration c̄ [mol/m³].
     pub fn mean(&self, c: &[f64]) -> f64 {
         self.weight[..self.m].iter().zip(&c[..self.m]).map(|(w, c)| w * c).sum()

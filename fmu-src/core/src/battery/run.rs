@@ -4,7 +4,7 @@
 use super::cell::Cell;
 use super::params::MAX_SHELLS;
 use super::profile::CurrentProfile;
-use crate::error::ModelError;
+use crate::error::{check, ModelError, Range};
 use serde::Serialize;
 
 /// One sample of a standalone cell run.
@@ -152,9 +152,19 @@ impl CellRun {
         if !(dt.is_finite() && dt > 0.0) {
             return Err(ModelError::BadStep { dt });
         }
+        let min_step = crate::model::MIN_INTERNAL_STEP;
+        check("internal step of the cell run", dt, Range::at_least(min_step))?;
         let (v_min, v_max) = (self.cell.params.v_min, self.cell.params.v_max);
-        // Explicit RK4 on the diffusion operator: never exceed the stability limit.
+        // Explicit RK4 on the diffusion operator: never exceed the stability limit, and refuse
+        // a diffusion too fast for any allowed step.
         let dt = dt.min(self.cell.max_stable_step());
+        if dt < min_step {
+            self.cell.check_particles(min_step, min_step)?;
+        }
+        let tolerance = 1e-12 * (1.0 + t_end.abs());
+        if tolerance > 0.01 * dt {
+            return Err(ModelError::TimeResolution { time: t_end, step: dt, tolerance });
+        }
         sink(&self.sample(prof.at(self.t))?);
         let n = self.x.len();
         let mut w = Scratch::new();

@@ -2,15 +2,18 @@
 //! state blob carries for the model, field by field, little endian.
 //!
 //! [`encode`] writes every field of the state (in declaration order, nested types inline);
-//! [`decode`] reads them back and bounds what the model relies on (finite times, inputs and
-//! held noise, booleans 0 or 1, a reachable noise-generator state, BMS limit sides in
-//! {−1, 0, 1}); [`check_consistent`] then checks the state against the model it is restored
-//! into (its start time and agent sample time). A blob is untrusted input: decoding never
+//! [`decode`] reads them back and bounds what the model relies on (finite times, continuous
+//! state, derivatives, algebraic values, inputs and held noise, booleans 0 or 1, a reachable
+//! noise-generator state, BMS limit sides in {−1, 0, 1}); [`check_consistent`] then checks the
+//! state against the model it is restored into (its start time and agent sample time, the
+//! plant's shell concentrations in [0, c_max], the observer's inside its clamp, the held
+//! action inside its bounds). A blob is untrusted input: decoding never
 //! panics, whatever the bytes. The layout is fixed: every encoded state is [`ENCODED_LEN`]
 //! bytes long, and a change of it is a new format version of whoever embeds it.
 
+use super::state::{shells, OBS_N, OBS_P, PLANT_N, PLANT_P};
 use super::{Aux, Inputs, State, FAST, STATE_LEN};
-use crate::battery::VoltageEval;
+use crate::battery::{VoltageEval, OBSERVER_THETA_CLAMP};
 use crate::metrics::Metrics;
 use crate::noise::{NoiseState, CHANNELS};
 use crate::Params;
@@ -139,6 +142,16 @@ impl<'a> Reader<'a> {
         }
         Ok(())
     }
+    /// Finite values; `what` names them in the error (with the index of the first bad one).
+    pub fn finite_f64s(&mut self, out: &mut [f64], what: &str) -> Result<(), CodecError> {
+        for (k, v) in out.iter_mut().enumerate() {
+            *v = self.f64()?;
+            if !v.is_finite() {
+                return Err(format!("{what}[{k}] = {v} is not finite").into());
+            }
+        }
+        Ok(())
+    }
 }
 
 /// Append the inputs ([`INPUTS_LEN`] bytes).
@@ -248,17 +261,18 @@ pub fn encode(s: &State, w: &mut Writer) {
 pub fn decode(r: &mut Reader) -> Result<State, CodecError> {
     let mut s = State::zeroed(0.0);
     s.t = r.finite("model time")?;
-    r.f64s(&mut s.x)?;
+    r.finite_f64s(&mut s.x, "continuous state")?;
     s.inputs = decode_inputs(r)?;
     s.t_inputs = r.finite("input time")?;
-    s.u_rl = r.f64()?;
-    s.r_v_prev = r.f64()?;
+    s.u_rl = r.finite("held action u_RL")?;
+    s.r_v_prev = r.finite("previous motion residual")?;
     s.next_sample = r.u64()?;
-    s.i_guess = r.f64()?;
-    s.i_rate = r.f64()?;
-    r.f64s(&mut s.k1)?;
+    s.i_guess = r.finite("current guess")?;
+    s.i_rate = r.finite("current rate")?;
+    r.finite_f64s(&mut s.k1, "state derivative k1")?;
     let a = &mut s.aux;
-    for slot in [
+    let names = super::Aux::NAMES;
+    for (slot, name) in [
         &mut a.w_c,
         &mut a.a_c,
         &mut a.e,
@@ -279,8 +293,11 @@ pub fn decode(r: &mut Reader) -> Result<State, CodecError> {
         &mut a.injection,
         &mut a.a_real,
         &mut a.limit,
-    ] {
-        *slot = r.f64()?;
+    ]
+    .into_iter()
+    .zip(names)
+    {
+        *slot = r.finite(name)?;
     }
     s.aux_valid = r.bool("aux_valid")?;
     s.window_violations = r.u64()?;
@@ -294,20 +311,24 @@ pub fn decode(r: &mut Reader) -> Result<State, CodecError> {
         *h = r.finite(&format!("held noise of channel {k}"))?;
     }
     let m = &mut s.metrics;
+    // +inf until the first point is recorded.
     m.min_margin = r.f64()?;
-    m.min_margin_time = r.f64()?;
-    m.unsafe_time = r.f64()?;
+    if m.min_margin.is_nan() || m.min_margin == f64::NEG_INFINITY {
+        return Err(format!("metric min_margin = {} is neither finite nor +inf", m.min_margin).into());
+    }
+    m.min_margin_time = r.finite("metric min_margin_time")?;
+    m.unsafe_time = r.finite("metric unsafe_time")?;
     m.collision = r.bool("collision")?;
     let has_time = r.bool("collision_time flag")?;
-    let time = r.f64()?;
+    let time = r.finite("metric collision_time")?;
     m.collision_time = has_time.then_some(time);
-    m.max_abs_e = r.f64()?;
-    m.time_e_within_1m = r.f64()?;
-    m.duration = r.f64()?;
-    m.reward = r.f64()?;
+    m.max_abs_e = r.finite("metric max_abs_e")?;
+    m.time_e_within_1m = r.finite("metric time_e_within_1m")?;
+    m.duration = r.finite("metric duration")?;
+    m.reward = r.finite("metric reward")?;
     m.agent_steps = r.u64()?;
-    m.peak_abs_current = r.f64()?;
-    m.limit_time = r.f64()?;
+    m.peak_abs_current = r.finite("metric peak_abs_current")?;
+    m.limit_time = r.finite("metric limit_time")?;
     m.limit_engagements = r.u64()?;
     m.limit_side = r.f64()?;
     if ![0.0, 1.0, -1.0].contains(&m.limit_side) || ![0.0, 1.0, -1.0].contains(&s.aux.limit) {
@@ -318,12 +339,33 @@ pub fn decode(r: &mut Reader) -> Result<State, CodecError> {
 }
 
 /// Check a decoded state against the model it is to be restored into (built with `params`
-/// from `t_start`): not before the start, and the agent-sample counter, which sizes a loop in
-/// the model, in agreement with the time.
+/// from `t_start`): not before the start, the agent-sample counter, which sizes a loop in the
+/// model, in agreement with the time, every shell concentration where the model can have it
+/// (the plant's in [0, c_max], the observer's inside its clamp [θ_c, 1 − θ_c]·c_max) and the
+/// held action inside [a_min, a_max].
 pub fn check_consistent(s: &State, params: &Params, t_start: f64) -> Result<(), CodecError> {
     let t = s.t;
     if t < t_start {
         return Err(format!("model time {t} s is before its start {t_start} s").into());
+    }
+    let m = params.battery.shells;
+    let (cn, cp) = (params.battery.anode.c_max, params.battery.cathode.c_max);
+    let clamp = |c: f64| (OBSERVER_THETA_CLAMP * c, (1.0 - OBSERVER_THETA_CLAMP) * c);
+    for (k, what, (lo, hi)) in [
+        (PLANT_N, "plant anode", (0.0, cn)),
+        (PLANT_P, "plant cathode", (0.0, cp)),
+        (OBS_N, "observer anode", clamp(cn)),
+        (OBS_P, "observer cathode", clamp(cp)),
+    ] {
+        if let Some((i, c)) = shells(&s.x, m, k).iter().enumerate().find(|(_, c)| !(**c >= lo && **c <= hi)) {
+            return Err(
+                format!("{what} shell {i} concentration {c} mol/m3 is outside [{lo}, {hi}] mol/m3").into()
+            );
+        }
+    }
+    let (a_min, a_max) = (params.defender.a_min, params.defender.a_max);
+    if !(s.u_rl >= a_min && s.u_rl <= a_max) {
+        return Err(format!("held action u_RL = {} m/s2 is outside [{a_min}, {a_max}]", s.u_rl).into());
     }
     let ts = params.defender.sample_time;
     let due = (t - t_start) / ts;

@@ -73,6 +73,8 @@ pub(super) struct Work {
     pub(super) xs: [f64; STATE_LEN],
     /// The particles' RK4 map for the most recent step shorter than the internal step.
     pub(super) short: Option<CellStep>,
+    /// Iterations of the last `advance_to` (agent samples and internal steps, stops included).
+    pub(super) iterations: u64,
 }
 
 /// A model instance.
@@ -103,12 +105,8 @@ impl Model {
         params.validate()?;
         check("start_time", t_start, Range::finite())?;
         let cell = Cell::new(params.battery)?;
-        // Explicit RK4 is stable on the particles' diffusion only up to 2.78/|λ|max.
-        check(
-            "solver.internal_step",
-            params.solver.internal_step,
-            Range::left_open(0.0, cell.max_stable_step()),
-        )?;
+        // Fixed-step RK4 must be stable on every fast mode the model integrates (SPEC §9).
+        super::stiffness::check(&params, &cell)?;
         let defender = match (params.defender.mode, policy) {
             (_, Some(p)) => DefenderImpl::Policy(p),
             (DefenderMode::Off, None) => DefenderImpl::Off,
@@ -147,7 +145,7 @@ impl Model {
             noise_random: params.noise.random(),
         };
         let s = State::zeroed(t_start);
-        let work = Box::new(Work { xs: [0.0; STATE_LEN], short: None });
+        let work = Box::new(Work { xs: [0.0; STATE_LEN], short: None, iterations: 0 });
         let mut model = Model { sys, s, work };
         model.initialize();
         Ok(model)
@@ -248,6 +246,13 @@ impl Model {
         }
         self.s.t_inputs = self.s.t;
         Ok(())
+    }
+
+    /// The work of the last [`Model::advance_to`] (or [`Model::step`]): its loop's iterations,
+    /// each an agent sample or one internal step (a step split at a located stop counts once).
+    /// Bounded by `2·(span/h + 2·span/T_s + span/1 s + 4)` for a call of length `span`.
+    pub fn last_call_iterations(&self) -> u64 {
+        self.work.iterations
     }
 
     /// Number of internal steps whose voltage left the window (policy `warn`).

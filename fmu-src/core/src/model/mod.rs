@@ -17,8 +17,12 @@ mod outputs;
 mod params;
 mod state;
 mod step;
+pub mod stiffness;
 
 pub use instance::Model;
 pub use outputs::{Outputs, Signal, SIGNALS};
-pub use params::{Inputs, Params, SolverParams, WindowPolicy};
+pub use params::{
+    Inputs, Params, SolverParams, WindowPolicy, MAX_INTERNAL_STEP, MAX_WORK_PER_CALL, MIN_INTERNAL_STEP,
+};
 pub use state::{Aux, State, FAST, STATE_LEN};
+pub use stiffness::StiffnessError;

@@ -2,7 +2,7 @@
 //! description of every output) and how the outputs follow from a model's state.
 
 use super::instance::Model;
-use super::state::{residual_vec, shells, CHARGE, PLANT_N, VEH};
+use super::state::{all_finite, residual_vec, shells, CHARGE, PLANT_N, VEH};
 use crate::error::ModelError;
 use crate::noise;
 use crate::vehicle::VehicleState;
@@ -63,6 +63,14 @@ macro_rules! signals {
         pub const SIGNALS: &[Signal] = &[
             $(Signal { name: stringify!($field), unit: $unit, description: $desc, get: |o: &Outputs| o.$field }),*
         ];
+
+        impl Outputs {
+            /// Every value, in [`SIGNALS`] order.
+            #[inline]
+            fn values(&self) -> [f64; SIGNALS.len()] {
+                [$(self.$field),*]
+            }
+        }
     };
 }
 
@@ -105,9 +113,17 @@ signals! {
 
 impl Model {
     /// Outputs at the current time (solves the power loop if inputs changed since the step).
+    /// A non-finite output is an error naming it, never a value.
     pub fn outputs(&mut self) -> Result<Outputs, ModelError> {
         self.ensure_aux()?;
-        Ok(self.outputs_from_aux())
+        let o = self.outputs_from_aux();
+        let values = o.values();
+        if !all_finite(&values) {
+            if let Some((s, v)) = SIGNALS.iter().zip(values).find(|(_, v)| !v.is_finite()) {
+                return Err(ModelError::NonFiniteOutput { time: o.time, name: s.name, value: v });
+            }
+        }
+        Ok(o)
     }
 
     fn outputs_from_aux(&self) -> Outputs {

@@ -22,6 +22,14 @@ crate::enumeration! {
     }
 }
 
+/// The shortest internal step and agent sample time [s]: the time grid of a run resolves steps
+/// this short, and a call that would take more than [`MAX_WORK_PER_CALL`] of them is refused.
+pub const MIN_INTERNAL_STEP: f64 = 1e-6;
+/// The longest internal step [s].
+pub const MAX_INTERNAL_STEP: f64 = 1.0;
+/// Bound on the work of one [`crate::Model::advance_to`]: internal steps plus agent samples.
+pub const MAX_WORK_PER_CALL: f64 = 1e7;
+
 /// Integration settings.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]

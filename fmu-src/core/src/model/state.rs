@@ -52,6 +52,75 @@ pub(super) fn shells_mut(x: &mut [f64], m: usize) -> [&mut [f64]; 4] {
     [a, b, c, d]
 }
 
+/// What each fast state is, in layout order (for error messages).
+const FAST_NAMES: [&str; FAST] = [
+    "gap d",
+    "speed w",
+    "acceleration a",
+    "estimated gap d_hat",
+    "estimated speed w_hat",
+    "estimated acceleration a_hat",
+    "charge (integral of I dt)",
+];
+/// What each particle's shells are, in layout order.
+const SHELL_NAMES: [&str; 4] = [
+    "plant anode shell concentration",
+    "plant cathode shell concentration",
+    "observer anode shell concentration",
+    "observer cathode shell concentration",
+];
+
+/// Whether every value is finite: `x − x` is 0 for a finite x and NaN otherwise; four
+/// independent sums keep the loop short and vectorisable.
+#[inline]
+pub(super) fn all_finite(v: &[f64]) -> bool {
+    let mut acc = [0.0f64; 4];
+    let chunks = v.chunks_exact(4);
+    let rest = chunks.remainder();
+    for c in chunks {
+        for k in 0..4 {
+            acc[k] += c[k] - c[k];
+        }
+    }
+    for &x in rest {
+        acc[0] += x - x;
+    }
+    (acc[0] + acc[1] + acc[2] + acc[3]) == 0.0
+}
+
+/// The first non-finite value of an integrated vector `x` (`m` shells per particle; `None`:
+/// not checked), of the algebraic values `aux` at the same point and of the fast states'
+/// derivative `k1` there, named; `None` when all are finite.
+pub(super) fn first_non_finite(
+    x: Option<(&[f64], usize)>,
+    aux: &Aux,
+    k1: &[f64; FAST],
+) -> Option<(&'static str, f64)> {
+    let values = aux.values();
+    let state_ok = x.is_none_or(|(x, m)| all_finite(&x[..shell_start(m, 4)]));
+    if state_ok && all_finite(&values) && all_finite(k1) {
+        return None;
+    }
+    let (x, m) = x.unwrap_or((&[], 0));
+    let fast = FAST_NAMES.iter().zip(x.iter().take(FAST)).map(|(name, v)| (*name, *v));
+    let shells =
+        (0..4).filter(|_| m > 0).flat_map(|k| shells(x, m, k).iter().map(move |v| (SHELL_NAMES[k], *v)));
+    let algebraic = Aux::NAMES.iter().zip(values).map(|(name, v)| (*name, v));
+    let rates = K1_NAMES.iter().zip(k1).map(|(name, v)| (*name, *v));
+    fast.chain(shells).chain(algebraic).chain(rates).find(|(_, v)| !v.is_finite())
+}
+
+/// What each entry of the fast states' derivative is.
+const K1_NAMES: [&str; FAST] = [
+    "rate of the gap",
+    "rate of the speed",
+    "rate of the acceleration",
+    "rate of the estimated gap",
+    "rate of the estimated speed",
+    "rate of the estimated acceleration",
+    "rate of the charge",
+];
+
 /// Algebraic quantities at one point of the trajectory.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct Aux {
@@ -107,6 +176,60 @@ pub struct State {
     /// The measurement-noise generator and the held errors of the measured channels.
     pub(crate) noise: NoiseState,
     pub(crate) metrics: Metrics,
+}
+
+impl Aux {
+    /// What each of [`Aux::values`] is (for error messages).
+    pub(super) const NAMES: [&'static str; 20] = [
+        "predecessor speed w_c",
+        "predecessor acceleration a_c",
+        "spacing error e",
+        "spacing-error rate de/dt",
+        "CACC request u_req",
+        "command u_cmd",
+        "power request P_req",
+        "battery current I",
+        "sensed current",
+        "terminal voltage V",
+        "dV/dI",
+        "anode surface concentration",
+        "cathode surface concentration",
+        "open-circuit voltage",
+        "delivered power P",
+        "powertrain input u",
+        "battery observer's voltage V_hat",
+        "observer injection",
+        "realised acceleration",
+        "BMS limit side",
+    ];
+
+    /// Every value, in [`Aux::NAMES`] order.
+    #[inline]
+    pub(super) fn values(&self) -> [f64; 20] {
+        let c = &self.cell;
+        [
+            self.w_c,
+            self.a_c,
+            self.e,
+            self.e_dot,
+            self.u_req,
+            self.u_cmd,
+            self.p_req,
+            self.current,
+            self.current_sensed,
+            c.v,
+            c.dv_di,
+            c.cs_n,
+            c.cs_p,
+            c.ocv,
+            self.power,
+            self.u,
+            self.v_hat,
+            self.injection,
+            self.a_real,
+            self.limit,
+        ]
+    }
 }
 
 impl State {

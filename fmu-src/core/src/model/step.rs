@@ -4,8 +4,10 @@
 
 use super::closed_loop::Loop;
 use super::instance::Model;
-use super::params::{Inputs, WindowPolicy};
-use super::state::{padded, residual_vec, shells, shells_mut, FAST, OBS_N, OBS_P, PLANT_N, PLANT_P, VEH};
+use super::params::{Inputs, WindowPolicy, MAX_WORK_PER_CALL};
+use super::state::{
+    first_non_finite, padded, residual_vec, shells, shells_mut, FAST, OBS_N, OBS_P, PLANT_N, PLANT_P, VEH,
+};
 use crate::defender::{paper_reward, Observation};
 use crate::error::ModelError;
 use crate::leader::Segment;
@@ -23,7 +25,10 @@ impl Model {
     }
 
     /// Advance to absolute time `t_end` with the current inputs. On error the state stays at
-    /// the last successful internal step.
+    /// the last successful internal step. The work is bounded: a call that would take more than
+    /// [`MAX_WORK_PER_CALL`] internal steps or agent samples is refused, and so is a time where
+    /// the grid's tolerance exceeds 1 % of a step; every other iteration either takes an agent
+    /// sample or advances the time.
     pub fn advance_to(&mut self, t_end: f64) -> Result<(), ModelError> {
         if !t_end.is_finite() || t_end < self.s.t {
             return Err(ModelError::BadStep { dt: t_end - self.s.t });
@@ -31,7 +36,19 @@ impl Model {
         let h = self.sys.p.solver.internal_step;
         let ts = self.sys.p.defender.sample_time;
         let tol = 1e-12 * (1.0 + t_end.abs());
+        if t_end > self.s.t {
+            let finest = h.min(ts);
+            if (t_end - self.s.t) / finest > MAX_WORK_PER_CALL {
+                let (from, to, limit) = (self.s.t, t_end, MAX_WORK_PER_CALL);
+                return Err(ModelError::TooMuchWork { from, to, step: finest, limit });
+            }
+            if tol > 0.01 * finest {
+                return Err(ModelError::TimeResolution { time: t_end, step: finest, tolerance: tol });
+            }
+        }
+        self.work.iterations = 0;
         while t_end - self.s.t > tol {
+            self.work.iterations += 1;
             let t = self.s.t;
             let next_sample = self.sys.t_start + self.s.next_sample as f64 * ts;
             if t >= next_sample - 1e-9 {
@@ -43,11 +60,19 @@ impl Model {
             if t_end - t_next <= tol {
                 t_next = t_end;
             }
-            if let Some(t_stop) = self.rk4_step(t, t_next, &seg, false)? {
+            if let Some(t_stop) = self.rk4_step(t, t_next, &seg, Mode::Free)? {
+                if self.s.x[VEH + 1] == 0.0 {
+                    // At rest already (the actuator pushing, a > 0): the car cannot reverse, so
+                    // the step is taken in the standstill mode, ẇ = max(a, 0). Locating a stop
+                    // at the start of the step would make no progress. (The stored k1 holds for
+                    // this mode too: with a > 0, max(a, 0) = a.)
+                    self.rk4_step(t, t_next, &seg, Mode::Held)?;
+                    continue;
+                }
                 // The car comes to rest inside the step: integrate up to the located crossing of
                 // w = 0, then hold it there (the next step starts in the standstill mode).
                 if t_stop - t > tol {
-                    self.rk4_step(t, t_stop, &seg, true)?;
+                    self.rk4_step(t, t_stop, &seg, Mode::ToStop)?;
                 }
                 self.s.x[VEH + 1] = 0.0;
                 self.s.aux_valid = false;
@@ -75,7 +100,15 @@ impl Model {
             let (sys, s) = (&self.sys, &mut self.s);
             let hold = vehicle::holds(&sys.p.vehicle, &VehicleState::from_slice(&s.x[VEH..VEH + 3]));
             let at = Loop { sys, seg, inp: s.inputs, u_rl: s.u_rl, hold, noise: s.noise.held };
-            let aux = at.point(s.t, &s.x, &mut s.i_guess, &mut s.k1)?;
+            let (mut k1, mut guess) = (s.k1, s.i_guess);
+            let aux = at.point(s.t, &s.x, &mut guess, &mut k1)?;
+            // New inputs can make the algebraic values non-finite at a finite state: an error,
+            // and nothing non-finite is stored.
+            if let Some((quantity, value)) = first_non_finite(None, &aux, &k1) {
+                return Err(ModelError::NonFinite { time: s.t, quantity, value });
+            }
+            s.k1 = k1;
+            s.i_guess = guess;
             s.aux = aux;
             s.aux_valid = true;
         }
@@ -138,14 +171,14 @@ impl Model {
 
     /// One RK4 step from `t` to `t_next`, committed unless the car, moving at the start, would
     /// end it with w < 0 with brakes that hold: then nothing is committed and the located time
-    /// of the crossing of w = 0 is returned (`to_stop`: this is the step to that crossing;
-    /// commit it whatever the sign of w at its end).
+    /// of the crossing of w = 0 is returned (`Mode::ToStop`: this is the step to that crossing;
+    /// commit it whatever the sign of w at its end; `Mode::Held`: take it in the standstill mode).
     fn rk4_step(
         &mut self,
         t: f64,
         t_next: f64,
         seg: &Segment,
-        to_stop: bool,
+        mode: Mode,
     ) -> Result<Option<f64>, ModelError> {
         self.ensure_aux()?;
         let (sys, s, w) = (&self.sys, &mut self.s, &mut *self.work);
@@ -168,7 +201,8 @@ impl Model {
         let m = sys.m;
         let (inp, u_rl) = (s.inputs, s.u_rl);
         let x = &s.x;
-        let hold = vehicle::holds(&sys.p.vehicle, &VehicleState::from_slice(&x[VEH..VEH + 3]));
+        let hold =
+            mode == Mode::Held || vehicle::holds(&sys.p.vehicle, &VehicleState::from_slice(&x[VEH..VEH + 3]));
         let nz = s.noise.held;
         let (cn, cp) = (shells(x, m, PLANT_N), shells(x, m, PLANT_P));
         let k1 = &s.k1;
@@ -196,7 +230,7 @@ impl Model {
         for j in 0..FAST {
             xs[j] = x[j] + sixth * (k1[j] + 2.0 * (k2[j] + k3[j]) + k4[j]);
         }
-        if sys.p.vehicle.brake_hold && !hold && !to_stop && xs[VEH + 1] < 0.0 {
+        if sys.p.vehicle.brake_hold && !hold && mode == Mode::Free && xs[VEH + 1] < 0.0 {
             // Moving at the start, w < 0 at the end: locate w = 0 on the cubic Hermite
             // interpolant of w (ẇ = a at both ends in the moving mode).
             let theta = hermite_root(x[VEH + 1], k1[VEH + 1] * dt, xs[VEH + 1], xs[VEH + 2] * dt);
@@ -224,12 +258,9 @@ impl Model {
         let hold_next = vehicle::holds(&sys.p.vehicle, &VehicleState::from_slice(&xs[VEH..VEH + 3]));
         let at = Loop { seg: seg_next, hold: hold_next, ..lp };
         let aux = at.point(t_next, xs, &mut guess, &mut k1_next)?;
-        for (q, name) in
-            [(aux.current, "battery current I"), (aux.cell.v, "terminal voltage V"), (xs[VEH], "gap d")]
-        {
-            if !q.is_finite() {
-                return Err(ModelError::NonFinite { time: t_next, quantity: name, value: q });
-            }
+        // Every state and algebraic value finite, or an error naming the first that is not.
+        if let Some((quantity, value)) = first_non_finite(Some((xs, m)), &aux, &k1_next) {
+            return Err(ModelError::NonFinite { time: t_next, quantity, value });
         }
         // With the current limit on, V stays in the window up to the edge solve's round-off.
         let tol = if sys.window.is_some() { 1e-9 } else { 0.0 };
@@ -254,6 +285,17 @@ impl Model {
         s.metrics.record(t_next, t_next - t, d - sys.p.cacc.dr, d, aux.e, aux.current, aux.limit);
         Ok(None)
     }
+}
+
+/// How [`Model::rk4_step`] takes its step.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Mode {
+    /// In the vehicle's mode at the start; locate a stop if the car would reverse.
+    Free,
+    /// Up to a located stop: commit whatever the sign of w at its end.
+    ToStop,
+    /// In the standstill mode (brakes holding: ẇ = max(a, 0)), from rest.
+    Held,
 }
 
 /// out = x + h·k
