@@ -167,9 +167,9 @@ impl fmt::Display for StiffnessError {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         let show = |(name, v, unit): &(&str, f64, &str)| {
             if unit.is_empty() {
-                format!("{name} = {v}")
+                format!("{name} = {}", short(*v))
             } else {
-                format!("{name} = {v:?} {unit}")
+                format!("{name} = {} {unit}", short(*v))
             }
         };
         let mut ps = self.parameters.iter();

@@ -15,7 +15,8 @@ fn refused(edit: impl Fn(&mut Params)) -> String {
     edit(&mut p);
     match Model::new(p) {
         Err(ModelError::Stiff(e)) => e.to_string(),
-        other => panic!("expected a stiffness refusal, got {other:?}"),
+        Err(other) => panic!("expected a stiffness refusal, got {other}"),
+        Ok(_) => panic!("expected a stiffness refusal, the model was built"),
     }
 }
 
@@ -96,12 +97,15 @@ fn a_stiff_estimator_pole_is_refused() {
             "{msg}"
         );
     }
-    // λ = 0 selects 1/τ: the message says so.
-    let msg = refused(|p| {
-        p.vehicle.tau = 0.0036;
-        p.solver.internal_step = 0.006;
-    });
-    assert!(msg.contains("vehicle/CACC"), "{msg}");
+    // λ = 0 selects 1/τ: checked alone (the vehicle's saturated mode −1/τ refuses such a lag
+    // first in a model), the message says so.
+    let mut p = Params::default();
+    p.vehicle.tau = 0.0035;
+    let msg = caev_core::model::stiffness::check_estimator(&p).unwrap_err().to_string();
+    assert!(
+        msg.contains("residual.lambda = 0 selects λ = 1/vehicle.tau") && msg.contains("vehicle.tau = 0.0035"),
+        "{msg}"
+    );
     // Just inside the bound the attack-free residual stays at round-off for 60 s.
     let mut m = builds(|p| {
         p.residual.lambda = 278.5;
@@ -121,7 +125,7 @@ fn a_stiff_estimator_pole_is_refused() {
 fn a_stiff_observer_gain_is_refused() {
     let msg = refused(|p| p.residual.observer_gain = 1e6);
     assert!(msg.contains("residual.observer_gain = 1000000 1/(V.s)"), "{msg}");
-    assert!(msg.contains("residual.observer_gain ≤ 1.113 1/(V.s)"), "{msg}");
+    assert!(msg.contains("residual.observer_gain ≤ 1.113 1/(V.s)") && msg.contains("g = 89.8 V"), "{msg}");
     let mut m = builds(|p| p.residual.observer_gain = 1.113);
     let out = run_finite(&mut m, 10.0, Inputs::attack(0.0, -2.0));
     assert!(out.iter().all(|o| o.r_b.abs() < 1.0), "r_b stays a residual");
@@ -205,7 +209,7 @@ fn the_work_of_a_call_and_the_time_grid_are_bounded() {
     // Scenario files: the output interval and the number of rows.
     for (text, what) in [
         ("stop_time = 60\noutput_interval = 1e-300\n", "`output_interval` = 1e-300"),
-        ("stop_time = 1e6\noutput_interval = 0.01\n", "[0.1, 1e6]"),
+        ("stop_time = 1e6\noutput_interval = 0.01\n", "[0.1, 1000000]"),
         ("stop_time = 1e300\noutput_interval = 1e294\n", "internal steps"),
         ("[solver]\ninternal_step = 1e-300\n", "`solver.internal_step` = 1e-300"),
     ] {
@@ -246,14 +250,14 @@ fn forged_states_with_non_finite_or_impossible_values_are_refused() {
         let e = patched(&m, set(k, f64::NAN)).unwrap_err();
         assert!(e.contains(&format!("continuous state[{k}] = NaN is not finite")), "{e}");
     }
-    // A plant shell beyond c_max, an observer shell outside its clamp (first shells of the plant
-    // anode and of the observer anode: the layout puts 7 fast states and 4 padding first).
+    // A plant shell beyond c_max, an observer shell below 0 (first shells of the plant anode and
+    // of the observer anode: the layout puts 7 fast states and 4 padding first).
     let m_sh = Params::default().battery.shells;
     let e = patched(&m, set(11, 40_000.0)).unwrap_err();
     assert!(e.contains("plant anode shell 0 concentration 40000"), "{e}");
     let obs = 11 + 2 * (m_sh + 4);
-    let e = patched(&m, set(obs, 0.0)).unwrap_err();
-    assert!(e.contains("observer anode shell 0"), "{e}");
+    let e = patched(&m, set(obs, -1.0)).unwrap_err();
+    assert!(e.contains("observer anode shell 0 concentration -1"), "{e}");
 }
 
 #[test]
@@ -278,7 +282,7 @@ fn a_car_at_rest_with_the_actuator_pushing_never_stalls_a_step() {
         assert!(m.last_call_iterations() <= 8, "{}", m.last_call_iterations());
         assert!(m.vehicle().w >= 0.0, "the brakes hold: {:?}", m.vehicle());
     }
-    assert_eq!(m.time(), 1.0);
+    assert!((m.time() - 1.0).abs() < 1e-12, "{}", m.time());
 }
 
 #[test]
@@ -327,4 +331,43 @@ fn zero_gains_and_standstill_distance_are_valid_models() {
         let out = run_finite(&mut m, 30.0, Inputs::default());
         assert!(out.iter().all(|o| o.e.abs() < 1e-6), "{:?}", out.last());
     }
+}
+
+#[test]
+fn the_default_setting_has_margins_everywhere() {
+    use caev_core::model::stiffness::{observer_sensitivity, rk4_max_step, vehicle_modes};
+    use nalgebra::Complex;
+    let p = Params::default();
+    let cell = Cell::new(p.battery).unwrap();
+    let vehicle = vehicle_modes(&p.cacc, p.vehicle.tau, 1.0)
+        .unwrap()
+        .iter()
+        .map(|m| rk4_max_step(*m))
+        .fold(f64::INFINITY, f64::min);
+    assert!((vehicle - 1.044).abs() < 5e-4, "{vehicle}");
+    let estimator = rk4_max_step(Complex::new(-1.0 / p.vehicle.tau, 0.0));
+    assert!((estimator - 1.671).abs() < 5e-4, "{estimator}");
+    assert!((cell.max_stable_step() - 0.168).abs() < 5e-4, "{}", cell.max_stable_step());
+    let g = observer_sensitivity(&cell);
+    assert!((g - 89.8).abs() < 0.05, "{g}");
+    let x = p.solver.internal_step * p.residual.observer_gain * g;
+    assert!((x - 0.0449).abs() < 5e-5, "{x}");
+    // The lag above which the default gains make the follower unstable in itself (Routh):
+    // (1 + h k_d)(k_d + h k_p)/k_p = 3.246 s; beyond it the modes grow, slowly, and integrate.
+    let c = p.cacc;
+    let tau_unstable = (1.0 + c.h * c.kd) * (c.kd + c.h * c.kp) / c.kp;
+    assert!((tau_unstable - 3.246).abs() < 5e-4, "{tau_unstable}");
+    let grows = |tau: f64| vehicle_modes(&c, tau, 1.0).unwrap().iter().any(|m| m.re > 0.0);
+    assert!(!grows(tau_unstable * 0.99) && grows(tau_unstable * 1.01));
+    let mut m = builds(|p| p.vehicle.tau = 5.0);
+    run_finite(&mut m, 10.0, Inputs::attack(1.0, 0.0));
+}
+
+#[test]
+fn the_spec_shows_the_message_the_model_gives() {
+    let spec = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/../../docs/SPEC.md")).unwrap();
+    let start = spec.find("    vehicle.tau = 0.004 s (with").expect("the example in SPEC §9.1");
+    let block: Vec<&str> =
+        spec[start..].lines().take_while(|l| l.starts_with("    ")).map(str::trim).collect();
+    assert_eq!(block.join(" "), refused(|p| p.vehicle.tau = 0.004));
 }

@@ -164,6 +164,46 @@ fn fixed_parameters_are_frozen_after_initialization_tunable_ones_are_not() {
 }
 
 #[test]
+fn stiff_parameters_and_non_finite_values_are_errors_never_ok() {
+    // Stiff in-range parameters (a hang, a −3070 m collision, NaN with fmi2OK before) are
+    // refused when the model is built, naming the parameters and the bound.
+    for (name, v, what) in [
+        ("vehicle.tau", 0.004, "use vehicle.tau ≥ 0.005745 s"),
+        ("residual.lambda", 300.0, "use residual.lambda ≤ 278.5 1/s"),
+        ("battery.anode.diffusivity", 1e300, "use battery.anode.diffusivity ≤ 6.551e-13 m2/s"),
+    ] {
+        let f = Fmu::new("stiff");
+        f.setup(0.0);
+        f.enter();
+        assert_eq!(f.set_real(name, v), OK, "in range");
+        assert_eq!(f.exit(), ERROR, "{name} = {v}");
+        let m = f.last_message();
+        assert!(m.contains("too stiff") && m.contains(what), "{m}");
+        assert_eq!(f.step(0.0, 0.01), ERROR, "terminated");
+    }
+    // ΔI = 1e155 gave r_b = inf and v_hat = -inf with fmi2OK; now the step is an error naming
+    // the value, and no output is read as inf.
+    let f = Fmu::new("di");
+    f.init(0.0);
+    assert_eq!(f.set_real("attack.delta_i", 1e155), OK);
+    assert_eq!(f.step(0.0, 0.01), ERROR);
+    let m = f.last_message();
+    assert!(m.contains("V_hat became non-finite") && m.contains("t = 0 s"), "{m}");
+    let (st, r_b) = f.get_real("r_b");
+    assert!(st == ERROR || r_b.is_finite(), "{st} {r_b}");
+    // leader.initial_speed = 1e308 gave NaN r_v: an error at the first step, or when the
+    // initial outputs are read.
+    let f = Fmu::new("w0");
+    f.setup(0.0);
+    f.enter();
+    assert_eq!(f.set_real("leader.initial_speed", 1e308), OK);
+    let exit = f.exit();
+    let status = if exit == OK { f.step(0.0, 0.01) } else { exit };
+    assert_eq!(status, ERROR, "{:?}", f.messages());
+    assert!(f.last_message().contains("non-finite"), "{}", f.last_message());
+}
+
+#[test]
 fn non_finite_inputs_are_errors_naming_the_input() {
     for (name, v) in
         [("attack.delta_a", f64::NAN), ("attack.delta_i", f64::INFINITY), ("leader.w_c", f64::NEG_INFINITY)]
@@ -357,7 +397,10 @@ fn instantiate_checks_guid_type_and_pointers() {
         fmi2Instantiate(name.as_ptr(), fmi2CoSimulation, bad.as_ptr(), std::ptr::null(), &cb, 0, 0)
     };
     assert!(c.is_null());
-    assert!(log.entries.lock().unwrap().last().unwrap().message.contains("wrong GUID"));
+    // The host's logger learns which GUID came and which one this binary has.
+    let m = log.entries.lock().unwrap().last().unwrap().message.clone();
+    assert!(m.contains("wrong GUID") && m.contains("{00000000-0000-0000-0000-000000000000}"), "{m}");
+    assert!(m.contains(&format!("this FMU's GUID is {}", secure_caev::guid())), "{m}");
     let c = unsafe {
         fmi2Instantiate(name.as_ptr(), fmi2ModelExchange, good.as_ptr(), std::ptr::null(), &cb, 0, 0)
     };

@@ -139,3 +139,38 @@ proptest! {
         }
     }
 }
+
+/// The blob with `value` written over the model's continuous state x[k] and the checksum
+/// recomputed (payload: GUID, phase, flags, 4 times, clock count, last time, host parameters,
+/// inputs, model parameters, model start time, then the model state: its time, then x).
+fn with_state_value(k: usize, value: f64) -> Vec<u8> {
+    let params = secure_caev::variables::TABLE.params().count();
+    let x0 = 28 + 16 + 2 + 4 * 8 + 8 + 8 + 8 * params + 5 * 8 + 8 * params + 8 + 8;
+    let mut b = valid_blob().to_vec();
+    b[x0 + 8 * k..x0 + 8 * k + 8].copy_from_slice(&value.to_le_bytes());
+    let sum = secure_caev::snapshot::fnv1a64(&[&b[..20], &b[28..]]);
+    b[20..28].copy_from_slice(&sum.to_le_bytes());
+    b
+}
+
+#[test]
+fn a_forged_state_with_a_valid_checksum_and_nan_or_impossible_values_is_refused() {
+    // The forged blob (NaN in the continuous state, checksum recomputed) was accepted
+    // and the next step returned OK with NaN `soc` and `r_v`.
+    let f = Fmu::new("nan");
+    let (st, s) = f.deserialize(&with_state_value(0, 10.0));
+    assert_eq!(st, OK, "a finite gap is a valid state: {:?}", f.messages());
+    f.free_state(s);
+    for (k, v, what) in [
+        (0, f64::NAN, "continuous state[0] = NaN"),
+        (12, f64::INFINITY, "continuous state[12] = inf"),
+        (11, 1e9, "plant anode shell 0 concentration 1000000000"),
+    ] {
+        let f = Fmu::new("forged");
+        let (st, s) = f.deserialize(&with_state_value(k, v));
+        assert_eq!(st, ERROR, "{what}");
+        assert!(s.is_null());
+        let m = f.last_message();
+        assert!(m.contains("rejected serialized FMU state") && m.contains(what), "{m}");
+    }
+}

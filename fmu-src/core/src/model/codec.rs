@@ -5,15 +5,14 @@
 //! [`decode`] reads them back and bounds what the model relies on (finite times, continuous
 //! state, derivatives, algebraic values, inputs and held noise, booleans 0 or 1, a reachable
 //! noise-generator state, BMS limit sides in {−1, 0, 1}); [`check_consistent`] then checks the
-//! state against the model it is restored into (its start time and agent sample time, the
-//! plant's shell concentrations in [0, c_max], the observer's inside its clamp, the held
-//! action inside its bounds). A blob is untrusted input: decoding never
+//! state against the model it is restored into (its start time and agent sample time, every
+//! shell concentration in [0, c_max]). A blob is untrusted input: decoding never
 //! panics, whatever the bytes. The layout is fixed: every encoded state is [`ENCODED_LEN`]
 //! bytes long, and a change of it is a new format version of whoever embeds it.
 
 use super::state::{shells, OBS_N, OBS_P, PLANT_N, PLANT_P};
 use super::{Aux, Inputs, State, FAST, STATE_LEN};
-use crate::battery::{VoltageEval, OBSERVER_THETA_CLAMP};
+use crate::battery::VoltageEval;
 use crate::metrics::Metrics;
 use crate::noise::{NoiseState, CHANNELS};
 use crate::Params;
@@ -340,9 +339,9 @@ pub fn decode(r: &mut Reader) -> Result<State, CodecError> {
 
 /// Check a decoded state against the model it is to be restored into (built with `params`
 /// from `t_start`): not before the start, the agent-sample counter, which sizes a loop in the
-/// model, in agreement with the time, every shell concentration where the model can have it
-/// (the plant's in [0, c_max], the observer's inside its clamp [θ_c, 1 − θ_c]·c_max) and the
-/// held action inside [a_min, a_max].
+/// model, in agreement with the time, and every shell concentration (plant and observer) in
+/// [0, c_max]. (Not the held action against [a_min, a_max]: those bounds are tunable, and the
+/// action held since before a change is a valid state until the next sample.)
 pub fn check_consistent(s: &State, params: &Params, t_start: f64) -> Result<(), CodecError> {
     let t = s.t;
     if t < t_start {
@@ -350,22 +349,18 @@ pub fn check_consistent(s: &State, params: &Params, t_start: f64) -> Result<(), 
     }
     let m = params.battery.shells;
     let (cn, cp) = (params.battery.anode.c_max, params.battery.cathode.c_max);
-    let clamp = |c: f64| (OBSERVER_THETA_CLAMP * c, (1.0 - OBSERVER_THETA_CLAMP) * c);
-    for (k, what, (lo, hi)) in [
-        (PLANT_N, "plant anode", (0.0, cn)),
-        (PLANT_P, "plant cathode", (0.0, cp)),
-        (OBS_N, "observer anode", clamp(cn)),
-        (OBS_P, "observer cathode", clamp(cp)),
+    for (k, what, hi) in [
+        (PLANT_N, "plant anode", cn),
+        (PLANT_P, "plant cathode", cp),
+        (OBS_N, "observer anode", cn),
+        (OBS_P, "observer cathode", cp),
     ] {
-        if let Some((i, c)) = shells(&s.x, m, k).iter().enumerate().find(|(_, c)| !(**c >= lo && **c <= hi)) {
+        if let Some((i, c)) = shells(&s.x, m, k).iter().enumerate().find(|(_, c)| !(**c >= 0.0 && **c <= hi))
+        {
             return Err(
-                format!("{what} shell {i} concentration {c} mol/m3 is outside [{lo}, {hi}] mol/m3").into()
+                format!("{what} shell {i} concentration {c} mol/m3 is outside [0, {hi}] mol/m3").into()
             );
         }
-    }
-    let (a_min, a_max) = (params.defender.a_min, params.defender.a_max);
-    if !(s.u_rl >= a_min && s.u_rl <= a_max) {
-        return Err(format!("held action u_RL = {} m/s2 is outside [{a_min}, {a_max}]", s.u_rl).into());
     }
     let ts = params.defender.sample_time;
     let due = (t - t_start) / ts;
