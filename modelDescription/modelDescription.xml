@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="SecureCaev" guid="{d22fab1b-7e97-84eb-6a80-5ea8e5350b93}" description="Ego follower of a CACC platoon with a single-particle-model battery behind a BMS power loop, under acceleration (Delta_a) and current-sensor (Delta_I) attacks, with motion and battery residuals and a defender adding u_RL" version="0.1.0" license="Apache-2.0" generationTool="caev-fmu 0.1.0" variableNamingConvention="structured" numberOfEventIndicators="0">
+<fmiModelDescription fmiVersion="2.0" modelName="SecureCaev" guid="{24bfdb2f-9b9a-15dd-d8ed-0134c67e2feb}" description="Ego follower of a CACC platoon with a single-particle-model battery behind a BMS power loop, under acceleration (Delta_a) and current-sensor (Delta_I) attacks, with motion and battery residuals and a defender adding u_RL" version="0.1.0" license="Apache-2.0" generationTool="caev-fmu 0.1.0" variableNamingConvention="structured" numberOfEventIndicators="0">
   <CoSimulation modelIdentifier="SecureCaev" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>
   <UnitDefinitions>
     <Unit name="1"/>
@@ -228,7 +228,7 @@
     </ScalarVariable>
     <!-- index 40 -->
     <ScalarVariable name="defender.sample_time" valueReference="40" description="Agent sample time T_s" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="s" start="0.1" min="0.0"/>
+      <Real unit="s" start="0.1" min="1e-6"/>
     </ScalarVariable>
     <!-- index 41 -->
     <ScalarVariable name="defender.a_min" valueReference="41" description="Lower action bound a_min of u_RL" causality="parameter" variability="tunable" initial="exact">
@@ -300,7 +300,7 @@
     </ScalarVariable>
     <!-- index 58 -->
     <ScalarVariable name="solver.internal_step" valueReference="58" description="Internal RK4 step (independent of the communication step)" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="s" start="0.01" min="0.0" max="1.0"/>
+      <Real unit="s" start="0.01" min="1e-6" max="1.0"/>
     </ScalarVariable>
     <!-- index 59 -->
     <ScalarVariable name="solver.voltage_window" valueReference="59" description="When V leaves [v_min, v_max] (0=error, 1=warn). error: Stop the run with a voltage-window error. warn: Keep going (the model counts the internal steps where V left the window)." causality="parameter" variability="fixed" initial="exact">

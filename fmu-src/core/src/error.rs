@@ -267,8 +267,9 @@ pub enum ModelError {
     TooMuchWork { from: f64, to: f64, step: f64, limit: f64 },
     #[error(
         "t = {time} s is too far from 0 for the time grid to resolve steps of {step} s (its \
-         tolerance there is {tolerance} s, more than 1 % of a step); start the run nearer t = 0 \
-         or use longer steps"
+         tolerance there is {} s, more than 1 % of a step); start the run nearer t = 0 or use \
+         longer steps",
+        sig4(*.tolerance)
     )]
     TimeResolution { time: f64, step: f64, tolerance: f64 },
     #[error("input `{name}` = {value} is not finite")]

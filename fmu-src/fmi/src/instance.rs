@@ -302,8 +302,9 @@ impl Instance {
                     format!("is outside its allowed range {}", v.range_text())
                 };
                 return Err(Failure::error(format!(
-                    "{kind} `{}` (value reference {vr}) = {x} {why}",
-                    v.name
+                    "{kind} `{}` (value reference {vr}) = {} {why}",
+                    v.name,
+                    caev_core::error::short(x)
                 )));
             }
             match v.access {

@@ -163,10 +163,8 @@ impl Variable {
                         "+inf".to_string()
                     } else if x == f64::NEG_INFINITY {
                         "-inf".to_string()
-                    } else if x.abs() >= 1e16 {
-                        format!("{x:e}")
                     } else {
-                        format!("{x}")
+                        caev_core::error::short(x)
                     }
                 };
                 let l = if r.min_open { '(' } else { '[' };

@@ -37,15 +37,14 @@ impl Model {
         let ts = self.sys.p.defender.sample_time;
         let tol = 1e-12 * (1.0 + t_end.abs());
         let finest = h.min(ts);
-        // (Also when t_end equals the time: a step of the caller's can be lost in the rounding.)
-        if tol > 0.01 * finest {
-            return Err(ModelError::TimeResolution { time: t_end, step: finest, tolerance: tol });
-        }
         if (t_end - self.s.t) / finest > MAX_WORK_PER_CALL {
             let (from, to, limit) = (self.s.t, t_end, MAX_WORK_PER_CALL);
             return Err(ModelError::TooMuchWork { from, to, step: finest, limit });
         }
-        self.work.iterations = 0;
+        // (Also when t_end equals the time: a step of the caller's can be lost in the rounding.)
+        if tol > 0.01 * finest {
+            return Err(ModelError::TimeResolution { time: t_end, step: finest, tolerance: tol });
+        }
         while t_end - self.s.t > tol {
             self.work.iterations += 1;
             let t = self.s.t;
