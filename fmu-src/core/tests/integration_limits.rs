@@ -279,7 +279,7 @@ fn a_car_at_rest_with_the_actuator_pushing_never_stalls_a_step() {
     m.restore(&s.with_stale_aux());
     for _ in 0..100 {
         m.step(0.01, brake).unwrap();
-        assert!(m.last_call_iterations() <= 8, "{}", m.last_call_iterations());
+        assert!(m.last_call_iterations() <= 3, "{}", m.last_call_iterations());
         assert!(m.vehicle().w >= 0.0, "the brakes hold: {:?}", m.vehicle());
     }
     assert!((m.time() - 1.0).abs() < 1e-12, "{}", m.time());

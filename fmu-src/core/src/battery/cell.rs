@@ -2,8 +2,9 @@
 //! charge, initial state, rates, and the observer's clamp.
 
 use super::ocp::{ocp_anode, ocp_cathode};
-use super::params::PARTICLE_STEP_MARGIN;
-use super::params::{CellParams, ElectrodeParams, FARADAY, GAS_CONSTANT, OBSERVER_THETA_CLAMP};
+use super::params::{
+    CellParams, ElectrodeParams, FARADAY, GAS_CONSTANT, OBSERVER_THETA_CLAMP, PARTICLE_STEP_MARGIN,
+};
 use super::particle::Particle;
 use super::rk4_map::{CellStep, Rk4Map};
 use crate::error::{round_sig, sig4, ModelError, ParamError, Remedy, StiffnessError};
@@ -113,29 +114,21 @@ impl Cell {
     pub fn check_particles(&self, h: f64, min_step: f64) -> Result<(), StiffnessError> {
         let p = &self.params;
         let m = p.shells;
-        for (which, e) in [("anode", &p.anode), ("cathode", &p.cathode)] {
+        let electrodes = [
+            ("anode", &p.anode, "battery.anode.diffusivity", "battery.anode.radius"),
+            ("cathode", &p.cathode, "battery.cathode.diffusivity", "battery.cathode.radius"),
+        ];
+        for (which, e, diffusivity, radius) in electrodes {
             let h_max = e.max_stable_step(m);
             if h <= h_max {
                 continue;
             }
             let delta = e.radius / m as f64;
-            let d_max = e.max_stable_diffusivity(m, h);
-            let name = |field: &str| -> &'static str {
-                match (which, field) {
-                    ("anode", "diffusivity") => "battery.anode.diffusivity",
-                    ("anode", _) => "battery.anode.radius",
-                    (_, "diffusivity") => "battery.cathode.diffusivity",
-                    _ => "battery.cathode.radius",
-                }
-            };
-            let mut remedies = vec![Remedy::at_most(name("diffusivity"), round_sig(d_max, false), "m2/s")];
-            let too_fast = h_max < min_step;
-            remedies.extend(Remedy::internal_step(h_max, min_step, f64::INFINITY));
             let rate = Particle::unit_max_decay_rate(m) * (e.diffusivity / delta / delta);
-            let detail = if too_fast {
+            let detail = if h_max < min_step {
                 format!(
-                    "its fastest diffusion mode decays at {} 1/s, which needs h ≤ {} s, shorter than any \
-                 allowed internal step (≥ {min_step:?} s)",
+                    "its fastest diffusion mode decays at {} 1/s, which needs h ≤ {} s, shorter \
+                     than any allowed internal step (≥ {min_step:?} s)",
                     sig4(rate),
                     sig4(h_max)
                 )
@@ -146,6 +139,9 @@ impl Cell {
                     sig4(h * rate)
                 )
             };
+            let d_max = round_sig(e.max_stable_diffusivity(m, h), false);
+            let mut remedies = vec![Remedy::at_most(diffusivity, d_max, "m2/s")];
+            remedies.extend(Remedy::internal_step(h_max, min_step, f64::INFINITY));
             return Err(StiffnessError {
                 subsystem: if which == "anode" {
                     "anode particle's diffusion"
@@ -153,8 +149,8 @@ impl Cell {
                     "cathode particle's diffusion"
                 },
                 parameters: vec![
-                    (name("diffusivity"), e.diffusivity, "m2/s"),
-                    (name("radius"), e.radius, "m"),
+                    (diffusivity, e.diffusivity, "m2/s"),
+                    (radius, e.radius, "m"),
                     ("battery.shells", m as f64, ""),
                 ],
                 internal_step: h,

@@ -153,7 +153,7 @@ impl CellRun {
             return Err(ModelError::BadStep { dt });
         }
         let min_step = crate::model::MIN_INTERNAL_STEP;
-        check("internal step of the cell run", dt, Range::at_least(min_step))?;
+        check("dt (internal step of the cell run)", dt, Range::at_least(min_step))?;
         let (v_min, v_max) = (self.cell.params.v_min, self.cell.params.v_max);
         // Explicit RK4 on the diffusion operator: never exceed the stability limit, and refuse
         // a diffusion too fast for any allowed step.

@@ -63,14 +63,6 @@ macro_rules! signals {
         pub const SIGNALS: &[Signal] = &[
             $(Signal { name: stringify!($field), unit: $unit, description: $desc, get: |o: &Outputs| o.$field }),*
         ];
-
-        impl Outputs {
-            /// Every value, in [`SIGNALS`] order.
-            #[inline]
-            fn values(&self) -> [f64; SIGNALS.len()] {
-                [$(self.$field),*]
-            }
-        }
     };
 }
 
@@ -116,24 +108,31 @@ impl Model {
     /// A non-finite output is an error naming it, never a value.
     pub fn outputs(&mut self) -> Result<Outputs, ModelError> {
         self.ensure_aux()?;
-        let o = self.outputs_from_aux();
-        let values = o.values();
-        if !all_finite(&values) {
-            if let Some((s, v)) = SIGNALS.iter().zip(values).find(|(_, v)| !v.is_finite()) {
-                return Err(ModelError::NonFiniteOutput { time: o.time, name: s.name, value: v });
-            }
-        }
-        Ok(o)
+        self.outputs_from_aux()
     }
 
-    fn outputs_from_aux(&self) -> Outputs {
+    /// The outputs from the committed state and its algebraic values. Every output is a copy of
+    /// a checked value — a fast state, an algebraic value (both checked finite whenever they are
+    /// stored, SPEC §9.2), an input (finite), the held action, a flag — or one of the values
+    /// derived here, which are checked.
+    fn outputs_from_aux(&self) -> Result<Outputs, ModelError> {
         let (sys, s) = (&self.sys, &self.s);
         let a = &s.aux;
         let x = VehicleState::from_slice(&s.x[VEH..VEH + 3]);
         let r = residual_vec(&s.x, &s.noise.held);
         let margin = x.d - sys.p.cacc.dr;
         let m = sys.m;
-        Outputs {
+        let soc = sys.cell.soc(shells(&s.x, m, PLANT_N));
+        let r_b = a.cell.v + s.noise.held[noise::VOLTAGE] - a.v_hat;
+        let min_margin = s.metrics.min_margin.min(margin);
+        let derived = [soc, r[0], r[1], r[2], r_b, min_margin];
+        if !all_finite(&derived) {
+            let names = ["soc", "r_v_d", "r_v_w", "r_v", "r_b", "min_margin"];
+            if let Some((name, value)) = names.into_iter().zip(derived).find(|(_, v)| !v.is_finite()) {
+                return Err(ModelError::NonFiniteOutput { time: s.t, name, value });
+            }
+        }
+        Ok(Outputs {
             time: s.t,
             d: x.d,
             w: x.w,
@@ -158,16 +157,16 @@ impl Model {
             bms_limit: a.limit,
             cs_anode: a.cell.cs_n,
             cs_cathode: a.cell.cs_p,
-            soc: sys.cell.soc(shells(&s.x, m, PLANT_N)),
+            soc,
             r_v_d: r[0],
             r_v_w: r[1],
             r_v: r[2],
-            r_b: a.cell.v + s.noise.held[noise::VOLTAGE] - a.v_hat,
+            r_b,
             v_hat: a.v_hat,
             charge: s.x[CHARGE],
             unsafe_gap: if margin < 0.0 { 1.0 } else { 0.0 },
             collision: if s.metrics.collision { 1.0 } else { 0.0 },
-            min_margin: s.metrics.min_margin.min(margin),
-        }
+            min_margin,
+        })
     }
 }

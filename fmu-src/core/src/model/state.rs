@@ -62,16 +62,10 @@ const FAST_NAMES: [&str; FAST] = [
     "estimated acceleration a_hat",
     "charge (integral of I dt)",
 ];
-/// What each particle's shells are, in layout order.
-const SHELL_NAMES: [&str; 4] = [
-    "plant anode shell concentration",
-    "plant cathode shell concentration",
-    "observer anode shell concentration",
-    "observer cathode shell concentration",
-];
 
-/// Whether every value is finite: `x − x` is 0 for a finite x and NaN otherwise; four
-/// independent sums keep the loop short and vectorisable.
+/// Whether every value is finite, up to overflow: their sum is finite when they all are (and
+/// do not overflow it), non-finite when one is not; four partial sums keep the chain short.
+/// A `false` is confirmed value by value by the caller.
 #[inline]
 pub(super) fn all_finite(v: &[f64]) -> bool {
     let mut acc = [0.0f64; 4];
@@ -79,35 +73,43 @@ pub(super) fn all_finite(v: &[f64]) -> bool {
     let rest = chunks.remainder();
     for c in chunks {
         for k in 0..4 {
-            acc[k] += c[k] - c[k];
+            acc[k] += c[k];
         }
     }
     for &x in rest {
-        acc[0] += x - x;
+        acc[0] += x;
     }
-    (acc[0] + acc[1] + acc[2] + acc[3]) == 0.0
+    ((acc[0] + acc[1]) + (acc[2] + acc[3])).is_finite()
 }
 
-/// The first non-finite value of an integrated vector `x` (`m` shells per particle; `None`:
-/// not checked), of the algebraic values `aux` at the same point and of the fast states'
-/// derivative `k1` there, named; `None` when all are finite.
+/// The first non-finite value among the fast states `fast` (`None`: not checked), the
+/// algebraic values `aux` at the same point and the fast states' derivative `k1` there, named;
+/// `None` when all are finite (a sum that overflows is confirmed value by value).
+///
+/// The particles' shells need no pass of their own: every input of a particle (the stage
+/// currents, the observer's injection) enters its outer shells, whose surface value is among
+/// the algebraic values of the same point, and the RK4 map's coefficients are finite (§9.1); so
+/// a non-finite shell shows there in the step that makes it. (Restored states are checked shell
+/// by shell, `codec::check_consistent`.)
+#[inline(always)]
 pub(super) fn first_non_finite(
-    x: Option<(&[f64], usize)>,
+    fast: Option<&[f64]>,
     aux: &Aux,
     k1: &[f64; FAST],
 ) -> Option<(&'static str, f64)> {
-    let values = aux.values();
-    let state_ok = x.is_none_or(|(x, m)| all_finite(&x[..shell_start(m, 4)]));
-    if state_ok && all_finite(&values) && all_finite(k1) {
+    let fast_ok = fast.is_none_or(|x| all_finite(&x[..FAST]));
+    if fast_ok && aux.all_finite() && all_finite(k1) {
         return None;
     }
-    let (x, m) = x.unwrap_or((&[], 0));
-    let fast = FAST_NAMES.iter().zip(x.iter().take(FAST)).map(|(name, v)| (*name, *v));
-    let shells =
-        (0..4).filter(|_| m > 0).flat_map(|k| shells(x, m, k).iter().map(move |v| (SHELL_NAMES[k], *v)));
-    let algebraic = Aux::NAMES.iter().zip(values).map(|(name, v)| (*name, v));
+    name_non_finite(fast.unwrap_or(&[]), &aux.values(), k1)
+}
+
+#[cold]
+fn name_non_finite(fast: &[f64], aux: &[f64; 20], k1: &[f64; FAST]) -> Option<(&'static str, f64)> {
+    let fast = FAST_NAMES.iter().zip(fast.iter().take(FAST)).map(|(name, v)| (*name, *v));
+    let algebraic = Aux::NAMES.iter().zip(aux).map(|(name, v)| (*name, *v));
     let rates = K1_NAMES.iter().zip(k1).map(|(name, v)| (*name, *v));
-    fast.chain(shells).chain(algebraic).chain(rates).find(|(_, v)| !v.is_finite())
+    fast.chain(algebraic).chain(rates).find(|(_, v)| !v.is_finite())
 }
 
 /// What each entry of the fast states' derivative is.
@@ -202,6 +204,17 @@ impl Aux {
         "realised acceleration",
         "BMS limit side",
     ];
+
+    /// Whether every value is finite, up to overflow ([`all_finite`]), without a copy.
+    #[inline]
+    pub(super) fn all_finite(&self) -> bool {
+        let c = &self.cell;
+        let a = self.w_c + self.a_c + self.e + self.e_dot + self.u_req;
+        let b = self.u_cmd + self.p_req + self.current + self.current_sensed + c.v;
+        let d = c.dv_di + c.cs_n + c.cs_p + c.ocv + self.power;
+        let e = self.u + self.v_hat + self.injection + self.a_real + self.limit;
+        ((a + b) + (d + e)).is_finite()
+    }
 
     /// Every value, in [`Aux::NAMES`] order.
     #[inline]

@@ -45,6 +45,7 @@ impl Model {
         if tol > 0.01 * finest {
             return Err(ModelError::TimeResolution { time: t_end, step: finest, tolerance: tol });
         }
+        self.work.iterations = 0;
         while t_end - self.s.t > tol {
             self.work.iterations += 1;
             let t = self.s.t;
@@ -256,8 +257,9 @@ impl Model {
         let hold_next = vehicle::holds(&sys.p.vehicle, &VehicleState::from_slice(&xs[VEH..VEH + 3]));
         let at = Loop { seg: seg_next, hold: hold_next, ..lp };
         let aux = at.point(t_next, xs, &mut guess, &mut k1_next)?;
-        // Every state and algebraic value finite, or an error naming the first that is not.
-        if let Some((quantity, value)) = first_non_finite(Some((xs, m)), &aux, &k1_next) {
+        // Every fast state, algebraic value and rate finite (the shells show in the surfaces), or
+        // an error naming the first that is not.
+        if let Some((quantity, value)) = first_non_finite(Some(&xs[..FAST]), &aux, &k1_next) {
             return Err(ModelError::NonFinite { time: t_next, quantity, value });
         }
         // With the current limit on, V stays in the window up to the edge solve's round-off.
