@@ -165,10 +165,15 @@ pub fn vehicle_modes(c: &CaccParams, tau: f64, g: f64) -> Option<[C64; 5]> {
     Some([m1, m2, m3, C64::new(-a2 / tau, 0.0), C64::new(-1.0 / tau, 0.0)])
 }
 
+/// The gains without repeats of the one before (the ideal loop's are all 1).
+fn distinct(gains: &[f64]) -> impl Iterator<Item = &f64> {
+    gains.iter().enumerate().filter(|(k, g)| *k == 0 || gains[k - 1] != **g).map(|(_, g)| g)
+}
+
 /// The largest internal step faithful on every vehicle/CACC mode for the gains `gains`.
 fn vehicle_max_step(c: &CaccParams, tau: f64, gains: &[f64]) -> f64 {
     let mut h = f64::INFINITY;
-    for &g in gains {
+    for &g in distinct(gains) {
         match vehicle_modes(c, tau, g) {
             Some(modes) => modes.iter().for_each(|mu| h = h.min(rk4_max_step(*mu))),
             None => return 0.0,
@@ -181,7 +186,7 @@ fn vehicle_max_step(c: &CaccParams, tau: f64, gains: &[f64]) -> f64 {
 /// largest |R(hμ)|), if any is not faithful.
 fn vehicle_worst_mode(c: &CaccParams, tau: f64, gains: &[f64], h: f64) -> Option<C64> {
     let mut worst: Option<(f64, C64)> = None;
-    for &g in gains {
+    for &g in distinct(gains) {
         let Some(modes) = vehicle_modes(c, tau, g) else {
             return Some(C64::new(f64::NEG_INFINITY, 0.0));
         };
@@ -338,7 +343,7 @@ pub fn check_estimator(p: &Params) -> Result<(), StiffnessError> {
 /// (θ_n + δ, θ_p − δ): max |U_n'| over the anode's window plus max |U_p'| over the cathode's,
 /// along the cell's lithium-inventory line between 0 % and 100 % state of charge [V].
 pub fn observer_sensitivity(cell: &Cell) -> f64 {
-    const N: usize = 257;
+    const N: usize = 65;
     let (t0, t1) = (cell.theta_n_empty, cell.theta_n_full);
     let (mut sn, mut sp) = (0.0f64, 0.0f64);
     for k in 0..N {
