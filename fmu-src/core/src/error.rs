@@ -257,8 +257,9 @@ pub enum ModelError {
     #[error("t = {time} s: output `{name}` is non-finite ({value})")]
     NonFiniteOutput { time: f64, name: &'static str, value: f64 },
     /// Parameters for which fixed-step RK4 is unstable on part of the model (SPEC §9).
+    /// (Boxed: it names parameters and remedies, and `ModelError` is returned by every step.)
     #[error(transparent)]
-    Stiff(#[from] StiffnessError),
+    Stiff(Box<StiffnessError>),
     #[error(
         "advancing from t = {from} s to {to} s would take more than {limit:e} internal steps of \
          {step} s (`solver.internal_step` and `defender.sample_time`) in one call; advance in \
@@ -288,6 +289,12 @@ pub enum ModelError {
     NoPolicyAttached,
 }
 
+impl From<StiffnessError> for ModelError {
+    fn from(e: StiffnessError) -> ModelError {
+        ModelError::Stiff(Box::new(e))
+    }
+}
+
 impl ModelError {
     /// The simulation time the error refers to, where it has one.
     pub fn time(&self) -> Option<f64> {
@@ -312,6 +319,13 @@ mod tests {
         assert_eq!(round_sig(0.005_746_21, true), 0.005747);
         assert_eq!(round_sig(278.529_356, false), 278.5);
         assert_eq!(round_sig(f64::INFINITY, false), f64::INFINITY);
+    }
+
+    #[test]
+    fn model_errors_stay_small() {
+        // Every step returns `Result<(), ModelError>`: the stiffness error's message parts are
+        // boxed so the hot path moves a few words, not the whole message.
+        assert!(std::mem::size_of::<ModelError>() <= 48, "{}", std::mem::size_of::<ModelError>());
     }
 
     #[test]
