@@ -323,9 +323,11 @@ mod tests {
 
     #[test]
     fn model_errors_stay_small() {
-        // Every step returns `Result<(), ModelError>`: the stiffness error's message parts are
-        // boxed so the hot path moves a few words, not the whole message.
-        assert!(std::mem::size_of::<ModelError>() <= 48, "{}", std::mem::size_of::<ModelError>());
+        // Every step returns `Result<(), ModelError>`: the stiffness error's message parts
+        // (112 bytes unboxed) are boxed so the hot path moves at most one cache line; the largest
+        // variants left are three `&'static str`s (`Undriven`) and `ParamError`.
+        let size = std::mem::size_of::<ModelError>();
+        assert!(size <= 64, "ModelError is {size} bytes");
     }
 
     #[test]
