@@ -1,11 +1,14 @@
 //! Every parameter of `caev_core::parameters` swept over its declared range (log-uniform where
 //! it spans decades, both near its default and over the whole f64 extent, and at its ends),
-//! a few at a time, with inputs from zero to 1e308 (SPEC §9). Each case must build or be
+//! a few at a time, with every input of `caev_core::inputs` at zero, moderate or anywhere in its
+//! declared range (up to 1e308 where it is unbounded) (SPEC §9). Each case must build or be
 //! refused with an error naming a parameter; a built model steps for 1 s, and every step
 //! returns with finite outputs or a clear error (naming the time or the parameter), within the
 //! documented bound on the work of a call. A fixed seed and a few hundred cases keep it to
 //! seconds.
 
+use caev_core::error::Range;
+use caev_core::inputs::inputs;
 use caev_core::parameters::{parameters, Kind, Parameter};
 use caev_core::{Inputs, Model, ModelError, Params, SIGNALS};
 use proptest::prelude::*;
@@ -46,18 +49,21 @@ fn sample(p: &Parameter, default: f64, style: u8, u: f64) -> f64 {
     }
 }
 
-/// An input: zero, moderate, or anywhere up to 1e308.
-fn input(style: u8, u: f64) -> f64 {
+/// An input in `range`: zero (or the nearest allowed value), moderate, or anywhere in the range
+/// (magnitudes up to 1e308 where it is unbounded).
+fn input(range: Range, style: u8, u: f64) -> f64 {
     let sign = if u < 0.5 { -1.0 } else { 1.0 };
-    match style {
+    let x = match style {
         0 => 0.0,
         1 => sign * 50.0 * (2.0 * u - 1.0).abs(),
         _ => sign * (u * 308.0 * std::f64::consts::LN_10).exp(),
-    }
+    };
+    x.clamp(range.min, range.max)
 }
 
+/// A parameter's or an input's name: what to change.
 fn names_a_parameter(msg: &str) -> bool {
-    parameters().iter().any(|p| msg.contains(p.name))
+    parameters().iter().any(|p| msg.contains(p.name)) || inputs().iter().any(|i| msg.contains(i.name))
 }
 
 /// A run-time error is clear when it says when (the time) or what to change (a parameter).
@@ -77,7 +83,7 @@ proptest! {
     #[test]
     fn every_parameter_over_its_range_steps_or_is_refused_clearly(
         edits in proptest::collection::vec((0..parameters().len(), 0u8..3, 0.0f64..1.0), 1..5),
-        inputs in proptest::collection::vec((0u8..3, 0.0f64..1.0), 5),
+        values in proptest::collection::vec((0u8..3, 0.0f64..1.0), inputs().len()),
     ) {
         let mut p = Params::default();
         for &(i, style, u) in &edits {
@@ -85,8 +91,10 @@ proptest! {
             let v = sample(d, (d.get)(&Params::default()), style, u);
             (d.set)(&mut p, v);
         }
-        let x: Vec<f64> = inputs.iter().map(|&(s, u)| input(s, u)).collect();
-        let inp = Inputs { delta_a: x[0], delta_i: x[1], w_c: x[2], a_c: x[3], u_rl: x[4] };
+        let mut inp = Inputs::default();
+        for (d, &(style, u)) in inputs().iter().zip(&values) {
+            (d.set)(&mut inp, input(d.range, style, u));
+        }
         let mut m = match Model::new(p) {
             Ok(m) => m,
             Err(e) => {

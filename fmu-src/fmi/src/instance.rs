@@ -296,7 +296,7 @@ impl Instance {
                 )));
             }
             if !v.accepts(x) {
-                let why = if v.causality == Causality::Input {
+                let why = if v.causality == Causality::Input && !x.is_finite() {
                     "is not finite".to_string()
                 } else {
                     format!("is outside its allowed range {}", v.range_text())
@@ -380,7 +380,8 @@ impl Instance {
                 let status = match e {
                     ModelError::Stoichiometry { .. }
                     | ModelError::VoltageWindow { .. }
-                    | ModelError::NoPowerSolution { .. } => Status::Discard,
+                    | ModelError::NoPowerSolution { .. }
+                    | ModelError::LinkHistory { .. } => Status::Discard,
                     _ => Status::Error,
                 };
                 if status == Status::Discard {

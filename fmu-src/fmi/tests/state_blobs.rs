@@ -142,10 +142,11 @@ proptest! {
 
 /// The blob with `value` written over the model's continuous state x[k] and the checksum
 /// recomputed (payload: GUID, phase, flags, 4 times, clock count, last time, host parameters,
-/// inputs, model parameters, model start time, then the model state: its time, then x).
+/// every input, model parameters, model start time, then the model state: its time, then x).
 fn with_state_value(k: usize, value: f64) -> Vec<u8> {
     let params = secure_caev::variables::TABLE.params().count();
-    let x0 = 28 + 16 + 2 + 4 * 8 + 8 + 8 + 8 * params + 5 * 8 + 8 * params + 8 + 8;
+    let inputs = caev_core::inputs::inputs().len();
+    let x0 = 28 + 16 + 2 + 4 * 8 + 8 + 8 + 8 * params + 8 * inputs + 8 * params + 8 + 8;
     let mut b = valid_blob().to_vec();
     b[x0 + 8 * k..x0 + 8 * k + 8].copy_from_slice(&value.to_le_bytes());
     let sum = secure_caev::snapshot::fnv1a64(&[&b[..20], &b[28..]]);

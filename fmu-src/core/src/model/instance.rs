@@ -176,6 +176,7 @@ impl Model {
         s.window_violations = 0;
         s.noise = NoiseState::new(&sys.p.noise);
         s.metrics = Metrics::default();
+        self.link_initialize();
     }
 
     pub fn params(&self) -> &Params {
@@ -232,9 +233,14 @@ impl Model {
         self.s.x[CHARGE]
     }
 
-    /// Set the inputs for the following steps. Non-finite values are rejected.
+    /// Set the inputs for the following steps. Non-finite and out-of-range values are rejected.
     pub fn set_inputs(&mut self, inputs: Inputs) -> Result<(), ModelError> {
-        inputs.validate()?;
+        // Inputs equal to the held ones were checked when they were set (or decoded).
+        if inputs != self.s.inputs {
+            inputs.validate()?;
+            self.check_delay(&inputs)?;
+        }
+        self.link_inputs(&inputs);
         if inputs != self.s.inputs {
             self.s.inputs = inputs;
             self.s.aux_valid = false;
