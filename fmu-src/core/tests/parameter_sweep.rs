@@ -2,8 +2,9 @@
 //! it spans decades, both near its default and over the whole f64 extent, and at its ends),
 //! a few at a time, with every input of `caev_core::inputs` at zero, moderate or anywhere in its
 //! declared range (up to 1e308 where it is unbounded) (SPEC §9). Each case must build or be
-//! refused with an error naming a parameter; a built model steps for 1 s, and every step
-//! returns with finite outputs or a clear error (naming the time or the parameter), within the
+//! refused with an error naming a parameter; a built model takes ten calls of 0.1 s (or of 1000
+//! of its finest steps, where that is shorter), and every call returns with finite outputs or a
+//! clear error (naming the time, a parameter or an input), within the
 //! documented bound on the work of a call. A fixed seed and a few hundred cases keep it to
 //! seconds.
 
@@ -103,12 +104,15 @@ proptest! {
             }
         };
         let (h, ts) = (p.solver.internal_step, p.defender.sample_time);
-        let span = 0.1;
+        // Ten calls of 0.1 s, or of 1000 of the finest steps where those are shorter (an agent
+        // sample of 1e-6 s would make 1e6 samples a second: minutes, not seconds, in CI).
+        let span = (1000.0 * h.min(ts)).min(0.1);
         let bound = 2.0 * (span / h + 2.0 * span / ts + span + 4.0);
+        let what = format!("a {span}-s call");
         for _ in 0..10 {
             let r = m.step(span, inp).and_then(|_| m.outputs());
             prop_assert!(m.last_call_iterations() as f64 <= bound,
-                "{} iterations for a 0.1-s call (bound {bound})", m.last_call_iterations());
+                "{} iterations for {what} (bound {bound})", m.last_call_iterations());
             match r {
                 Ok(o) => {
                     for s in SIGNALS {
