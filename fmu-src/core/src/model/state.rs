@@ -53,6 +53,77 @@ pub(super) fn shells_mut(x: &mut [f64], m: usize) -> [&mut [f64]; 4] {
     [a, b, c, d]
 }
 
+/// What each fast state is, in layout order (for error messages).
+const FAST_NAMES: [&str; FAST] = [
+    "gap d",
+    "speed w",
+    "acceleration a",
+    "estimated gap d_hat",
+    "estimated speed w_hat",
+    "estimated acceleration a_hat",
+    "charge (integral of I dt)",
+];
+
+/// Whether every value is finite, up to overflow: their sum is finite when they all are (and
+/// do not overflow it), non-finite when one is not; four partial sums keep the chain short.
+/// A `false` is confirmed value by value by the caller.
+#[inline]
+pub(super) fn all_finite(v: &[f64]) -> bool {
+    let mut acc = [0.0f64; 4];
+    let chunks = v.chunks_exact(4);
+    let rest = chunks.remainder();
+    for c in chunks {
+        for k in 0..4 {
+            acc[k] += c[k];
+        }
+    }
+    for &x in rest {
+        acc[0] += x;
+    }
+    ((acc[0] + acc[1]) + (acc[2] + acc[3])).is_finite()
+}
+
+/// The first non-finite value among the fast states `fast` (`None`: not checked), the
+/// algebraic values `aux` at the same point and the fast states' derivative `k1` there, named;
+/// `None` when all are finite (a sum that overflows is confirmed value by value).
+///
+/// The particles' shells need no pass of their own: every input of a particle (the stage
+/// currents, the observer's injection) enters its outer shells, whose surface value is among
+/// the algebraic values of the same point, and the RK4 map's coefficients are finite (§9.1); so
+/// a non-finite shell shows there in the step that makes it. (Restored states are checked shell
+/// by shell, `codec::check_consistent`.)
+#[inline(always)]
+pub(super) fn first_non_finite(
+    fast: Option<&[f64]>,
+    aux: &Aux,
+    k1: &[f64; FAST],
+) -> Option<(&'static str, f64)> {
+    let fast_ok = fast.is_none_or(|x| all_finite(&x[..FAST]));
+    if fast_ok && aux.all_finite() && all_finite(k1) {
+        return None;
+    }
+    name_non_finite(fast.unwrap_or(&[]), &aux.values(), k1)
+}
+
+#[cold]
+fn name_non_finite(fast: &[f64], aux: &[f64; 20], k1: &[f64; FAST]) -> Option<(&'static str, f64)> {
+    let fast = FAST_NAMES.iter().zip(fast.iter().take(FAST)).map(|(name, v)| (*name, *v));
+    let algebraic = Aux::NAMES.iter().zip(aux).map(|(name, v)| (*name, *v));
+    let rates = K1_NAMES.iter().zip(k1).map(|(name, v)| (*name, *v));
+    fast.chain(algebraic).chain(rates).find(|(_, v)| !v.is_finite())
+}
+
+/// What each entry of the fast states' derivative is.
+const K1_NAMES: [&str; FAST] = [
+    "rate of the gap",
+    "rate of the speed",
+    "rate of the acceleration",
+    "rate of the estimated gap",
+    "rate of the estimated speed",
+    "rate of the estimated acceleration",
+    "rate of the charge",
+];
+
 /// Algebraic quantities at one point of the trajectory.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct Aux {
@@ -111,6 +182,71 @@ pub struct State {
     /// The V2V link: packet-loss generator and slots, the held packet, the coordinated
     /// attacker's accumulated offset, the external leader's input history.
     pub(crate) link: LinkState,
+}
+
+impl Aux {
+    /// What each of [`Aux::values`] is (for error messages).
+    pub(super) const NAMES: [&'static str; 20] = [
+        "predecessor speed w_c",
+        "predecessor acceleration a_c",
+        "spacing error e",
+        "spacing-error rate de/dt",
+        "CACC request u_req",
+        "command u_cmd",
+        "power request P_req",
+        "battery current I",
+        "sensed current",
+        "terminal voltage V",
+        "dV/dI",
+        "anode surface concentration",
+        "cathode surface concentration",
+        "open-circuit voltage",
+        "delivered power P",
+        "powertrain input u",
+        "battery observer's voltage V_hat",
+        "observer injection",
+        "realised acceleration",
+        "BMS limit side",
+    ];
+
+    /// Whether every value is finite, up to overflow ([`all_finite`]), without a copy.
+    #[inline]
+    pub(super) fn all_finite(&self) -> bool {
+        let c = &self.cell;
+        let a = self.w_c + self.a_c + self.e + self.e_dot + self.u_req;
+        let b = self.u_cmd + self.p_req + self.current + self.current_sensed + c.v;
+        let d = c.dv_di + c.cs_n + c.cs_p + c.ocv + self.power;
+        let e = self.u + self.v_hat + self.injection + self.a_real + self.limit;
+        ((a + b) + (d + e)).is_finite()
+    }
+
+    /// Every value, in [`Aux::NAMES`] order.
+    #[inline]
+    pub(super) fn values(&self) -> [f64; 20] {
+        let c = &self.cell;
+        [
+            self.w_c,
+            self.a_c,
+            self.e,
+            self.e_dot,
+            self.u_req,
+            self.u_cmd,
+            self.p_req,
+            self.current,
+            self.current_sensed,
+            c.v,
+            c.dv_di,
+            c.cs_n,
+            c.cs_p,
+            c.ocv,
+            self.power,
+            self.u,
+            self.v_hat,
+            self.injection,
+            self.a_real,
+            self.limit,
+        ]
+    }
 }
 
 impl State {
