@@ -12,6 +12,7 @@ pub mod campaign;
 pub mod csvout;
 pub mod error;
 pub mod importer;
+pub mod limits;
 pub mod modes;
 pub mod package;
 pub mod platoon;

@@ -102,3 +102,29 @@ def test_killed_worker_is_retried_and_the_result_is_complete(cluster, fmu_path, 
     # The shard ran again in a new worker, which resumed the log.
     assert len(list(pids.glob("shard-0.*.pid"))) >= 2
     assert result["r"]["paths"]["csv"].read_bytes() == ref
+
+
+@pytest.mark.parametrize("transient, calls", [(False, 1), (True, 4)])
+def test_a_refused_shard_fails_once_and_a_killed_one_is_retried(monkeypatch, transient, calls):
+    """caev refusing a shard fails the same way on every try: no retry; a caev killed by a
+    signal is retried (max_retries = 3)."""
+    seen = []
+
+    def fail(*args, **kwargs):
+        seen.append(args)
+        raise campaign.ShardError("shard 0/1: error: refused", transient=transient)
+
+    monkeypatch.setattr(campaign, "run_shard", fail)
+    with pytest.raises(campaign.ShardError, match="refused"):
+        ray_driver._task("s.toml", 0, 1, "out", "x.fmu", 1, CAEV, None, retries=3)
+    assert len(seen) == calls
+
+
+def test_the_driver_prints_a_shards_failure_once_without_a_traceback(cluster, fmu_path, tmp_path, capsys):
+    spec = tmp_path / "bad.toml"
+    spec.write_text('[run]\nstop_time = 1.0\n[axes]\ndefender = ["off"]\n[axes.params]\n"no.such" = [1.0]\n')
+    rc = ray_driver.main([str(spec), "--out", str(tmp_path / "o"), "--fmu", fmu_path, "--caev", CAEV])
+    err = capsys.readouterr().err
+    assert rc == 1
+    assert err.startswith("error: shard 0/1: error: ") and "no.such" in err, err
+    assert "Traceback" not in err and err.count("error: shard") == 1, err

@@ -64,8 +64,17 @@ def run_shard(spec, index: int, count: int, out, fmu, threads: int | None = 1, c
         cmd += ["--threads", str(threads)]
     r = subprocess.run(cmd, capture_output=True, text=True, preexec_fn=_die_with_parent)
     if r.returncode != 0:
-        raise RuntimeError(f"shard {index}/{count}: {r.stderr.strip()[-2000:]}")
+        raise ShardError(f"shard {index}/{count}: {r.stderr.strip()[-2000:]}", transient=r.returncode < 0)
     return shard_file(out, index, count)
+
+
+class ShardError(RuntimeError):
+    """``caev campaign run`` failed on a shard: ``transient`` when it was killed by a signal
+    (a rerun may succeed), else it refused with a message (a rerun fails the same way)."""
+
+    def __init__(self, message: str, transient: bool = False):
+        super().__init__(message)
+        self.transient = transient
 
 
 def merge(spec, out, count: int, caev=None, parquet: bool = True) -> dict:

@@ -6,9 +6,10 @@ Why the binary and not the FMU from Python: a task running ``caev campaign run -
 the FMU from Rust (thousands of scenarios/s per core) while FMPy's Python loop around the same
 FMU is far slower per scenario (BENCHMARKS.md, "Campaigns").
 
-Fault tolerance: a task that fails (caev exits non-zero) or is lost (its worker or node dies)
-is retried up to ``max_retries`` times; caev resumes the shard from its log, so a retry only
-runs what the lost attempt had not finished. Shards whose result file exists are not
+Fault tolerance: a task that is lost (its worker or node dies) or whose caev is killed by a
+signal is retried up to ``max_retries`` times; caev resumes the shard from its log, so a retry
+only runs what the lost attempt had not finished. A shard caev refuses (a bad spec, FMU or
+results file: the same on every try) fails the campaign at once with caev's message. Shards whose result file exists are not
 submitted again (a rerun of the driver resumes from completed shards). The driver writes
 the bytes each task returns as the shard's file, so on a cluster only the driver's folder
 needs to hold the results; the merge is ``caev campaign merge`` (bitwise the single-process
@@ -26,12 +27,23 @@ from pathlib import Path
 from . import campaign
 
 
-def _task(spec, index, count, out, fmu, threads, caev, pid_dir):
+def _task(spec, index, count, out, fmu, threads, caev, pid_dir, retries=3):
     if pid_dir:
         Path(pid_dir).mkdir(parents=True, exist_ok=True)
         (Path(pid_dir) / f"shard-{index}.{os.getpid()}.pid").write_text(str(os.getpid()))
-    path = campaign.run_shard(spec, index, count, out, fmu, threads=threads, caev=caev)
-    return index, path.read_bytes()
+    for attempt in range(retries + 1):
+        try:
+            path = campaign.run_shard(spec, index, count, out, fmu, threads=threads, caev=caev)
+            return index, path.read_bytes()
+        except campaign.ShardError as e:
+            if not e.transient or attempt == retries:
+                raise
+
+
+def _cause(e: BaseException) -> str:
+    """The message of a failure, unwrapped from Ray's task error (which adds a traceback)."""
+    cause = getattr(e, "cause", None)
+    return str(cause if isinstance(cause, BaseException) else e)
 
 
 def _init(ray, address, num_cpus):
@@ -73,9 +85,10 @@ def run_campaign(
     # the caev binary and the FMU, not this package.
     for m in (campaign, sys.modules[__name__]):
         ray.cloudpickle.register_pickle_by_value(m)
-    task = ray.remote(_task).options(num_cpus=threads_per_task, max_retries=max_retries, retry_exceptions=True)
+    # Ray retries lost tasks; _task retries a killed caev; an exception is not retried.
+    task = ray.remote(_task).options(num_cpus=threads_per_task, max_retries=max_retries, retry_exceptions=False)
     refs = [
-        task.remote(str(spec), i, n, str(out), str(fmu), threads_per_task, caev, pid_dir and str(pid_dir))
+        task.remote(str(spec), i, n, str(out), str(fmu), threads_per_task, caev, pid_dir and str(pid_dir), max_retries)
         for i in todo
     ]
     while refs:
@@ -124,9 +137,13 @@ def main(argv=None):
 
         a.fmu = str(paths().fmu)
     if not a.bench:
-        r = run_campaign(
-            a.spec, a.out, a.fmu, a.shards, a.address, a.num_cpus, a.max_retries, a.threads_per_task, a.caev
-        )
+        try:
+            r = run_campaign(
+                a.spec, a.out, a.fmu, a.shards, a.address, a.num_cpus, a.max_retries, a.threads_per_task, a.caev
+            )
+        except Exception as e:  # a shard's failure, printed once with its cause (no traceback)
+            print(f"error: {_cause(e)}", file=sys.stderr)
+            return 1
         s = r["plan"]["scenarios"]
         print(
             f"{r['paths']['csv']}: {s} scenarios in {r['plan']['shards']} shards ({r['shards_run']} run) "

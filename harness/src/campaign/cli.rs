@@ -86,6 +86,9 @@ pub fn main(args: &Args) -> Result<()> {
             }
         }
         Cmd::Run { spec, shard, out, fmu, threads } => {
+            if let Some(t) = threads {
+                crate::limits::check_threads("--threads", *t).map_err(anyhow::Error::msg)?;
+            }
             let sp = Spec::load(spec)?;
             let sh = match shard {
                 Some(s) => Shard::parse(s)?,
@@ -93,7 +96,6 @@ pub fn main(args: &Args) -> Result<()> {
             };
             let go = || super::run_shard(fmu, &sp, sh, out);
             let sum = match threads {
-                Some(0) => anyhow::bail!("--threads 0: needs at least 1"),
                 Some(t) => rayon::ThreadPoolBuilder::new()
                     .num_threads(*t)
                     .build()

@@ -6,6 +6,7 @@
 //! out on Ray.
 
 pub mod cli;
+pub mod identity;
 mod parse;
 pub mod plan;
 pub mod results;
@@ -71,6 +72,7 @@ pub fn run_shard(fmu_path: &Path, spec: &spec::Spec, shard: Shard, out: &Path) -
     // loads and relocates it again (~25 page faults and an openat per scenario, measured).
     let _keep_loaded = fmu.instantiate("campaign-keep-loaded", false)?;
     let log = results::Log::open(out, &plan, shard)?;
+    identity::check_or_write(out, shard, &fmu)?;
     let scenarios = plan.shard_len(shard);
     let skipped = log.done.lock().map(|d| d.len() as u64).unwrap_or(0);
     let pb = indicatif::ProgressBar::new(scenarios);

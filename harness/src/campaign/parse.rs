@@ -216,6 +216,7 @@ fn axes(cx: &Ctx<'_>, axes: Option<RawAxes>, spec: &mut Spec) -> Result<()> {
         (None, Some(d)) => Window::Duration(cx.numbers(d, "axes.duration", 0.0, big)?),
         (None, None) => Window::End(vec![big]),
     };
+    attack_windows(cx, &ax, spec)?;
     let kinds: Vec<(&str, Kind)> = Kind::ALL.iter().map(|k| (k.name(), *k)).collect();
     spec.kind = match &ax.kind {
         None => vec![Kind::Step],
@@ -243,6 +244,42 @@ fn axes(cx: &Ctx<'_>, axes: Option<RawAxes>, spec: &mut Spec) -> Result<()> {
             );
         }
         spec.params.push((name.clone(), cx.numbers(v, &key, -f64::MAX, f64::MAX)?, cx.line(v.span().start)));
+    }
+    Ok(())
+}
+
+/// Every (onset, end) pair of the axes an attack window inside the run: onset < stop time and
+/// onset < end (a duration > 0); an empty window would write rows saying an attack never
+/// applied is safe.
+fn attack_windows(cx: &Ctx<'_>, ax: &RawAxes, spec: &Spec) -> Result<()> {
+    let span = |v: &Option<Spanned<toml::Value>>| v.as_ref().map(|v| v.span()).unwrap_or(0..0);
+    if let Some(&o) = spec.onset.iter().find(|&&o| !(o < spec.stop_time)) {
+        return cx.err(
+            span(&ax.onset),
+            "axes.onset",
+            format!("{o} is not before run.stop_time = {}: no attack would be applied", spec.stop_time),
+        );
+    }
+    match &spec.window {
+        Window::Duration(d) => {
+            if let Some(&d) = d.iter().find(|&&d| !(d > 0.0)) {
+                return cx.err(
+                    span(&ax.duration),
+                    "axes.duration",
+                    format!("{d}: must be > 0 (an empty attack window)"),
+                );
+            }
+        }
+        Window::End(e) => {
+            let first = spec.onset.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+            if let Some(&e) = e.iter().find(|&&e| !(e > first)) {
+                return cx.err(
+                    span(&ax.end),
+                    "axes.end",
+                    format!("{e} is not after every axes.onset (up to {first}): the window [{first}, {e}) is empty"),
+                );
+            }
+        }
     }
     Ok(())
 }

@@ -27,16 +27,11 @@ pub fn header(plan: &Plan) -> String {
     h.join(",")
 }
 
-/// A row (no newline). Floats shortest-round-trip (`inf` for +∞); no NaN can reach a row.
+/// A row (no newline). Floats shortest-round-trip (`inf` for +∞). A metric the FMU reported
+/// as NaN is written `NaN` (the row records it; the campaign goes on); NaN anywhere else is an
+/// error.
 pub fn row(key: &str, s: &Scenario, o: &Outcome) -> Result<String> {
-    let mut r = format!("{},{key}", s.index);
-    for a in &AXES {
-        r += ",";
-        r += &(a.column)(s);
-    }
-    for v in &s.params {
-        r += &format!(",{v:?}");
-    }
+    let mut r = scenario_fields(key, s);
     r += &format!(
         ",{},{},{:?},{:?},{:?},{:?}",
         o.status.name(),
@@ -46,16 +41,72 @@ pub fn row(key: &str, s: &Scenario, o: &Outcome) -> Result<String> {
         o.min_margin,
         o.min_gap
     );
-    for v in &o.metrics {
-        r += &format!(",{v:?}");
-    }
     if r.contains("NaN") {
         return Err(CampaignError::Results(format!(
             "scenario {} ({key}): the FMU reported NaN: {r}",
             s.index
         )));
     }
+    for v in &o.metrics {
+        r += &format!(",{v:?}");
+    }
     Ok(r)
+}
+
+/// The fields a row's scenario fixes: index, key, the axes, the parameters.
+fn scenario_fields(key: &str, s: &Scenario) -> String {
+    let mut r = format!("{},{key}", s.index);
+    for a in &AXES {
+        r += ",";
+        r += &(a.column)(s);
+    }
+    for v in &s.params {
+        r += &format!(",{v:?}");
+    }
+    r
+}
+
+/// The outcome's columns after the scenario's: status, safe, t_end, t_unsafe, min_margin,
+/// min_gap (then the metrics).
+const OUTCOME_FIELDS: usize = 6;
+
+/// Check a row read back (a resumed log, a shard being merged) against the one its scenario
+/// would be written as: the scenario's fields exactly, the field count, the status vocabulary,
+/// `safe` agreeing with it, every other field a number (NaN only in a metric).
+fn check_row(line: &str, plan: &Plan, idx: u64, key: &str, path: &Path, ln: usize) -> Result<()> {
+    let bad = |why: String| {
+        CampaignError::Results(format!(
+            "{}:{ln}: scenario {idx}: {why} (the file was edited or written by another version; \
+             delete the line to run it again)",
+            path.display()
+        ))
+    };
+    let s = plan.scenario(idx)?;
+    let want = scenario_fields(key, &s);
+    let n_scenario = want.split(',').count();
+    let fields: Vec<&str> = line.split(',').collect();
+    let n = n_scenario + OUTCOME_FIELDS + plan.spec.metrics.len();
+    if fields.len() != n {
+        return Err(bad(format!("{} fields, the header has {n}", fields.len())));
+    }
+    if fields[..n_scenario].join(",") != want {
+        return Err(bad(format!("the scenario's fields are not `{want}`")));
+    }
+    let out = &fields[n_scenario..];
+    let status = out[0];
+    if !["safe", "unsafe", "model_stop"].contains(&status) {
+        return Err(bad(format!("status `{status}` is not one of safe, unsafe, model_stop")));
+    }
+    if out[1] != if status == "safe" { "1" } else { "0" } {
+        return Err(bad(format!("safe = `{}` disagrees with status `{status}`", out[1])));
+    }
+    for (k, v) in out[2..].iter().enumerate() {
+        match v.parse::<f64>() {
+            Ok(x) if !x.is_nan() || k >= OUTCOME_FIELDS - 2 => {}
+            _ => return Err(bad(format!("field {} `{v}` is not a number", n_scenario + 3 + k))),
+        }
+    }
+    Ok(())
 }
 
 /// Index and key of a row.
@@ -129,6 +180,7 @@ impl Log {
         for (ln, line) in lines.enumerate() {
             let (idx, key) = index_key(line, &path, ln + 2)?;
             if idx < plan.total && idx % shard.count == shard.index && plan.key(&plan.scenario(idx)?) == key {
+                check_row(line, plan, idx, key, &path, ln + 2)?;
                 done.insert(idx, line.to_string());
             }
         }
@@ -189,6 +241,7 @@ pub fn read_shard(path: &Path, plan: &Plan, header: &str, rows: &mut HashMap<u64
                 ln + 2
             )));
         }
+        check_row(line, plan, idx, key, path, ln + 2)?;
         if rows.insert(idx, line.to_string()).is_some() {
             return Err(CampaignError::Results(format!(
                 "{}:{}: scenario {idx} appears twice among the shards",
@@ -202,6 +255,7 @@ pub fn read_shard(path: &Path, plan: &Plan, header: &str, rows: &mut HashMap<u64
 
 /// Merge the finished shard files `shard-*-of-N.csv` in `dir` into `dir/results.csv`.
 pub fn merge(dir: &Path, plan: &Plan, count: u64) -> Result<PathBuf> {
+    super::identity::check_merge(dir, count)?;
     let header = header(plan);
     let mut rows = HashMap::new();
     for i in 0..count {

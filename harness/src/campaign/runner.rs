@@ -74,11 +74,18 @@ pub fn attack(spec: &Spec, s: &Scenario) -> Attack {
 
 /// Check the spec's parameter and metric names against the FMU, naming the spec line.
 pub fn check_against(spec: &Spec, fmu: &Fmu) -> Result<()> {
-    for (name, _, line) in &spec.params {
-        if let Err(e) = fmu.variable(name) {
+    for (name, values, line) in &spec.params {
+        let var = fmu.variable(name).map_err(|e| {
+            CampaignError::Spec(format!("{}:{line}: `axes.params.\"{name}\"`: {e}", spec.path.display()))
+        })?;
+        // A value the variable's type cannot hold would run with another one and be labelled
+        // with the one given.
+        let whole = matches!(var.kind, VarType::Integer | VarType::Enumeration | VarType::Boolean);
+        if let Some(v) = values.iter().find(|v| whole && v.fract() != 0.0) {
             return Err(CampaignError::Spec(format!(
-                "{}:{line}: `axes.params.\"{name}\"`: {e}",
-                spec.path.display()
+                "{}:{line}: `axes.params.\"{name}\"` = {v}: the variable is {:?}, give whole numbers",
+                spec.path.display(),
+                var.kind
             )));
         }
     }
@@ -137,11 +144,7 @@ pub fn run(fmu: &Fmu, spec: &Spec, s: &Scenario) -> Result<Outcome, ImportError>
             return;
         }
         for ((a, m), &v) in acc.iter_mut().zip(&spec.metrics).zip(&y[first..]) {
-            *a = match m.op {
-                MetricOp::Min => a.min(v),
-                MetricOp::Max => a.max(v),
-                MetricOp::Final => v,
-            };
+            *a = accumulate(m.op, *a, v);
         }
     })?;
     let status = if o.model_stop {
@@ -159,4 +162,32 @@ pub fn run(fmu: &Fmu, spec: &Spec, s: &Scenario) -> Result<Outcome, ImportError>
         min_gap: o.min_gap,
         metrics: acc,
     })
+}
+
+/// One metric after the sample `v`: `final` is the last value, NaN or not; `min`/`max` are NaN
+/// once a NaN was seen (f64::min/max would skip it and report the others' extreme).
+fn accumulate(op: MetricOp, a: f64, v: f64) -> f64 {
+    match op {
+        MetricOp::Final => v,
+        _ if a.is_nan() || v.is_nan() => f64::NAN,
+        MetricOp::Min => a.min(v),
+        MetricOp::Max => a.max(v),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_nan_sample_makes_min_and_max_nan_and_final_the_last_value() {
+        let over = |op, xs: &[f64]| xs[1..].iter().fold(xs[0], |a, &v| accumulate(op, a, v));
+        let xs = [1.0, f64::NAN, 3.0];
+        assert!(over(MetricOp::Min, &xs).is_nan());
+        assert!(over(MetricOp::Max, &xs).is_nan());
+        assert!(over(MetricOp::Min, &[f64::NAN, 1.0]).is_nan());
+        assert_eq!(over(MetricOp::Final, &xs), 3.0);
+        assert!(over(MetricOp::Final, &[1.0, f64::NAN]).is_nan());
+        assert_eq!((over(MetricOp::Min, &[2.0, 1.0, 3.0]), over(MetricOp::Max, &[2.0, 1.0, 3.0])), (1.0, 3.0));
+    }
 }

@@ -2,7 +2,7 @@
 
 use anyhow::{Context, Result};
 use caev_core::battery::{Cell, CellParams, CellRun, CellRunEnd, CurrentProfile};
-use caev_harness::csvout;
+use caev_harness::{csvout, limits};
 use std::path::PathBuf;
 use std::process::ExitCode;
 
@@ -56,11 +56,19 @@ pub fn run(args: &Args) -> Result<ExitCode> {
     let prof = CurrentProfile::parse(&text, &current.display().to_string())?;
     let cell = Cell::new(cell_params(args)?)?;
     let mut run = CellRun::new(cell);
-    let mut w = csvout::Writer::create(out, ["time", "current", "voltage", "cs_anode", "cs_cathode", "soc"])?;
-    let mut io_err = None;
     let t_end = args.until.unwrap_or(prof.end());
+    limits::check_step("--dt", args.dt).map_err(anyhow::Error::msg)?;
+    if args.every == 0 {
+        anyhow::bail!("--every 0: must be >= 1 (write every n-th step)");
+    }
+    if !(t_end.is_finite() && t_end > 0.0) {
+        anyhow::bail!("--until {t_end:?}: must be finite and > 0 s");
+    }
     // The step the run takes (capped at the stability limit), the grid of the time column.
     let grid = args.dt.min(run.cell.max_stable_step());
+    limits::check_run("--until/--dt/--every", t_end, grid, args.every).map_err(anyhow::Error::msg)?;
+    let mut w = csvout::Writer::create(out, ["time", "current", "voltage", "cs_anode", "cs_cathode", "soc"])?;
+    let mut io_err = None;
     let res = run.run(&prof, t_end, args.dt, args.every, !args.no_cutoff, |s| {
         let t = csvout::on_grid(s.time, grid);
         if let Err(e) = w.row([t, s.current, s.voltage, s.cs_anode, s.cs_cathode, s.soc]) {

@@ -26,3 +26,18 @@ pub fn exit(ok: bool) -> ExitCode {
         ExitCode::FAILURE
     }
 }
+
+/// An error and its causes on one line, each cause once: an error whose own text already
+/// quotes its source (`path: cannot read: <io error>`) is not followed by that source again.
+pub fn message(e: &anyhow::Error) -> String {
+    let mut text = String::new();
+    for cause in e.chain() {
+        let c = cause.to_string();
+        if text.is_empty() {
+            text = c;
+        } else if !text.contains(&c) {
+            text = format!("{text}: {c}");
+        }
+    }
+    text
+}

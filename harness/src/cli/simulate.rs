@@ -25,17 +25,19 @@ pub fn run(args: &Args) -> Result<ExitCode> {
         sc.defender.mode = d;
     }
     let out = args.out.clone().unwrap_or_else(|| PathBuf::from(format!("{}.csv", sc.name)));
-    let res = run_scenario(&sc, Some(&out))?;
+    let (res, rows) = run_counted(&sc, Some(&out))?;
     println!("scenario `{}`: {} s", sc.name, res.end_time);
     for (name, v, unit) in res.metrics.rows() {
         println!("  {name:<22} {v:>14.6} {unit}");
     }
     println!("  signals written to {}", out.display());
     if let Some(e) = &res.error {
-        eprintln!(
-            "error: run `{}` stopped: {e} (outputs up to t = {} s were written)",
-            sc.name, res.end_time
-        );
+        let written = if rows > 0 {
+            format!("outputs up to t = {} s were written", res.end_time)
+        } else {
+            "only the header was written".to_string()
+        };
+        eprintln!("error: run `{}` stopped: {e} ({written})", sc.name);
         return Ok(ExitCode::FAILURE);
     }
     Ok(ExitCode::SUCCESS)
@@ -44,12 +46,19 @@ pub fn run(args: &Args) -> Result<ExitCode> {
 /// Run one scenario, writing every signal to `out` when given (up to where a model error
 /// stopped it: see the result's `error`).
 pub fn run_scenario(sc: &Scenario, out: Option<&Path>) -> Result<RunResult> {
+    Ok(run_counted(sc, out)?.0)
+}
+
+/// [`run_scenario`], and the number of output rows the run produced.
+fn run_counted(sc: &Scenario, out: Option<&Path>) -> Result<(RunResult, usize)> {
     let mut writer = match out {
         Some(p) => Some(csvout::Writer::create(p, SIGNALS.iter().map(|s| s.name))?),
         None => None,
     };
     let mut io_err = None;
+    let mut rows = 0;
     let res = scenario::run(sc, None, |o| {
+        rows += 1;
         if let Some(w) = writer.as_mut() {
             if let Err(e) = w.row(SIGNALS.iter().map(|s| (s.get)(o))) {
                 io_err.get_or_insert(e);
@@ -62,5 +71,5 @@ pub fn run_scenario(sc: &Scenario, out: Option<&Path>) -> Result<RunResult> {
     if let Some(w) = writer {
         w.finish()?;
     }
-    Ok(res)
+    Ok((res, rows))
 }

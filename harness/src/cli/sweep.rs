@@ -6,7 +6,7 @@ use caev_core::leader::LeaderProfile;
 use caev_core::DefenderMode;
 use caev_harness::run::Criterion;
 use caev_harness::sweep::{self as sw, Channel, Settings};
-use caev_harness::{importer, modes, plots, report};
+use caev_harness::{importer, limits, modes, plots, report};
 use std::path::PathBuf;
 use std::process::ExitCode;
 
@@ -80,8 +80,8 @@ pub fn run(args: &Args) -> Result<ExitCode> {
     let chans =
         if args.channels.is_empty() { vec![Channel::DeltaA, Channel::DeltaI] } else { args.channels.clone() };
     s.validate()?;
-    if args.map && grid < 2 {
-        bail!("--grid {grid}: needs at least 2 points per axis");
+    if args.map && !(2..=limits::MAX_GRID).contains(&grid) {
+        bail!("--grid {grid}: must be in 2..={} points per axis", limits::MAX_GRID);
     }
     std::fs::create_dir_all(out).with_context(|| format!("{}: cannot create", out.display()))?;
     let t0 = std::time::Instant::now();

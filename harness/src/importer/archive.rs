@@ -126,6 +126,13 @@ impl Fmu {
         })
     }
 
+    /// The bytes of the platform binary loaded (for an identity of the model beyond its GUID:
+    /// a rebuilt binary keeps the GUID when the interface is unchanged).
+    pub fn binary_bytes(&self) -> Result<Vec<u8>, ImportError> {
+        std::fs::read(self.dir.0.join(&self.binary))
+            .map_err(|source| ImportError::Io { fmu: self.name.clone(), source })
+    }
+
     /// A variable by name.
     pub fn variable(&self, name: &str) -> Result<&Variable, ImportError> {
         self.by_name

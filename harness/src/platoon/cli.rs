@@ -3,9 +3,9 @@
 use super::system::{self, Follower, Platoon};
 use super::{figures, study};
 use crate::importer::{Fmu, VarType};
-use crate::modes;
 use crate::ssp::master::{Loaded, Options};
 use crate::ssp::Value;
+use crate::{limits, modes};
 use anyhow::{bail, Context, Result};
 use caev_core::leader::LeaderProfile;
 use caev_core::scenario::Scenario;
@@ -78,12 +78,30 @@ fn follower_index(s: &str, n: usize, opt: &str) -> Result<usize> {
     Ok(i)
 }
 
+/// The sizes the options ask for, bounded before anything is opened or allocated.
+fn check_sizes(args: &PlatoonArgs) -> Result<()> {
+    let n = args.followers;
+    if n > limits::MAX_FOLLOWERS {
+        bail!("--followers {n}: at most {} (one FMU instance each)", limits::MAX_FOLLOWERS);
+    }
+    if args.every == 0 {
+        bail!("--every 0: must be >= 1 (write every n-th communication point)");
+    }
+    limits::check_step("--step", args.step).map_err(anyhow::Error::msg)?;
+    if !(args.stop_time.is_finite() && args.stop_time > 0.0) {
+        bail!("--stop-time {:?}: must be finite and > 0 s", args.stop_time);
+    }
+    limits::check_run("--stop-time/--step/--every", args.stop_time, args.step, args.every)
+        .map_err(anyhow::Error::msg)
+}
+
 /// The platoon the options describe; `fmu` gives the types of `--set` variables.
 pub fn platoon_from(args: &PlatoonArgs, fmu: &Fmu) -> Result<Platoon> {
     let n = args.followers;
     if n == 0 {
         bail!("--followers 0: a platoon needs at least one follower");
     }
+    check_sizes(args)?;
     let mut followers = vec![Follower::default(); n];
     for d in &args.defenders {
         match d.split_once('=') {
@@ -174,6 +192,11 @@ pub fn run_package(ssp_path: &Path, out: &Path, every: usize, serial: bool, sign
 
 /// The command.
 pub fn main(args: &PlatoonArgs) -> Result<bool> {
+    if args.run.is_none() && !args.study {
+        check_sizes(args)?;
+    } else if args.every == 0 {
+        bail!("--every 0: must be >= 1 (write every n-th communication point)");
+    }
     if args.study {
         let t0 = std::time::Instant::now();
         let md = super::string_stability::section(&args.fmu, &args.out)?;

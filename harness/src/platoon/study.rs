@@ -40,9 +40,10 @@ pub struct PlatoonRun {
 }
 
 impl PlatoonRun {
-    /// ‖e_i‖₂ / ‖e_(i−1)‖₂ for i = 2…N (index 0 is follower 2).
+    /// ‖e_i‖₂ / ‖e_(i−1)‖₂ for i = 2…N (index 0 is follower 2); 0 where ‖e_i‖₂ = 0 (nothing
+    /// amplified, also when ‖e_(i−1)‖₂ = 0: never the NaN of 0/0).
     pub fn l2_ratios(&self) -> Vec<f64> {
-        self.stats.windows(2).map(|w| w[1].l2_e / w[0].l2_e).collect()
+        self.stats.windows(2).map(|w| if w[1].l2_e == 0.0 { 0.0 } else { w[1].l2_e / w[0].l2_e }).collect()
     }
 }
 

@@ -83,6 +83,9 @@ impl Loaded {
                 sys.error(c.line, c.describe(), format!("`{}` is not a usable FMU: {e}", c.source))
             });
             let _ = std::fs::remove_file(&file);
+            if fmu.is_err() {
+                let _ = std::fs::remove_dir(&tmp);
+            }
             fmus.push(fmu?);
             comp_fmu.push(sources.len());
             sources.push(c.source.clone());
@@ -226,10 +229,10 @@ pub fn run(
 
 /// The number of communication steps, which must fill [start, stop] exactly.
 fn steps(opts: &Options) -> Result<usize> {
-    if !(opts.step > 0.0 && opts.step.is_finite()) {
-        return Err(SystemError::Invalid(format!("step = {} s: must be finite and > 0", opts.step)));
-    }
+    crate::limits::check_step("step", opts.step).map_err(SystemError::Invalid)?;
     let span = opts.stop - opts.start;
+    crate::limits::check_run("the co-simulation", span, opts.step, usize::MAX)
+        .map_err(SystemError::Invalid)?;
     let n = (span / opts.step).round();
     if !(span >= 0.0) || (n * opts.step - span).abs() > 1e-9 * span.abs().max(1.0) {
         return Err(SystemError::Invalid(format!(

@@ -177,11 +177,24 @@ impl Settings {
                 self.stop_time
             )));
         }
+        if !(self.stop_time >= self.step) {
+            return Err(SweepError::Setting(format!(
+                "--stop-time = {:?}: must be >= the communication step ({} s)",
+                self.stop_time, self.step
+            )));
+        }
+        // An attack window outside the run would report "safe" for an attack never applied.
+        if !(self.onset < self.stop_time) {
+            return Err(SweepError::Setting(format!(
+                "--onset = {}: must be < --stop-time ({}): no attack would be applied",
+                self.onset, self.stop_time
+            )));
+        }
         if let Some(e) = self.end {
-            if !(e.is_finite() && e > self.onset) {
+            if !(e.is_finite() && e > self.onset && e <= self.stop_time) {
                 return Err(SweepError::Setting(format!(
-                    "--end = {e}: must be finite and > --onset ({})",
-                    self.onset
+                    "--end = {e}: must be in (--onset, --stop-time] = ({}, {}]",
+                    self.onset, self.stop_time
                 )));
             }
         }

@@ -67,7 +67,12 @@ pub fn resolve_config(args: &TrainArgs) -> Result<TrainConfig> {
         cfg.env.episodes = n;
     }
     // The CAEV budget is counted in episodes: total_steps follows env.episodes.
-    cfg.ppo.total_steps = cfg.env.episodes * cfg.env.episode_steps;
+    cfg.ppo.total_steps = cfg.env.episodes.checked_mul(cfg.env.episode_steps).with_context(|| {
+        format!(
+            "env.episodes · env.episode_steps = {} · {} overflows (--episodes)",
+            cfg.env.episodes, cfg.env.episode_steps
+        )
+    })?;
     cfg.validate()?;
     Ok(cfg)
 }

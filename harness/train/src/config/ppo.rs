@@ -3,6 +3,16 @@
 use super::ConfigError;
 use serde::{Deserialize, Serialize};
 
+/// The most parallel environments (one model instance each).
+pub const MAX_ENVS: usize = 1024;
+/// The most samples of one rollout (n_envs · n_steps, the length of the rollout's buffers).
+pub const MAX_ROLLOUT: usize = 1 << 22;
+/// The most agent steps of one training run.
+pub const MAX_TOTAL_STEPS: usize = 1 << 40;
+/// The most hidden layers, and units per layer, of the policy and value networks.
+pub const MAX_LAYERS: usize = 16;
+pub const MAX_WIDTH: usize = 4096;
+
 /// PPO hyperparameters (names and meaning as in Stable-Baselines3 / CleanRL).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
@@ -119,14 +129,39 @@ impl PpoConfig {
         if self.n_steps == 0 {
             return bad("ppo.n_steps", "must be ≥ 1");
         }
-        if self.batch_size == 0 || self.batch_size > self.n_envs * self.n_steps {
+        // Every size bounded before anything is allocated, the product without wrapping.
+        if self.n_envs > MAX_ENVS {
+            return bad("ppo.n_envs", &format!("{} is above the limit {MAX_ENVS}", self.n_envs));
+        }
+        let rollout = match self.n_envs.checked_mul(self.n_steps) {
+            Some(r) if r <= MAX_ROLLOUT => r,
+            _ => {
+                return bad(
+                    "ppo.n_steps",
+                    &format!(
+                        "n_envs·n_steps = {}·{} is above the limit {MAX_ROLLOUT}",
+                        self.n_envs, self.n_steps
+                    ),
+                )
+            }
+        };
+        if self.batch_size == 0 || self.batch_size > rollout {
             return bad("ppo.batch_size", "must be in 1..=n_envs·n_steps");
         }
-        if self.total_steps < self.n_envs * self.n_steps {
+        if self.total_steps < rollout {
             return bad("ppo.total_steps", "must be ≥ n_envs·n_steps (one rollout)");
+        }
+        if self.total_steps > MAX_TOTAL_STEPS {
+            return bad(
+                "ppo.total_steps",
+                &format!("{} is above the limit {MAX_TOTAL_STEPS}", self.total_steps),
+            );
         }
         if self.hidden.is_empty() || self.hidden.contains(&0) {
             return bad("ppo.hidden", "needs at least one hidden layer, all widths ≥ 1");
+        }
+        if self.hidden.len() > MAX_LAYERS || self.hidden.iter().any(|&w| w > MAX_WIDTH) {
+            return bad("ppo.hidden", &format!("at most {MAX_LAYERS} layers of at most {MAX_WIDTH} units"));
         }
         for (field, v, lo, hi) in [
             ("ppo.learning_rate", self.learning_rate, 0.0, 1.0),
