@@ -221,7 +221,8 @@ fn nan_metrics_are_recorded_in_the_row_and_resume() {
     use caev_harness::campaign::spec::Spec;
     let d = tmp("abuse-nan");
     let p = d.join("s.toml");
-    std::fs::write(&p, format!("{SPEC}[record]\nmetrics = [\"min:r_v\", \"max:r_v\", \"final:r_v\"]\n")).unwrap();
+    std::fs::write(&p, format!("{SPEC}[record]\nmetrics = [\"min:r_v\", \"max:r_v\", \"final:r_v\"]\n"))
+        .unwrap();
     let spec = Spec::load(&p).unwrap();
     let plan = Plan::new(&spec);
     let shard = caev_harness::campaign::plan::Shard { index: 0, count: 1 };

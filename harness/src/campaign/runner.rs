@@ -188,6 +188,9 @@ mod tests {
         assert!(over(MetricOp::Min, &[f64::NAN, 1.0]).is_nan());
         assert_eq!(over(MetricOp::Final, &xs), 3.0);
         assert!(over(MetricOp::Final, &[1.0, f64::NAN]).is_nan());
-        assert_eq!((over(MetricOp::Min, &[2.0, 1.0, 3.0]), over(MetricOp::Max, &[2.0, 1.0, 3.0])), (1.0, 3.0));
+        assert_eq!(
+            (over(MetricOp::Min, &[2.0, 1.0, 3.0]), over(MetricOp::Max, &[2.0, 1.0, 3.0])),
+            (1.0, 3.0)
+        );
     }
 }
