@@ -26,9 +26,7 @@ fn refused(what: &str, dir: &Path, args: &[&str], needle: &str) -> String {
     assert!(err.contains(needle), "{what}: `{needle}` not in: {err}");
     assert!(!err.contains("panicked"), "{what}: {err}");
     let line = err.lines().next().unwrap_or("");
-    for cause in ["(os error 2)"] {
-        assert!(line.matches(cause).count() <= 1, "{what}: the cause twice: {line}");
-    }
+    assert!(line.matches("(os error 2)").count() <= 1, "{what}: the cause twice: {line}");
     err
 }
 
