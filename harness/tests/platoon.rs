@@ -11,11 +11,20 @@ use caev_harness::ssp::{self, Connection, Connector, Kind, Package, System, Type
 mod common;
 use common::{caev, fmu, tmp};
 
+#[path = "platoon/attacks.rs"]
+mod attacks;
+
 fn platoon(n: usize, attack: (f64, f64)) -> Platoon {
     let mut followers = vec![Follower::default(); n];
     followers[0].delta_a = attack.0;
     followers[0].delta_i = attack.1;
-    Platoon { cycle: caev_core::leader::LeaderProfile::Us06, followers, stop_time: 60.0, step: 0.01 }
+    Platoon {
+        cycle: caev_core::leader::LeaderProfile::Us06,
+        followers,
+        stop_time: 60.0,
+        step: 0.01,
+        stop_and_go: None,
+    }
 }
 
 /// Write `sys` with the FMU into a package and open it with the master.

@@ -4,7 +4,7 @@ use super::system::{self, Follower, Platoon};
 use super::{figures, study};
 use crate::importer::{Fmu, VarType};
 use crate::modes;
-use crate::ssp::master::{Loaded, Options};
+use crate::ssp::master::{Loaded, Options, Source};
 use crate::ssp::Value;
 use anyhow::{bail, Context, Result};
 use caev_core::leader::LeaderProfile;
@@ -24,10 +24,18 @@ pub struct PlatoonArgs {
     /// The lead vehicle's drive cycle (or the constant leader).
     #[arg(long, default_value = "us06", ignore_case = true, value_parser = modes::value_parser(modes::built_in))]
     pub cycle: LeaderProfile,
-    /// Attack on follower I (repeatable): `I=DA,DI` (constant Δa [m/s²], ΔI [A] from t = 0) or
-    /// `I=FILE` (a scenario file whose attack profiles are steps from t = 0).
+    /// Attack on follower I (repeatable; several followers at once): `I=DA,DI[@T]` (constant
+    /// Δa [m/s²], ΔI [A]), `I=CH:V[,CH:V…][@T]` (constant values on any attack input, e.g.
+    /// `2=delta_w:1.5,delta_kp:0.5@30`: delta_a, delta_i, delta_w, delta_v, delta_kp, delta_kd,
+    /// delta_h, loss, delay) or `I=FILE` (a scenario file whose attack profiles are steps from
+    /// t = 0). The attack starts at T [s] (default 0): the same T on several followers is a
+    /// coordinated attack, different T a staggered one.
     #[arg(long = "attack")]
     pub attacks: Vec<String>,
+    /// Congestion: follower 1 follows a stop-and-go leader `V,P` (speed V·(1 − cos 2πt/P)/2 [m/s],
+    /// from standstill to V and back every P seconds) instead of --cycle.
+    #[arg(long = "stop-and-go")]
+    pub stop_and_go: Option<String>,
     /// Defender (repeatable): `MODE` for every follower, or `I=MODE` for follower I
     /// (off, baseline, oracle, ppo, ppo_paper).
     #[arg(long = "defender")]
@@ -96,28 +104,18 @@ pub fn platoon_from(args: &PlatoonArgs, fmu: &Fmu) -> Result<Platoon> {
     }
     for a in &args.attacks {
         let Some((i, what)) = a.split_once('=') else {
-            bail!("--attack `{a}`: expected I=DA,DI or I=FILE");
+            bail!("--attack `{a}`: expected I=DA,DI[@T], I=CH:V[,CH:V…][@T] or I=FILE");
         };
-        let i = follower_index(i, n, "--attack")?;
-        let (da, di) = match what.split_once(',') {
-            Some((x, y)) => {
-                let p = |v: &str, name: &str| -> Result<f64> {
-                    v.trim()
-                        .parse::<f64>()
-                        .ok()
-                        .filter(|x| x.is_finite())
-                        .with_context(|| format!("--attack `{a}`: {name} = `{v}` is not a finite number"))
-                };
-                (p(x, "Δa")?, p(y, "ΔI")?)
-            }
-            None => {
-                let sc = Scenario::load(Path::new(what))?;
-                system::constant_attack(&sc, what)?
-            }
-        };
-        followers[i - 1].delta_a = da;
-        followers[i - 1].delta_i = di;
+        let f = &mut followers[follower_index(i, n, "--attack")? - 1];
+        if !f.attack().is_empty() {
+            bail!(
+                "--attack `{a}`: follower {} is attacked twice (give all its channels in one --attack)",
+                i.trim()
+            );
+        }
+        parse_attack(a, what, f)?;
     }
+    let stop_and_go = args.stop_and_go.as_deref().map(parse_stop_and_go).transpose()?;
     for s in &args.sets {
         let Some((name, v)) = s.split_once('=') else { bail!("--set `{s}`: expected NAME=VALUE") };
         let var = fmu.variable(name.trim())?;
@@ -132,11 +130,91 @@ pub fn platoon_from(args: &PlatoonArgs, fmu: &Fmu) -> Result<Platoon> {
             f.params.push((name.trim().to_string(), value));
         }
     }
-    Ok(Platoon { cycle: args.cycle, followers, stop_time: args.stop_time, step: args.step })
+    Ok(Platoon { cycle: args.cycle, followers, stop_time: args.stop_time, step: args.step, stop_and_go })
 }
 
-/// Run a package with the master into `out` and print the summary; returns whether it completed.
-pub fn run_package(ssp_path: &Path, out: &Path, every: usize, serial: bool, signals: bool) -> Result<bool> {
+fn number(a: &str, name: &str, v: &str) -> Result<f64> {
+    v.trim()
+        .parse::<f64>()
+        .ok()
+        .filter(|x| x.is_finite())
+        .with_context(|| format!("--attack `{a}`: {name} = `{v}` is not a finite number"))
+}
+
+/// One `--attack` value after `I=` into follower `f`.
+fn parse_attack(a: &str, what: &str, f: &mut Follower) -> Result<()> {
+    let (what, onset) = match what.rsplit_once('@') {
+        Some((w, t)) => {
+            let t = number(a, "the onset", t)?;
+            if t < 0.0 {
+                bail!("--attack `{a}`: the onset {t} s must be ≥ 0");
+            }
+            (w, t)
+        }
+        None => (what, 0.0),
+    };
+    f.onset = onset;
+    if what.contains(':') {
+        for part in what.split(',') {
+            let Some((ch, v)) = part.split_once(':') else {
+                bail!("--attack `{a}`: `{part}` is not CH:V");
+            };
+            let Some(input) = system::attack_input(ch.trim()) else {
+                let names: Vec<&str> = caev_core::inputs::inputs()
+                    .iter()
+                    .filter_map(|i| i.name.strip_prefix("attack."))
+                    .collect();
+                bail!(
+                    "--attack `{a}`: `{}` is not an attack input (allowed: {})",
+                    ch.trim(),
+                    names.join(", ")
+                );
+            };
+            let v = number(a, input.name, v)?;
+            match input.name {
+                caev_core::inputs::DELTA_A => f.delta_a = v,
+                caev_core::inputs::DELTA_I => f.delta_i = v,
+                name => f.channels.push((name, v)),
+            }
+        }
+        return Ok(());
+    }
+    let (da, di) = match what.split_once(',') {
+        Some((x, y)) => (number(a, "Δa", x)?, number(a, "ΔI", y)?),
+        None if onset == 0.0 => {
+            let sc = Scenario::load(Path::new(what))?;
+            system::constant_attack(&sc, what)?
+        }
+        None => {
+            bail!("--attack `{a}`: a scenario file carries its own onsets (steps from t = 0 here); drop `@T`")
+        }
+    };
+    f.delta_a = da;
+    f.delta_i = di;
+    Ok(())
+}
+
+/// `--stop-and-go V,P`.
+fn parse_stop_and_go(s: &str) -> Result<system::StopAndGo> {
+    let bad = || format!("--stop-and-go `{s}`: expected V,P (top speed in (0, 60] m/s, period ≥ 1 s)");
+    let (v, p) = s.split_once(',').with_context(bad)?;
+    let (v, p): (f64, f64) = (v.trim().parse().with_context(bad)?, p.trim().parse().with_context(bad)?);
+    if !(v > 0.0 && v <= 60.0 && p >= 1.0 && p.is_finite()) {
+        bail!(bad());
+    }
+    Ok(system::StopAndGo { top_speed: v, period: p })
+}
+
+/// Run a package with the master into `out` (with the master's `sources`: [`Platoon::sources`])
+/// and print the summary; returns whether it completed.
+pub fn run_package(
+    ssp_path: &Path,
+    sources: &[Source],
+    out: &Path,
+    every: usize,
+    serial: bool,
+    signals: bool,
+) -> Result<bool> {
     let loaded = Loaded::open(ssp_path)?;
     let sys = &loaded.package.system;
     let opts = Options {
@@ -146,7 +224,7 @@ pub fn run_package(ssp_path: &Path, out: &Path, every: usize, serial: bool, sign
         parallel: !serial,
     };
     let t0 = std::time::Instant::now();
-    let run = study::run(&loaded, &opts, signals.then_some(out), every)?;
+    let run = study::run_driven(&loaded, &opts, sources, signals.then_some(out), every)?;
     let wall = t0.elapsed().as_secs_f64();
     std::fs::create_dir_all(out).with_context(|| format!("{}: cannot create", out.display()))?;
     let md = study::summary_markdown(&run);
@@ -183,19 +261,33 @@ pub fn main(args: &PlatoonArgs) -> Result<bool> {
         println!("\nstudy written to {} ({:.1} s)", p.display(), t0.elapsed().as_secs_f64());
         return Ok(true);
     }
-    let ssp_path = match &args.run {
-        Some(p) => p.clone(),
+    let (ssp_path, sources) = match &args.run {
+        Some(p) => (p.clone(), Vec::new()),
         None => {
             let fmu = Fmu::open(&args.fmu)?;
             let platoon = platoon_from(args, &fmu)?;
+            let sources = platoon.sources();
+            if args.write_only && !sources.is_empty() {
+                bail!(
+                    "--write-only: an attack with an onset after 0 and a stop-and-go leader are fed by the master \
+                     during the run; an SSP 1.0 package cannot carry them (give onsets of 0 and a --cycle)"
+                );
+            }
             let p = args.out.join("platoon.ssp");
             platoon.write_package(&args.fmu, &p)?;
             println!("wrote {}", p.display());
-            p
+            for s in &sources {
+                println!(
+                    "  fed by the master (not in the package): {}.{}",
+                    system::instance(s.component + 1),
+                    s.input
+                );
+            }
+            (p, sources)
         }
     };
     if args.write_only {
         return Ok(true);
     }
-    run_package(&ssp_path, &args.out, args.every, args.serial, !args.no_signals)
+    run_package(&ssp_path, &sources, &args.out, args.every, args.serial, !args.no_signals)
 }

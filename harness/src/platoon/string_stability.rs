@@ -56,8 +56,13 @@ pub fn run_case(
     let mut followers = vec![Follower { defender: mode, ..Follower::default() }; N];
     followers[0].delta_a = da;
     followers[0].delta_i = di;
-    let p =
-        Platoon { cycle: caev_core::leader::LeaderProfile::Us06, followers, stop_time: 600.0, step: 0.01 };
+    let p = Platoon {
+        cycle: caev_core::leader::LeaderProfile::Us06,
+        followers,
+        stop_time: 600.0,
+        step: 0.01,
+        stop_and_go: None,
+    };
     p.write_package(fmu_path, ssp)?;
     let loaded = Loaded::open(ssp)?;
     let opts = Options { start: 0.0, stop: 600.0, step: 0.01, parallel: true };

@@ -5,7 +5,7 @@
 
 use super::system::instance;
 use super::{io, Result};
-use crate::ssp::master::{self, Loaded, Options, Outcome};
+use crate::ssp::master::{self, Loaded, Options, Outcome, Source};
 use std::fmt::Write as _;
 use std::io::Write as _;
 use std::path::Path;
@@ -48,6 +48,18 @@ impl PlatoonRun {
 
 /// Run a loaded platoon; with `csv_dir`, write `follower<i>.csv` there (every `every`-th point).
 pub fn run(loaded: &Loaded, opts: &Options, csv_dir: Option<&Path>, every: usize) -> Result<PlatoonRun> {
+    run_driven(loaded, opts, &[], csv_dir, every)
+}
+
+/// [`run`] with the master's `sources` (later attack onsets, a stop-and-go leader:
+/// [`super::system::Platoon::sources`]).
+pub fn run_driven(
+    loaded: &Loaded,
+    opts: &Options,
+    sources: &[Source],
+    csv_dir: Option<&Path>,
+    every: usize,
+) -> Result<PlatoonRun> {
     let n = loaded.package.system.components.len();
     let every = every.max(1);
     let mut writers = Vec::new();
@@ -66,7 +78,7 @@ pub fn run(loaded: &Loaded, opts: &Options, csv_dir: Option<&Path>, every: usize
     let mut last = vec![[0.0f64; RECORD.len()]; n];
     let (mut t_s, mut e_s, mut d_s) = (Vec::new(), vec![Vec::new(); n], vec![Vec::new(); n]);
     let mut k = 0usize;
-    let outcome = master::run(loaded, opts, &RECORD, |t, frame| {
+    let outcome = master::run_driven(loaded, opts, sources, &RECORD, |t, frame| {
         let keep = k.is_multiple_of(every);
         for i in 0..n {
             let e = frame.get(i, E);

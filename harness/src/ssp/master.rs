@@ -189,16 +189,46 @@ pub fn run(
     loaded: &Loaded,
     opts: &Options,
     record: &[&str],
+    observe: impl FnMut(f64, &Frame) -> Result<()>,
+) -> Result<Outcome> {
+    run_driven(loaded, opts, &[], record, observe)
+}
+
+/// A time function the master feeds to an unconnected Real input of one component: the input
+/// holds `value(t_k)` during step k (and `value(t₀)` in initialisation), as a connection's
+/// input holds its source's output at t_k. This is not part of the package (SSP 1.0 has no
+/// signal source): the caller that builds the run supplies it.
+pub struct Source {
+    /// Component index (system order).
+    pub component: usize,
+    /// The input's variable name.
+    pub input: String,
+    pub value: Box<dyn Fn(f64) -> f64 + Send + Sync>,
+}
+
+/// [`run`] with `sources` driving inputs of the components.
+pub fn run_driven(
+    loaded: &Loaded,
+    opts: &Options,
+    sources: &[Source],
+    record: &[&str],
     mut observe: impl FnMut(f64, &Frame) -> Result<()>,
 ) -> Result<Outcome> {
     let n = steps(opts)?;
     let mut units = instantiate(loaded, record)?;
     let transfers = transfers(loaded, &units)?;
+    let driven = drive(loaded, sources, &mut units)?;
+    for &(s, u, p) in &driven {
+        units[u].in_vals[p] = (sources[s].value)(opts.start);
+    }
     initialise(loaded, opts, &mut units, &transfers)?;
     observe(opts.start, &Frame { units: &units })?;
     let min_len = (units.len() / (4 * rayon::current_num_threads().max(1))).max(1);
     for k in 0..n {
         let t = opts.start + k as f64 * opts.step;
+        for &(s, u, p) in &driven {
+            units[u].in_vals[p] = (sources[s].value)(t);
+        }
         let res = if opts.parallel && units.len() > 1 {
             units
                 .par_iter_mut()
@@ -222,6 +252,44 @@ pub fn run(
         u.slave.terminate()?;
     }
     Ok(Outcome { steps: n, end_time: opts.stop, error: None })
+}
+
+/// Each source's (source, unit, position in its in_vals): the input is added to the unit's
+/// inputs; it must be a Real input of the component's FMU that no connection ends at.
+fn drive(loaded: &Loaded, sources: &[Source], units: &mut [Unit<'_>]) -> Result<Vec<(usize, usize, usize)>> {
+    let sys = &loaded.package.system;
+    let mut driven = Vec::with_capacity(sources.len());
+    for (k, s) in sources.iter().enumerate() {
+        let c = sys.components.get(s.component).ok_or_else(|| {
+            SystemError::Invalid(format!(
+                "a driven input names component {} of a system of {}",
+                s.component,
+                sys.components.len()
+            ))
+        })?;
+        let v = loaded.fmu_of(s.component).variable(&s.input)?;
+        let input = matches!(v.causality, crate::importer::Causality::Input);
+        if v.kind != VarType::Real || !input {
+            return Err(SystemError::Invalid(format!(
+                "`{}` of `{}` is driven by the master, so it must be a Real input (it is {} {})",
+                s.input,
+                c.name,
+                var_type_name(v.kind),
+                causality_name(&v.causality)
+            )));
+        }
+        let u = &mut units[s.component];
+        if u.in_vrs.contains(&v.value_reference) {
+            return Err(SystemError::Invalid(format!(
+                "`{}` of `{}` is driven twice (by a connection or another source)",
+                s.input, c.name
+            )));
+        }
+        u.in_vrs.push(v.value_reference);
+        u.in_vals.push(0.0);
+        driven.push((k, s.component, u.in_vrs.len() - 1));
+    }
+    Ok(driven)
 }
 
 /// The number of communication steps, which must fill [start, stop] exactly.
