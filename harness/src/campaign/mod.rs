@@ -73,7 +73,7 @@ pub fn run_shard(fmu_path: &Path, spec: &spec::Spec, shard: Shard, out: &Path) -
     let log = results::Log::open(out, &plan, shard)?;
     let scenarios = plan.shard_len(shard);
     let skipped = log.done.lock().map(|d| d.len() as u64).unwrap_or(0);
-    let pb = indicatif::ProgressBar::new(scenarios);
+    let pb = crate::sweep::bar(scenarios, "campaign");
     pb.set_position(skipped);
     let t0 = std::time::Instant::now();
     let mut todo = plan.shard_indices(shard).filter(|&i| !log.is_done(i)).peekable();

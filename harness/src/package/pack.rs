@@ -138,6 +138,10 @@ fn toolchain(root: &Path, p: Platform) -> Result<Build, String> {
     let cargo = std::env::var_os("CARGO").unwrap_or_else(|| "cargo".into());
     let mut args: Vec<String> = ["build", "--release", "-p", "caev-fmu", "--lib"].map(String::from).to_vec();
     if Platform::host() == Some(p) {
+        // With the harness in the same selection, cargo resolves the features the harness's own
+        // build resolved (caev-core with `clap`, serde, nalgebra… as the harness uses them), so
+        // every dependency of the cdylib is already built: nothing is compiled a second time.
+        args.splice(2..2, ["-p".to_string(), "caev-harness".to_string()]);
         let lib = format!("{}secure_caev{}", std::env::consts::DLL_PREFIX, std::env::consts::DLL_SUFFIX);
         return Ok(Build { program: cargo, args, env: vec![], artifact: PathBuf::from("release").join(lib) });
     }

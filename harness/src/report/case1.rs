@@ -2,18 +2,19 @@
 //! and the figures of the vehicle, the battery, the residuals and u_RL.
 
 use super::traces::{metrics, panel, run};
-use super::Result;
+use super::{Result, Stages};
 use crate::importer::Fmu;
 use crate::plots;
 use crate::run::case1_attack;
 use crate::verify::crosscheck::Table;
 use caev_core::{DefenderMode, Params};
+use rayon::prelude::*;
 use std::fmt::Write as _;
 use std::path::Path;
 
 /// Run Case 1 with each defender, write its figures into `out`; returns the section.
-pub fn section(fmu: &Fmu, out: &Path, defenders: &[DefenderMode]) -> Result<String> {
-    let runs = runs(fmu, defenders)?;
+pub fn section(fmu: &Fmu, out: &Path, defenders: &[DefenderMode], stages: &Stages) -> Result<String> {
+    let runs = runs(fmu, defenders, stages)?;
     figures(out, &runs)?;
     let (da, di) = case1_attack();
     let dr = Params::default().cacc.dr;
@@ -40,16 +41,26 @@ pub fn section(fmu: &Fmu, out: &Path, defenders: &[DefenderMode]) -> Result<Stri
     Ok(md)
 }
 
-/// The nominal run and Case 1 with each defender, labelled.
-fn runs(fmu: &Fmu, defenders: &[DefenderMode]) -> Result<Vec<(String, Table)>> {
+/// The nominal run and Case 1 with each defender, labelled (run in parallel, in this order).
+fn runs(fmu: &Fmu, defenders: &[DefenderMode], stages: &Stages) -> Result<Vec<(String, Table)>> {
     let (da, di) = case1_attack();
-    let mut runs: Vec<(String, Table)> = vec![("nominal".into(), run(fmu, None, 0.0, 0.0, 600.0)?)];
+    let mut plan: Vec<(String, Option<DefenderMode>, f64, f64)> = vec![("nominal".into(), None, 0.0, 0.0)];
     for &d in defenders {
         let label =
             if d == DefenderMode::Off { "attack, no defender".to_string() } else { format!("attack + {d}") };
-        runs.push((label, run(fmu, Some(d), da, di, 600.0)?));
+        plan.push((label, Some(d), da, di));
     }
-    Ok(runs)
+    let pb = stages.runs(plan.len() as u64, "case 1");
+    let runs = plan
+        .into_par_iter()
+        .map(|(label, d, da, di)| {
+            let t = run(fmu, d, da, di, 600.0)?;
+            pb.inc(1);
+            Ok((label, t))
+        })
+        .collect::<Result<_>>();
+    pb.finish_and_clear();
+    runs
 }
 
 /// The first `seconds` of a recorded run.

@@ -2,8 +2,8 @@
 //! that move them, the closed form of a saturated canceller, Case 1 on the cycle + 5 m/s, and
 //! the figures of the paper's attack grids.
 
-use super::traces::{col, metrics, panel, run, trace};
-use super::{ReportError, Result};
+use super::traces::{col, metrics, panel, run, trace, RunMetrics};
+use super::{ReportError, Result, Stages};
 use crate::importer::Fmu;
 use crate::modes;
 use crate::plots;
@@ -11,6 +11,7 @@ use crate::run::{case1_attack, Criterion};
 use crate::sweep::{self, Channel, Settings};
 use crate::verify::crosscheck::Table;
 use caev_core::{param, DefenderMode, Params};
+use rayon::prelude::*;
 use std::fmt::Write as _;
 use std::path::Path;
 
@@ -39,9 +40,9 @@ pub fn variants() -> [(&'static str, Settings); 5] {
 }
 
 /// Run the study (sweeps into `out/sweep_<k>`, figures into `out`); returns the section.
-pub fn section(fmu_path: &Path, fmu: &Fmu, out: &Path, defenders: &[DefenderMode]) -> Result<String> {
+pub fn section(fmu_path: &Path, fmu: &Fmu, out: &Path, defenders: &[DefenderMode], stages: &Stages) -> Result<String> {
     let th_md = thresholds(fmu_path, fmu, out, defenders)?;
-    let case1_mod = case1_at_speed(fmu, defenders)?;
+    let case1_mod = case1_at_speed(fmu, defenders, stages)?;
     // u_RL and d for the paper's attack grids, with the strongest defender.
     let best = DefenderMode::Oracle;
     case2_figure(fmu, best, Channel::DeltaA, &out.join("case2_delta_a.png"))?;
@@ -95,17 +96,26 @@ fn thresholds(fmu_path: &Path, fmu: &Fmu, out: &Path, defenders: &[DefenderMode]
 }
 
 /// Case 1 in the "modified US06" reading (cycle + 5 m/s): a table row per defender.
-fn case1_at_speed(fmu: &Fmu, defenders: &[DefenderMode]) -> Result<String> {
+fn case1_at_speed(fmu: &Fmu, defenders: &[DefenderMode], stages: &Stages) -> Result<String> {
     let (da, di) = case1_attack();
     let dr = Params::default().cacc.dr;
     let mut md = String::from(
         "| defender | min(d − d_r) [m] | collision | max \\|e\\| [m] | peak \\|I\\| [A] |\n|---|---|---|---|---|\n",
     );
-    for &d in defenders {
-        let inputs = Table::attack_inputs(&[[0.0, da, di], [600.0, da, di]]);
-        let start =
-            vec![modes::start(param!(defender.mode), d)?, (param!(leader.initial_speed).to_string(), 5.0)];
-        let m = metrics(&trace(fmu, &start, &inputs, 600.0)?, dr);
+    let pb = stages.runs(defenders.len() as u64, "case 1 at cycle + 5 m/s");
+    let all: Vec<RunMetrics> = defenders
+        .par_iter()
+        .map(|&d| -> Result<RunMetrics> {
+            let inputs = Table::attack_inputs(&[[0.0, da, di], [600.0, da, di]]);
+            let start =
+                vec![modes::start(param!(defender.mode), d)?, (param!(leader.initial_speed).to_string(), 5.0)];
+            let m = metrics(&trace(fmu, &start, &inputs, 600.0)?, dr);
+            pb.inc(1);
+            Ok(m)
+        })
+        .collect::<Result<_>>()?;
+    pb.finish_and_clear();
+    for (d, m) in defenders.iter().zip(&all) {
         writeln!(
             md,
             "| {d} | {:.3} | {} | {:.3} | {:.2} |",
@@ -128,7 +138,7 @@ fn first_voltage(fmu: &Fmu) -> Result<f64> {
 pub fn case2_figure(fmu: &Fmu, defender: DefenderMode, ch: Channel, path: &Path) -> Result<()> {
     let traces: Vec<(String, Table)> = ch
         .paper_grid()
-        .iter()
+        .par_iter()
         .map(|&m| {
             let (da, di) = ch.inputs(m);
             run(fmu, Some(defender), da, di, 60.0).map(|t| (format!("{m} {}", ch.unit()), t))

@@ -2,14 +2,15 @@
 //! policies never trained or were validated on, each defender's metrics and regret to the
 //! oracle.
 
-use super::traces::{metrics, trace};
-use super::Result;
+use super::traces::{metrics, trace, RunMetrics};
+use super::{Result, Stages};
 use crate::importer::Fmu;
 use crate::modes;
 use crate::verify::crosscheck::Table;
 use crate::verify::golden;
 use caev_core::leader::LeaderProfile;
 use caev_core::{param, DefenderMode, Params};
+use rayon::prelude::*;
 use std::fmt::Write as _;
 
 /// The runs: (label, leader, attack inputs).
@@ -53,24 +54,34 @@ fn cases() -> Vec<(&'static str, LeaderProfile, Table)> {
 }
 
 /// The section's table (the heading and the prose are the report's).
-pub fn table(fmu: &Fmu, defenders: &[DefenderMode]) -> Result<String> {
+pub fn table(fmu: &Fmu, defenders: &[DefenderMode], stages: &Stages) -> Result<String> {
     let dr = Params::default().cacc.dr;
     let mut md = String::from(
         "| scenario | defender | min(d − d_r) [m] | max \\|e\\| [m] | \\|e\\| ≤ 1 m | paper reward | regret to oracle | peak \\|I\\| [A] |\n|---|---|---|---|---|---|---|---|\n",
     );
-    for (label, profile, inputs) in &cases() {
-        let mut rows = Vec::new();
-        for &d in defenders {
+    let cases = cases();
+    let pb = stages.runs((cases.len() * defenders.len()) as u64, "generalisation");
+    // Every (case, defender) run in parallel; the table in the cases' and defenders' order.
+    let plan: Vec<(usize, DefenderMode)> =
+        (0..cases.len()).flat_map(|c| defenders.iter().map(move |&d| (c, d))).collect();
+    let all: Vec<(DefenderMode, RunMetrics)> = plan
+        .par_iter()
+        .map(|&(c, d)| -> Result<(DefenderMode, RunMetrics)> {
+            let (_, profile, inputs) = &cases[c];
             let start = vec![
                 modes::start(param!(defender.mode), d)?,
                 modes::start(param!(leader.profile), *profile)?,
             ];
             let t = trace(fmu, &start, inputs, 600.0)?;
-            rows.push((d, metrics(&t, dr)));
-        }
+            pb.inc(1);
+            Ok((d, metrics(&t, dr)))
+        })
+        .collect::<Result<_>>()?;
+    pb.finish_and_clear();
+    for ((label, _, _), rows) in cases.iter().zip(all.chunks(defenders.len().max(1))) {
         let oracle =
             rows.iter().find(|(d, _)| *d == DefenderMode::Oracle).map_or(f64::NAN, |(_, m)| m.reward);
-        for (d, m) in &rows {
+        for (d, m) in rows {
             writeln!(
                 md,
                 "| {label} | {d} | {:.3} | {:.3} | {:.1} % | {:.0} | {:.0} | {:.2} |",

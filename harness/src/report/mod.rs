@@ -10,9 +10,11 @@ pub mod generalisation;
 pub mod onset_map;
 pub mod robustness;
 pub mod safe_maps;
+pub mod stages;
 pub mod traces;
 
 pub use case2::case2_figure;
+pub use stages::{Stages, Study};
 
 use crate::error::{At, IoError};
 use crate::importer::{Fmu, ImportError};
@@ -62,40 +64,57 @@ pub const DEFENDERS: [DefenderMode; 5] = [
     DefenderMode::Oracle,
 ];
 
-/// Everything `caev reproduce` writes into `out`: each section's runs, figures and tables,
-/// then `report.md` (maps on a `map_grid` × `map_grid` grid; 0 skips them).
-pub fn reproduce(fmu_path: &Path, out: &Path, map_grid: usize) -> Result<()> {
+/// Everything `caev reproduce` writes into `out`: each selected study's runs, figures and
+/// tables, then `report.md` with their sections (maps on a `map_grid` × `map_grid` grid; 0
+/// skips them).
+pub fn reproduce(fmu_path: &Path, out: &Path, map_grid: usize, only: &[Study]) -> Result<()> {
     std::fs::create_dir_all(out).at(out, "cannot create")?;
     let fmu = Fmu::open(fmu_path)?;
-    let defenders = DEFENDERS;
-    let case1 = case1::section(&fmu, out, &defenders)?;
-    let case2 = case2::section(fmu_path, &fmu, out, &defenders)?;
-    let general = generalisation::table(&fmu, &defenders)?;
-    let robust = robustness::section(&fmu, &defenders, &case2::variants())?;
-    let onset = onset_map::section(fmu_path, out, &defenders)?;
-    let maps = safe_maps::section(fmu_path, out, &defenders, map_grid)?;
-    let platoon = crate::platoon::string_stability::section(fmu_path, out)?;
-    let references = Path::new(env!("CARGO_MANIFEST_DIR")).join("../tests/reference");
-    let claims = claims::claims_markdown(&fmu, &references)?;
+    let selected: Vec<Study> = Study::ALL.into_iter().filter(|s| only.is_empty() || only.contains(s)).collect();
+    let mut stages = Stages::new(&selected);
+    let mut sections = Vec::new();
+    for &s in &selected {
+        stages.begin(s);
+        sections.push(study(s, fmu_path, &fmu, out, map_grid, &stages)?);
+        stages.end(s);
+    }
+    stages.finish();
     let mut md = String::from("# Secure CAEV — reproduction of the paper's case studies through the FMU\n\n");
     writeln!(
         md,
         "FMU: `{}`. Every run below went through the FMU file (the harness's Rust importer, over `libloading`).\n",
         fmu_path.canonicalize().unwrap_or_else(|_| fmu_path.to_path_buf()).display()
     )?;
-    md += &case1;
-    md += &case2;
-    md += "## Generalisation: attacks and leaders the PPO policy never trained on\n\n";
-    md += "These 600-s runs are not in any training or validation set (those are 30-s windows at random points of the \
-           cycles); regret is the paper reward's shortfall from the oracle on the same run (0 = as good as the oracle).\n\n";
-    md += &general;
-    md += "\n";
-    md += &robust;
-    md += "## Where in the drive cycle an attack hurts (campaign: onset × Δa)\n\n";
-    md += &onset;
-    md += &maps;
-    md += &platoon;
-    md += &claims;
+    for section in &sections {
+        md += section;
+    }
     std::fs::write(out.join("report.md"), md).at(out, "write failed")?;
     Ok(())
+}
+
+/// One study's section of the report (its runs, figures and files written into `out`).
+fn study(s: Study, fmu_path: &Path, fmu: &Fmu, out: &Path, map_grid: usize, stages: &Stages) -> Result<String> {
+    let defenders = &DEFENDERS;
+    Ok(match s {
+        Study::Case1 => case1::section(fmu, out, defenders, stages)?,
+        Study::Case2 => case2::section(fmu_path, fmu, out, defenders, stages)?,
+        Study::Generalisation => {
+            let mut md = String::from("## Generalisation: attacks and leaders the PPO policy never trained on\n\n");
+            md += "These 600-s runs are not in any training or validation set (those are 30-s windows at random points of the \
+                   cycles); regret is the paper reward's shortfall from the oracle on the same run (0 = as good as the oracle).\n\n";
+            md += &generalisation::table(fmu, defenders, stages)?;
+            md + "\n"
+        }
+        Study::Robustness => robustness::section(fmu, defenders, &case2::variants(), stages)?,
+        Study::OnsetMap => {
+            "## Where in the drive cycle an attack hurts (campaign: onset × Δa)\n\n".to_string()
+                + &onset_map::section(fmu_path, out, defenders)?
+        }
+        Study::SafeMaps => safe_maps::section(fmu_path, out, defenders, map_grid)?,
+        Study::Platoon => crate::platoon::string_stability::section(fmu_path, out)?,
+        Study::Claims => {
+            let references = Path::new(env!("CARGO_MANIFEST_DIR")).join("../tests/reference");
+            claims::claims_markdown(fmu, &references)?
+        }
+    })
 }

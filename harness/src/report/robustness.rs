@@ -6,6 +6,7 @@
 //! §12.3); they enter the FMU as its `noise.<channel>.sigma`
 //! parameters. The PPO defender is the policy embedded in the FMU (trained without noise).
 
+use super::Stages;
 use crate::importer::{Fmu, ImportError};
 use crate::run;
 use crate::sweep::{bisect, Channel, Settings};
@@ -159,7 +160,12 @@ type Summary<'a> = dyn Fn(&[(f64, f64)]) -> f64 + 'a;
 
 /// The robustness section of `out/reproduce/report.md`: the noise model, the attack-free
 /// residuals, Case 1 and the Case-2 thresholds of each setting in `variants` under noise.
-pub fn section(fmu: &Fmu, defenders: &[DefenderMode], variants: &[(&str, Settings)]) -> Result<String> {
+pub fn section(
+    fmu: &Fmu,
+    defenders: &[DefenderMode],
+    variants: &[(&str, Settings)],
+    stages: &Stages,
+) -> Result<String> {
     let mut md = String::from("## Robustness to measurement noise\n\n");
     writeln!(
         md,
@@ -172,7 +178,7 @@ pub fn section(fmu: &Fmu, defenders: &[DefenderMode], variants: &[(&str, Setting
     )?;
     md += &residuals(fmu)?;
     md += &case1(fmu, defenders)?;
-    md += &case2(fmu, defenders, variants)?;
+    md += &case2(fmu, defenders, variants, stages)?;
     Ok(md)
 }
 
@@ -231,15 +237,21 @@ fn case1(fmu: &Fmu, defenders: &[DefenderMode]) -> Result<String> {
     let mut md = format!("### Case 1 (Δa = +{da} m/s², ΔI = −{} A from t = 0, US06)\n\n", -di);
     md += "| defender | noise | min(d − d_r) [m] | max \\|e\\| [m] | time d < d_r [s] |\n|---|---|---|---|---|\n";
     let base = Settings::default();
+    let plan: Vec<(DefenderMode, usize, i32)> = defenders
+        .iter()
+        .flat_map(|&d| (0..LEVELS.len()).flat_map(move |l| seeds_of(LEVELS[l].1).iter().map(move |&s| (d, l, s))))
+        .collect();
+    let all: Vec<Outcome> = plan
+        .par_iter()
+        .map(|&(d, l, seed)| {
+            run(fmu, &base, d, (da, di), Noise { k: LEVELS[l].1, seed }, false, |_, _| {})
+                .map_err(RobustnessError::from)
+        })
+        .collect::<Result<_>>()?;
     for &d in defenders {
-        for (label, k) in LEVELS {
-            let outs: Vec<Outcome> = seeds_of(k)
-                .par_iter()
-                .map(|&seed| {
-                    run(fmu, &base, d, (da, di), Noise { k, seed }, false, |_, _| {})
-                        .map_err(RobustnessError::from)
-                })
-                .collect::<Result<_>>()?;
+        for (l, (label, _)) in LEVELS.iter().enumerate() {
+            let outs: Vec<Outcome> =
+                plan.iter().zip(&all).filter(|((pd, pl, _), _)| (*pd, *pl) == (d, l)).map(|(_, &o)| o).collect();
             let f = |g: &dyn Fn(&Outcome) -> f64| outs.iter().map(g).collect::<Vec<f64>>();
             writeln!(
                 md,
@@ -253,11 +265,41 @@ fn case1(fmu: &Fmu, defenders: &[DefenderMode]) -> Result<String> {
     Ok(md)
 }
 
-/// The Case-2 thresholds under noise, per setting, defender, channel and level.
-fn case2(fmu: &Fmu, defenders: &[DefenderMode], variants: &[(&str, Settings)]) -> Result<String> {
+/// The Case-2 thresholds under noise, per setting, defender, channel and level: every
+/// bisection (one per seed) in parallel, the tables in order.
+fn case2(fmu: &Fmu, defenders: &[DefenderMode], variants: &[(&str, Settings)], stages: &Stages) -> Result<String> {
+    let mut plan = Vec::new();
+    for (v, _) in variants.iter().enumerate() {
+        for &d in defenders {
+            for ch in [Channel::DeltaA, Channel::DeltaI] {
+                for (l, (_, k)) in LEVELS.iter().enumerate() {
+                    for &seed in seeds_of(*k) {
+                        plan.push((v, d, ch, l, seed));
+                    }
+                }
+            }
+        }
+    }
+    let pb = stages.runs(plan.len() as u64, "noisy thresholds (bisections)");
+    let th: Vec<f64> = plan
+        .par_iter()
+        .map(|&(v, d, ch, l, seed)| {
+            let t = threshold(fmu, d, ch, &variants[v].1, LEVELS[l].1, seed);
+            pb.inc(1);
+            t
+        })
+        .collect::<Result<_>>()?;
+    pb.finish_and_clear();
+    let of = |v: usize, d: DefenderMode, ch: Channel, l: usize| -> Vec<f64> {
+        plan.iter()
+            .zip(&th)
+            .filter(|((pv, pd, pc, pl, _), _)| (*pv, *pd, *pc, *pl) == (v, d, ch, l))
+            .map(|(_, &t)| t)
+            .collect()
+    };
     let mut md = String::new();
     writeln!(md, "\n### Case 2 thresholds under noise (bisection to {TOL})\n")?;
-    for (vlabel, s) in variants {
+    for (v, (vlabel, _)) in variants.iter().enumerate() {
         writeln!(
             md,
             "#### {vlabel}\n\n| defender | channel | {} |\n|---|---|---|---|---|",
@@ -265,14 +307,7 @@ fn case2(fmu: &Fmu, defenders: &[DefenderMode], variants: &[(&str, Settings)]) -
         )?;
         for &d in defenders {
             for ch in [Channel::DeltaA, Channel::DeltaI] {
-                let mut cells = Vec::new();
-                for (_, k) in LEVELS {
-                    let th: Vec<f64> = seeds_of(k)
-                        .par_iter()
-                        .map(|&seed| threshold(fmu, d, ch, s, k, seed))
-                        .collect::<Result<_>>()?;
-                    cells.push(cell(&th, 2));
-                }
+                let cells: Vec<String> = (0..LEVELS.len()).map(|l| cell(&of(v, d, ch, l), 2)).collect();
                 writeln!(md, "| {d} | {} [{}] | {} |", ch.name(), ch.unit(), cells.join(" | "))?;
             }
         }

@@ -54,7 +54,7 @@ pub enum SweepError {
 type Result<T, E = SweepError> = std::result::Result<T, E>;
 
 /// The progress bar of a sweep or map.
-fn bar(len: u64, what: &str) -> ProgressBar {
+pub(crate) fn bar(len: u64, what: &str) -> ProgressBar {
     let pb = ProgressBar::new(len);
     if let Ok(style) = ProgressStyle::with_template("{msg} [{bar:30}] {pos}/{len} runs, {per_sec}, ETA {eta}")
     {
