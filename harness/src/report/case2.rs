@@ -40,7 +40,13 @@ pub fn variants() -> [(&'static str, Settings); 5] {
 }
 
 /// Run the study (sweeps into `out/sweep_<k>`, figures into `out`); returns the section.
-pub fn section(fmu_path: &Path, fmu: &Fmu, out: &Path, defenders: &[DefenderMode], stages: &Stages) -> Result<String> {
+pub fn section(
+    fmu_path: &Path,
+    fmu: &Fmu,
+    out: &Path,
+    defenders: &[DefenderMode],
+    stages: &Stages,
+) -> Result<String> {
     let th_md = thresholds(fmu_path, fmu, out, defenders)?;
     let case1_mod = case1_at_speed(fmu, defenders, stages)?;
     // u_RL and d for the paper's attack grids, with the strongest defender.
@@ -107,8 +113,10 @@ fn case1_at_speed(fmu: &Fmu, defenders: &[DefenderMode], stages: &Stages) -> Res
         .par_iter()
         .map(|&d| -> Result<RunMetrics> {
             let inputs = Table::attack_inputs(&[[0.0, da, di], [600.0, da, di]]);
-            let start =
-                vec![modes::start(param!(defender.mode), d)?, (param!(leader.initial_speed).to_string(), 5.0)];
+            let start = vec![
+                modes::start(param!(defender.mode), d)?,
+                (param!(leader.initial_speed).to_string(), 5.0),
+            ];
             let m = metrics(&trace(fmu, &start, &inputs, 600.0)?, dr);
             pb.inc(1);
             Ok(m)

@@ -70,7 +70,8 @@ pub const DEFENDERS: [DefenderMode; 5] = [
 pub fn reproduce(fmu_path: &Path, out: &Path, map_grid: usize, only: &[Study]) -> Result<()> {
     std::fs::create_dir_all(out).at(out, "cannot create")?;
     let fmu = Fmu::open(fmu_path)?;
-    let selected: Vec<Study> = Study::ALL.into_iter().filter(|s| only.is_empty() || only.contains(s)).collect();
+    let selected: Vec<Study> =
+        Study::ALL.into_iter().filter(|s| only.is_empty() || only.contains(s)).collect();
     let mut stages = Stages::new(&selected);
     let mut sections = Vec::new();
     for &s in &selected {
@@ -93,13 +94,21 @@ pub fn reproduce(fmu_path: &Path, out: &Path, map_grid: usize, only: &[Study]) -
 }
 
 /// One study's section of the report (its runs, figures and files written into `out`).
-fn study(s: Study, fmu_path: &Path, fmu: &Fmu, out: &Path, map_grid: usize, stages: &Stages) -> Result<String> {
+fn study(
+    s: Study,
+    fmu_path: &Path,
+    fmu: &Fmu,
+    out: &Path,
+    map_grid: usize,
+    stages: &Stages,
+) -> Result<String> {
     let defenders = &DEFENDERS;
     Ok(match s {
         Study::Case1 => case1::section(fmu, out, defenders, stages)?,
         Study::Case2 => case2::section(fmu_path, fmu, out, defenders, stages)?,
         Study::Generalisation => {
-            let mut md = String::from("## Generalisation: attacks and leaders the PPO policy never trained on\n\n");
+            let mut md =
+                String::from("## Generalisation: attacks and leaders the PPO policy never trained on\n\n");
             md += "These 600-s runs are not in any training or validation set (those are 30-s windows at random points of the \
                    cycles); regret is the paper reward's shortfall from the oracle on the same run (0 = as good as the oracle).\n\n";
             md += &generalisation::table(fmu, defenders, stages)?;

@@ -239,7 +239,9 @@ fn case1(fmu: &Fmu, defenders: &[DefenderMode]) -> Result<String> {
     let base = Settings::default();
     let plan: Vec<(DefenderMode, usize, i32)> = defenders
         .iter()
-        .flat_map(|&d| (0..LEVELS.len()).flat_map(move |l| seeds_of(LEVELS[l].1).iter().map(move |&s| (d, l, s))))
+        .flat_map(|&d| {
+            (0..LEVELS.len()).flat_map(move |l| seeds_of(LEVELS[l].1).iter().map(move |&s| (d, l, s)))
+        })
         .collect();
     let all: Vec<Outcome> = plan
         .par_iter()
@@ -250,8 +252,12 @@ fn case1(fmu: &Fmu, defenders: &[DefenderMode]) -> Result<String> {
         .collect::<Result<_>>()?;
     for &d in defenders {
         for (l, (label, _)) in LEVELS.iter().enumerate() {
-            let outs: Vec<Outcome> =
-                plan.iter().zip(&all).filter(|((pd, pl, _), _)| (*pd, *pl) == (d, l)).map(|(_, &o)| o).collect();
+            let outs: Vec<Outcome> = plan
+                .iter()
+                .zip(&all)
+                .filter(|((pd, pl, _), _)| (*pd, *pl) == (d, l))
+                .map(|(_, &o)| o)
+                .collect();
             let f = |g: &dyn Fn(&Outcome) -> f64| outs.iter().map(g).collect::<Vec<f64>>();
             writeln!(
                 md,
@@ -267,7 +273,12 @@ fn case1(fmu: &Fmu, defenders: &[DefenderMode]) -> Result<String> {
 
 /// The Case-2 thresholds under noise, per setting, defender, channel and level: every
 /// bisection (one per seed) in parallel, the tables in order.
-fn case2(fmu: &Fmu, defenders: &[DefenderMode], variants: &[(&str, Settings)], stages: &Stages) -> Result<String> {
+fn case2(
+    fmu: &Fmu,
+    defenders: &[DefenderMode],
+    variants: &[(&str, Settings)],
+    stages: &Stages,
+) -> Result<String> {
     let mut plan = Vec::new();
     for (v, _) in variants.iter().enumerate() {
         for &d in defenders {
