@@ -14,7 +14,7 @@ use crate::enumeration::Enumeration;
 use crate::error::{check, ParamError, Range};
 use crate::leader::LeaderProfile;
 use crate::link::Fallback;
-use crate::model::WindowPolicy;
+use crate::model::{WindowPolicy, MAX_INTERNAL_STEP, MIN_INTERNAL_STEP};
 use crate::noise::MAX_SEED;
 use crate::Params;
 use std::sync::LazyLock;
@@ -216,7 +216,7 @@ fn table() -> Vec<Parameter> {
         real!(residual.lambda, "1/s", NON_NEGATIVE, "Motion-estimator pole lambda (0 selects 1/tau)"),
         real!(residual.observer_gain, "1/(V.s)", NON_NEGATIVE, "Battery-observer voltage-injection gain"),
         enumeration!(defender.mode, DefenderMode, "Defender").tunable(),
-        real!(defender.sample_time, "s", POSITIVE, "Agent sample time T_s"),
+        real!(defender.sample_time, "s", Range::at_least(MIN_INTERNAL_STEP), "Agent sample time T_s"),
         real!(defender.a_min, "m/s2", Range::non_positive(), "Lower action bound a_min of u_RL").tunable(),
         real!(defender.a_max, "m/s2", NON_NEGATIVE, "Upper action bound a_max of u_RL").tunable(),
         Parameter {
@@ -243,7 +243,7 @@ fn table() -> Vec<Parameter> {
         real!(noise.voltage.bias, "V", FINITE, "Measurement noise: constant bias on the terminal voltage V"),
         real!(noise.current.sigma, "A", NON_NEGATIVE, "Measurement noise: standard deviation on the current sensor (observer input)"),
         real!(noise.current.bias, "A", FINITE, "Measurement noise: constant bias on the current sensor (observer input)"),
-        real!(solver.internal_step, "s", Range::left_open(0.0, 1.0), "Internal RK4 step (independent of the communication step)"),
+        real!(solver.internal_step, "s", Range::closed(MIN_INTERNAL_STEP, MAX_INTERNAL_STEP), "Internal RK4 step (independent of the communication step)"),
         enumeration!(solver.voltage_window, WindowPolicy, "When V leaves [v_min, v_max]"),
         real!(link.packet_period, "s", Range::closed(1e-3, 60.0), "Period of the V2V packet slots (where jamming can lose a packet)"),
         enumeration!(link.fallback, Fallback, "What the controller does while packets are lost"),
@@ -267,6 +267,22 @@ fn table() -> Vec<Parameter> {
         real!(nominal.contact_resistance, "Ohm", NON_NEGATIVE, "Defender's model: film resistance of the battery observer's cell (default = the plant's default; raise the plant's for an aged cell)"),
         real!(nominal.temperature, "K", POSITIVE, "Defender's model: temperature of the battery observer's cell (default = the plant's default)"),
     ]
+}
+
+/// The name of the parameter at a field path of [`Params`], checked at compile time:
+/// `param!(defender.mode)` is `"defender.mode"`, the `stringify!` of the path that the table
+/// above uses as the parameter's name; a path that is not a field of [`Params`] does not
+/// compile. Callers outside the core (the harness, the tests) name parameters with it instead
+/// of spelling the string.
+#[macro_export]
+macro_rules! param {
+    ($($field:ident).+) => {{
+        #[allow(dead_code)]
+        fn field_exists(p: &$crate::Params) {
+            let _ = &p.$($field).+;
+        }
+        stringify!($($field).+)
+    }};
 }
 
 #[cfg(test)]
@@ -324,6 +340,21 @@ mod tests {
         }
         assert!(mode.description.contains(&DefenderMode::codes_text()));
         assert!(!mode.description.contains("policy:"), "uncoded variants are not listed");
+    }
+
+    #[test]
+    fn param_names_the_table_entry_of_a_field_path() {
+        for name in [
+            crate::param!(defender.mode),
+            crate::param!(leader.time_offset),
+            crate::param!(battery.anode.radius),
+            crate::param!(noise.gap.sigma),
+            crate::param!(noise.seed),
+            crate::param!(battery.shells),
+        ] {
+            assert!(by_name(name).is_some(), "{name}");
+        }
+        assert_eq!(crate::param!(cacc.dr), "cacc.dr");
     }
 
     #[test]

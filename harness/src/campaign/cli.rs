@@ -71,10 +71,9 @@ pub fn main(args: &Args) -> Result<()> {
                 });
                 println!("{v}");
             } else {
-                let names =
-                    ["defender", "leader", "time_offset", "kind", "onset", "end", "delta_a", "delta_i"];
+                let names = super::spec::AXES.iter().map(|a| a.name);
                 let mut axes: Vec<String> =
-                    names.iter().zip(sp.axis_lengths()).map(|(n, l)| format!("{n} {l}")).collect();
+                    names.zip(sp.axis_lengths()).map(|(n, l)| format!("{n} {l}")).collect();
                 axes.extend(sp.params.iter().map(|p| format!("{} {}", p.0, p.1.len())));
                 println!("{}: {} scenarios ({})", spec.display(), plan.total, axes.join(" × "));
                 println!(
@@ -87,6 +86,9 @@ pub fn main(args: &Args) -> Result<()> {
             }
         }
         Cmd::Run { spec, shard, out, fmu, threads } => {
+            if let Some(t) = threads {
+                crate::limits::check_threads("--threads", *t).map_err(anyhow::Error::msg)?;
+            }
             let sp = Spec::load(spec)?;
             let sh = match shard {
                 Some(s) => Shard::parse(s)?,
@@ -94,7 +96,6 @@ pub fn main(args: &Args) -> Result<()> {
             };
             let go = || super::run_shard(fmu, &sp, sh, out);
             let sum = match threads {
-                Some(0) => anyhow::bail!("--threads 0: needs at least 1"),
                 Some(t) => rayon::ThreadPoolBuilder::new()
                     .num_threads(*t)
                     .build()

@@ -1,10 +1,13 @@
-//! Attack campaigns: a scenario space given by a TOML spec ([`spec`]), planned into stably keyed
-//! scenarios and shards ([`plan`]), run through the FMU with rayon inside a shard ([`runner`]),
+//! Attack campaigns: a scenario space given by a spec ([`spec`], with its axes; read from TOML by
+//! `parse.rs`), planned into stably keyed scenarios and shards ([`plan`]), run through the FMU
+//! with rayon inside a shard ([`runner`], over the harness's one attacked run),
 //! written one row per scenario with resume and a bitwise merge ([`results`]). `caev campaign`
 //! ([`cli`]) is the command line; `harness/python/secure_caev/ray_driver.py` fans the shards
 //! out on Ray.
 
 pub mod cli;
+pub mod identity;
+mod parse;
 pub mod plan;
 pub mod results;
 pub mod runner;
@@ -69,9 +72,10 @@ pub fn run_shard(fmu_path: &Path, spec: &spec::Spec, shard: Shard, out: &Path) -
     // loads and relocates it again (~25 page faults and an openat per scenario, measured).
     let _keep_loaded = fmu.instantiate("campaign-keep-loaded", false)?;
     let log = results::Log::open(out, &plan, shard)?;
+    identity::check_or_write(out, shard, &fmu)?;
     let scenarios = plan.shard_len(shard);
     let skipped = log.done.lock().map(|d| d.len() as u64).unwrap_or(0);
-    let pb = indicatif::ProgressBar::new(scenarios);
+    let pb = crate::sweep::bar(scenarios, "campaign");
     pb.set_position(skipped);
     let t0 = std::time::Instant::now();
     let mut todo = plan.shard_indices(shard).filter(|&i| !log.is_done(i)).peekable();

@@ -18,8 +18,7 @@
 //!   some episodes attack one channel only and some are nominal.
 
 pub use crate::config::{CaevEnvConfig, StructureSpec};
-pub use crate::episodes::EpisodeSpec;
-use crate::episodes::{self, reward};
+use crate::episodes::{self, reward, EpisodeSpec, Source};
 use crate::ppo::{Env, StepResult};
 use crate::rng::Stream;
 use caev_core::policy::{compose, quiet_action, Base, Structure};
@@ -57,14 +56,6 @@ impl Defender for SharedAction {
     fn quiet_action(&self, o: &Observation) -> Option<f64> {
         Some(quiet_action(self.structure, o))
     }
-}
-
-/// Where episodes come from.
-#[derive(Debug, Clone)]
-enum Source {
-    Random(Box<Stream>),
-    /// Fixed list, played in order (cyclically).
-    Fixed(Vec<EpisodeSpec>, usize),
 }
 
 /// The CAEV environment. With `builtin = Some(mode)` the core's own defender acts and the
@@ -162,29 +153,8 @@ impl CaevEnv {
         }
     }
 
-    /// The deterministic evaluation set ([`episodes::evaluation_specs`]).
-    pub fn evaluation_specs() -> Vec<EpisodeSpec> {
-        episodes::evaluation_specs()
-    }
-
-    /// The validation set ([`episodes::validation_set`]).
-    pub fn validation_specs(cfg: &CaevEnvConfig, n: usize) -> Vec<EpisodeSpec> {
-        episodes::validation_set(cfg, n)
-    }
-
     fn draw(&mut self) -> EpisodeSpec {
-        match &mut self.source {
-            Source::Fixed(list, k) => {
-                // An empty list plays nominal episodes.
-                let s = list
-                    .get(*k % list.len().max(1))
-                    .cloned()
-                    .unwrap_or(EpisodeSpec::steps(0.0, 0.0, 0.0, 0.0));
-                *k += 1;
-                s
-            }
-            Source::Random(rng) => episodes::draw_episode(rng, &self.cfg),
-        }
+        self.source.next(&self.cfg)
     }
 
     /// What identifies the model an episode needs (all but the attack, which is an input).
@@ -397,7 +367,7 @@ mod tests {
     fn incremental_structure_integrates_and_saturates() {
         let cfg = CaevEnvConfig {
             episode_steps: 40,
-            structure: "incremental-odd".into(),
+            structure: Structure::IncrementalOdd,
             observation: vec!["r_v".into(), "u_prev".into()],
             ..Default::default()
         };
@@ -451,14 +421,14 @@ mod tests {
     fn env_and_deployed_policy_agree_bitwise() {
         let cfg = CaevEnvConfig {
             episode_steps: 200,
-            structure: "incremental-odd".into(),
-            base: "baseline".into(),
+            structure: Structure::IncrementalOdd,
+            base: Base::Baseline,
             observation: vec!["e".into(), "r_v".into(), "r_v_prev".into(), "u_prev".into()],
             ..Default::default()
         };
         let mut rng = Stream::new(4, StreamId::Init);
         let ppo = crate::PpoConfig { hidden: vec![8, 8], ..Default::default() };
-        let mut agent = crate::ppo::Agent::new(4, 10.0, &ppo, &mut rng);
+        let mut agent = crate::agent::Agent::new(4, 10.0, &ppo, &mut rng);
         agent.actor.w[2].apply(|w| *w *= 30.0);
         agent.mirror = vec![false, true, true, false];
         agent.clip = false;
@@ -501,89 +471,11 @@ mod tests {
         }
     }
 
-    #[test]
-    fn random_episodes_follow_the_distribution() {
-        let cfg = CaevEnvConfig::default();
-        let mut env = CaevEnv::new(cfg.clone(), Params::default(), Stream::new(3, StreamId::Env));
-        let n = 2000;
-        let (mut nominal, mut zero_onset) = (0, 0);
-        for _ in 0..n {
-            let s = env.draw();
-            let (da, di) = s.attack.value(1e9);
-            assert!(da.abs() <= cfg.delta_a_max && di.abs() <= cfg.delta_i_max);
-            let onset = match s.attack.delta_a.first().or(s.attack.delta_i.first()) {
-                Some(Profile::Step { onset, .. }) => *onset,
-                None => 0.0,
-                Some(p) => panic!("only steps by default: {p:?}"),
-            };
-            assert!((0.0..=cfg.onset_max + 1e-9).contains(&onset));
-            let grid = onset / cfg.sample_time;
-            assert!((grid - grid.round()).abs() < 1e-9);
-            nominal += s.is_nominal() as usize;
-            zero_onset += (onset == 0.0 && !s.is_nominal()) as usize;
-        }
-        let f = nominal as f64 / n as f64;
-        assert!((f - 0.1).abs() < 0.03, "nominal fraction {f}");
-        let f = zero_onset as f64 / (n - nominal) as f64;
-        assert!((f - 0.3).abs() < 0.04, "zero-onset fraction {f}");
-    }
-
-    /// The recommended distribution covers what the report tests: all three cycles, starts
-    /// anywhere (stops and cruise), every profile kind, magnitudes beyond the action bound of
-    /// both signs, attacks that end, nominal episodes.
-    #[test]
-    fn recommended_distribution_covers_the_tested_cases() {
-        let cfg = crate::TrainConfig::recommended().env;
-        let mut env = CaevEnv::new(cfg.clone(), Params::default(), Stream::new(5, StreamId::Env));
-        let mut leaders = std::collections::HashSet::new();
-        let mut kinds = std::collections::HashSet::new();
-        let (mut big_a, mut big_i, mut neg, mut ends, mut nominal, mut late_start) = (0, 0, 0, 0, 0, 0);
-        for _ in 0..2000 {
-            let s = env.draw();
-            leaders.insert(s.leader.name());
-            late_start += (s.time_offset > 300.0) as usize;
-            nominal += s.is_nominal() as usize;
-            for p in s.attack.delta_a.iter().chain(&s.attack.delta_i) {
-                kinds.insert(std::mem::discriminant(p));
-                let v = serde_json::to_value(p).unwrap();
-                ends += v.get("end").is_some() as usize;
-            }
-            for p in &s.attack.delta_a {
-                let m = serde_json::to_value(p).unwrap();
-                let m = ["magnitude", "amplitude", "limit"].iter().find_map(|k| m[k].as_f64()).unwrap_or(0.0);
-                big_a += (m.abs() > 10.0) as usize;
-                neg += (serde_json::to_value(p).unwrap().to_string().contains(":-")) as usize;
-            }
-            for p in &s.attack.delta_i {
-                let m = serde_json::to_value(p).unwrap();
-                let m = ["magnitude", "amplitude", "limit"].iter().find_map(|k| m[k].as_f64()).unwrap_or(0.0);
-                big_i += (m.abs() > 25.0) as usize;
-            }
-        }
-        assert_eq!(leaders.len(), 3, "{leaders:?}");
-        assert_eq!(kinds.len(), 4);
-        for (what, n) in [("|Δa| > 10", big_a), ("|ΔI| > 25 A", big_i), ("negative", neg), ("ending", ends)]
-        {
-            assert!(n > 100, "{what}: {n} of 2000");
-        }
-        assert!((200..400).contains(&nominal), "nominal {nominal}");
-        assert!(late_start > 500, "starts past 300 s: {late_start}");
-    }
-
-    /// The validation set is fixed (same episodes every run), none starts at t = 0 of a cycle.
-    #[test]
-    fn validation_set_is_fixed_and_off_the_report_cases() {
-        let cfg = crate::TrainConfig::recommended().env;
-        let a = CaevEnv::validation_specs(&cfg, 48);
-        assert_eq!(a, CaevEnv::validation_specs(&cfg, 48));
-        assert!(a.iter().all(|s| s.time_offset >= 1.0));
-    }
-
     /// A run-time policy file and the core agree with what the exporter wrote.
     #[test]
     fn exported_memoryless_policy_loads() {
         let mut rng = Stream::new(6, StreamId::Init);
-        let agent = crate::ppo::Agent::new(2, 10.0, &crate::PpoConfig::default(), &mut rng);
+        let agent = crate::agent::Agent::new(2, 10.0, &crate::PpoConfig::default(), &mut rng);
         let spec = CaevEnvConfig::default().structure_spec().unwrap();
         let doc = crate::export::policy_json(&agent, &spec, -10.0, 10.0, serde_json::json!({}));
         let text = serde_json::to_string(&doc).unwrap();

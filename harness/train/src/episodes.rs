@@ -3,8 +3,9 @@
 //!
 //! - [`EpisodeSpec`] (alias [`Episode`]): leader, start, speed shift, attack, the plant's
 //!   deviation from the defender's nominal model ([`PlantVariation`]) and the noise level;
-//! - [`draw_episode`]`(rng, config)`: one episode of the training distribution;
-//! - [`validation_set`], [`test_set`], [`evaluation_specs`]: the fixed sets;
+//! - [`draw_episode`]`(rng, config)`: one episode of the training distribution; `Source`:
+//!   where an environment's episodes come from (random draws, or a fixed list);
+//! - [`validation_specs`], [`test_set`], [`evaluation_specs`]: the fixed sets;
 //! - [`params_for`]: the model parameters an episode runs with;
 //! - [`reward`]: the paper's reward and the learning-only shaping, [`EpisodeMetrics`] and
 //!   [`MetricsAcc`]: what an episode is scored by.
@@ -187,13 +188,39 @@ pub fn params_for(base: &Params, ep: &EpisodeSpec, threshold: f64) -> Params {
     p
 }
 
+/// Where episodes come from.
+#[derive(Debug, Clone)]
+pub(crate) enum Source {
+    Random(Box<Stream>),
+    /// Fixed list, played in order (cyclically).
+    Fixed(Vec<EpisodeSpec>, usize),
+}
+
+impl Source {
+    /// The next episode.
+    pub(crate) fn next(&mut self, c: &CaevEnvConfig) -> EpisodeSpec {
+        match self {
+            Source::Fixed(list, k) => {
+                // An empty list plays nominal episodes.
+                let s = list
+                    .get(*k % list.len().max(1))
+                    .cloned()
+                    .unwrap_or(EpisodeSpec::steps(0.0, 0.0, 0.0, 0.0));
+                *k += 1;
+                s
+            }
+            Source::Random(rng) => draw_episode(rng, c),
+        }
+    }
+}
+
 /// One episode of the training distribution `c` (see [`CaevEnvConfig`]). The mismatch and
 /// noise draws come last and only when enabled, so a configuration without them draws the
 /// same episodes as before they existed.
 pub fn draw_episode(rng: &mut Stream, c: &CaevEnvConfig) -> EpisodeSpec {
     let ts = c.sample_time;
     let duration = c.episode_steps as f64 * ts;
-    let leader = Leader::from_name(&c.leaders[rng.below(c.leaders.len())]).unwrap_or(Leader::Us06);
+    let leader = c.leaders[rng.below(c.leaders.len())];
     let cycle = leader.table().map_or(0.0, |t| t.len() as f64 - 1.0);
     let max_offset = c.time_offset_max.min(cycle - duration).max(0.0);
     let time_offset = if max_offset > 0.0 { rng.range(0.0, max_offset).floor() } else { 0.0 };
@@ -301,7 +328,7 @@ pub fn evaluation_specs() -> Vec<EpisodeSpec> {
 /// each starting at least 1 s into its cycle (so none is a case of the report: those start at
 /// t = 0 of US06 or HWFET, or run 600 s and more, and use attack magnitudes on the report's
 /// grids).
-pub fn validation_set(cfg: &CaevEnvConfig, n: usize) -> Vec<EpisodeSpec> {
+pub fn validation_specs(cfg: &CaevEnvConfig, n: usize) -> Vec<EpisodeSpec> {
     let mut cfg = cfg.clone();
     cfg.time_offset_max = cfg.time_offset_max.max(10_000.0);
     let mut rng = Stream::from_u64(0x05EE_D0F7_A11D);
@@ -470,6 +497,85 @@ impl MetricsAcc {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::rng::StreamId;
+
+    #[test]
+    fn random_episodes_follow_the_distribution() {
+        let cfg = CaevEnvConfig::default();
+        let mut source = Source::Random(Box::new(Stream::new(3, StreamId::Env)));
+        let n = 2000;
+        let (mut nominal, mut zero_onset) = (0, 0);
+        for _ in 0..n {
+            let s = source.next(&cfg);
+            let (da, di) = s.attack.value(1e9);
+            assert!(da.abs() <= cfg.delta_a_max && di.abs() <= cfg.delta_i_max);
+            let onset = match s.attack.delta_a.first().or(s.attack.delta_i.first()) {
+                Some(Profile::Step { onset, .. }) => *onset,
+                None => 0.0,
+                Some(p) => panic!("only steps by default: {p:?}"),
+            };
+            assert!((0.0..=cfg.onset_max + 1e-9).contains(&onset));
+            let grid = onset / cfg.sample_time;
+            assert!((grid - grid.round()).abs() < 1e-9);
+            nominal += s.is_nominal() as usize;
+            zero_onset += (onset == 0.0 && !s.is_nominal()) as usize;
+        }
+        let f = nominal as f64 / n as f64;
+        assert!((f - 0.1).abs() < 0.03, "nominal fraction {f}");
+        let f = zero_onset as f64 / (n - nominal) as f64;
+        assert!((f - 0.3).abs() < 0.04, "zero-onset fraction {f}");
+    }
+
+    /// The recommended distribution covers what the report tests: all three cycles, starts
+    /// anywhere (stops and cruise), every profile kind, magnitudes beyond the action bound of
+    /// both signs, attacks that end, nominal episodes.
+    #[test]
+    fn recommended_distribution_covers_the_tested_cases() {
+        let cfg = crate::TrainConfig::recommended().env;
+        let mut source = Source::Random(Box::new(Stream::new(5, StreamId::Env)));
+        let mut leaders = std::collections::HashSet::new();
+        let mut kinds = std::collections::HashSet::new();
+        let (mut big_a, mut big_i, mut neg, mut ends, mut nominal, mut late_start) = (0, 0, 0, 0, 0, 0);
+        for _ in 0..2000 {
+            let s = source.next(&cfg);
+            leaders.insert(s.leader.name());
+            late_start += (s.time_offset > 300.0) as usize;
+            nominal += s.is_nominal() as usize;
+            for p in s.attack.delta_a.iter().chain(&s.attack.delta_i) {
+                kinds.insert(std::mem::discriminant(p));
+                let v = serde_json::to_value(p).unwrap();
+                ends += v.get("end").is_some() as usize;
+            }
+            for p in &s.attack.delta_a {
+                let m = serde_json::to_value(p).unwrap();
+                let m = ["magnitude", "amplitude", "limit"].iter().find_map(|k| m[k].as_f64()).unwrap_or(0.0);
+                big_a += (m.abs() > 10.0) as usize;
+                neg += (serde_json::to_value(p).unwrap().to_string().contains(":-")) as usize;
+            }
+            for p in &s.attack.delta_i {
+                let m = serde_json::to_value(p).unwrap();
+                let m = ["magnitude", "amplitude", "limit"].iter().find_map(|k| m[k].as_f64()).unwrap_or(0.0);
+                big_i += (m.abs() > 25.0) as usize;
+            }
+        }
+        assert_eq!(leaders.len(), 3, "{leaders:?}");
+        assert_eq!(kinds.len(), 4);
+        for (what, n) in [("|Δa| > 10", big_a), ("|ΔI| > 25 A", big_i), ("negative", neg), ("ending", ends)]
+        {
+            assert!(n > 100, "{what}: {n} of 2000");
+        }
+        assert!((200..400).contains(&nominal), "nominal {nominal}");
+        assert!(late_start > 500, "starts past 300 s: {late_start}");
+    }
+
+    /// The validation set is fixed (same episodes every run), none starts at t = 0 of a cycle.
+    #[test]
+    fn validation_set_is_fixed_and_off_the_report_cases() {
+        let cfg = crate::TrainConfig::recommended().env;
+        let a = validation_specs(&cfg, 48);
+        assert_eq!(a, validation_specs(&cfg, 48));
+        assert!(a.iter().all(|s| s.time_offset >= 1.0));
+    }
 
     /// The test set is fixed, has the promised size and composition, and no episode of it can
     /// come from the training distribution (its leaders: constant or speed-shifted cycles).

@@ -6,18 +6,27 @@
 //! core model, and the `caev train` command. Seeded and deterministic: the same seed and
 //! configuration give bit-identical weights.
 //!
-//! - [`mlp`]: the networks; [`ppo`]: the algorithm (CleanRL / SB3 semantics);
-//! - [`env`](mod@env): the CAEV environment; [`episodes`]: the episode vocabulary (drawing,
-//!   the validation and test sets, the reward and the metrics); [`pendulum`]: Pendulum-v1;
+//! - [`mlp`]: the networks; [`ppo`]: the algorithm (CleanRL / SB3 semantics), over the
+//!   [`agent`], its [`loss`], the [`adam`] optimiser and the observation normaliser
+//!   ([`normalize`]);
+//! - [`env`](mod@env): the CAEV environment, its [`episodes`] (drawing, the validation and
+//!   test sets, the reward and the metrics); [`pendulum`]: Pendulum-v1;
 //! - [`config`]: hyperparameters (TOML/JSON, documented defaults, presets);
-//! - [`export`]: the `caev-ppo-policy` file the core embeds; [`cli`]: `caev train`.
+//! - [`export`]: the `caev-ppo-policy` file the core embeds; [`defender`]: training the CAEV
+//!   defender end to end; [`study`]: the defenders' study (`caev train --study`: seeds,
+//!   ablations, the held-out test set); [`cli`]: `caev train`.
 
+pub mod adam;
+pub mod agent;
 pub mod cli;
 pub mod config;
+pub mod defender;
 pub mod env;
 pub mod episodes;
 pub mod export;
+pub mod loss;
 pub mod mlp;
+pub mod normalize;
 pub mod pendulum;
 pub mod plot;
 pub mod ppo;

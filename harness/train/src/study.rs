@@ -9,15 +9,16 @@
 //! folder already holds a policy trained with the same configuration is not trained again, so
 //! the command can be rerun to refresh the tables alone.
 
-use crate::cli::{progress_bar, train_caev, write_curve, write_json, write_text, TrainArgs};
+use crate::agent::Agent;
+use crate::cli::{progress_bar, write_curve, write_json, write_text, TrainArgs};
 use crate::config::TrainConfig;
+use crate::defender::train_caev;
 use crate::episodes::{self, params_for, reward, EpisodeMetrics, EpisodeSpec, MetricsAcc};
 use crate::export::{policy_json, policy_text};
 use crate::plot::reward_curve;
-use crate::ppo::Agent;
 use crate::rng::{Stream, StreamId};
 use anyhow::{bail, Context, Result};
-use caev_core::policy::{baseline_increment, Policy};
+use caev_core::policy::{baseline_increment, Base, Policy};
 use caev_core::{Defender, DefenderMode, Inputs, Model, Observation, Params};
 use std::fmt::Write as _;
 use std::path::Path;
@@ -249,10 +250,10 @@ pub fn run(args: &TrainArgs, cfg: &TrainConfig) -> Result<()> {
     // The no-base ablation (first seed).
     let mut nb = cfg.clone();
     nb.ppo.seed = seeds[0];
-    nb.env.base = "none".into();
+    nb.env.base = Base::None;
     let (_, no_base) = seed_run(&nb, &out.join("ablation_no_base"), args.quiet)?;
 
-    let validation = episodes::validation_set(&cfg.env, cfg.select.episodes);
+    let validation = episodes::validation_specs(&cfg.env, cfg.select.episodes);
     // The linear ablation's gain on the validation set.
     let grid = [0.0, 0.1, 0.2, 0.5, 1.0, 2.0, 3.0, 4.0, 6.0, 8.0];
     let mut grid_csv = String::from("k,validation_score\n");
