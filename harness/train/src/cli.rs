@@ -57,6 +57,10 @@ pub struct TrainArgs {
     /// Seeds of the study (comma-separated).
     #[arg(long, default_value = "1,2,3,4,5")]
     pub seeds: String,
+    /// Write the first N episodes of the study's held-out test set as the FMU runs them (start
+    /// values and the attack inputs per agent sample) to `--out`/fmu_episodes.json, and exit.
+    #[arg(long, value_name = "N")]
+    pub fmu_episodes: Option<usize>,
 }
 
 /// Resolve the configuration from the arguments.
@@ -125,6 +129,12 @@ pub fn run(args: &TrainArgs) -> Result<()> {
     }
 
     let cfg = resolve_config(args)?;
+    if let Some(n) = args.fmu_episodes {
+        let path = args.out.join("fmu_episodes.json");
+        write_json(&path, &crate::study::fmu_episodes::document(&cfg, n)?)?;
+        println!("wrote {}", path.display());
+        return Ok(());
+    }
     if args.study {
         return crate::study::run(args, &cfg);
     }

@@ -32,9 +32,6 @@ pub mod plot;
 pub mod ppo;
 pub mod rng;
 pub mod study;
-pub mod study_mismatch;
-pub mod study_quiet;
-pub mod study_tables;
 
 pub use cli::{run as cli_main, TrainArgs};
 pub use config::{PpoConfig, TrainConfig};

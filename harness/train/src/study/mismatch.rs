@@ -3,10 +3,10 @@
 //! false alarms without an attack and to every defender under attack, beside the oracle
 //! (which knows the attack, not the plant).
 
+use super::{run_episode, Contender};
 use crate::cli::write_text;
 use crate::config::TrainConfig;
 use crate::episodes::{EpisodeSpec, PlantVariation};
-use crate::study::{run_episode, Contender};
 use anyhow::Result;
 use caev_core::noise::NoiseParams;
 use caev_core::scenario::{run, Scenario};

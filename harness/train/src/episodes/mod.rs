@@ -14,6 +14,17 @@
 //! constant leader and the drive cycles shifted up in speed (training: cycles at their own
 //! speed), and a quarter of its mismatches lie beyond the training range.
 
+mod plant;
+mod score;
+mod sets;
+
+pub use plant::{PlantVariation, AGED_FILM_RESISTANCE, TEMPERATURE_SPAN};
+pub use score::{reward, EpisodeMetrics, MetricsAcc};
+pub use sets::{
+    evaluation_specs, test_set, validation_specs, TEST_DELTA_A_MAX, TEST_DELTA_I_MAX, TEST_EPISODES,
+    TEST_NOISE,
+};
+
 use crate::config::CaevEnvConfig;
 use crate::rng::Stream;
 use caev_core::attack::{Attack, Profile};
@@ -21,86 +32,6 @@ use caev_core::leader::LeaderProfile as Leader;
 use caev_core::noise::NoiseParams;
 use caev_core::Params;
 use serde::{Deserialize, Serialize};
-
-/// How the plant differs from the defender's nominal model (which stays at its defaults):
-/// the load on the powertrain (lag τ, u/P gain κ), and the cell's aging (active material,
-/// film resistance) and temperature. The identity is the exact model.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-#[serde(default, deny_unknown_fields)]
-pub struct PlantVariation {
-    /// Plant τ over the nominal τ.
-    pub tau_ratio: f64,
-    /// Plant κ over the nominal κ.
-    pub kappa_ratio: f64,
-    /// Plant active material (both electrodes) over the nominal (capacity fade < 1).
-    pub capacity_ratio: f64,
-    /// Plant film resistance added to the nominal [Ω].
-    pub film_resistance: f64,
-    /// Plant temperature minus the nominal [K].
-    pub temperature_shift: f64,
-}
-
-impl Default for PlantVariation {
-    fn default() -> Self {
-        PlantVariation {
-            tau_ratio: 1.0,
-            kappa_ratio: 1.0,
-            capacity_ratio: 1.0,
-            film_resistance: 0.0,
-            temperature_shift: 0.0,
-        }
-    }
-}
-
-/// Film resistance of an aged cell at mismatch level 1 [Ω] (the cell's own ohmic drop at
-/// 20 A is then 1 V·… scaled by the level; the training range is `mismatch` times this).
-pub const AGED_FILM_RESISTANCE: f64 = 0.05;
-/// Temperature deviation at mismatch level 1 [K].
-pub const TEMPERATURE_SPAN: f64 = 50.0;
-
-impl PlantVariation {
-    /// The exact model.
-    pub fn exact() -> PlantVariation {
-        PlantVariation::default()
-    }
-    /// Whether the plant equals the nominal model.
-    pub fn is_exact(&self) -> bool {
-        *self == PlantVariation::default()
-    }
-    /// The largest relative deviation (τ, κ, capacity; resistance and temperature relative
-    /// to their level-1 spans): the episode's mismatch level.
-    pub fn level(&self) -> f64 {
-        [
-            (self.tau_ratio - 1.0).abs(),
-            (self.kappa_ratio - 1.0).abs(),
-            (1.0 - self.capacity_ratio).abs(),
-            self.film_resistance / AGED_FILM_RESISTANCE,
-            self.temperature_shift.abs() / TEMPERATURE_SPAN,
-        ]
-        .into_iter()
-        .fold(0.0, f64::max)
-    }
-    /// A uniform draw at mismatch level `m` (each deviation up to `m` of its span).
-    pub fn draw(rng: &mut Stream, m: f64) -> PlantVariation {
-        PlantVariation {
-            tau_ratio: rng.range(1.0 - m, 1.0 + m),
-            kappa_ratio: rng.range(1.0 - m, 1.0 + m),
-            capacity_ratio: rng.range(1.0 - m, 1.0),
-            film_resistance: rng.range(0.0, m * AGED_FILM_RESISTANCE),
-            temperature_shift: rng.range(-m, m) * TEMPERATURE_SPAN,
-        }
-    }
-    /// Change the plant's parameters of `p` (its `nominal` block is left as it is).
-    pub fn apply(&self, p: &mut Params) {
-        let n = p.nominal;
-        p.vehicle.tau = n.tau * self.tau_ratio;
-        p.bms.kappa = n.kappa * self.kappa_ratio;
-        p.battery.anode.active_fraction = n.anode_active_fraction * self.capacity_ratio;
-        p.battery.cathode.active_fraction = n.cathode_active_fraction * self.capacity_ratio;
-        p.battery.contact_resistance = n.contact_resistance + self.film_resistance;
-        p.battery.temperature = n.temperature + self.temperature_shift;
-    }
-}
 
 /// One episode: the leader, where in its cycle the episode starts, the speed added to it, the
 /// attack (times relative to the episode's start), the plant's deviation from the nominal
@@ -241,7 +172,7 @@ pub fn draw_episode(rng: &mut Stream, c: &CaevEnvConfig) -> EpisodeSpec {
 
 /// With probability `c.p_extra_surface` (attacked episodes only) a Δw or a ΔV profile (50/50)
 /// of the same families, up to `delta_w_max` or `delta_v_max`.
-fn add_extra_surface(rng: &mut Stream, c: &CaevEnvConfig, attack: &mut Attack) {
+pub(super) fn add_extra_surface(rng: &mut Stream, c: &CaevEnvConfig, attack: &mut Attack) {
     let attacked = !(attack.delta_a.is_empty() && attack.delta_i.is_empty());
     if !(attacked && rng.uniform() < c.p_extra_surface) {
         return;
@@ -260,7 +191,7 @@ fn add_extra_surface(rng: &mut Stream, c: &CaevEnvConfig, attack: &mut Attack) {
 }
 
 /// An attack of the distribution `c` with magnitudes up to `a_max`, `i_max`.
-fn draw_attack(rng: &mut Stream, c: &CaevEnvConfig, a_max: f64, i_max: f64) -> Attack {
+pub(super) fn draw_attack(rng: &mut Stream, c: &CaevEnvConfig, a_max: f64, i_max: f64) -> Attack {
     let ts = c.sample_time;
     let duration = c.episode_steps as f64 * ts;
     let sign = |rng: &mut Stream| if rng.uniform() < 0.5 { -1.0 } else { 1.0 };
@@ -307,191 +238,6 @@ fn draw_attack(rng: &mut Stream, c: &CaevEnvConfig, a_max: f64, i_max: f64) -> A
         }
     }
     attack
-}
-
-/// The deterministic evaluation set: Δa ∈ {−8, −4, 0, 4, 8, 10} × ΔI ∈ {−4, −2, 0, 4} A,
-/// onsets 0 and 5 s, from the start of US06 (48 episodes; the paper-budget summary).
-pub fn evaluation_specs() -> Vec<EpisodeSpec> {
-    let mut v = Vec::new();
-    for onset in [0.0, 5.0] {
-        for da in [-8.0, -4.0, 0.0, 4.0, 8.0, 10.0] {
-            for di in [-4.0, -2.0, 0.0, 4.0] {
-                v.push(EpisodeSpec::steps(da, di, onset, 0.0));
-            }
-        }
-    }
-    v
-}
-
-/// The validation set checkpoints, seeds and the linear ablation's gain are chosen on: `n`
-/// episodes drawn with a fixed seed from `cfg`'s distribution (mismatch and noise included),
-/// each starting at least 1 s into its cycle (so none is a case of the report: those start at
-/// t = 0 of US06 or HWFET, or run 600 s and more, and use attack magnitudes on the report's
-/// grids).
-pub fn validation_specs(cfg: &CaevEnvConfig, n: usize) -> Vec<EpisodeSpec> {
-    let mut cfg = cfg.clone();
-    cfg.time_offset_max = cfg.time_offset_max.max(10_000.0);
-    let mut rng = Stream::from_u64(0x05EE_D0F7_A11D);
-    (0..n)
-        .map(|_| {
-            let mut s = draw_episode(&mut rng, &cfg);
-            s.time_offset = s.time_offset.max(1.0);
-            s
-        })
-        .collect()
-}
-
-/// Size of the held-out test set.
-pub const TEST_EPISODES: usize = 240;
-/// The test set's noise level (typical sensors).
-pub const TEST_NOISE: f64 = 1.0;
-/// The test set's largest attacks: within what the ±10 m/s² action can cancel one channel at
-/// a time (20 A is about 7.4 m/s² of net disturbance at 3.7 V), where defenders can differ;
-/// beyond it every defender saturates alike.
-pub const TEST_DELTA_A_MAX: f64 = 8.0;
-pub const TEST_DELTA_I_MAX: f64 = 20.0;
-
-/// The held-out test set ([`TEST_EPISODES`] episodes of 30 s, fixed seed, typical noise):
-/// - leaders no training draw has: half the constant leader at U(8, 30) m/s, half a drive
-///   cycle (US06, UDDS, HWFET) from a random point shifted up by U(2, 6) m/s;
-/// - mismatch: a quarter exact, half inside the training range (level U(0, `train_mismatch`)),
-///   a quarter beyond it (level U(1, 1.5)·`train_mismatch`, at least 0.05);
-/// - attacks of the training families (steps, ramps, sines, pulses; one or both channels;
-///   15 % none) with |Δa| ≤ [`TEST_DELTA_A_MAX`], |ΔI| ≤ [`TEST_DELTA_I_MAX`], onsets 0 or
-///   in (0, 10] s; 30 % of the attacked ones also attack Δw (≤ 3 m/s) or ΔV (≤ 0.2 V).
-pub fn test_set(cfg: &CaevEnvConfig, train_mismatch: f64) -> Vec<EpisodeSpec> {
-    let mut rng = Stream::from_u64(0x0007_E575_E70F_F1CE);
-    let mut c = cfg.clone();
-    c.p_nominal = 0.15;
-    c.p_single_channel = 0.5;
-    c.p_onset_zero = 0.2;
-    c.onset_max = 10.0;
-    c.p_ramp = 0.2;
-    c.p_sine = 0.2;
-    c.p_pulse = 0.2;
-    c.p_attack_end = 0.3;
-    let duration = c.episode_steps as f64 * c.sample_time;
-    (0..TEST_EPISODES)
-        .map(|k| {
-            let (leader, time_offset, speed) = if k % 2 == 0 {
-                (Leader::Constant, 0.0, rng.range(8.0, 30.0))
-            } else {
-                let leader = [Leader::Us06, Leader::Udds, Leader::Hwfet][rng.below(3)];
-                let cycle = leader.table().map_or(0.0, |t| t.len() as f64 - 1.0);
-                (leader, rng.range(1.0, cycle - duration).floor(), rng.range(2.0, 6.0))
-            };
-            let mut attack = draw_attack(&mut rng, &c, TEST_DELTA_A_MAX, TEST_DELTA_I_MAX);
-            let extra =
-                CaevEnvConfig { p_extra_surface: 0.3, delta_w_max: 3.0, delta_v_max: 0.2, ..c.clone() };
-            add_extra_surface(&mut rng, &extra, &mut attack);
-            let m = train_mismatch.max(0.05);
-            let plant = match k % 4 {
-                0 => PlantVariation::exact(),
-                3 => held_out(&mut rng, m),
-                _ => {
-                    let level = rng.range(0.0, m);
-                    PlantVariation::draw(&mut rng, level)
-                }
-            };
-            let noise_seed = 1 + rng.below(1 << 30) as u64;
-            EpisodeSpec { leader, time_offset, attack, speed, plant, noise: TEST_NOISE, noise_seed }
-        })
-        .collect()
-}
-
-/// A mismatch beyond the training range `m`: τ and κ ratios at 1 ± U(1, 1.5)·m (random
-/// signs), capacity 1 − U(1, 1.5)·m, the film resistance and temperature at the edge.
-fn held_out(rng: &mut Stream, m: f64) -> PlantVariation {
-    let dev = |rng: &mut Stream| rng.range(1.0, 1.5) * m;
-    let sign = |rng: &mut Stream| if rng.uniform() < 0.5 { -1.0 } else { 1.0 };
-    PlantVariation {
-        tau_ratio: 1.0 + sign(rng) * dev(rng),
-        kappa_ratio: 1.0 + sign(rng) * dev(rng),
-        capacity_ratio: 1.0 - dev(rng),
-        film_resistance: dev(rng) * AGED_FILM_RESISTANCE,
-        temperature_shift: sign(rng) * dev(rng) * TEMPERATURE_SPAN,
-    }
-}
-
-/// The per-step rewards: the paper's (`+10 if |e| ≤ 1 m else −1000`, what is reported) and the
-/// learning-only shaping of `c` for spacing error `e`, margin to the desired gap `margin`,
-/// action `u` and its change `du`.
-pub mod reward {
-    use crate::config::CaevEnvConfig;
-    pub use caev_core::defender::paper_reward as paper;
-
-    /// `−shaping_u2·u² − shaping_du2·Δu² − shaping_e2·e² − shaping_margin2·min(0, margin)²`.
-    pub fn shaping(c: &CaevEnvConfig, e: f64, margin: f64, u: f64, du: f64) -> f64 {
-        -c.shaping_u2 * u * u
-            - c.shaping_du2 * du * du
-            - c.shaping_e2 * e * e
-            - c.shaping_margin2 * margin.min(0.0).powi(2)
-    }
-}
-
-/// What one episode is scored by (the metrics; the paper's reward beside them).
-#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
-pub struct EpisodeMetrics {
-    /// ∫e² dt at the agent samples [m²·s].
-    pub ise: f64,
-    /// max |e| over the internal steps [m].
-    pub max_abs_e: f64,
-    /// min(d − d_r) over the internal steps [m].
-    pub min_margin: f64,
-    /// Time with d < d_r [s].
-    pub unsafe_time: f64,
-    /// max |I| [A].
-    pub peak_current: f64,
-    /// Mean |u_k − u_{k−1}| per agent sample [m/s²] (comfort).
-    pub mean_abs_du: f64,
-    /// RMS of u_RL over the agent samples [m/s²].
-    pub rms_u: f64,
-    /// Net charge drawn ∫I dt [Ah].
-    pub charge_ah: f64,
-    /// The paper's reward summed over the agent steps.
-    pub paper_reward: f64,
-}
-
-/// Accumulates an episode's [`EpisodeMetrics`] sample by sample.
-#[derive(Debug, Clone, Copy, Default)]
-pub struct MetricsAcc {
-    sum_e2: f64,
-    sum_du: f64,
-    sum_u2: f64,
-    u_prev: f64,
-    paper: f64,
-    n: usize,
-    ts: f64,
-}
-
-impl MetricsAcc {
-    pub fn new(sample_time: f64) -> MetricsAcc {
-        MetricsAcc { ts: sample_time, ..Default::default() }
-    }
-    /// One agent step ended with spacing error `e` and the held action `u`.
-    pub fn push(&mut self, e: f64, u: f64) {
-        self.sum_e2 += e * e * self.ts;
-        self.sum_du += (u - self.u_prev).abs();
-        self.sum_u2 += u * u;
-        self.u_prev = u;
-        self.paper += reward::paper(e);
-        self.n += 1;
-    }
-    /// The metrics, with the run's internal-step metrics and its charge [C].
-    pub fn finish(&self, m: &caev_core::Metrics, charge_c: f64) -> EpisodeMetrics {
-        let n = self.n.max(1) as f64;
-        EpisodeMetrics {
-            ise: self.sum_e2,
-            max_abs_e: m.max_abs_e,
-            min_margin: m.min_margin,
-            unsafe_time: m.unsafe_time,
-            peak_current: m.peak_abs_current,
-            mean_abs_du: self.sum_du / n,
-            rms_u: (self.sum_u2 / n).sqrt(),
-            charge_ah: charge_c / 3600.0,
-            paper_reward: self.paper,
-        }
-    }
 }
 
 #[cfg(test)]
@@ -566,60 +312,6 @@ mod tests {
         }
         assert!((200..400).contains(&nominal), "nominal {nominal}");
         assert!(late_start > 500, "starts past 300 s: {late_start}");
-    }
-
-    /// The validation set is fixed (same episodes every run), none starts at t = 0 of a cycle.
-    #[test]
-    fn validation_set_is_fixed_and_off_the_report_cases() {
-        let cfg = crate::TrainConfig::recommended().env;
-        let a = validation_specs(&cfg, 48);
-        assert_eq!(a, validation_specs(&cfg, 48));
-        assert!(a.iter().all(|s| s.time_offset >= 1.0));
-    }
-
-    /// The test set is fixed, has the promised size and composition, and no episode of it can
-    /// come from the training distribution (its leaders: constant or speed-shifted cycles).
-    #[test]
-    fn test_set_is_fixed_and_held_out() {
-        let cfg = crate::TrainConfig::recommended().env;
-        let t = test_set(&cfg, cfg.mismatch);
-        assert_eq!(t.len(), TEST_EPISODES);
-        assert_eq!(t, test_set(&cfg, cfg.mismatch));
-        assert!(t.iter().all(|e| e.leader == Leader::Constant || e.speed >= 2.0));
-        assert!(t.iter().all(|e| e.noise == TEST_NOISE));
-        let mut rng = Stream::from_u64(11);
-        for _ in 0..500 {
-            let d = draw_episode(&mut rng, &cfg);
-            assert!(d.leader != Leader::Constant && d.speed == 0.0);
-            assert!(d.plant.level() <= cfg.mismatch + 1e-12);
-        }
-        let beyond = t.iter().filter(|e| e.plant.level() > cfg.mismatch).count();
-        let exact = t.iter().filter(|e| e.plant.is_exact()).count();
-        assert_eq!((exact, beyond), (TEST_EPISODES / 4, TEST_EPISODES / 4));
-        let nominal = t.iter().filter(|e| e.is_nominal()).count();
-        assert!((20..60).contains(&nominal), "attack-free test episodes: {nominal}");
-    }
-
-    /// A plant variation changes the plant, never the nominal model, and the identity leaves
-    /// the parameters as they are.
-    #[test]
-    fn plant_variation_changes_only_the_plant() {
-        let base = Params::default();
-        let mut p = base;
-        PlantVariation::exact().apply(&mut p);
-        assert_eq!(p, base);
-        let v = PlantVariation {
-            tau_ratio: 1.2,
-            kappa_ratio: 0.9,
-            capacity_ratio: 0.8,
-            film_resistance: 0.01,
-            temperature_shift: -5.0,
-        };
-        v.apply(&mut p);
-        assert_eq!(p.nominal, base.nominal);
-        assert!((p.vehicle.tau - 0.72).abs() < 1e-12 && (p.bms.kappa - 9.0).abs() < 1e-12);
-        assert!((p.battery.anode.active_fraction - 0.392).abs() < 1e-12);
-        assert!((v.level() - 0.2).abs() < 1e-12);
     }
 
     /// Without mismatch and noise the draw is the old one (the mismatch and noise draws come

@@ -9,6 +9,11 @@
 //! folder already holds a policy trained with the same configuration is not trained again, so
 //! the command can be rerun to refresh the tables alone.
 
+pub mod fmu_episodes;
+pub mod mismatch;
+pub mod quiet;
+pub mod tables;
+
 use crate::agent::Agent;
 use crate::cli::{progress_bar, write_curve, write_json, write_text, TrainArgs};
 use crate::config::TrainConfig;
@@ -70,16 +75,23 @@ impl Contender {
     }
 }
 
+/// The model parameters the study runs episode `ep` with (before the defender is chosen):
+/// the environment's settings (agent sample, the voltage window flagged instead of stopping)
+/// and [`params_for`] the episode.
+pub fn episode_params(cfg: &TrainConfig, ep: &EpisodeSpec) -> Params {
+    let mut base = Params::default();
+    base.defender.sample_time = cfg.env.sample_time;
+    base.solver.voltage_window = caev_core::model::WindowPolicy::Warn;
+    params_for(&base, ep, cfg.env.threshold)
+}
+
 /// Run one episode with a defender through the core: its metrics, the learning shaping
 /// summed (as the environment computes it), and whether the model stopped early (the
 /// remaining steps then count as |e| > 1 m for the paper's reward).
 pub fn run_episode(cfg: &TrainConfig, ep: &EpisodeSpec, who: &Who) -> Result<(EpisodeMetrics, f64, bool)> {
     let env = &cfg.env;
     let ts = env.sample_time;
-    let mut base = Params::default();
-    base.defender.sample_time = ts;
-    base.solver.voltage_window = caev_core::model::WindowPolicy::Warn;
-    let mut p = params_for(&base, ep, env.threshold);
+    let mut p = episode_params(cfg, ep);
     let mut m = match who {
         Who::Builtin(mode) => {
             p.defender.mode = *mode;
@@ -347,10 +359,10 @@ pub fn run(args: &TrainArgs, cfg: &TrainConfig) -> Result<()> {
     }
     let selected = contenders.iter().find(|c| c.name == "ppo (selected seed)").map(|c| c.who.clone());
     let Some(Who::Custom(selected)) = selected else { bail!("no selected policy") };
-    let (quiet, detection) = crate::study_quiet::write(out, selected, cfg.env.threshold)?;
+    let (quiet, detection) = quiet::write(out, selected, cfg.env.threshold)?;
     let seed_names: Vec<u64> = runs.iter().map(|r| r.0).collect();
     let [summary, paired, targets] =
-        crate::study_tables::write(out, cfg, &test, &contenders, &results, &stops, &seed_names)?;
+        tables::write(out, cfg, &test, &contenders, &results, &stops, &seed_names)?;
     let core: Vec<Contender> = contenders
         .iter()
         .filter(|c| {
@@ -360,7 +372,7 @@ pub fn run(args: &TrainArgs, cfg: &TrainConfig) -> Result<()> {
         })
         .cloned()
         .collect();
-    let mismatch = crate::study_mismatch::write(out, cfg, &core)?;
+    let mismatch = mismatch::write(out, cfg, &core)?;
     let commit = std::process::Command::new("git")
         .args(["rev-parse", "HEAD"])
         .output()

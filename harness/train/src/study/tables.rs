@@ -2,10 +2,10 @@
 //! defender (all test episodes and by mismatch class), paired differences against the
 //! baseline with 95 % confidence intervals, and the targets checked.
 
+use super::{mean_ci, Contender, METRICS};
 use crate::cli::write_text;
 use crate::config::TrainConfig;
 use crate::episodes::{EpisodeMetrics, EpisodeSpec};
-use crate::study::{mean_ci, Contender, METRICS};
 use anyhow::Result;
 use std::fmt::Write as _;
 use std::path::Path;
