@@ -125,6 +125,22 @@ mod tests {
         assert!(a.iter().all(|s| s.time_offset >= 1.0));
     }
 
+    /// docs/results/defenders/README.md states the test set's attack caps and the training
+    /// distribution's, which differ (the caps were chosen after the validation run).
+    #[test]
+    fn the_results_readme_states_the_attack_caps() {
+        let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../../docs/results/defenders/README.md");
+        let text = std::fs::read_to_string(path).unwrap_or_else(|e| panic!("{path}: {e}"));
+        let train = crate::TrainConfig::recommended().env;
+        assert!(train.delta_a_max != TEST_DELTA_A_MAX && train.delta_i_max != TEST_DELTA_I_MAX);
+        for quoted in [
+            format!("|Δa| ≤ {} m/s² and |ΔI| ≤ {} A", train.delta_a_max, train.delta_i_max),
+            format!("**|Δa| ≤ {} m/s² and |ΔI| ≤ {} A**", TEST_DELTA_A_MAX, TEST_DELTA_I_MAX),
+        ] {
+            assert!(text.contains(&quoted), "{path} does not say {quoted:?}");
+        }
+    }
+
     /// The test set is fixed, has the promised size and composition, and no episode of it can
     /// come from the training distribution (its leaders: constant or speed-shifted cycles).
     #[test]

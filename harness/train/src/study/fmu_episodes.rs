@@ -104,7 +104,11 @@ mod tests {
         let committed: Value = serde_json::from_str(&text).unwrap();
         let n = committed["episodes"].as_array().map_or(0, |a| a.len());
         assert!(n >= 40, "{path}: {n} episodes (the FMU check needs at least 40)");
-        let fresh = document(&TrainConfig::recommended(), n).unwrap();
-        assert!(committed == fresh, "{path} is stale: rerun `caev train --preset recommended --fmu-episodes {n} --out docs/results/defenders`");
+        let fresh =
+            serde_json::to_string_pretty(&document(&TrainConfig::recommended(), n).unwrap()).unwrap() + "\n";
+        assert!(
+            text == fresh,
+            "{path} is stale: rerun `caev train --preset recommended --fmu-episodes {n} --out docs/results/defenders`"
+        );
     }
 }

@@ -55,7 +55,7 @@ pub fn write(
             write!(
                 csv,
                 "{},{k},{},{:.3},{},{:.4},{}",
-                c.name,
+                csv_field(&c.name),
                 ep.leader.name(),
                 ep.speed,
                 ep.family(),
@@ -88,7 +88,7 @@ pub fn write(
     sum_csv.push('\n');
     for ((c, rows), s) in contenders.iter().zip(results).zip(stops) {
         write!(md, "| {} | {s} |", c.name)?;
-        write!(sum_csv, "{},{s}", c.name)?;
+        write!(sum_csv, "{},{s}", csv_field(&c.name))?;
         for (_, _, get, _) in METRICS {
             let v: Vec<f64> = rows.iter().map(get).collect();
             let mean = v.iter().sum::<f64>() / v.len() as f64;
@@ -168,7 +168,7 @@ pub fn write(
                 i0,
                 i1
             )?;
-            writeln!(pcsv, "{name},{metric},{bm},{m},{lo},{hi},{},{i0},{i1}", imp(m))?;
+            writeln!(pcsv, "{},{metric},{bm},{m},{lo},{hi},{},{i0},{i1}", csv_field(name), imp(m))?;
         }
     }
     write_text(&out.join("paired.md"), &pmd)?;
@@ -273,4 +273,27 @@ fn targets(
         )?;
     }
     Ok(s)
+}
+
+/// A CSV field (RFC 4180): quoted, with its quotes doubled, when it holds a comma, a quote or a
+/// line break (a defender's name may: "floor: attack removed, no defender").
+pub fn csv_field(s: &str) -> String {
+    if s.contains([',', '"', '\n', '\r']) {
+        format!("\"{}\"", s.replace('"', "\"\""))
+    } else {
+        s.to_string()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::csv_field;
+
+    /// A name with a comma or a quote stays one field; others are written as they are.
+    #[test]
+    fn csv_fields_are_quoted_where_needed() {
+        assert_eq!(csv_field("floor: attack removed, no defender"), "\"floor: attack removed, no defender\"");
+        assert_eq!(csv_field("say \"hi\""), "\"say \"\"hi\"\"\"");
+        assert_eq!(csv_field("ppo seed 1"), "ppo seed 1");
+    }
 }
