@@ -1,4 +1,4 @@
-"""Closed-loop reference traces from an independent solver (issue 15).
+"""Closed-loop reference traces from an independent solver.
 
 The plant and the residual generators written again from the project's specification (SPEC §2
 vehicle and CACC, §3 power path and BMS, §4 single particle model, §5 leader, §6 residual
@@ -43,7 +43,7 @@ H, KP, KD, DR = 0.6, 0.7, 1.0, 5.0
 TAU = H
 # --- SPEC §3: power path -------------------------------------------------------------------------
 KAPPA, KB = 10.0, 0.1
-I_DIS, I_CH = 30.0, 15.0  # BMS current window (issue 11: on by default)
+I_DIS, I_CH = 30.0, 15.0  # BMS current window (on by default)
 V_MIN, V_MAX = 2.8, 4.2
 # --- SPEC §4: Ramadass 2004 cell -----------------------------------------------------------------
 F_C, R_GAS, T_K = 96485.33, 8.314, 298.15
@@ -235,7 +235,7 @@ def rhs(t, y, seg, attack, u_rl, alpha, hold):
     al = algebraic(t, y, seg, attack, u_rl, alpha)
     dy = np.empty(NSTATE)
     d, w, a = y[0:3]
-    # SPEC §2 with issue 11's brakes: at standstill (hold) the brakes keep w from going negative,
+    # SPEC §2 with the brakes: at standstill (hold) the brakes keep w from going negative,
     # ẇ = max(a, 0) while w ≤ 0; moving, ẇ = a.
     w_rate = max(a, 0.0) if (hold and w <= 0.0) else a
     dy[0] = al["w_c"] - w
@@ -421,8 +421,8 @@ def write_case(name, case):
         "rtol": RTOL,
         "atol": {"vehicle_and_estimator": RTOL, "shells_mol_m3": RTOL * 1e4},
         "power_loop": f"{case['power_loop']}: brentq inside every right-hand side (xtol 1e-13), BMS current window "
-                      f"[-{I_CH}, {I_DIS}] A and voltage window [{V_MIN}, {V_MAX}] V (issue 11 defaults)",
-        "brakes": "hold at standstill (issue 11 default): the integration stops at w = 0 (event), then w' = max(a, 0)",
+                      f"[-{I_CH}, {I_DIS}] A and voltage window [{V_MIN}, {V_MAX}] V (defaults)",
+        "brakes": "hold at standstill (default): the integration stops at w = 0 (event), then w' = max(a, 0)",
         "stops": stats.get("stops", 0),
         "shells": M,
         "inputs": "attack values at each 0.1 s communication point, held over the step (as the FMU's master applies them)",

@@ -1,4 +1,4 @@
-"""Cell reference traces from PyBaMM (issue 15): the project's SPM against the field's reference.
+"""Cell reference traces from PyBaMM: the project's SPM against the field's reference.
 
 PyBaMM's `SPM()` with its default options and `ParameterValues("Ramadass2004")`, on a fine
 radial mesh with tight IDAKLU tolerances, driven by the current profiles in

@@ -1,5 +1,5 @@
 //! One full 600-s US06 Case-1 run with the baseline defender, M = 20, 0.01-s internal step.
-//! Target (issue 2): ≤ 50 ms on one core (≤ 0.8 µs per internal step).
+//! Target: ≤ 50 ms on one core (≤ 0.8 µs per internal step).
 
 use caev_core::scenario::{run, Scenario};
 use caev_core::{DefenderMode, Inputs, Model};

@@ -1,4 +1,4 @@
-//! Issue 11: the BMS current window, brakes that hold at standstill, and measurement noise.
+//! The plant's limits: the BMS current window, brakes that hold at standstill, and measurement noise.
 
 mod common;
 

@@ -1,4 +1,4 @@
-//! The PPO defenders [SPEC §7–8, issue 12]: the policy file's validation (every defect is an
+//! The PPO defenders [SPEC §7–8]: the policy file's validation (every defect is an
 //! error that names the field), the embedded policies equal their files, deterministic clipped
 //! inference, the incremental-odd structure's zero-at-zero and no-drift properties (by
 //! construction, for any weights), the paper's gate, and the Case-1 / Case-2 claims of the
@@ -423,7 +423,7 @@ fn safe(sc: &Scenario) -> bool {
     r.error.is_none() && r.metrics.min_margin >= -1e-6
 }
 
-/// The cruise setting of issue 12: HWFET, a step on one channel while cruising (30 s ≤ t <
+/// The cruise setting: HWFET, a step on one channel while cruising (30 s ≤ t <
 /// 740 s), 765 s run. `channel` 0: Δa = +m, 1: ΔI = −m.
 fn cruise(mode: DefenderMode, channel: usize, m: f64) -> Scenario {
     let mut sc =
@@ -454,7 +454,7 @@ fn threshold(f: impl Fn(f64) -> Scenario, hi: f64, tol: f64) -> f64 {
     lo
 }
 
-/// Case 2 at cruise (issue 12 item 4): the deployed policy's limits are within 0.3 m/s² and
+/// Case 2 at cruise: the deployed policy's limits are within 0.3 m/s² and
 /// 2 A of the oracle's, and at least the baseline's − 0.05, on each channel.
 #[test]
 fn ppo_case2_cruise_limits_against_baseline_and_oracle() {
@@ -470,7 +470,7 @@ fn ppo_case2_cruise_limits_against_baseline_and_oracle() {
     }
 }
 
-/// Case 1 (issue 12 item 4): the deployed policy's min(d − d_r) is at least the baseline's −
+/// Case 1: the deployed policy's min(d − d_r) is at least the baseline's −
 /// 0.05 m and, as any defender of residuals, not better than the oracle's (it cannot act
 /// before the first sample shows the attack).
 #[test]
