@@ -21,6 +21,15 @@ pub struct FileError {
     pub message: String,
 }
 
+/// A cross-check file's text and its name for messages (line 0: the file could not be read).
+fn read_text(path: &Path) -> Result<(String, String), FileError> {
+    let p = path.display().to_string();
+    match std::fs::read_to_string(path) {
+        Ok(text) => Ok((text, p)),
+        Err(e) => Err(FileError { path: p, line: 0, message: format!("cannot read: {e}") }),
+    }
+}
+
 /// A CSV table: named columns of f64, the first one `time`.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Table {
@@ -73,12 +82,7 @@ impl Table {
     /// cross-check convention, or plain), then rows of numbers in any decimal or exponent form;
     /// time non-decreasing (repeated rows mark events). Every number must be finite.
     pub fn read(path: &Path) -> Result<Table, FileError> {
-        let p = path.display().to_string();
-        let text = std::fs::read_to_string(path).map_err(|e| FileError {
-            path: p.clone(),
-            line: 0,
-            message: format!("cannot read: {e}"),
-        })?;
+        let (text, p) = read_text(path)?;
         Table::parse(&text, &p)
     }
 
@@ -203,12 +207,7 @@ pub struct Opt {
 
 impl Opt {
     pub fn read(path: &Path) -> Result<Opt, FileError> {
-        let p = path.display().to_string();
-        let text = std::fs::read_to_string(path).map_err(|e| FileError {
-            path: p.clone(),
-            line: 0,
-            message: format!("cannot read: {e}"),
-        })?;
+        let (text, p) = read_text(path)?;
         Opt::parse(&text, &p)
     }
 
