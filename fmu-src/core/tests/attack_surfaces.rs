@@ -323,6 +323,35 @@ fn out_of_range_attack_inputs_are_errors_naming_the_input_and_range() {
     ));
 }
 
+/// A tampered controller RK4 cannot integrate (SPEC §17.4): with a short powertrain lag
+/// (τ = 0.2 s, nominal loop fast mode −(1 + h·k_d)/τ = −8 1/s) k_d and h at 11 times nominal move
+/// it to ≈ −(1 + 11h·11k_d)/τ ≈ −368 1/s, h·μ ≈ 3.7 outside RK4's region: refused when set, the
+/// message naming the inputs, and a bound on δ_kd that passes when applied. The defaults' lag
+/// (0.6 s) passes every tampering in range.
+#[test]
+fn tampered_gains_rk4_cannot_integrate_are_refused_with_the_inputs_named() {
+    let all = Inputs { delta_kp: 10.0, delta_kd: 10.0, delta_h: 10.0, ..Default::default() };
+    let mut m = Model::new(Scenario::nominal().params()).unwrap();
+    m.set_inputs(all).unwrap();
+
+    let mut p = Scenario::nominal().params();
+    p.vehicle.tau = 0.2;
+    let mut m = Model::new(p).unwrap();
+    let e = m.set_inputs(all).unwrap_err();
+    let ModelError::Stiff(stiff) = &e else { panic!("{e}") };
+    let text = e.to_string();
+    for name in ["attack.delta_kp", "attack.delta_kd", "attack.delta_h", "vehicle.tau", "too stiff"] {
+        assert!(text.contains(name), "{name} missing: {text}");
+    }
+    let kd = stiff.remedies.iter().find(|r| r.name == "attack.delta_kd").expect("a bound on δ_kd");
+    assert!(!kd.at_least && kd.bound > -1.0 && kd.bound < 10.0, "{kd}");
+    // The refused inputs were not taken; the bound passes.
+    assert_eq!(m.inputs().delta_kd, 0.0);
+    m.set_inputs(Inputs { delta_kd: kd.bound, ..all }).unwrap();
+    m.advance_to(1.0).unwrap();
+    assert!(m.outputs().unwrap().d.is_finite());
+}
+
 /// What each residual sees of each attack at steady cruise behind a constant-speed leader
 /// (SPEC §17.6). Undetectable by construction — every output the attack-free run's — are the
 /// tampered gains k_p, k_d on an error-free trajectory (e = ė = 0: the gains multiply zero), and

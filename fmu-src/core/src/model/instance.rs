@@ -239,6 +239,13 @@ impl Model {
         if inputs != self.s.inputs {
             inputs.validate()?;
             self.check_delay(&inputs)?;
+            let (old, new) = (&self.s.inputs, &inputs);
+            if (new.delta_kp, new.delta_kd, new.delta_h) != (old.delta_kp, old.delta_kd, old.delta_h) {
+                // A tampered controller must stay integrable by RK4 (SPEC §17.4).
+                let delta = [new.delta_kp, new.delta_kd, new.delta_h];
+                super::stiffness::check_tampered(&self.sys.p, delta)
+                    .map_err(|e| ModelError::Stiff(Box::new(e)))?;
+            }
         }
         self.link_inputs(&inputs);
         if inputs != self.s.inputs {

@@ -250,6 +250,39 @@ pub fn check_vehicle(c: &CaccParams, tau: f64, gains: &[f64], h: f64) -> Result<
     })
 }
 
+/// Check the vehicle/CACC loop run by a tampered controller, gains k_p·(1 + δ_kp),
+/// k_d·(1 + δ_kd), h·(1 + δ_h) (`delta` = [δ_kp, δ_kd, δ_h], the inputs `attack.delta_*`),
+/// against RK4 with the internal step [SPEC §17.4]. The error names the inputs with the
+/// parameters, and its remedies bound the inputs (a gain bound `x` becomes `δ ≤ x/gain − 1`).
+pub fn check_tampered(p: &Params, delta: [f64; 3]) -> Result<(), StiffnessError> {
+    let c = p.cacc.tampered(delta[0], delta[1], delta[2]);
+    let Err(mut e) = check_vehicle(&c, p.vehicle.tau, &power_gains(p), p.solver.internal_step) else {
+        return Ok(());
+    };
+    let untampered = [("cacc.kp", p.cacc.kp), ("cacc.kd", p.cacc.kd), ("cacc.h", p.cacc.h)];
+    let inputs = [crate::inputs::DELTA_KP, crate::inputs::DELTA_KD, crate::inputs::DELTA_H];
+    e.remedies = std::mem::take(&mut e.remedies)
+        .into_iter()
+        .filter_map(|r| match untampered.iter().position(|(name, _)| *name == r.name) {
+            None => Some(r),
+            // A remedy on an input can only be met inside its range (δ > −1).
+            Some(k) => {
+                let (g, b) = (untampered[k].1, r.bound / untampered[k].1 - 1.0);
+                (g > 0.0 && b.is_finite() && b > -1.0).then(|| Remedy {
+                    name: inputs[k],
+                    at_least: r.at_least,
+                    bound: round_sig(b, r.at_least),
+                    unit: "",
+                })
+            }
+        })
+        .collect();
+    e.subsystem = "vehicle/CACC closed loop with the tampered controller";
+    let shown = (0..3).map(|k| (inputs[k], delta[k], ""));
+    e.parameters.splice(0..0, shown);
+    Err(e)
+}
+
 /// The bound nearest to `x0` (which fails) where `ok` starts to hold, searching up (`up`) or
 /// down by factors of 2 and bisecting in log x, rounded to 4 significant digits on the passing
 /// side; `None` if 2000 doublings (or halvings to below 1e-300) find no passing value.
