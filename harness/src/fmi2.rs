@@ -149,5 +149,5 @@ pub fn status_name(s: fmi2Status) -> String {
     known
         .iter()
         .find(|k| **k as fmi2Status == s)
-        .map_or_else(|| format!("fmi2Status {s}"), |k| k.name().into())
+        .map_or_else(|| format!("fmi2Status {s}"), |k| k.name(secure_caev::Version::Fmi2))
 }

@@ -21,10 +21,34 @@ pub struct Variant<T: 'static> {
     pub description: &'static str,
 }
 
+/// One coded variant without its Rust type, for generators that list every mode of every
+/// enumeration (the FMU's enumeration types).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Item {
+    pub name: &'static str,
+    pub code: u32,
+    pub description: &'static str,
+}
+
+/// An enumeration's coded variants as plain data (its [`Enumeration::TABLE`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Table {
+    /// The Rust type's name (`DefenderMode`).
+    pub type_name: &'static str,
+    /// What the type is ([`Enumeration::WHAT`]).
+    pub what: &'static str,
+    /// The coded variants, in code order.
+    pub items: &'static [Item],
+    /// Their names, indexed by code ([`Enumeration::CODE_NAMES`]).
+    pub code_names: &'static [&'static str],
+}
+
 /// A named, coded enumeration (implemented by [`enumeration!`]).
 pub trait Enumeration: Copy + Eq + Default + Sized + 'static {
     /// What the type is, for messages ("defender mode").
     const WHAT: &'static str;
+    /// The coded variants as plain data.
+    const TABLE: Table;
     /// Every variant in declaration order: the coded ones first, in code order.
     const VARIANTS: &'static [Variant<Self>];
     /// Every name, in declaration order.
@@ -127,6 +151,14 @@ macro_rules! enumeration {
             ];
             const NAMES: &'static [&'static str] = &[$( $name, )+ $( $( $uname, )+ )?];
             const CODE_NAMES: &'static [&'static str] = &[$( $name, )+];
+            const TABLE: $crate::enumeration::Table = $crate::enumeration::Table {
+                type_name: stringify!($T),
+                what: $what,
+                items: &[$( $crate::enumeration::Item {
+                    name: $name, code: $T::$V as u32, description: $desc,
+                }, )+],
+                code_names: &[$( $name, )+],
+            };
             fn index(self) -> usize {
                 self as usize
             }
@@ -226,6 +258,11 @@ mod tests {
         assert_eq!(Mode::from_name("B_B"), Some(Mode::B));
         assert_eq!(Mode::codes_text(), "0=a, 1=b_b");
         assert_eq!(Mode::C.description(), "No code.");
+        assert_eq!(Mode::TABLE.type_name, "Mode");
+        assert_eq!(Mode::TABLE.code_names, Mode::CODE_NAMES);
+        let items: Vec<(&str, u32)> = Mode::TABLE.items.iter().map(|i| (i.name, i.code)).collect();
+        assert_eq!(items, [("a", 0), ("b_b", 1)], "the coded variants only, in code order");
+        assert_eq!(Mode::TABLE.items[1].description, "The second.");
         for m in Mode::all() {
             assert_eq!(m.variant().value, m);
             assert_eq!(m.to_string().parse::<Mode>(), Ok(m));

@@ -10,7 +10,7 @@
 use crate::battery::{MAX_SHELLS, MIN_SHELLS};
 use crate::bms::PowerLoop;
 use crate::defender::DefenderMode;
-use crate::enumeration::Enumeration;
+use crate::enumeration::{Enumeration, Table};
 use crate::error::{check, ParamError, Range};
 use crate::leader::LeaderProfile;
 use crate::model::WindowPolicy;
@@ -27,8 +27,8 @@ pub enum Kind {
     Integer,
     /// A boolean: 0 is the first name, 1 the second.
     Switch(&'static [&'static str; 2]),
-    /// An enumeration: code k is the k-th name ([`Enumeration::CODE_NAMES`]).
-    Enumeration(&'static [&'static str]),
+    /// An enumeration: code k is the k-th item of its table ([`Enumeration::TABLE`]).
+    Enumeration(&'static Table),
 }
 
 /// One scalar parameter.
@@ -57,7 +57,7 @@ impl Parameter {
     pub fn codes(&self) -> &'static [&'static str] {
         match self.kind {
             Kind::Switch(names) => names,
-            Kind::Enumeration(names) => names,
+            Kind::Enumeration(t) => t.code_names,
             Kind::Real | Kind::Integer => &[],
         }
     }
@@ -151,7 +151,7 @@ macro_rules! enumeration {
             unit: "",
             description: enumeration_text::<$T>($lead),
             range: Range::closed(0.0, (<$T as Enumeration>::CODE_NAMES.len() - 1) as f64),
-            kind: Kind::Enumeration(<$T as Enumeration>::CODE_NAMES),
+            kind: Kind::Enumeration(&<$T as Enumeration>::TABLE),
             tunable: false,
             get: |p: &Params| code_of(p.$($field).+),
             set: |p: &mut Params, v: f64| p.$($field).+ = from_code(v),

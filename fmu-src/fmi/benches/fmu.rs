@@ -4,7 +4,7 @@
 
 use caev_core::{Inputs, Model, Params};
 use criterion::{criterion_group, criterion_main, Criterion};
-use secure_caev::exports::*;
+use secure_caev::fmi2::exports::*;
 use secure_caev::fmi2::*;
 use secure_caev::variables::TABLE;
 use std::ffi::CString;

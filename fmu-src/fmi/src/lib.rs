@@ -1,30 +1,33 @@
-//! # secure_caev — the `SecureCaev` FMI 2.0 Co-Simulation FMU
+//! # secure_caev — the `SecureCaev` FMU, FMI 2.0 and FMI 3.0 Co-Simulation
 //!
-//! All FMI glue around the model core [`caev_core`] (which knows nothing of FMI):
+//! All FMI glue around the model core [`caev_core`] (which knows nothing of FMI), in one
+//! binary that exports both ABIs, so the FMI 2.0 archive (`SecureCaev.fmu`) and the FMI 3.0
+//! archive (`SecureCaev-fmi3.fmu`) ship the same machine code:
 //!
-//! - [`variables`]: the one variable table (names, value references, causality, start,
-//!   units, ranges) from which everything else is generated;
-//! - [`phase`], [`clock`]: the FMI state machine and the communication clock;
-//! - [`instance`]: an instance: its calls, time bookkeeping and get/set dispatch;
-//! - [`snapshot`]: FMU states and their checked serialized form;
-//! - [`exports`]: the 34 `fmi2…` functions of the C ABI;
-//! - [`xml`], [`docs`]: `modelDescription.xml`, the GUID and the documentation.
+//! - [`common`]: what both versions share — the one variable table, an instance, its state
+//!   machine and clock, FMU states, logging, the C-boundary guard, the XML document and the
+//!   identity, the documentation;
+//! - [`fmi2`]: the FMI 2.0 C types, the 34 `fmi2…` functions, their masks and XML dialect;
+//! - [`fmi3`]: the FMI 3.0 C types, the 75 `fmi3…` functions, their masks and XML dialect.
 //!
 //! Instances share nothing mutable: the only process-wide data are the immutable variable
-//! table, the GUID and the core's embedded drive cycles.
+//! table, the identity and the core's embedded drive cycles.
 
-pub mod clock;
-pub mod docs;
-pub mod exports;
+pub mod common;
 pub mod fmi2;
-pub mod instance;
-pub mod logging;
-pub mod phase;
-pub mod snapshot;
-pub mod variables;
-pub mod xml;
+pub mod fmi3;
 
-pub use xml::{guid, model_description, MODEL_IDENTIFIER};
+pub use common::status::Version;
+pub use common::{abi, clock, docs, instance, logging, phase, snapshot, status, units, variables, xml};
+pub use xml::{guid, MODEL_IDENTIFIER};
+
+/// The `modelDescription.xml` of `version`.
+pub fn model_description(version: Version) -> String {
+    match version {
+        Version::Fmi2 => fmi2::xml::model_description(),
+        Version::Fmi3 => fmi3::xml::model_description(),
+    }
+}
 
 /// Fault injection for the panic-containment test (compiled into unit tests only).
 #[cfg(test)]
@@ -59,7 +62,7 @@ pub(crate) mod test_hooks {
 #[cfg(test)]
 mod panic_tests {
     //! A panic inside an FMI call must come back as `fmi2Fatal`, not abort the host.
-    use crate::exports::*;
+    use crate::fmi2::exports::*;
     use crate::fmi2::*;
     use std::ffi::CString;
 

@@ -5,7 +5,7 @@ mod common;
 
 use caev_core::{Inputs, Model, Params};
 use common::*;
-use secure_caev::exports::*;
+use secure_caev::fmi2::exports::*;
 use secure_caev::fmi2::*;
 use secure_caev::variables::{Access, TABLE};
 use std::ffi::{c_char, CString};
@@ -241,7 +241,7 @@ fn time_is_kept_without_drift_and_tolerates_accumulated_host_time() {
 fn a_model_failure_is_a_discard_with_the_reason_and_the_last_successful_time() {
     // The unlimited power loop (bms.current_limit = 0): the old behaviour, errors included.
     let f = Fmu::with_logging("fail", false);
-    assert_eq!(f.set_int("bms.current_limit", 0), OK);
+    assert_eq!(f.set_bool("bms.current_limit", false), OK);
     f.init(0.0);
     for n in 0..10 {
         assert_eq!(f.step(n as f64 * 0.01, 0.01), OK);
@@ -260,7 +260,7 @@ fn a_model_failure_is_a_discard_with_the_reason_and_the_last_successful_time() {
     // The step cannot be retried; Terminate works.
     assert_eq!(f.step(0.1, 0.01), ERROR);
     let f = Fmu::new("fail2");
-    assert_eq!(f.set_int("bms.current_limit", 0), OK);
+    assert_eq!(f.set_bool("bms.current_limit", false), OK);
     f.init(0.0);
     f.set_real("attack.delta_a", 1e5);
     assert_eq!(f.step(0.0, 0.01), DISCARD);
@@ -268,7 +268,7 @@ fn a_model_failure_is_a_discard_with_the_reason_and_the_last_successful_time() {
 
     // A failure inside a long step: regenerative braking pushes V past a lowered v_max.
     let f = Fmu::new("window");
-    assert_eq!(f.set_int("bms.current_limit", 0), OK);
+    assert_eq!(f.set_bool("bms.current_limit", false), OK);
     assert_eq!(f.set_real("battery.v_max", 4.05), OK);
     f.setup(0.0);
     f.enter();
@@ -425,14 +425,17 @@ fn null_and_foreign_pointers_are_errors_not_crashes() {
     let mut null_state: fmi2FMUstate = std::ptr::null_mut();
     assert_eq!(unsafe { fmi2FreeFMUstate(f.c, &mut null_state) }, OK);
     assert_eq!(unsafe { fmi2FreeFMUstate(f.c, std::ptr::null_mut()) }, OK);
-    // Strings and booleans: none exist.
+    // Strings: none exist.
     let mut b = 0;
     assert_eq!(unsafe { fmi2GetBoolean(f.c, &bad_vr, 1, &mut b) }, ERROR);
     assert!(f.last_message().contains("illegal call sequence"), "Get in Instantiated");
     // The error moved the instance to Terminated, where Get is allowed.
     assert_eq!(unsafe { fmi2GetString(f.c, std::ptr::null(), 0, std::ptr::null_mut()) }, OK);
+    let mut text: fmi2String = std::ptr::null();
+    assert_eq!(unsafe { fmi2GetString(f.c, &bad_vr, 1, &mut text) }, ERROR);
+    assert!(f.last_message().contains("no String variables"), "{}", f.last_message());
     assert_eq!(unsafe { fmi2GetBoolean(f.c, &bad_vr, 1, &mut b) }, ERROR);
-    assert!(f.last_message().contains("no Boolean variables"), "{}", f.last_message());
+    assert!(f.last_message().contains("999999 is not a variable"), "{}", f.last_message());
 }
 
 #[test]

@@ -1,9 +1,10 @@
-//! The built shared library itself: `nm -D` shows exactly the 34 FMI functions, and loading
-//! it with `dlopen` gives a working FMU (the same numbers as the in-process rlib).
+//! The built shared library itself: `nm -D` shows exactly the 34 FMI 2.0 and the 75 FMI 3.0
+//! functions, and loading it with `dlopen` gives a working FMU (the same numbers as the
+//! in-process rlib).
 
 mod common;
 
-use secure_caev::exports::EXPORTED;
+use secure_caev::fmi2::exports::EXPORTED;
 use secure_caev::fmi2::*;
 use std::collections::BTreeSet;
 use std::ffi::{c_char, c_void, CString};
@@ -20,7 +21,7 @@ fn cdylib() -> PathBuf {
 }
 
 #[test]
-fn nm_shows_exactly_the_34_fmi_functions() {
+fn nm_shows_exactly_the_fmi2_and_fmi3_functions() {
     let out = std::process::Command::new("nm")
         .args(["-D", "--defined-only"])
         .arg(cdylib())
@@ -29,8 +30,8 @@ fn nm_shows_exactly_the_34_fmi_functions() {
     assert!(out.status.success());
     let text = String::from_utf8_lossy(&out.stdout);
     let defined: BTreeSet<&str> = text.lines().filter_map(|l| l.split_whitespace().nth(2)).collect();
-    let want: BTreeSet<&str> = EXPORTED.iter().copied().collect();
-    assert_eq!(want.len(), 34);
+    let want: BTreeSet<&str> = EXPORTED.iter().chain(secure_caev::fmi3::EXPORTED.iter()).copied().collect();
+    assert_eq!(want.len(), 34 + 75);
     assert_eq!(defined, want, "exported dynamic symbols");
     for l in text.lines() {
         assert!(l.split_whitespace().nth(1) == Some("T"), "not a function: {l}");

@@ -2,23 +2,30 @@
 
 use caev_core::model::dependencies::{feedthrough, initial_dependencies};
 use caev_core::{Params, SIGNALS};
-use secure_caev::variables::{Access, Causality, Type, TABLE, UNITS};
+use secure_caev::units::UNITS;
+use secure_caev::variables::{Access, Causality, Type, TABLE};
+use secure_caev::Version;
 use std::collections::BTreeSet;
 
 #[test]
-fn checked_in_model_description_is_what_the_table_generates() {
-    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../../modelDescription/modelDescription.xml");
-    let on_disk = std::fs::read_to_string(path).unwrap_or_default();
-    assert!(
-        on_disk == secure_caev::model_description(),
-        "{path} is stale: run `cargo run -p caev-fmu --bin gen-model-description`"
-    );
+fn checked_in_model_descriptions_are_what_the_table_generates() {
+    for (file, version) in
+        [("modelDescription.xml", Version::Fmi2), ("fmi3/modelDescription.xml", Version::Fmi3)]
+    {
+        let path = format!("{}/../../modelDescription/{file}", env!("CARGO_MANIFEST_DIR"));
+        let on_disk = std::fs::read_to_string(&path).unwrap_or_default();
+        assert!(
+            on_disk == secure_caev::model_description(version),
+            "{path} is stale: run `cargo run -p caev-fmu --bin gen-model-description`"
+        );
+        assert!(on_disk.contains(&format!("fmiVersion=\"{}\"", version.text())));
+        assert!(on_disk.contains(secure_caev::guid()));
+    }
     let md = concat!(env!("CARGO_MANIFEST_DIR"), "/VARIABLES.md");
     assert!(
         std::fs::read_to_string(md).unwrap_or_default() == secure_caev::docs::variables_markdown(),
         "{md} is stale: run `cargo run -p caev-fmu --bin gen-model-description`"
     );
-    assert!(on_disk.contains(secure_caev::guid()));
 }
 
 fn leaves(prefix: &str, v: &serde_json::Value, out: &mut BTreeSet<String>) {
@@ -61,7 +68,7 @@ fn parameter_ranges_agree_with_the_core_validation() {
             set(&mut p, x);
             let core = p.validate();
             let ours = v.accepts(x);
-            if v.ty == Type::Integer && !ours {
+            if v.ty.is_discrete() && !ours {
                 // The setter maps out-of-range codes to a valid value; the table must refuse.
                 continue;
             }
@@ -90,8 +97,12 @@ fn value_references_are_unique_and_units_declared() {
         TABLE.vars.iter().filter(|v| v.ty == Type::Real && !v.unit.is_empty()).map(|v| v.unit).collect();
     assert_eq!(declared, used, "units declared vs used");
     for v in &TABLE.vars {
-        if v.ty == Type::Integer {
-            assert!(v.unit.is_empty(), "{}: Integer variables carry no unit", v.name);
+        if v.ty.is_discrete() {
+            assert!(
+                v.unit.is_empty(),
+                "{}: Integer, Boolean and Enumeration variables carry no unit",
+                v.name
+            );
         }
     }
 }
@@ -239,8 +250,8 @@ fn declared_initial_dependencies_are_exactly_the_observed_ones() {
             let Access::Param { get, set } = v.access else { unreachable!() };
             let x = get(params);
             let y = match (v.ty, v.codes.len()) {
-                (Type::Integer, 0) => x + 1.0,
-                (Type::Integer, n) => (x + 1.0) % n as f64,
+                (Type::Integer, _) => x + 1.0,
+                (Type::Boolean | Type::Enumeration, n) => (x + 1.0) % n as f64,
                 _ if x == 0.0 => 0.01,
                 _ => x * 1.02,
             };

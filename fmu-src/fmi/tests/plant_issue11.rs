@@ -15,7 +15,7 @@ fn sustained_current_attack_ending_at_cruise_runs_to_the_end() {
     for limit in [1, 0] {
         let f = Fmu::with_logging("di40", false);
         assert_eq!(f.set_int("leader.profile", 2), OK);
-        assert_eq!(f.set_int("bms.current_limit", limit), OK);
+        assert_eq!(f.set_bool("bms.current_limit", limit == 1), OK);
         f.init(0.0);
         let (mut sides, mut status, mut t_end) = (Vec::new(), OK, 0.0);
         for n in 0..7650 {

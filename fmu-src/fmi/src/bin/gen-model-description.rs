@@ -1,9 +1,11 @@
-//! Regenerate the checked-in `modelDescription/modelDescription.xml` and
-//! `fmu-src/fmi/VARIABLES.md` from the variable table.
+//! Regenerate the checked-in `modelDescription/modelDescription.xml` (FMI 2.0),
+//! `modelDescription/fmi3/modelDescription.xml` (FMI 3.0) and `fmu-src/fmi/VARIABLES.md` from
+//! the variable table.
 //!
 //! `cargo run -p caev-fmu --bin gen-model-description [WORKSPACE_ROOT]`
 //! (`--check` only compares and exits 1 on a difference).
 
+use secure_caev::Version;
 use std::path::PathBuf;
 use std::process::ExitCode;
 
@@ -18,7 +20,11 @@ fn main() -> ExitCode {
         }
     }
     let files = [
-        (root.join("modelDescription/modelDescription.xml"), secure_caev::model_description()),
+        (root.join("modelDescription/modelDescription.xml"), secure_caev::model_description(Version::Fmi2)),
+        (
+            root.join("modelDescription/fmi3/modelDescription.xml"),
+            secure_caev::model_description(Version::Fmi3),
+        ),
         (root.join("fmu-src/fmi/VARIABLES.md"), secure_caev::docs::variables_markdown()),
     ];
     let mut stale = false;

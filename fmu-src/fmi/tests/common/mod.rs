@@ -1,9 +1,12 @@
-//! A minimal FMI host for the tests: calls the exported `fmi2…` functions through their C
-//! ABI, records what the FMU logs.
+//! A minimal FMI host for the tests: calls the exported `fmi2…` functions ([`Fmu`]) or the
+//! `fmi3…` functions ([`fmi3::Fmu3`]) through their C ABI, records what the FMU logs. [`Host`]
+//! is what both offer, for the tests that run through either version.
 
 #![allow(dead_code)]
 
-use secure_caev::exports::*;
+pub mod fmi3;
+
+use secure_caev::fmi2::exports::*;
 use secure_caev::fmi2::*;
 use secure_caev::variables::TABLE;
 use std::ffi::{c_char, c_void, CStr, CString};
@@ -137,6 +140,17 @@ impl Fmu {
         let r = vr(name);
         unsafe { fmi2SetInteger(self.c, &r, 1, &v) }
     }
+    pub fn set_bool(&self, name: &str, v: bool) -> i32 {
+        let r = vr(name);
+        let b = v as fmi2Boolean;
+        unsafe { fmi2SetBoolean(self.c, &r, 1, &b) }
+    }
+    pub fn get_bool(&self, name: &str) -> (i32, bool) {
+        let r = vr(name);
+        let mut v = -1;
+        let s = unsafe { fmi2GetBoolean(self.c, &r, 1, &mut v) };
+        (s, v != 0)
+    }
     pub fn get_real(&self, name: &str) -> (i32, f64) {
         let r = vr(name);
         let mut v = f64::NAN;
@@ -224,5 +238,105 @@ pub fn assert_bits_eq(a: &[f64], b: &[f64], what: &str) {
             "{what}: output {} differs: {x} vs {y}",
             TABLE.outputs().nth(k).map(|v| v.name).unwrap_or("?")
         );
+    }
+}
+
+/// What the tests that run through either FMI version need of a host.
+pub trait Host: Sized {
+    const NAME: &'static str;
+    fn new(name: &str) -> Self;
+    /// Set a parameter or input by name, through the setter of its type (Real, Integer,
+    /// Boolean: 0/1, Enumeration: its code).
+    fn set(&self, name: &str, v: f64) -> i32;
+    fn get_real(&self, name: &str) -> (i32, f64);
+    fn init(&self, t0: f64);
+    fn step(&self, t: f64, h: f64) -> i32;
+    fn outputs(&self) -> Vec<f64>;
+    fn last_successful_time(&self) -> f64;
+    fn messages(&self) -> Vec<String>;
+    fn last_message(&self) -> String {
+        self.messages().last().cloned().unwrap_or_default()
+    }
+    fn get_state(&self) -> *mut c_void;
+    fn set_state(&self, s: *mut c_void) -> i32;
+    fn free_state(&self, s: *mut c_void);
+    fn serialize(&self, s: *mut c_void) -> Vec<u8>;
+    fn deserialize(&self, bytes: &[u8]) -> (i32, *mut c_void);
+    fn reset(&self) -> i32;
+    fn terminate(&self) -> i32;
+    /// Start at t = 0 with `inputs` set in initialization mode.
+    fn init_with(&self, inputs: &[(&str, f64)]);
+}
+
+/// Setup at t0 with the parameters and start inputs `set`, then enter and exit
+/// initialization mode.
+pub fn start<H: Host>(name: &str, params: &[(&str, f64)], inputs: &[(&str, f64)]) -> H {
+    let f = H::new(name);
+    for (n, v) in params {
+        assert_eq!(f.set(n, *v), OK, "{n} = {v}: {:?}", f.messages());
+    }
+    f.init_with(inputs);
+    f
+}
+
+impl Host for Fmu {
+    const NAME: &'static str = "FMI 2.0";
+    fn new(name: &str) -> Self {
+        Fmu::new(name)
+    }
+    fn set(&self, name: &str, v: f64) -> i32 {
+        use secure_caev::variables::Type;
+        match TABLE.by_name(name).unwrap_or_else(|| panic!("no variable {name}")).ty {
+            Type::Real => self.set_real(name, v),
+            Type::Integer | Type::Enumeration => self.set_int(name, v as i32),
+            Type::Boolean => self.set_bool(name, v != 0.0),
+        }
+    }
+    fn get_real(&self, name: &str) -> (i32, f64) {
+        Fmu::get_real(self, name)
+    }
+    fn init(&self, t0: f64) {
+        Fmu::init(self, t0)
+    }
+    fn step(&self, t: f64, h: f64) -> i32 {
+        Fmu::step(self, t, h)
+    }
+    fn outputs(&self) -> Vec<f64> {
+        Fmu::outputs(self)
+    }
+    fn last_successful_time(&self) -> f64 {
+        Fmu::last_successful_time(self).1
+    }
+    fn messages(&self) -> Vec<String> {
+        Fmu::messages(self)
+    }
+    fn get_state(&self) -> *mut c_void {
+        Fmu::get_state(self)
+    }
+    fn set_state(&self, s: *mut c_void) -> i32 {
+        Fmu::set_state(self, s)
+    }
+    fn free_state(&self, s: *mut c_void) {
+        Fmu::free_state(self, s)
+    }
+    fn serialize(&self, s: *mut c_void) -> Vec<u8> {
+        Fmu::serialize(self, s)
+    }
+    fn deserialize(&self, bytes: &[u8]) -> (i32, *mut c_void) {
+        Fmu::deserialize(self, bytes)
+    }
+    fn reset(&self) -> i32 {
+        Fmu::reset(self)
+    }
+    fn terminate(&self) -> i32 {
+        unsafe { fmi2Terminate(self.c) }
+    }
+    fn init_with(&self, inputs: &[(&str, f64)]) {
+        assert_eq!(self.setup(0.0), OK);
+        assert_eq!(self.enter(), OK);
+        for (n, v) in inputs {
+            assert_eq!(self.set_real(n, *v), OK);
+        }
+        assert_eq!(self.exit(), OK, "{:?}", self.messages());
     }
 }

@@ -1,4 +1,6 @@
-//! FMU states: what `fmi2GetFMUstate` copies, and its serialized form.
+//! FMU states: what `GetFMUState` copies, and its serialized form (the same envelope in both
+//! FMI versions; a state records the version of the instance it came from and is restored
+//! only into an instance of that version).
 //!
 //! A [`Snapshot`] is plain data (the model's [`State`] is `Copy`), so getting and setting a
 //! state is a copy and restoring then stepping gives bit-identical outputs.
@@ -11,29 +13,32 @@
 //! | 4 | format version ([`VERSION`]) |
 //! | 8 | payload length |
 //! | 8 | checksum: FNV-1a 64 of the tag, version, length and payload |
-//! | … | payload: interface GUID, FMI phase, flags, times, clock, host parameters and inputs, model parameters, model start time, model state |
+//! | … | payload: interface GUID, FMI major version (2 or 3), FMI phase, flags, times, clock, host parameters and inputs, model parameters, model start time, model state |
 //!
 //! This module owns the envelope; the inputs and the model state are written and bounded by
 //! the core's codec ([`caev_core::model::codec`]). A blob is untrusted input: [`deserialize`]
 //! checks the tag, version, exact length and checksum, then bounds every field (phase code,
 //! flags, each parameter against its range, times, the model state) before anything is used.
 
-use crate::clock::{time_tolerance, Clock};
-use crate::phase::Phase;
-use crate::variables::{Access, Type, TABLE};
+use super::clock::{time_tolerance, Clock};
+use super::phase::Phase;
+use super::status::Version;
+use super::variables::{Access, TABLE};
 use caev_core::model::codec::{self, Reader, Writer};
 use caev_core::{Inputs, Params, State};
 
 pub const TAG: &[u8; 8] = b"SCAEVST\0";
-pub const VERSION: u32 = 4;
+pub const VERSION: u32 = 5;
 pub const HEADER_LEN: usize = 8 + 4 + 8 + 8;
 
-/// Marks a live FMU state behind an `fmi2FMUstate` handle.
+/// Marks a live FMU state behind an `fmi2FMUstate` / `fmi3FMUState` handle.
 pub const STATE_MAGIC: u64 = 0x4341_4556_5354_4154; // "CAEVSTAT"
 
 /// Everything that defines an instance's future behaviour.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Snapshot {
+    /// The FMI version of the instance the state was taken from.
+    pub version: Version,
     pub phase: Phase,
     pub params: Params,
     pub inputs: Inputs,
@@ -49,7 +54,7 @@ pub struct Snapshot {
     pub model_state: State,
 }
 
-/// The object behind an `fmi2FMUstate` handle.
+/// The object behind an FMU-state handle.
 #[repr(C)]
 pub struct FmuState {
     pub magic: u64,
@@ -101,6 +106,7 @@ pub fn serialize(s: &Snapshot) -> Vec<u8> {
     let mut payload = Vec::with_capacity(10_000);
     let w = &mut Writer(&mut payload);
     w.bytes(&crate::xml::guid_bytes());
+    w.u8(s.version.major());
     w.u8(s.phase.code());
     w.u8(s.stop_time.is_some() as u8 | (s.model_stale as u8) << 1 | (s.inputs_pending as u8) << 2);
     w.f64s(&[s.t_start, s.stop_time.unwrap_or(0.0), s.clock.base, s.clock.h]);
@@ -128,6 +134,7 @@ impl Snapshot {
     /// `model_state`.
     fn with_defaults(phase: Phase, model_state: State) -> Snapshot {
         Snapshot {
+            version: Version::Fmi2,
             phase,
             params: Params::default(),
             inputs: Inputs::default(),
@@ -165,13 +172,14 @@ fn read_params(r: &mut Reader, which: &str) -> Result<Params, codec::CodecError>
         if let Access::Param { set, .. } = v.access {
             set(&mut p, x);
         }
-        debug_assert!(v.ty == Type::Real || x.fract() == 0.0);
+        debug_assert!(!v.ty.is_discrete() || x.fract() == 0.0);
     }
     Ok(p)
 }
 
-/// Parse and validate a serialized state. Never panics, whatever the bytes.
-pub fn deserialize(bytes: &[u8]) -> Result<Snapshot, String> {
+/// Parse and validate a serialized state for an instance of `version`. Never panics, whatever
+/// the bytes.
+pub fn deserialize(bytes: &[u8], version: Version) -> Result<Snapshot, String> {
     if bytes.len() < HEADER_LEN {
         return Err(format!(
             "a serialized FMU state of {} bytes is shorter than the {HEADER_LEN}-byte header",
@@ -189,10 +197,10 @@ pub fn deserialize(bytes: &[u8]) -> Result<Snapshot, String> {
             String::from_utf8_lossy(TAG)
         ));
     }
-    let version = u32::from_le_bytes([ver[0], ver[1], ver[2], ver[3]]);
-    if version != VERSION {
+    let format = u32::from_le_bytes([ver[0], ver[1], ver[2], ver[3]]);
+    if format != VERSION {
         return Err(format!(
-            "FMU state format version {version} is not supported (this FMU reads version {VERSION})"
+            "FMU state format version {format} is not supported (this FMU reads version {VERSION})"
         ));
     }
     let mut len8 = [0u8; 8];
@@ -220,10 +228,10 @@ pub fn deserialize(bytes: &[u8]) -> Result<Snapshot, String> {
             "checksum mismatch (stored {stored:016x}, computed {actual:016x}): the state is corrupted"
         ));
     }
-    decode_payload(payload).map_err(|e| e.0)
+    decode_payload(payload, version).map_err(|e| e.0)
 }
 
-fn decode_payload(payload: &[u8]) -> Result<Snapshot, codec::CodecError> {
+fn decode_payload(payload: &[u8], version: Version) -> Result<Snapshot, codec::CodecError> {
     let mut r = Reader::new(payload);
     let guid = r.take(16)?;
     if guid != crate::xml::guid_bytes() {
@@ -231,6 +239,16 @@ fn decode_payload(payload: &[u8]) -> Result<Snapshot, codec::CodecError> {
             "the state was saved by an FMU with another interface (GUID {}), not {}",
             crate::xml::format_guid(guid),
             crate::xml::guid()
+        )
+        .into());
+    }
+    let major = r.u8()?;
+    let saved =
+        Version::from_major(major).ok_or_else(|| format!("FMI major version {major} is not 2 or 3"))?;
+    if saved != version {
+        return Err(format!(
+            "the state was saved by an {saved} instance; this instance uses {version} (states are \
+             restored into the version they came from)"
         )
         .into());
     }
@@ -274,6 +292,7 @@ fn decode_payload(payload: &[u8]) -> Result<Snapshot, codec::CodecError> {
         return Err(format!("model time {t} s does not match the clock's {now} s").into());
     }
     Ok(Snapshot {
+        version,
         phase,
         params,
         inputs,
@@ -299,9 +318,10 @@ mod tests {
         serialize(&Snapshot::with_defaults(phase, model.snapshot()))
     }
 
-    /// Set the phase byte (after the 16-byte GUID) and fix the checksum.
-    fn with_phase_code(mut b: Vec<u8>, code: u8) -> Vec<u8> {
-        b[HEADER_LEN + 16] = code;
+    /// Set the byte after the 16-byte GUID plus `offset` (0: the FMI version, 1: the phase) and
+    /// fix the checksum.
+    fn with_byte(mut b: Vec<u8>, offset: usize, code: u8) -> Vec<u8> {
+        b[HEADER_LEN + 16 + offset] = code;
         let sum = fnv1a64(&[&b[..20], &b[HEADER_LEN..]]);
         b[20..28].copy_from_slice(&sum.to_le_bytes());
         b
@@ -310,13 +330,27 @@ mod tests {
     #[test]
     fn only_the_phases_a_state_can_hold_are_accepted() {
         let good = blob(Phase::StepComplete);
-        assert_eq!(deserialize(&good).unwrap().phase, Phase::StepComplete);
+        assert_eq!(deserialize(&good, Version::Fmi2).unwrap().phase, Phase::StepComplete);
         for p in [Phase::Instantiated, Phase::InitializationMode, Phase::StepFailed, Phase::Terminated] {
-            assert_eq!(deserialize(&with_phase_code(good.clone(), p.code())).unwrap().phase, p);
+            assert_eq!(deserialize(&with_byte(good.clone(), 1, p.code()), Version::Fmi2).unwrap().phase, p);
         }
         for code in [Phase::StepInProgress.code(), Phase::Fatal.code(), Phase::ALL.len() as u8, 255] {
-            let e = deserialize(&with_phase_code(good.clone(), code)).unwrap_err();
+            let e = deserialize(&with_byte(good.clone(), 1, code), Version::Fmi2).unwrap_err();
             assert!(e.contains(&format!("FMI state code {code}")), "{e}");
+        }
+    }
+
+    /// A state restores only into an instance of the FMI version it was saved from.
+    #[test]
+    fn the_fmi_version_is_checked() {
+        let fmi2 = blob(Phase::StepComplete);
+        let e = deserialize(&fmi2, Version::Fmi3).unwrap_err();
+        assert!(e.contains("saved by an FMI 2.0 instance; this instance uses FMI 3.0"), "{e}");
+        let fmi3 = with_byte(fmi2, 0, 3);
+        assert_eq!(deserialize(&fmi3, Version::Fmi3).unwrap().version, Version::Fmi3);
+        for major in [0, 1, 4, 255] {
+            let e = deserialize(&with_byte(fmi3.clone(), 0, major), Version::Fmi3).unwrap_err();
+            assert!(e.contains(&format!("FMI major version {major}")), "{e}");
         }
     }
 }

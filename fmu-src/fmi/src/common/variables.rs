@@ -1,40 +1,60 @@
-//! The one variable table of the FMU.
+//! The one variable table of the FMU, for both FMI versions.
 //!
 //! Every FMI variable is declared here once: name, value reference, type, causality,
 //! variability, start, unit, description and allowed range, plus how to read or write it on
-//! the model's data. The get/set dispatch ([`crate::instance`]), `modelDescription.xml`
-//! ([`crate::xml`]), the documentation ([`crate::docs`]), the GUID and the FMU-state format
-//! all come from this table, so value references can never drift between them.
+//! the model's data. The get/set dispatch ([`crate::instance`]), both `modelDescription.xml`
+//! dialects ([`crate::xml`]), the documentation ([`crate::docs`]), the GUID and the FMU-state
+//! format all come from this table, so value references can never drift between them.
 //!
+//! - `time` (value reference 0) is the independent variable (FMI 3.0 requires one; the FMI
+//!   2.0 description declares it too, as the Reference FMUs do).
 //! - Parameters are the core's parameter table ([`caev_core::parameters`]), in its order:
 //!   named by the dotted path of the field of [`caev_core::Params`] they set (`cacc.h`,
 //!   `battery.anode.radius`, …), with its units, ranges and descriptions; this table adds the
-//!   FMI side (value reference, Real or Integer, fixed or tunable). Their start values are
-//!   `Params::default()`.
+//!   FMI side (value reference, type, fixed or tunable). Their start values are
+//!   `Params::default()`. The core's kind gives the type: a real is Real (FMI 3.0 `Float64`), a
+//!   count or seed Integer (`Int32`), a switch Boolean (false = its first name), an enumeration
+//!   Enumeration of the enumeration type named after the core's (`DefenderMode`), whose items
+//!   are the core's coded variants.
 //! - Inputs are the core's input table ([`caev_core::inputs`]): the attack signals, for the
 //!   external leader the predecessor's speed and acceleration, and for the external defender
 //!   the agent's action u_RL.
 //! - Outputs are every signal of [`caev_core::SIGNALS`] except `time`.
 
+use super::status::Version;
+use super::units::UNITS;
+use caev_core::enumeration::Table as EnumerationTable;
 use caev_core::inputs::{self, inputs};
 use caev_core::model::dependencies;
-use caev_core::parameters::parameters;
+use caev_core::parameters::{parameters, Kind};
 use caev_core::{Inputs, Outputs, Params, Range, SIGNALS};
 use std::sync::LazyLock;
 
-/// FMI base type of a variable.
+/// FMI type of a variable. The instance holds every value as an `f64` (a Boolean as 0 or 1,
+/// an enumeration as its code).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Type {
     Real,
     Integer,
+    Boolean,
+    Enumeration,
 }
 
 impl Type {
-    pub fn name(self) -> &'static str {
-        match self {
-            Type::Real => "Real",
-            Type::Integer => "Integer",
+    /// The type element's name in `version`'s `modelDescription.xml`.
+    pub fn name(self, version: Version) -> &'static str {
+        match (self, version) {
+            (Type::Real, Version::Fmi2) => "Real",
+            (Type::Real, Version::Fmi3) => "Float64",
+            (Type::Integer, Version::Fmi2) => "Integer",
+            (Type::Integer, Version::Fmi3) => "Int32",
+            (Type::Boolean, _) => "Boolean",
+            (Type::Enumeration, _) => "Enumeration",
         }
+    }
+    /// Whether values are whole numbers (Integer, Boolean, Enumeration).
+    pub fn is_discrete(self) -> bool {
+        self != Type::Real
     }
 }
 
@@ -43,6 +63,8 @@ pub enum Causality {
     Parameter,
     Input,
     Output,
+    /// `time`.
+    Independent,
 }
 
 impl Causality {
@@ -51,6 +73,7 @@ impl Causality {
             Causality::Parameter => "parameter",
             Causality::Input => "input",
             Causality::Output => "output",
+            Causality::Independent => "independent",
         }
     }
 }
@@ -83,7 +106,7 @@ pub enum Initial {
     Exact,
     /// Outputs: `initial="calculated"` (no start value).
     Calculated,
-    /// Inputs: no `initial` attribute (start value required).
+    /// Inputs: no `initial` attribute (start value required); `time`: none allowed.
     Unspecified,
 }
 
@@ -113,6 +136,8 @@ pub enum Access {
         /// The inputs this output depends on directly (same instant), by input name.
         depends_on: &'static [&'static str],
     },
+    /// The independent variable: the instance's time.
+    Time,
 }
 
 /// One FMI variable.
@@ -126,13 +151,17 @@ pub struct Variable {
     pub initial: Initial,
     /// Start value (parameters and inputs); `None` for calculated outputs.
     pub start: Option<f64>,
-    /// Unit name as declared in `<UnitDefinitions>` ("" = none; Integer variables have none).
+    /// Unit name as declared in `<UnitDefinitions>` ("" = none; only Real variables have one).
     pub unit: &'static str,
+    /// The default display unit ([`crate::units`]: the unit's first display unit, if any).
+    pub display_unit: Option<&'static str>,
     pub description: &'static str,
     /// Allowed values: checked on every set, written as min/max where finite.
     pub range: Option<Range>,
-    /// Names of the integer codes (enumeration-like Integer parameters).
+    /// Names of the codes: of a switch (false, true) or an enumeration (0, 1, …).
     pub codes: &'static [&'static str],
+    /// The enumeration type of an Enumeration variable (the core's table).
+    pub enumeration: Option<&'static EnumerationTable>,
     pub access: Access,
 }
 
@@ -148,7 +177,14 @@ impl Variable {
     pub fn range_text(&self) -> String {
         match self.range {
             None => "any finite value".into(),
-            Some(r) if self.ty == Type::Integer => {
+            Some(_) if self.ty == Type::Boolean => {
+                let names = match self.codes {
+                    [f, t] => format!(" (false={f}, true={t})"),
+                    _ => String::new(),
+                };
+                format!("{{false, true}}{names}")
+            }
+            Some(r) if self.ty.is_discrete() => {
                 let mut s = format!("{{{}..{}}}", r.min, r.max);
                 if !self.codes.is_empty() {
                     let names: Vec<String> =
@@ -180,7 +216,7 @@ impl Variable {
         if !v.is_finite() {
             return false;
         }
-        if self.ty == Type::Integer && v.fract() != 0.0 {
+        if self.ty.is_discrete() && v.fract() != 0.0 {
             return false;
         }
         match self.range {
@@ -229,26 +265,57 @@ pub const VR_PARAMS: u32 = 1;
 pub const VR_INPUTS: u32 = 100;
 pub const VR_OUTPUTS: u32 = 1000;
 
+/// The value reference of `time`.
+pub const VR_TIME: u32 = 0;
+
 /// What every output depends on at once when the core does not know the signal (a test fails
 /// until it is classified).
 const ALL_INPUTS: &[&str] = &[inputs::DELTA_A, inputs::DELTA_I, inputs::W_C, inputs::A_C, inputs::U_RL];
 
+/// The FMI type of a parameter of the core's `kind`, with its enumeration table.
+fn parameter_type(kind: Kind) -> (Type, Option<&'static EnumerationTable>) {
+    match kind {
+        Kind::Real => (Type::Real, None),
+        Kind::Integer => (Type::Integer, None),
+        Kind::Switch(_) => (Type::Boolean, None),
+        Kind::Enumeration(t) => (Type::Enumeration, Some(t)),
+    }
+}
+
 fn build() -> Table {
     let defaults = Params::default();
-    let mut vars = Vec::new();
+    let mut vars = vec![Variable {
+        name: "time",
+        vr: VR_TIME,
+        ty: Type::Real,
+        causality: Causality::Independent,
+        variability: Variability::Continuous,
+        initial: Initial::Unspecified,
+        start: None,
+        unit: "s",
+        display_unit: None,
+        description: "Simulation time",
+        range: None,
+        codes: &[],
+        enumeration: None,
+        access: Access::Time,
+    }];
     for (k, d) in parameters().iter().enumerate() {
+        let (ty, enumeration) = parameter_type(d.kind);
         vars.push(Variable {
             name: d.name,
             vr: VR_PARAMS + k as u32,
-            ty: if d.is_integer() { Type::Integer } else { Type::Real },
+            ty,
             causality: Causality::Parameter,
             variability: if d.tunable { Variability::Tunable } else { Variability::Fixed },
             initial: Initial::Exact,
             start: Some((d.get)(&defaults)),
             unit: d.unit,
+            display_unit: display_unit(d.unit),
             description: &d.description,
             range: Some(d.range),
             codes: d.codes(),
+            enumeration,
             access: Access::Param { get: d.get, set: d.set },
         });
     }
@@ -263,9 +330,11 @@ fn build() -> Table {
             initial: Initial::Unspecified,
             start: Some((d.get)(&start_inputs)),
             unit: d.unit,
+            display_unit: display_unit(d.unit),
             description: &d.description,
             range: Some(Range::finite()),
             codes: &[],
+            enumeration: None,
             access: Access::Input { get: d.get, set: d.set },
         });
     }
@@ -283,9 +352,11 @@ fn build() -> Table {
             initial: Initial::Calculated,
             start: None,
             unit: s.unit,
+            display_unit: display_unit(s.unit),
             description: s.description,
             range: None,
             codes: &[],
+            enumeration: None,
             access: Access::Output {
                 get: s.get,
                 depends_on: dependencies::feedthrough(s.name).unwrap_or(ALL_INPUTS),
@@ -300,34 +371,18 @@ fn build() -> Table {
     Table { vars, index }
 }
 
-/// Unit definitions: name → SI base-unit exponents (kg, m, s, A, K, mol) and whether
-/// the unit can be written with integer exponents at all.
-pub struct UnitDef {
-    pub name: &'static str,
-    /// Exponents of kg, m, s, A, K, mol; `None` when not expressible with integers.
-    pub base: Option<[i32; 6]>,
+/// The default display unit of variables in `unit`.
+fn display_unit(unit: &str) -> Option<&'static str> {
+    UNITS.iter().find(|u| u.name == unit).and_then(|u| u.display.first()).map(|d| d.name)
 }
 
-pub const UNITS: &[UnitDef] = &[
-    UnitDef { name: "1", base: Some([0, 0, 0, 0, 0, 0]) },
-    UnitDef { name: "s", base: Some([0, 0, 1, 0, 0, 0]) },
-    UnitDef { name: "1/s", base: Some([0, 0, -1, 0, 0, 0]) },
-    UnitDef { name: "1/s2", base: Some([0, 0, -2, 0, 0, 0]) },
-    UnitDef { name: "m", base: Some([0, 1, 0, 0, 0, 0]) },
-    UnitDef { name: "m/s", base: Some([0, 1, -1, 0, 0, 0]) },
-    UnitDef { name: "m/s2", base: Some([0, 1, -2, 0, 0, 0]) },
-    UnitDef { name: "m2", base: Some([0, 2, 0, 0, 0, 0]) },
-    UnitDef { name: "m2/s", base: Some([0, 2, -1, 0, 0, 0]) },
-    UnitDef { name: "mol/m3", base: Some([0, -3, 0, 0, 0, 1]) },
-    UnitDef { name: "A", base: Some([0, 0, 0, 1, 0, 0]) },
-    UnitDef { name: "V", base: Some([1, 2, -3, -1, 0, 0]) },
-    UnitDef { name: "W", base: Some([1, 2, -3, 0, 0, 0]) },
-    UnitDef { name: "C", base: Some([0, 0, 1, 1, 0, 0]) },
-    UnitDef { name: "K", base: Some([0, 0, 0, 0, 1, 0]) },
-    UnitDef { name: "Ohm", base: Some([1, 2, -3, -2, 0, 0]) },
-    UnitDef { name: "A/W", base: Some([-1, -2, 3, 1, 0, 0]) },
-    UnitDef { name: "W.s2/m", base: Some([1, 1, -1, 0, 0, 0]) },
-    UnitDef { name: "1/(V.s)", base: Some([-1, -2, 2, 1, 0, 0]) },
-    // (A/m2)(m3/mol)^1.5 = A·m^2.5·mol^-1.5: half-integer exponents, so no <BaseUnit>.
-    UnitDef { name: "A.m2.5/mol1.5", base: None },
-];
+/// The enumeration types the variables use, each once, in order of first use.
+pub fn enumeration_types() -> Vec<&'static EnumerationTable> {
+    let mut out: Vec<&'static EnumerationTable> = Vec::new();
+    for t in TABLE.vars.iter().filter_map(|v| v.enumeration) {
+        if !out.iter().any(|o| o.type_name == t.type_name) {
+            out.push(t);
+        }
+    }
+    out
+}

@@ -9,123 +9,28 @@
 
 #![allow(non_snake_case, clippy::missing_safety_doc)]
 
-use crate::fmi2::*;
-use crate::instance::{Failure, Instance, Res};
-use crate::logging::{self, Category, Logger};
-use crate::phase::{mask, Phase};
-use crate::snapshot::{self, FmuState};
-use crate::variables::Type;
+use super::mask;
+use super::types::*;
+use crate::common::abi::{self, c_text, non_null, slice, slice_mut, unguarded, unsupported};
+use crate::common::instance::{Failure, Instance, Res};
+use crate::common::logging::{self, Category, Logger, Sink};
+use crate::common::phase::Phase;
+use crate::common::status::Version;
+use crate::common::variables::Type;
 use crate::xml;
-use std::any::Any;
-use std::ffi::{c_char, CStr};
-use std::panic::{catch_unwind, AssertUnwindSafe};
+use std::ffi::c_char;
 
 const TYPES_PLATFORM: &[u8] = b"default\0";
 const VERSION: &[u8] = b"2.0\0";
+const V: Version = Version::Fmi2;
 
-/// Run `body` on the instance behind `c` with the state check, under `catch_unwind`.
 fn guarded(
     c: fmi2Component,
     func: &'static str,
     allowed: u32,
     body: impl FnOnce(&mut Instance) -> Res,
 ) -> fmi2Status {
-    let r = catch_unwind(AssertUnwindSafe(|| {
-        // SAFETY: the FMI contract: c is null or a live handle of this FMU.
-        match unsafe { Instance::from_handle(c) } {
-            Some(inst) => inst.call(func, allowed, body),
-            None => Status::Error,
-        }
-    }));
-    match r {
-        Ok(s) => s as fmi2Status,
-        Err(payload) => {
-            on_panic(c, func, payload);
-            Status::Fatal as fmi2Status
-        }
-    }
-}
-
-fn panic_text(p: &(dyn Any + Send)) -> String {
-    if let Some(s) = p.downcast_ref::<&str>() {
-        (*s).to_string()
-    } else if let Some(s) = p.downcast_ref::<String>() {
-        s.clone()
-    } else {
-        "(no message)".to_string()
-    }
-}
-
-/// After a panic: mark the instance fatal and tell the host why.
-fn on_panic(c: fmi2Component, func: &str, payload: Box<dyn Any + Send>) {
-    let _ = catch_unwind(AssertUnwindSafe(move || {
-        let msg = panic_text(&*payload);
-        // SAFETY: as in `guarded`; the borrow taken there ended with the unwind.
-        if let Some(inst) = unsafe { Instance::from_handle(c) } {
-            inst.phase = Phase::Fatal;
-            inst.logger.log(
-                Status::Fatal,
-                Category::Fatal,
-                &format!("{func}: internal error, panic caught at the FMI boundary: {msg}"),
-            );
-        }
-        drop(payload);
-    }));
-}
-
-/// `&[T]` from a C array, checking the pointer when the length is not zero.
-unsafe fn slice<'a, T>(p: *const T, n: usize, what: &str) -> Res<&'a [T]> {
-    if n == 0 {
-        return Ok(&[]);
-    }
-    check_array(p, n, what)?;
-    // SAFETY: non-null, aligned, and the host promised n elements.
-    Ok(unsafe { std::slice::from_raw_parts(p, n) })
-}
-
-unsafe fn slice_mut<'a, T>(p: *mut T, n: usize, what: &str) -> Res<&'a mut [T]> {
-    if n == 0 {
-        return Ok(&mut []);
-    }
-    check_array(p as *const T, n, what)?;
-    // SAFETY: as in `slice`; the host gives us this buffer for writing.
-    Ok(unsafe { std::slice::from_raw_parts_mut(p, n) })
-}
-
-fn check_array<T>(p: *const T, n: usize, what: &str) -> Res<()> {
-    if p.is_null() {
-        return Err(Failure::error(format!("argument `{what}` is NULL but its length is {n}")));
-    }
-    if !p.is_aligned() {
-        return Err(Failure::error(format!("argument `{what}` is misaligned")));
-    }
-    if n > isize::MAX as usize / std::mem::size_of::<T>().max(1) {
-        return Err(Failure::error(format!("argument `{what}` has an impossible length {n}")));
-    }
-    Ok(())
-}
-
-fn non_null<T>(p: *mut T, what: &str) -> Res<()> {
-    if p.is_null() {
-        Err(Failure::error(format!("argument `{what}` is NULL")))
-    } else if !p.is_aligned() {
-        Err(Failure::error(format!("argument `{what}` is misaligned")))
-    } else {
-        Ok(())
-    }
-}
-
-unsafe fn c_text(p: *const c_char) -> Option<String> {
-    if p.is_null() {
-        None
-    } else {
-        // SAFETY: a non-null fmi2String is NUL-terminated per the standard.
-        Some(unsafe { CStr::from_ptr(p) }.to_string_lossy().into_owned())
-    }
-}
-
-fn unsupported(what: &str, why: &str) -> Res {
-    Err(Failure::error(format!("{what} is not supported: {why}")))
+    abi::guarded(c, V, func, allowed, body)
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -134,12 +39,12 @@ fn unsupported(what: &str, why: &str) -> Res {
 #[no_mangle]
 pub extern "C" fn fmi2GetTypesPlatform() -> *const c_char {
     // Cannot panic; wrapped anyway so that every exported body is.
-    catch_unwind(|| TYPES_PLATFORM.as_ptr()).unwrap_or(TYPES_PLATFORM.as_ptr()) as *const c_char
+    unguarded(TYPES_PLATFORM.as_ptr(), || TYPES_PLATFORM.as_ptr()) as *const c_char
 }
 
 #[no_mangle]
 pub extern "C" fn fmi2GetVersion() -> *const c_char {
-    catch_unwind(|| VERSION.as_ptr()).unwrap_or(VERSION.as_ptr()) as *const c_char
+    unguarded(VERSION.as_ptr(), || VERSION.as_ptr()) as *const c_char
 }
 
 #[no_mangle]
@@ -150,27 +55,8 @@ pub unsafe extern "C" fn fmi2SetDebugLogging(
     categories: *const fmi2String,
 ) -> fmi2Status {
     guarded(c, "fmi2SetDebugLogging", mask::SET_DEBUG_LOGGING, |inst| {
-        let on = loggingOn != fmi2False;
-        if nCategories == 0 {
-            inst.logger.set_all(on);
-            return Ok(Status::Ok);
-        }
         // SAFETY: the host passes nCategories strings.
-        let names = unsafe { slice(categories, nCategories, "categories") }?;
-        for (k, &p) in names.iter().enumerate() {
-            // SAFETY: each entry is null or a C string.
-            let Some(name) = (unsafe { c_text(p) }) else {
-                return Err(Failure::error(format!("categories[{k}] is NULL")));
-            };
-            if !inst.logger.set(&name, on) {
-                let known: Vec<&str> = logging::CATEGORIES.iter().map(|c| c.0).collect();
-                return Err(Failure::error(format!(
-                    "log category `{name}` is not declared (this FMU declares {})",
-                    known.join(", ")
-                )));
-            }
-        }
-        Ok(Status::Ok)
+        unsafe { abi::set_debug_logging(inst, loggingOn != fmi2False, nCategories, categories) }
     })
 }
 
@@ -187,7 +73,7 @@ pub unsafe extern "C" fn fmi2Instantiate(
     _visible: fmi2Boolean,
     loggingOn: fmi2Boolean,
 ) -> fmi2Component {
-    let r = catch_unwind(AssertUnwindSafe(|| {
+    unguarded(std::ptr::null_mut(), || {
         if functions.is_null() || !functions.is_aligned() {
             return std::ptr::null_mut();
         }
@@ -200,7 +86,7 @@ pub unsafe extern "C" fn fmi2Instantiate(
             // SAFETY: the host's own callbacks, for this call.
             unsafe {
                 logging::send(
-                    cb.logger,
+                    Sink::Fmi2(cb.logger),
                     cb.componentEnvironment,
                     &n,
                     Status::Error,
@@ -229,30 +115,21 @@ pub unsafe extern "C" fn fmi2Instantiate(
             ));
         }
         let on = loggingOn != fmi2False;
-        let logger = Logger::new(cb.logger, cb.componentEnvironment, &name, on);
-        match Instance::new(&name, logger, on) {
+        let logger = Logger::new(Sink::Fmi2(cb.logger), cb.componentEnvironment, &name, on);
+        match Instance::new(V, &name, logger, on) {
             Ok(inst) => {
                 inst.event(&format!("fmi2Instantiate: instance `{name}` created"));
                 Box::into_raw(Box::new(inst)) as fmi2Component
             }
             Err(f) => early(&f.message),
         }
-    }));
-    r.unwrap_or(std::ptr::null_mut())
+    })
 }
 
 #[no_mangle]
 pub unsafe extern "C" fn fmi2FreeInstance(c: fmi2Component) {
-    let _ = catch_unwind(AssertUnwindSafe(|| {
-        // SAFETY: the FMI contract.
-        if let Some(inst) = unsafe { Instance::from_handle(c) } {
-            inst.event("fmi2FreeInstance");
-            inst.unmark();
-            // SAFETY: c came from Box::into_raw in fmi2Instantiate and is freed once (the
-            // mark is gone, so a second free is refused).
-            drop(unsafe { Box::from_raw(c as *mut Instance) });
-        }
-    }));
+    // SAFETY: the FMI contract: c is null or a live handle.
+    unguarded((), || unsafe { abi::free_instance(c, V, "fmi2FreeInstance") })
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -311,7 +188,15 @@ pub unsafe extern "C" fn fmi2Reset(c: fmi2Component) -> fmi2Status {
 }
 
 // ---------------------------------------------------------------------------------------------
-// Getting and setting variables.
+// Getting and setting variables. Integer reads and writes Integer and Enumeration variables.
+
+const REAL: &[Type] = &[Type::Real];
+const INTEGER: &[Type] = &[Type::Integer, Type::Enumeration];
+const BOOLEAN: &[Type] = &[Type::Boolean];
+
+fn from_bool(b: fmi2Boolean) -> f64 {
+    f64::from(u8::from(b != fmi2False))
+}
 
 #[no_mangle]
 pub unsafe extern "C" fn fmi2GetReal(
@@ -322,9 +207,7 @@ pub unsafe extern "C" fn fmi2GetReal(
 ) -> fmi2Status {
     guarded(c, "fmi2GetReal", mask::GET, |inst| {
         // SAFETY: the host passes nvr elements in each array.
-        let vrs = unsafe { slice(vr, nvr, "vr") }?;
-        let out = unsafe { slice_mut(value, nvr, "value") }?;
-        inst.get(vrs, Type::Real, &mut |k, x| out[k] = x)
+        unsafe { abi::get_values(inst, vr, nvr, value, nvr, REAL, "fmi2GetReal", |x| x) }
     })
 }
 
@@ -337,9 +220,28 @@ pub unsafe extern "C" fn fmi2GetInteger(
 ) -> fmi2Status {
     guarded(c, "fmi2GetInteger", mask::GET, |inst| {
         // SAFETY: as in fmi2GetReal.
-        let vrs = unsafe { slice(vr, nvr, "vr") }?;
-        let out = unsafe { slice_mut(value, nvr, "value") }?;
-        inst.get(vrs, Type::Integer, &mut |k, x| out[k] = x as i32)
+        unsafe { abi::get_values(inst, vr, nvr, value, nvr, INTEGER, "fmi2GetInteger", |x| x as i32) }
+    })
+}
+
+#[no_mangle]
+pub unsafe extern "C" fn fmi2GetBoolean(
+    c: fmi2Component,
+    vr: *const fmi2ValueReference,
+    nvr: usize,
+    value: *mut fmi2Boolean,
+) -> fmi2Status {
+    guarded(c, "fmi2GetBoolean", mask::GET, |inst| {
+        // SAFETY: as in fmi2GetReal.
+        unsafe {
+            abi::get_values(inst, vr, nvr, value, nvr, BOOLEAN, "fmi2GetBoolean", |x| {
+                if x != 0.0 {
+                    fmi2True
+                } else {
+                    fmi2False
+                }
+            })
+        }
     })
 }
 
@@ -350,21 +252,6 @@ fn no_variables_of(ty: &str, vrs: &[fmi2ValueReference]) -> Res {
             "value reference {vr} is not a {ty} variable (this FMU has no {ty} variables)"
         ))),
     }
-}
-
-#[no_mangle]
-pub unsafe extern "C" fn fmi2GetBoolean(
-    c: fmi2Component,
-    vr: *const fmi2ValueReference,
-    nvr: usize,
-    value: *mut fmi2Boolean,
-) -> fmi2Status {
-    guarded(c, "fmi2GetBoolean", mask::GET, |_| {
-        // SAFETY: as in fmi2GetReal.
-        let vrs = unsafe { slice(vr, nvr, "vr") }?;
-        unsafe { slice_mut(value, nvr, "value") }?;
-        no_variables_of("Boolean", vrs)
-    })
 }
 
 #[no_mangle]
@@ -391,9 +278,7 @@ pub unsafe extern "C" fn fmi2SetReal(
 ) -> fmi2Status {
     guarded(c, "fmi2SetReal", mask::SET, |inst| {
         // SAFETY: the host passes nvr elements in each array.
-        let vrs = unsafe { slice(vr, nvr, "vr") }?;
-        let vals = unsafe { slice(value, nvr, "value") }?;
-        inst.set(vrs, Type::Real, &|k| vals[k])
+        unsafe { abi::set_values(inst, vr, nvr, value, nvr, REAL, "fmi2SetReal", |x| x) }
     })
 }
 
@@ -406,9 +291,7 @@ pub unsafe extern "C" fn fmi2SetInteger(
 ) -> fmi2Status {
     guarded(c, "fmi2SetInteger", mask::SET, |inst| {
         // SAFETY: as in fmi2SetReal.
-        let vrs = unsafe { slice(vr, nvr, "vr") }?;
-        let vals = unsafe { slice(value, nvr, "value") }?;
-        inst.set(vrs, Type::Integer, &|k| vals[k] as f64)
+        unsafe { abi::set_values(inst, vr, nvr, value, nvr, INTEGER, "fmi2SetInteger", f64::from) }
     })
 }
 
@@ -419,11 +302,9 @@ pub unsafe extern "C" fn fmi2SetBoolean(
     nvr: usize,
     value: *const fmi2Boolean,
 ) -> fmi2Status {
-    guarded(c, "fmi2SetBoolean", mask::SET, |_| {
+    guarded(c, "fmi2SetBoolean", mask::SET, |inst| {
         // SAFETY: as in fmi2SetReal.
-        let vrs = unsafe { slice(vr, nvr, "vr") }?;
-        unsafe { slice(value, nvr, "value") }?;
-        no_variables_of("Boolean", vrs)
+        unsafe { abi::set_values(inst, vr, nvr, value, nvr, BOOLEAN, "fmi2SetBoolean", from_bool) }
     })
 }
 
@@ -445,69 +326,22 @@ pub unsafe extern "C" fn fmi2SetString(
 // ---------------------------------------------------------------------------------------------
 // FMU states.
 
-fn state_of<'a>(p: fmi2FMUstate, what: &str) -> Res<&'a mut FmuState> {
-    // SAFETY: the FMI contract: p is null or a state handle of this FMU.
-    unsafe { FmuState::from_handle(p) }.ok_or_else(|| {
-        Failure::error(format!("`{what}` is not an FMU state of this FMU (NULL, freed or foreign)"))
-    })
-}
-
-/// Store `snap` in `*slot`: reuse the state already there, or allocate a new one.
-unsafe fn put_state(slot: *mut fmi2FMUstate, snap: snapshot::Snapshot) -> Res<()> {
-    non_null(slot, "FMUstate")?;
-    // SAFETY: checked non-null and aligned.
-    let existing = unsafe { *slot };
-    if existing.is_null() {
-        // SAFETY: as above.
-        unsafe { *slot = Box::into_raw(FmuState::boxed(snap)) as fmi2FMUstate };
-    } else {
-        state_of(existing, "*FMUstate")?.snapshot = snap;
-    }
-    Ok(())
-}
-
 #[no_mangle]
 pub unsafe extern "C" fn fmi2GetFMUstate(c: fmi2Component, FMUstate: *mut fmi2FMUstate) -> fmi2Status {
-    guarded(c, "fmi2GetFMUstate", mask::FMU_STATE, |inst| {
-        let snap = inst.snapshot();
-        // SAFETY: checked inside.
-        unsafe { put_state(FMUstate, snap) }?;
-        inst.event("fmi2GetFMUstate");
-        Ok(Status::Ok)
+    // SAFETY (all six): the pointers are checked inside.
+    guarded(c, "fmi2GetFMUstate", mask::FMU_STATE, |inst| unsafe {
+        abi::get_state(inst, FMUstate, "fmi2GetFMUstate")
     })
 }
 
 #[no_mangle]
 pub unsafe extern "C" fn fmi2SetFMUstate(c: fmi2Component, FMUstate: fmi2FMUstate) -> fmi2Status {
-    guarded(c, "fmi2SetFMUstate", mask::FMU_STATE, |inst| {
-        let snap = state_of(FMUstate, "FMUstate")?.snapshot;
-        inst.restore(&snap)?;
-        inst.event("fmi2SetFMUstate");
-        Ok(Status::Ok)
-    })
+    guarded(c, "fmi2SetFMUstate", mask::FMU_STATE, |inst| abi::set_state(inst, FMUstate, "fmi2SetFMUstate"))
 }
 
 #[no_mangle]
 pub unsafe extern "C" fn fmi2FreeFMUstate(c: fmi2Component, FMUstate: *mut fmi2FMUstate) -> fmi2Status {
-    guarded(c, "fmi2FreeFMUstate", mask::FMU_STATE, |_| {
-        if FMUstate.is_null() {
-            return Ok(Status::Ok);
-        }
-        non_null(FMUstate, "FMUstate")?;
-        // SAFETY: checked non-null and aligned.
-        let p = unsafe { *FMUstate };
-        if p.is_null() {
-            return Ok(Status::Ok);
-        }
-        let s = state_of(p, "*FMUstate")?;
-        s.magic = 0;
-        // SAFETY: p came from Box::into_raw in this module; the mark is gone, so a second
-        // free of the same handle is refused.
-        drop(unsafe { Box::from_raw(p as *mut FmuState) });
-        // SAFETY: checked above.
-        unsafe { *FMUstate = std::ptr::null_mut() };
-        Ok(Status::Ok)
-    })
+    guarded(c, "fmi2FreeFMUstate", mask::FMU_STATE, |_| unsafe { abi::free_state(FMUstate) })
 }
 
 #[no_mangle]
@@ -516,13 +350,7 @@ pub unsafe extern "C" fn fmi2SerializedFMUstateSize(
     FMUstate: fmi2FMUstate,
     size: *mut usize,
 ) -> fmi2Status {
-    guarded(c, "fmi2SerializedFMUstateSize", mask::FMU_STATE, |_| {
-        state_of(FMUstate, "FMUstate")?;
-        non_null(size, "size")?;
-        // SAFETY: checked non-null and aligned.
-        unsafe { *size = snapshot::serialized_len() };
-        Ok(Status::Ok)
-    })
+    guarded(c, "fmi2SerializedFMUstateSize", mask::FMU_STATE, |_| unsafe { abi::state_size(FMUstate, size) })
 }
 
 #[no_mangle]
@@ -532,19 +360,8 @@ pub unsafe extern "C" fn fmi2SerializeFMUstate(
     serializedState: *mut fmi2Byte,
     size: usize,
 ) -> fmi2Status {
-    guarded(c, "fmi2SerializeFMUstate", mask::FMU_STATE, |_| {
-        let blob = snapshot::serialize(&state_of(FMUstate, "FMUstate")?.snapshot);
-        if size < blob.len() {
-            return Err(Failure::error(format!(
-                "the buffer of {size} bytes is too small: the state needs {} \
-                 (fmi2SerializedFMUstateSize)",
-                blob.len()
-            )));
-        }
-        // SAFETY: the host gives `size` >= blob.len() writable bytes.
-        let out = unsafe { slice_mut(serializedState as *mut u8, blob.len(), "serializedState") }?;
-        out.copy_from_slice(&blob);
-        Ok(Status::Ok)
+    guarded(c, "fmi2SerializeFMUstate", mask::FMU_STATE, |_| unsafe {
+        abi::serialize_state(FMUstate, serializedState as *mut u8, size, "fmi2SerializedFMUstateSize")
     })
 }
 
@@ -555,15 +372,8 @@ pub unsafe extern "C" fn fmi2DeSerializeFMUstate(
     size: usize,
     FMUstate: *mut fmi2FMUstate,
 ) -> fmi2Status {
-    guarded(c, "fmi2DeSerializeFMUstate", mask::FMU_STATE, |inst| {
-        // SAFETY: the host passes `size` readable bytes.
-        let bytes = unsafe { slice(serializedState as *const u8, size, "serializedState") }?;
-        let snap = snapshot::deserialize(bytes)
-            .map_err(|m| Failure::error(format!("rejected serialized FMU state: {m}")))?;
-        // SAFETY: checked inside.
-        unsafe { put_state(FMUstate, snap) }?;
-        inst.event("fmi2DeSerializeFMUstate");
-        Ok(Status::Ok)
+    guarded(c, "fmi2DeSerializeFMUstate", mask::FMU_STATE, |inst| unsafe {
+        abi::deserialize_state(inst, serializedState as *const u8, size, FMUstate, "fmi2DeSerializeFMUstate")
     })
 }
 
@@ -635,7 +445,7 @@ pub unsafe extern "C" fn fmi2DoStep(
 #[no_mangle]
 pub unsafe extern "C" fn fmi2CancelStep(c: fmi2Component) -> fmi2Status {
     // Answered in every live state: the reason is the same whatever the state.
-    guarded(c, "fmi2CancelStep", mask::ANY_LIVE | mask::CANCEL_STEP, |_| {
+    guarded(c, "fmi2CancelStep", crate::common::phase::ANY_LIVE | mask::CANCEL_STEP, |_| {
         unsupported(
             "fmi2CancelStep",
             "fmi2DoStep is synchronous (canRunAsynchronuously=\"false\") and never returns \

@@ -1,17 +1,19 @@
-//! One FMU instance: its calls checked against the state machine ([`crate::phase`]), time
-//! bookkeeping ([`crate::clock`]) and the get/set dispatch over the variable table. No physics here: every number comes from [`caev_core::Model`].
+//! One FMU instance, the same for both FMI versions: its calls checked against the state
+//! machine ([`crate::phase`]; the masks are the version's), time bookkeeping
+//! ([`crate::clock`]) and the get/set dispatch over the variable table. No physics here: every
+//! number comes from [`caev_core::Model`].
 
-use crate::clock::{time_tolerance, Clock};
-use crate::fmi2::Status;
-use crate::logging::{Category, Logger};
-use crate::phase::Phase;
-use crate::variables::{Access, Causality, Type, Variable, TABLE};
+use super::clock::{time_tolerance, Clock};
+use super::logging::{Category, Logger};
+use super::phase::Phase;
+use super::status::{Status, Version};
+use super::variables::{Access, Causality, Type, Variable, TABLE};
 use caev_core::{Inputs, Model, ModelError, Outputs, ParamError, Params};
 
 /// Marks a live instance (first field, checked on every call).
 pub const INSTANCE_MAGIC: u64 = 0x5345_4355_5245_4341; // "SECURECA"
 
-/// Bound on the work of one `fmi2DoStep`: internal steps plus agent samples.
+/// Bound on the work of one `DoStep`: internal steps plus agent samples.
 pub const MAX_WORK_PER_STEP: f64 = 1e7;
 
 /// Why a call failed: the status to return and the message to log.
@@ -30,6 +32,9 @@ impl Failure {
     }
     pub fn fatal(message: impl Into<String>) -> Failure {
         Failure { status: Status::Fatal, message: message.into() }
+    }
+    pub fn warning(message: impl Into<String>) -> Failure {
+        Failure { status: Status::Warning, message: message.into() }
     }
 }
 
@@ -52,6 +57,8 @@ pub type Res<T = Status> = Result<T, Failure>;
 #[repr(C)]
 pub struct Instance {
     magic: u64,
+    /// The ABI the instance was created through.
+    pub version: Version,
     pub name: String,
     pub logger: Logger,
     pub logging_on: bool,
@@ -73,11 +80,12 @@ pub struct Instance {
 }
 
 impl Instance {
-    pub fn new(name: &str, logger: Logger, logging_on: bool) -> Res<Instance> {
+    pub fn new(version: Version, name: &str, logger: Logger, logging_on: bool) -> Res<Instance> {
         let model = Model::with_start(Params::default(), 0.0, None)
             .map_err(|e| Failure::fatal(format!("the default parameters are invalid: {e}")))?;
         Ok(Instance {
             magic: INSTANCE_MAGIC,
+            version,
             name: name.to_string(),
             logger,
             logging_on,
@@ -99,7 +107,7 @@ impl Instance {
     /// instance mark.
     ///
     /// # Safety
-    /// `c` must be null or a handle returned by `fmi2Instantiate` and not yet freed.
+    /// `c` must be null or a handle returned by an instantiate function and not yet freed.
     pub unsafe fn from_handle<'a>(c: *mut std::ffi::c_void) -> Option<&'a mut Instance> {
         let p = c as *mut Instance;
         if p.is_null() || !p.is_aligned() {
@@ -121,18 +129,20 @@ impl Instance {
         #[cfg(test)]
         crate::test_hooks::maybe_panic(func);
         if self.logger.enabled(Category::All) {
-            self.logger.log(Status::Ok, Category::All, &format!("{func} (state {})", self.phase));
+            let state = self.phase.label(self.version);
+            self.logger.log(Status::Ok, Category::All, &format!("{func} (state {state})"));
         }
         if self.phase == Phase::Fatal {
             let f = Failure::error(format!(
-                "{func}: the instance had a fatal error; only fmi2FreeInstance is possible"
+                "{func}: the instance had a fatal error; only {} is possible",
+                self.version.func("FreeInstance")
             ));
             return self.fail(func, f);
         }
         if allowed & self.phase.bit() == 0 {
             let f = Failure::error(format!(
                 "illegal call sequence: {func} is not allowed in state {}",
-                self.phase
+                self.phase.label(self.version)
             ));
             return self.fail(func, f);
         }
@@ -160,10 +170,9 @@ impl Instance {
         self.logger.log(Status::Ok, Category::Events, message);
     }
 
-    /// Back to the state right after `fmi2Instantiate`.
+    /// Back to the state right after instantiation.
     pub fn reset(&mut self) -> Res<()> {
-        let fresh =
-            Instance::new(&self.name, Logger::new(None, std::ptr::null_mut(), "", false), self.logging_on)?;
+        let fresh = Instance::new(self.version, &self.name, Logger::silent(self.version), self.logging_on)?;
         self.phase = fresh.phase;
         self.params = fresh.params;
         self.inputs = fresh.inputs;
@@ -249,29 +258,58 @@ impl Instance {
         self.outputs.as_ref().ok_or_else(|| Failure::fatal("output cache empty"))
     }
 
-    fn lookup(vr: u32, ty: Type) -> Res<&'static Variable> {
+    /// The variable behind `vr`, if its type is one the calling function (`accessor`, e.g.
+    /// `fmi2GetInteger`, which reads Integer and Enumeration variables) accepts.
+    fn lookup(&self, vr: u32, accepts: &[Type], accessor: &str) -> Res<&'static Variable> {
         let v = TABLE
             .get(vr)
             .ok_or_else(|| Failure::error(format!("value reference {vr} is not a variable of this FMU")))?;
-        if v.ty != ty {
+        if !accepts.contains(&v.ty) {
+            let types: Vec<&str> = accepts.iter().map(|t| t.name(self.version)).collect();
             return Err(Failure::error(format!(
-                "`{}` (value reference {vr}) is of type {}, not {}",
+                "`{}` (value reference {vr}) is of type {}; {accessor} reads and writes {} variables",
                 v.name,
-                v.ty.name(),
-                ty.name()
+                v.ty.name(self.version),
+                types.join(" and ")
             )));
         }
         Ok(v)
     }
 
-    /// Read variables as f64 (Integer variables hold exact small integers).
-    pub fn get(&mut self, vrs: &[u32], ty: Type, out: &mut dyn FnMut(usize, f64)) -> Res {
+    /// The instance's time: the model's once initialized, else the start time.
+    pub fn time(&self) -> f64 {
+        if self.phase.initialized() {
+            self.model.time()
+        } else {
+            self.t_start
+        }
+    }
+
+    /// Read variables as f64 (Integer, Boolean and Enumeration variables hold exact small
+    /// integers). Before initialization the calculated outputs have no value (FMI 3.0 allows
+    /// reading start values in Instantiated).
+    pub fn get(
+        &mut self,
+        vrs: &[u32],
+        accepts: &[Type],
+        accessor: &str,
+        out: &mut dyn FnMut(usize, f64),
+    ) -> Res {
         for (k, &vr) in vrs.iter().enumerate() {
-            let v = Self::lookup(vr, ty)?;
+            let v = self.lookup(vr, accepts, accessor)?;
             let x = match v.access {
                 Access::Param { get, .. } => get(&self.params),
                 Access::Input { get, .. } => get(&self.inputs),
+                Access::Output { .. } if self.phase == Phase::Instantiated => {
+                    return Err(Failure::error(format!(
+                        "output `{}` (value reference {vr}) is calculated in initialization and has \
+                         no value before {}",
+                        v.name,
+                        self.version.func("EnterInitializationMode")
+                    )))
+                }
                 Access::Output { get, .. } => get(self.outputs()?),
+                Access::Time => self.time(),
             };
             out(k, x);
         }
@@ -279,14 +317,21 @@ impl Instance {
     }
 
     /// Write variables, checking causality, the phase and each value's range.
-    pub fn set(&mut self, vrs: &[u32], ty: Type, value: &dyn Fn(usize) -> f64) -> Res {
+    pub fn set(
+        &mut self,
+        vrs: &[u32],
+        accepts: &[Type],
+        accessor: &str,
+        value: &dyn Fn(usize) -> f64,
+    ) -> Res {
         for (k, &vr) in vrs.iter().enumerate() {
-            let v = Self::lookup(vr, ty)?;
+            let v = self.lookup(vr, accepts, accessor)?;
             let x = value(k);
             let kind = v.causality.name();
             if !v.is_settable_before_init() {
+                let article = if kind.starts_with(['a', 'e', 'i', 'o', 'u']) { "an" } else { "a" };
                 return Err(Failure::error(format!(
-                    "`{}` (value reference {vr}) is an {kind} and cannot be set",
+                    "`{}` (value reference {vr}) is {article} {kind} variable and cannot be set",
                     v.name
                 )));
             }
@@ -322,13 +367,15 @@ impl Instance {
                     self.inputs_pending = true;
                     self.outputs = None;
                 }
-                Access::Output { .. } => {}
+                Access::Output { .. } | Access::Time => {}
             }
         }
         Ok(Status::Ok)
     }
 
-    /// `fmi2DoStep`.
+    /// `DoStep`: advance the model from `t` by `h`. A model failure is a `Discard` that leaves
+    /// the instance in `StepFailed` with `last_successful_time` where the model stopped (each
+    /// version's shim maps it to its API).
     pub fn do_step(&mut self, t: f64, h: f64) -> Res {
         if !t.is_finite() {
             return Err(Failure::error(format!("currentCommunicationPoint = {t} is not finite")));
@@ -408,6 +455,7 @@ impl Instance {
     /// Everything a snapshot needs, for [`crate::snapshot`].
     pub fn snapshot(&self) -> crate::snapshot::Snapshot {
         crate::snapshot::Snapshot {
+            version: self.version,
             phase: self.phase,
             params: self.params,
             inputs: self.inputs,
@@ -424,6 +472,12 @@ impl Instance {
     }
 
     pub fn restore(&mut self, s: &crate::snapshot::Snapshot) -> Res<()> {
+        if s.version != self.version {
+            return Err(Failure::error(format!(
+                "the FMU state was taken from an {} instance; this instance uses {}",
+                s.version, self.version
+            )));
+        }
         if *self.model.params() != s.model_params || self.model.start_time() != s.model_t_start {
             self.model = Model::with_start(s.model_params, s.model_t_start, None)?;
         }

@@ -1,24 +1,40 @@
 //! The FMU's documentation, generated from the variable table: `documentation/index.html`
-//! inside the FMU and the Markdown table `fmu-src/fmi/VARIABLES.md` in the repository.
+//! inside both archives (the same page, describing both FMI versions) and the Markdown table
+//! `fmu-src/fmi/VARIABLES.md` in the repository.
 
-use crate::variables::{Causality, Variable, TABLE};
-use crate::xml::{self, MODEL_IDENTIFIER};
+use super::status::Version;
+use super::variables::{enumeration_types, Causality, Variable, TABLE};
+use super::xml::{self, MODEL_IDENTIFIER};
 use caev_core::leader::LeaderProfile;
 use caev_core::{DefenderMode, Enumeration};
 
 fn start_text(v: &Variable) -> String {
-    match (v.start, v.ty) {
-        (None, _) => String::new(),
-        (Some(s), crate::variables::Type::Integer) => format!("{}", s as i64),
-        (Some(s), _) => xml::real(s),
-    }
+    v.start.map(|s| xml::attr_value(v, s)).unwrap_or_default()
 }
 
 fn range_text(v: &Variable) -> String {
     match v.causality {
-        Causality::Output => String::new(),
+        Causality::Output | Causality::Independent => String::new(),
         Causality::Input => "finite".into(),
         Causality::Parameter => v.range_text(),
+    }
+}
+
+/// The type in both dialects: `Real / Float64`, `Enumeration DefenderMode`.
+fn type_text(v: &Variable) -> String {
+    let (a, b) = (v.ty.name(Version::Fmi2), v.ty.name(Version::Fmi3));
+    let name = if a == b { a.to_string() } else { format!("{a} / {b}") };
+    match v.enumeration {
+        Some(t) => format!("{name} {}", t.type_name),
+        None => name,
+    }
+}
+
+/// The unit with its display unit: `m/s (km/h)`.
+fn unit_text(v: &Variable) -> String {
+    match v.display_unit {
+        Some(d) => format!("{} ({d})", v.unit),
+        None => v.unit.to_string(),
     }
 }
 
@@ -64,9 +80,37 @@ fn summary() -> Vec<String> {
             coded_variants::<LeaderProfile>()
         ),
         "The model integrates with fixed-step RK4 at solver.internal_step, independent of the \
-         communication step; a model failure (with bms.current_limit = 0: no root of the power \
-         equation, a stoichiometry or voltage-window violation) makes fmi2DoStep return fmi2Discard with the reason, and \
-         fmi2GetRealStatus(fmi2LastSuccessfulTime) tells where it stopped."
+         communication step; a model failure (with bms.current_limit = false: no root of the \
+         power equation, a stoichiometry or voltage-window violation) ends the simulation with \
+         the reason logged: in FMI 2.0 fmi2DoStep returns fmi2Discard and \
+         fmi2GetRealStatus(fmi2LastSuccessfulTime) tells where it stopped; in FMI 3.0 fmi3DoStep \
+         returns fmi3Warning with terminateSimulation = true and lastSuccessfulTime."
+            .into(),
+    ]
+}
+
+/// The two archives and what each version declares.
+fn versions() -> Vec<String> {
+    vec![
+        format!(
+            "Two archives from one binary and one variable table: {MODEL_IDENTIFIER}.fmu (FMI 2.0, \
+             binaries/linux64, win64, darwin64) and {MODEL_IDENTIFIER}-fmi3.fmu (FMI 3.0, \
+             binaries/x86_64-linux, x86_64-windows, x86_64-darwin); both give the same results \
+             bit for bit. The FMI 2.0 guid and the FMI 3.0 instantiationToken are the same hash of \
+             the variable table: {}.",
+            xml::guid()
+        ),
+        "Types: reals are Real (FMI 3.0 Float64), counts and seeds Integer (Int32), switches \
+         Boolean, modes Enumeration of the enumeration types below (FMI 2.0 reads and writes them \
+         with fmi2GetInteger/fmi2SetInteger, FMI 3.0 with fmi3GetInt64/fmi3SetInt64). time \
+         (value reference 0) is the independent variable."
+            .into(),
+        "FMI 3.0 capabilities: FMU states (get, set, serialize) and variable communication step \
+         sizes; no event mode (the agent sample is a time event handled inside fmi3DoStep; \
+         eventModeUsed = true is refused), no early return, no intermediate update, no \
+         directional, adjoint or output derivatives (those functions log why and return \
+         fmi3Error). With loggingOn = false an FMI 3.0 instance calls the logger never (the \
+         standard's rule); an FMI 2.0 instance still reports errors and BMS-limit warnings."
             .into(),
     ]
 }
@@ -81,9 +125,11 @@ pub fn index_html() -> String {
          table{border-collapse:collapse}td,th{border:1px solid #bbb;padding:2px 6px;\
          font-size:90%}th{background:#eee}</style>\n</head>\n<body>\n",
     );
-    h.push_str(&format!("<h1>{MODEL_IDENTIFIER}: secure CAEV follower (FMI 2.0 Co-Simulation)</h1>\n"));
     h.push_str(&format!(
-        "<p>GUID <code>{}</code>. Default experiment: 0 to {} s, step {} s.</p>\n",
+        "<h1>{MODEL_IDENTIFIER}: secure CAEV follower (FMI 2.0 and FMI 3.0 Co-Simulation)</h1>\n"
+    ));
+    h.push_str(&format!(
+        "<p>GUID / instantiation token <code>{}</code>. Default experiment: 0 to {} s, step {} s.</p>\n",
         xml::guid(),
         xml::DEFAULT_STOP_TIME,
         xml::DEFAULT_STEP
@@ -92,6 +138,23 @@ pub fn index_html() -> String {
     for p in summary() {
         h.push_str(&format!("<p>{}</p>\n", esc(&p)));
     }
+    h.push_str("<h2>FMI 2.0 and FMI 3.0</h2>\n");
+    for p in versions() {
+        h.push_str(&format!("<p>{}</p>\n", esc(&p)));
+    }
+    h.push_str("<h2>Enumeration types</h2>\n<table>\n<tr><th>type</th><th>value</th><th>name</th><th>description</th></tr>\n");
+    for t in enumeration_types() {
+        for i in t.items {
+            h.push_str(&format!(
+                "<tr><td><code>{}</code></td><td>{}</td><td><code>{}</code></td><td>{}</td></tr>\n",
+                esc(t.type_name),
+                i.code,
+                esc(i.name),
+                esc(i.description)
+            ));
+        }
+    }
+    h.push_str("</table>\n");
     h.push_str(
         "<h2>Variables</h2>\n<table>\n<tr><th>name</th><th>vr</th><th>causality</th>\
                 <th>variability</th><th>type</th><th>start</th><th>unit</th><th>range</th>\
@@ -105,9 +168,9 @@ pub fn index_html() -> String {
             v.vr,
             v.causality.name(),
             v.variability.name(),
-            v.ty.name(),
+            esc(&type_text(v)),
             esc(&start_text(v)),
-            esc(v.unit),
+            esc(&unit_text(v)),
             esc(&range_text(v)),
             esc(v.description)
         ));
@@ -120,8 +183,9 @@ pub fn index_html() -> String {
 pub fn variables_markdown() -> String {
     let mut m = format!(
         "# {MODEL_IDENTIFIER} variables\n\nGenerated from the variable table \
-         (`fmu-src/fmi/src/variables.rs`) by `cargo run -p caev-fmu --bin \
-         gen-model-description`; do not edit. GUID `{}`.\n\n\
+         (`fmu-src/fmi/src/common/variables.rs`) by `cargo run -p caev-fmu --bin \
+         gen-model-description`; do not edit. GUID (FMI 2.0) and instantiation token (FMI 3.0) \
+         `{}`. Types: FMI 2.0 / FMI 3.0; units with their display unit in parentheses.\n\n\
          | name | vr | causality | variability | type | start | unit | range | description |\n\
          |---|---|---|---|---|---|---|---|---|\n",
         xml::guid()
@@ -133,9 +197,9 @@ pub fn variables_markdown() -> String {
             v.vr,
             v.causality.name(),
             v.variability.name(),
-            v.ty.name(),
+            type_text(v),
             start_text(v),
-            v.unit,
+            unit_text(v),
             range_text(v).replace('|', "\\|"),
             v.description.replace('|', "\\|")
         ));
