@@ -107,468 +107,484 @@
   <DefaultExperiment startTime="0.0" stopTime="600.0" stepSize="0.01"/>
   <ModelVariables>
     <!-- index 1 -->
-    <ScalarVariable name="time" valueReference="0" description="Simulation time" causality="independent" variability="continuous">
-      <Real unit="s"/>
-    </ScalarVariable>
-    <!-- index 2 -->
     <ScalarVariable name="cacc.h" valueReference="1" description="Time headway h" causality="parameter" variability="fixed" initial="exact">
       <Real unit="s" start="0.6" min="0.0"/>
     </ScalarVariable>
-    <!-- index 3 -->
+    <!-- index 2 -->
     <ScalarVariable name="cacc.kp" valueReference="2" description="CACC proportional gain k_p" causality="parameter" variability="fixed" initial="exact">
       <Real unit="1/s2" start="0.7" min="0.0"/>
     </ScalarVariable>
-    <!-- index 4 -->
+    <!-- index 3 -->
     <ScalarVariable name="cacc.kd" valueReference="3" description="CACC derivative gain k_d" causality="parameter" variability="fixed" initial="exact">
       <Real unit="1/s" start="1.0" min="0.0"/>
     </ScalarVariable>
-    <!-- index 5 -->
+    <!-- index 4 -->
     <ScalarVariable name="cacc.dr" valueReference="4" description="Standstill distance d_r (unsafe region d &lt; d_r)" causality="parameter" variability="fixed" initial="exact">
       <Real unit="m" start="5.0" min="0.0"/>
     </ScalarVariable>
-    <!-- index 6 -->
+    <!-- index 5 -->
     <ScalarVariable name="vehicle.tau" valueReference="5" description="Powertrain lag tau (the paper uses tau = h)" causality="parameter" variability="fixed" initial="exact">
       <Real unit="s" start="0.6" min="0.0"/>
     </ScalarVariable>
-    <!-- index 7 -->
+    <!-- index 6 -->
     <ScalarVariable name="vehicle.brake_hold" valueReference="6" description="Brakes at standstill: 0 = linear (the paper&apos;s model, brakes through zero into reverse), 1 = hold (w &gt;= 0)" causality="parameter" variability="fixed" initial="exact">
       <Boolean start="true"/>
     </ScalarVariable>
-    <!-- index 8 -->
+    <!-- index 7 -->
     <ScalarVariable name="battery.anode.radius" valueReference="7" description="Anode particle radius R_p,n" causality="parameter" variability="fixed" initial="exact">
       <Real unit="m" start="2e-6" min="0.0"/>
     </ScalarVariable>
-    <!-- index 9 -->
+    <!-- index 8 -->
     <ScalarVariable name="battery.anode.diffusivity" valueReference="8" description="Anode solid diffusivity D_n" causality="parameter" variability="fixed" initial="exact">
       <Real unit="m2/s" start="3.9e-14" min="0.0"/>
     </ScalarVariable>
-    <!-- index 10 -->
+    <!-- index 9 -->
     <ScalarVariable name="battery.anode.c_max" valueReference="9" description="Anode maximum concentration c_max,n" causality="parameter" variability="fixed" initial="exact">
       <Real unit="mol/m3" start="30555.0" min="0.0"/>
     </ScalarVariable>
-    <!-- index 11 -->
+    <!-- index 10 -->
     <ScalarVariable name="battery.anode.thickness" valueReference="10" description="Anode thickness L_n" causality="parameter" variability="fixed" initial="exact">
       <Real unit="m" start="8.8e-5" min="0.0"/>
     </ScalarVariable>
-    <!-- index 12 -->
+    <!-- index 11 -->
     <ScalarVariable name="battery.anode.active_fraction" valueReference="11" description="Anode active volume fraction eps_s,n" causality="parameter" variability="fixed" initial="exact">
       <Real unit="1" start="0.49" min="0.0" max="1.0"/>
     </ScalarVariable>
-    <!-- index 13 -->
+    <!-- index 12 -->
     <ScalarVariable name="battery.anode.c_init" valueReference="12" description="Anode initial concentration (must be &lt; c_max,n)" causality="parameter" variability="fixed" initial="exact">
       <Real unit="mol/m3" start="22610.7" min="0.0"/>
     </ScalarVariable>
-    <!-- index 14 -->
+    <!-- index 13 -->
     <ScalarVariable name="battery.anode.m_ref" valueReference="13" description="Anode exchange-current constant m_ref,n [(A/m2)(m3/mol)^1.5]" causality="parameter" variability="fixed" initial="exact">
       <Real unit="A.m2.5/mol1.5" start="4.854e-6" min="0.0"/>
     </ScalarVariable>
-    <!-- index 15 -->
+    <!-- index 14 -->
     <ScalarVariable name="battery.cathode.radius" valueReference="14" description="Cathode particle radius R_p,p" causality="parameter" variability="fixed" initial="exact">
       <Real unit="m" start="2e-6" min="0.0"/>
     </ScalarVariable>
-    <!-- index 16 -->
+    <!-- index 15 -->
     <ScalarVariable name="battery.cathode.diffusivity" valueReference="15" description="Cathode solid diffusivity D_p" causality="parameter" variability="fixed" initial="exact">
       <Real unit="m2/s" start="1e-14" min="0.0"/>
     </ScalarVariable>
-    <!-- index 17 -->
+    <!-- index 16 -->
     <ScalarVariable name="battery.cathode.c_max" valueReference="16" description="Cathode maximum concentration c_max,p" causality="parameter" variability="fixed" initial="exact">
       <Real unit="mol/m3" start="51555.0" min="0.0"/>
     </ScalarVariable>
-    <!-- index 18 -->
+    <!-- index 17 -->
     <ScalarVariable name="battery.cathode.thickness" valueReference="17" description="Cathode thickness L_p" causality="parameter" variability="fixed" initial="exact">
       <Real unit="m" start="8e-5" min="0.0"/>
     </ScalarVariable>
-    <!-- index 19 -->
+    <!-- index 18 -->
     <ScalarVariable name="battery.cathode.active_fraction" valueReference="18" description="Cathode active volume fraction eps_s,p" causality="parameter" variability="fixed" initial="exact">
       <Real unit="1" start="0.59" min="0.0" max="1.0"/>
     </ScalarVariable>
-    <!-- index 20 -->
+    <!-- index 19 -->
     <ScalarVariable name="battery.cathode.c_init" valueReference="19" description="Cathode initial concentration (must be &lt; c_max,p)" causality="parameter" variability="fixed" initial="exact">
       <Real unit="mol/m3" start="25777.5" min="0.0"/>
     </ScalarVariable>
-    <!-- index 21 -->
+    <!-- index 20 -->
     <ScalarVariable name="battery.cathode.m_ref" valueReference="20" description="Cathode exchange-current constant m_ref,p [(A/m2)(m3/mol)^1.5]" causality="parameter" variability="fixed" initial="exact">
       <Real unit="A.m2.5/mol1.5" start="2.252e-6" min="0.0"/>
     </ScalarVariable>
-    <!-- index 22 -->
+    <!-- index 21 -->
     <ScalarVariable name="battery.area" valueReference="21" description="Electrode plate area A" causality="parameter" variability="fixed" initial="exact">
       <Real unit="m2" start="0.060459444" min="0.0"/>
     </ScalarVariable>
-    <!-- index 23 -->
+    <!-- index 22 -->
     <ScalarVariable name="battery.c_electrolyte" valueReference="22" description="Electrolyte concentration c_e" causality="parameter" variability="fixed" initial="exact">
       <Real unit="mol/m3" start="1000.0" min="0.0"/>
     </ScalarVariable>
-    <!-- index 24 -->
+    <!-- index 23 -->
     <ScalarVariable name="battery.temperature" valueReference="23" description="Cell temperature T (isothermal)" causality="parameter" variability="fixed" initial="exact">
       <Real unit="K" displayUnit="degC" start="298.15" min="0.0"/>
     </ScalarVariable>
-    <!-- index 25 -->
+    <!-- index 24 -->
     <ScalarVariable name="battery.contact_resistance" valueReference="24" description="Contact (film) resistance R_f" causality="parameter" variability="fixed" initial="exact">
       <Real unit="Ohm" start="0.0" min="0.0"/>
     </ScalarVariable>
-    <!-- index 26 -->
+    <!-- index 25 -->
     <ScalarVariable name="battery.v_min" valueReference="25" description="Lower end of the voltage window" causality="parameter" variability="fixed" initial="exact">
       <Real unit="V" start="2.8" min="0.0"/>
     </ScalarVariable>
-    <!-- index 27 -->
+    <!-- index 26 -->
     <ScalarVariable name="battery.v_max" valueReference="26" description="Upper end of the voltage window (must be &gt; v_min)" causality="parameter" variability="fixed" initial="exact">
       <Real unit="V" start="4.2" min="0.0"/>
     </ScalarVariable>
-    <!-- index 28 -->
+    <!-- index 27 -->
     <ScalarVariable name="battery.shells" valueReference="27" description="Radial resolution M: finite-volume shells per particle" causality="parameter" variability="fixed" initial="exact">
       <Integer start="20" min="3" max="64"/>
     </ScalarVariable>
-    <!-- index 29 -->
+    <!-- index 28 -->
     <ScalarVariable name="bms.mode" valueReference="28" description="Power-loop mode (0=ideal, 1=literal). ideal: The BMS drives the sensed power to the request (K_b -&gt; infinity). literal: Paper Eq. 10 with the literal K_b (u = 0.29 u_cmd: the attack-free follower collides)." causality="parameter" variability="fixed" initial="exact">
-      <Enumeration declaredType="PowerLoop" start="0"/>
+      <Integer start="0" min="0" max="1"/>
+      <Annotations>
+        <Tool name="SecureCaev">
+          <Enumeration declaredType="PowerLoop"/>
+        </Tool>
+      </Annotations>
     </ScalarVariable>
-    <!-- index 30 -->
+    <!-- index 29 -->
     <ScalarVariable name="bms.kappa" valueReference="29" description="u/P converter gain kappa" causality="parameter" variability="fixed" initial="exact">
       <Real unit="W.s2/m" start="10.0" min="0.0"/>
     </ScalarVariable>
-    <!-- index 31 -->
+    <!-- index 30 -->
     <ScalarVariable name="bms.kb" valueReference="30" description="BMS proportional gain K_b (literal power loop)" causality="parameter" variability="fixed" initial="exact">
       <Real unit="A/W" start="0.1" min="0.0"/>
     </ScalarVariable>
-    <!-- index 32 -->
+    <!-- index 31 -->
     <ScalarVariable name="bms.current_limit" valueReference="31" description="BMS current window [-I_ch, I_dis] and [v_min, v_max]: 0 = off (an infeasible request or V outside the window fails the step), 1 = on (the current saturates at the window&apos;s edge)" causality="parameter" variability="fixed" initial="exact">
       <Boolean start="true"/>
     </ScalarVariable>
-    <!-- index 33 -->
+    <!-- index 32 -->
     <ScalarVariable name="bms.i_discharge_max" valueReference="32" description="BMS discharge current limit I_dis" causality="parameter" variability="fixed" initial="exact">
       <Real unit="A" start="30.0" min="0.0"/>
     </ScalarVariable>
-    <!-- index 34 -->
+    <!-- index 33 -->
     <ScalarVariable name="bms.i_charge_max" valueReference="33" description="BMS charge (regeneration) current limit I_ch: I &gt;= -I_ch" causality="parameter" variability="fixed" initial="exact">
       <Real unit="A" start="15.0" min="0.0"/>
     </ScalarVariable>
-    <!-- index 35 -->
+    <!-- index 34 -->
     <ScalarVariable name="leader.profile" valueReference="34" description="Leader speed source (0=us06, 1=udds, 2=hwfet, 3=constant, 4=external). us06: EPA US06 Supplemental FTP (600 s), the paper&apos;s profile. udds: EPA Urban Dynamometer Driving Schedule (1369 s). hwfet: EPA Highway Fuel Economy Test (765 s). constant: Constant speed leader.initial_speed. external: w_c and a_c supplied by the caller every step (platoon chaining)." causality="parameter" variability="fixed" initial="exact">
-      <Enumeration declaredType="LeaderProfile" start="0"/>
+      <Integer start="0" min="0" max="4"/>
+      <Annotations>
+        <Tool name="SecureCaev">
+          <Enumeration declaredType="LeaderProfile"/>
+        </Tool>
+      </Annotations>
     </ScalarVariable>
-    <!-- index 36 -->
+    <!-- index 35 -->
     <ScalarVariable name="leader.time_offset" valueReference="35" description="Where in the drive cycle the run starts" causality="parameter" variability="fixed" initial="exact">
       <Real unit="s" start="0.0" min="0.0"/>
     </ScalarVariable>
-    <!-- index 37 -->
+    <!-- index 36 -->
     <ScalarVariable name="leader.initial_speed" valueReference="36" description="Speed added to the cycle (the constant leader&apos;s speed)" causality="parameter" variability="fixed" initial="exact">
       <Real unit="m/s" displayUnit="km/h" start="0.0" min="0.0"/>
     </ScalarVariable>
-    <!-- index 38 -->
+    <!-- index 37 -->
     <ScalarVariable name="residual.lambda" valueReference="37" description="Motion-estimator pole lambda (0 selects 1/tau)" causality="parameter" variability="fixed" initial="exact">
       <Real unit="1/s" start="0.0" min="0.0"/>
     </ScalarVariable>
-    <!-- index 39 -->
+    <!-- index 38 -->
     <ScalarVariable name="residual.observer_gain" valueReference="38" description="Battery-observer voltage-injection gain" causality="parameter" variability="fixed" initial="exact">
       <Real unit="1/(V.s)" start="0.05" min="0.0"/>
     </ScalarVariable>
-    <!-- index 40 -->
+    <!-- index 39 -->
     <ScalarVariable name="defender.mode" valueReference="39" description="Defender (0=off, 1=baseline, 2=oracle, 3=ppo, 4=external, 5=ppo_paper). off: u_RL = 0 (no defender). baseline: Model-based baseline: cancels the net disturbance estimated from the motion residual. oracle: Oracle bound: knows the attack exactly (what no defender can beat). ppo: The recommended embedded PPO policy (incremental, odd in the residuals, on the baseline). external: u_RL from the u_rl input (an external agent), sampled at the agent sample times. ppo_paper: The paper-faithful embedded PPO policy (memoryless on [e, r_v])." causality="parameter" variability="tunable" initial="exact">
-      <Enumeration declaredType="DefenderMode" start="0"/>
+      <Integer start="0" min="0" max="5"/>
+      <Annotations>
+        <Tool name="SecureCaev">
+          <Enumeration declaredType="DefenderMode"/>
+        </Tool>
+      </Annotations>
     </ScalarVariable>
-    <!-- index 41 -->
+    <!-- index 40 -->
     <ScalarVariable name="defender.sample_time" valueReference="40" description="Agent sample time T_s" causality="parameter" variability="fixed" initial="exact">
       <Real unit="s" start="0.1" min="0.0"/>
     </ScalarVariable>
-    <!-- index 42 -->
+    <!-- index 41 -->
     <ScalarVariable name="defender.a_min" valueReference="41" description="Lower action bound a_min of u_RL" causality="parameter" variability="tunable" initial="exact">
       <Real unit="m/s2" start="-10.0" max="0.0"/>
     </ScalarVariable>
-    <!-- index 43 -->
+    <!-- index 42 -->
     <ScalarVariable name="defender.a_max" valueReference="42" description="Upper action bound a_max of u_RL" causality="parameter" variability="tunable" initial="exact">
       <Real unit="m/s2" start="10.0" min="0.0"/>
     </ScalarVariable>
-    <!-- index 44 -->
+    <!-- index 43 -->
     <ScalarVariable name="noise.seed" valueReference="43" description="Seed of the measurement-noise generator (xoshiro256**)" causality="parameter" variability="fixed" initial="exact">
       <Integer start="1" min="0" max="2147483647"/>
     </ScalarVariable>
-    <!-- index 45 -->
+    <!-- index 44 -->
     <ScalarVariable name="noise.gap.sigma" valueReference="44" description="Measurement noise: standard deviation on the gap d" causality="parameter" variability="fixed" initial="exact">
       <Real unit="m" start="0.0" min="0.0"/>
     </ScalarVariable>
-    <!-- index 46 -->
+    <!-- index 45 -->
     <ScalarVariable name="noise.gap.bias" valueReference="45" description="Measurement noise: constant bias on the gap d" causality="parameter" variability="fixed" initial="exact">
       <Real unit="m" start="0.0"/>
     </ScalarVariable>
-    <!-- index 47 -->
+    <!-- index 46 -->
     <ScalarVariable name="noise.speed.sigma" valueReference="46" description="Measurement noise: standard deviation on the ego speed w" causality="parameter" variability="fixed" initial="exact">
       <Real unit="m/s" displayUnit="km/h" start="0.0" min="0.0"/>
     </ScalarVariable>
-    <!-- index 48 -->
+    <!-- index 47 -->
     <ScalarVariable name="noise.speed.bias" valueReference="47" description="Measurement noise: constant bias on the ego speed w" causality="parameter" variability="fixed" initial="exact">
       <Real unit="m/s" displayUnit="km/h" start="0.0"/>
     </ScalarVariable>
-    <!-- index 49 -->
+    <!-- index 48 -->
     <ScalarVariable name="noise.accel.sigma" valueReference="48" description="Measurement noise: standard deviation on the ego acceleration a" causality="parameter" variability="fixed" initial="exact">
       <Real unit="m/s2" start="0.0" min="0.0"/>
     </ScalarVariable>
-    <!-- index 50 -->
+    <!-- index 49 -->
     <ScalarVariable name="noise.accel.bias" valueReference="49" description="Measurement noise: constant bias on the ego acceleration a" causality="parameter" variability="fixed" initial="exact">
       <Real unit="m/s2" start="0.0"/>
     </ScalarVariable>
-    <!-- index 51 -->
+    <!-- index 50 -->
     <ScalarVariable name="noise.pred_speed.sigma" valueReference="50" description="Measurement noise: standard deviation on the received predecessor speed w_c" causality="parameter" variability="fixed" initial="exact">
       <Real unit="m/s" displayUnit="km/h" start="0.0" min="0.0"/>
     </ScalarVariable>
-    <!-- index 52 -->
+    <!-- index 51 -->
     <ScalarVariable name="noise.pred_speed.bias" valueReference="51" description="Measurement noise: constant bias on the received predecessor speed w_c" causality="parameter" variability="fixed" initial="exact">
       <Real unit="m/s" displayUnit="km/h" start="0.0"/>
     </ScalarVariable>
-    <!-- index 53 -->
+    <!-- index 52 -->
     <ScalarVariable name="noise.pred_accel.sigma" valueReference="52" description="Measurement noise: standard deviation on the received predecessor acceleration a_c" causality="parameter" variability="fixed" initial="exact">
       <Real unit="m/s2" start="0.0" min="0.0"/>
     </ScalarVariable>
-    <!-- index 54 -->
+    <!-- index 53 -->
     <ScalarVariable name="noise.pred_accel.bias" valueReference="53" description="Measurement noise: constant bias on the received predecessor acceleration a_c" causality="parameter" variability="fixed" initial="exact">
       <Real unit="m/s2" start="0.0"/>
     </ScalarVariable>
-    <!-- index 55 -->
+    <!-- index 54 -->
     <ScalarVariable name="noise.voltage.sigma" valueReference="54" description="Measurement noise: standard deviation on the terminal voltage V" causality="parameter" variability="fixed" initial="exact">
       <Real unit="V" start="0.0" min="0.0"/>
     </ScalarVariable>
-    <!-- index 56 -->
+    <!-- index 55 -->
     <ScalarVariable name="noise.voltage.bias" valueReference="55" description="Measurement noise: constant bias on the terminal voltage V" causality="parameter" variability="fixed" initial="exact">
       <Real unit="V" start="0.0"/>
     </ScalarVariable>
-    <!-- index 57 -->
+    <!-- index 56 -->
     <ScalarVariable name="noise.current.sigma" valueReference="56" description="Measurement noise: standard deviation on the current sensor (observer input)" causality="parameter" variability="fixed" initial="exact">
       <Real unit="A" start="0.0" min="0.0"/>
     </ScalarVariable>
-    <!-- index 58 -->
+    <!-- index 57 -->
     <ScalarVariable name="noise.current.bias" valueReference="57" description="Measurement noise: constant bias on the current sensor (observer input)" causality="parameter" variability="fixed" initial="exact">
       <Real unit="A" start="0.0"/>
     </ScalarVariable>
-    <!-- index 59 -->
+    <!-- index 58 -->
     <ScalarVariable name="solver.internal_step" valueReference="58" description="Internal RK4 step (independent of the communication step)" causality="parameter" variability="fixed" initial="exact">
       <Real unit="s" start="0.01" min="0.0" max="1.0"/>
     </ScalarVariable>
-    <!-- index 60 -->
+    <!-- index 59 -->
     <ScalarVariable name="solver.voltage_window" valueReference="59" description="When V leaves [v_min, v_max] (0=error, 1=warn). error: Stop the run with a voltage-window error. warn: Keep going (the model counts the internal steps where V left the window)." causality="parameter" variability="fixed" initial="exact">
-      <Enumeration declaredType="WindowPolicy" start="0"/>
+      <Integer start="0" min="0" max="1"/>
+      <Annotations>
+        <Tool name="SecureCaev">
+          <Enumeration declaredType="WindowPolicy"/>
+        </Tool>
+      </Annotations>
     </ScalarVariable>
-    <!-- index 61 -->
+    <!-- index 60 -->
     <ScalarVariable name="attack.delta_a" valueReference="100" description="Acceleration attack Delta_a, added to the communicated a_c" causality="input" variability="continuous">
       <Real unit="m/s2" start="0.0"/>
     </ScalarVariable>
-    <!-- index 62 -->
+    <!-- index 61 -->
     <ScalarVariable name="attack.delta_i" valueReference="101" description="Current-sensor attack Delta_I, added to the sensed battery current" causality="input" variability="continuous">
       <Real unit="A" start="0.0"/>
     </ScalarVariable>
-    <!-- index 63 -->
+    <!-- index 62 -->
     <ScalarVariable name="leader.w_c" valueReference="102" description="Predecessor speed w_c (used when leader.profile = 4, external)" causality="input" variability="continuous">
       <Real unit="m/s" displayUnit="km/h" start="0.0"/>
     </ScalarVariable>
-    <!-- index 64 -->
+    <!-- index 63 -->
     <ScalarVariable name="leader.a_c" valueReference="103" description="Predecessor acceleration a_c (used when leader.profile = 4, external)" causality="input" variability="continuous">
       <Real unit="m/s2" start="0.0"/>
     </ScalarVariable>
-    <!-- index 65 -->
+    <!-- index 64 -->
     <ScalarVariable name="defender.u_rl" valueReference="104" description="Defender action u_RL from an external agent (used when defender.mode = 4, sampled every T_s)" causality="input" variability="continuous">
       <Real unit="m/s2" start="0.0"/>
     </ScalarVariable>
-    <!-- index 66 -->
+    <!-- index 65 -->
     <ScalarVariable name="d" valueReference="1000" description="Gap to the predecessor d" causality="output" variability="continuous" initial="calculated">
       <Real unit="m"/>
     </ScalarVariable>
-    <!-- index 67 -->
+    <!-- index 66 -->
     <ScalarVariable name="w" valueReference="1001" description="Ego speed w" causality="output" variability="continuous" initial="calculated">
       <Real unit="m/s" displayUnit="km/h"/>
     </ScalarVariable>
-    <!-- index 68 -->
+    <!-- index 67 -->
     <ScalarVariable name="a" valueReference="1002" description="Ego acceleration a (the powertrain/brake actuator&apos;s, first-order lag of u)" causality="output" variability="continuous" initial="calculated">
       <Real unit="m/s2"/>
     </ScalarVariable>
-    <!-- index 69 -->
+    <!-- index 68 -->
     <ScalarVariable name="a_real" valueReference="1003" description="Realised acceleration dw/dt (0 while the brakes hold the car at standstill)" causality="output" variability="continuous" initial="calculated">
       <Real unit="m/s2"/>
     </ScalarVariable>
-    <!-- index 70 -->
+    <!-- index 69 -->
     <ScalarVariable name="e" valueReference="1004" description="Spacing error e = d - h*w - d_r" causality="output" variability="continuous" initial="calculated">
       <Real unit="m"/>
     </ScalarVariable>
-    <!-- index 71 -->
+    <!-- index 70 -->
     <ScalarVariable name="e_dot" valueReference="1005" description="Spacing-error rate de/dt = w_c - w - h*a" causality="output" variability="continuous" initial="calculated">
       <Real unit="m/s" displayUnit="km/h"/>
     </ScalarVariable>
-    <!-- index 72 -->
+    <!-- index 71 -->
     <ScalarVariable name="w_c" valueReference="1006" description="Predecessor speed w_c" causality="output" variability="continuous" initial="calculated">
       <Real unit="m/s" displayUnit="km/h"/>
     </ScalarVariable>
-    <!-- index 73 -->
+    <!-- index 72 -->
     <ScalarVariable name="a_c" valueReference="1007" description="Predecessor acceleration a_c (true, before the attack)" causality="output" variability="continuous" initial="calculated">
       <Real unit="m/s2"/>
     </ScalarVariable>
-    <!-- index 74 -->
+    <!-- index 73 -->
     <ScalarVariable name="delta_a" valueReference="1008" description="Acceleration attack Delta_a on the communicated a_c" causality="output" variability="continuous" initial="calculated">
       <Real unit="m/s2"/>
     </ScalarVariable>
-    <!-- index 75 -->
+    <!-- index 74 -->
     <ScalarVariable name="delta_i" valueReference="1009" description="Current-sensor attack Delta_I" causality="output" variability="continuous" initial="calculated">
       <Real unit="A"/>
     </ScalarVariable>
-    <!-- index 76 -->
+    <!-- index 75 -->
     <ScalarVariable name="u_req" valueReference="1010" description="CACC request u_req&apos; = kp*e + kd*de/dt + a_c + Delta_a" causality="output" variability="continuous" initial="calculated">
       <Real unit="m/s2"/>
     </ScalarVariable>
-    <!-- index 77 -->
+    <!-- index 76 -->
     <ScalarVariable name="u_rl" valueReference="1011" description="Defender action u_RL (zero-order hold)" causality="output" variability="discrete" initial="calculated">
       <Real unit="m/s2"/>
     </ScalarVariable>
-    <!-- index 78 -->
+    <!-- index 77 -->
     <ScalarVariable name="u_cmd" valueReference="1012" description="Command to the u/P converter u_cmd = u_req&apos; + u_RL" causality="output" variability="continuous" initial="calculated">
       <Real unit="m/s2"/>
     </ScalarVariable>
-    <!-- index 79 -->
+    <!-- index 78 -->
     <ScalarVariable name="p_req" valueReference="1013" description="Power request P_req = kappa*u_cmd" causality="output" variability="continuous" initial="calculated">
       <Real unit="W"/>
     </ScalarVariable>
-    <!-- index 80 -->
+    <!-- index 79 -->
     <ScalarVariable name="current" valueReference="1014" description="Battery current I (&gt; 0 discharge)" causality="output" variability="continuous" initial="calculated">
       <Real unit="A"/>
     </ScalarVariable>
-    <!-- index 81 -->
+    <!-- index 80 -->
     <ScalarVariable name="current_sensed" valueReference="1015" description="Sensed current I + Delta_I" causality="output" variability="continuous" initial="calculated">
       <Real unit="A"/>
     </ScalarVariable>
-    <!-- index 82 -->
+    <!-- index 81 -->
     <ScalarVariable name="voltage" valueReference="1016" description="Terminal voltage V" causality="output" variability="continuous" initial="calculated">
       <Real unit="V"/>
     </ScalarVariable>
-    <!-- index 83 -->
+    <!-- index 82 -->
     <ScalarVariable name="ocv" valueReference="1017" description="Open-circuit voltage at the surface stoichiometries" causality="output" variability="continuous" initial="calculated">
       <Real unit="V"/>
     </ScalarVariable>
-    <!-- index 84 -->
+    <!-- index 83 -->
     <ScalarVariable name="power" valueReference="1018" description="Delivered power P = V*I" causality="output" variability="continuous" initial="calculated">
       <Real unit="W"/>
     </ScalarVariable>
-    <!-- index 85 -->
+    <!-- index 84 -->
     <ScalarVariable name="u" valueReference="1019" description="Powertrain input u = P/kappa" causality="output" variability="continuous" initial="calculated">
       <Real unit="m/s2"/>
     </ScalarVariable>
-    <!-- index 86 -->
+    <!-- index 85 -->
     <ScalarVariable name="bms_limit" valueReference="1020" description="BMS current window active: 0 none, +1 discharge side (I_dis or V = v_min), -1 charge side (-I_ch or V = v_max)" causality="output" variability="continuous" initial="calculated">
       <Real unit="1"/>
     </ScalarVariable>
-    <!-- index 87 -->
+    <!-- index 86 -->
     <ScalarVariable name="cs_anode" valueReference="1021" description="Anode surface concentration c_a (the paper&apos;s anode concentration)" causality="output" variability="continuous" initial="calculated">
       <Real unit="mol/m3"/>
     </ScalarVariable>
-    <!-- index 88 -->
+    <!-- index 87 -->
     <ScalarVariable name="cs_cathode" valueReference="1022" description="Cathode surface concentration" causality="output" variability="continuous" initial="calculated">
       <Real unit="mol/m3"/>
     </ScalarVariable>
-    <!-- index 89 -->
+    <!-- index 88 -->
     <ScalarVariable name="soc" valueReference="1023" description="State of charge (anode mean stoichiometry on its 0-100 % window)" causality="output" variability="continuous" initial="calculated">
       <Real unit="1"/>
     </ScalarVariable>
-    <!-- index 90 -->
+    <!-- index 89 -->
     <ScalarVariable name="r_v_d" valueReference="1024" description="Motion residual, gap component d_m - d_hat (measured gap)" causality="output" variability="continuous" initial="calculated">
       <Real unit="m"/>
     </ScalarVariable>
-    <!-- index 91 -->
+    <!-- index 90 -->
     <ScalarVariable name="r_v_w" valueReference="1025" description="Motion residual, speed component w_m - w_hat (measured speed)" causality="output" variability="continuous" initial="calculated">
       <Real unit="m/s" displayUnit="km/h"/>
     </ScalarVariable>
-    <!-- index 92 -->
+    <!-- index 91 -->
     <ScalarVariable name="r_v" valueReference="1026" description="Motion residual r_v = a_m - a_hat (measured acceleration; the agent&apos;s observation)" causality="output" variability="continuous" initial="calculated">
       <Real unit="m/s2"/>
     </ScalarVariable>
-    <!-- index 93 -->
+    <!-- index 92 -->
     <ScalarVariable name="r_b" valueReference="1027" description="Battery residual r_b = V_m - V_hat (measured voltage)" causality="output" variability="continuous" initial="calculated">
       <Real unit="V"/>
     </ScalarVariable>
-    <!-- index 94 -->
+    <!-- index 93 -->
     <ScalarVariable name="v_hat" valueReference="1028" description="Battery observer&apos;s voltage V_hat" causality="output" variability="continuous" initial="calculated">
       <Real unit="V"/>
     </ScalarVariable>
-    <!-- index 95 -->
+    <!-- index 94 -->
     <ScalarVariable name="charge" valueReference="1029" description="Charge delivered since the start, integral of I dt" causality="output" variability="continuous" initial="calculated">
       <Real unit="C" displayUnit="A.h"/>
     </ScalarVariable>
-    <!-- index 96 -->
+    <!-- index 95 -->
     <ScalarVariable name="unsafe_gap" valueReference="1030" description="1 while d &lt; d_r" causality="output" variability="discrete" initial="calculated">
       <Real unit="1"/>
     </ScalarVariable>
-    <!-- index 97 -->
+    <!-- index 96 -->
     <ScalarVariable name="collision" valueReference="1031" description="1 once d &lt;= 0 has occurred" causality="output" variability="discrete" initial="calculated">
       <Real unit="1"/>
     </ScalarVariable>
-    <!-- index 98 -->
+    <!-- index 97 -->
     <ScalarVariable name="min_margin" valueReference="1032" description="Running min(d - d_r)" causality="output" variability="continuous" initial="calculated">
       <Real unit="m"/>
     </ScalarVariable>
   </ModelVariables>
   <ModelStructure>
     <Outputs>
+      <Unknown index="65" dependencies=""/>
       <Unknown index="66" dependencies=""/>
       <Unknown index="67" dependencies=""/>
       <Unknown index="68" dependencies=""/>
       <Unknown index="69" dependencies=""/>
-      <Unknown index="70" dependencies=""/>
-      <Unknown index="71" dependencies="63"/>
+      <Unknown index="70" dependencies="62"/>
+      <Unknown index="71" dependencies="62"/>
       <Unknown index="72" dependencies="63"/>
-      <Unknown index="73" dependencies="64"/>
+      <Unknown index="73" dependencies="60"/>
       <Unknown index="74" dependencies="61"/>
-      <Unknown index="75" dependencies="62"/>
-      <Unknown index="76" dependencies="61 63 64"/>
-      <Unknown index="77" dependencies=""/>
-      <Unknown index="78" dependencies="61 63 64"/>
-      <Unknown index="79" dependencies="61 63 64"/>
-      <Unknown index="80" dependencies="61 62 63 64"/>
-      <Unknown index="81" dependencies="61 62 63 64"/>
-      <Unknown index="82" dependencies="61 62 63 64"/>
-      <Unknown index="83" dependencies="61 62 63 64"/>
-      <Unknown index="84" dependencies="61 62 63 64"/>
-      <Unknown index="85" dependencies="61 62 63 64"/>
-      <Unknown index="86" dependencies="61 62 63 64"/>
-      <Unknown index="87" dependencies="61 62 63 64"/>
-      <Unknown index="88" dependencies="61 62 63 64"/>
+      <Unknown index="75" dependencies="60 62 63"/>
+      <Unknown index="76" dependencies=""/>
+      <Unknown index="77" dependencies="60 62 63"/>
+      <Unknown index="78" dependencies="60 62 63"/>
+      <Unknown index="79" dependencies="60 61 62 63"/>
+      <Unknown index="80" dependencies="60 61 62 63"/>
+      <Unknown index="81" dependencies="60 61 62 63"/>
+      <Unknown index="82" dependencies="60 61 62 63"/>
+      <Unknown index="83" dependencies="60 61 62 63"/>
+      <Unknown index="84" dependencies="60 61 62 63"/>
+      <Unknown index="85" dependencies="60 61 62 63"/>
+      <Unknown index="86" dependencies="60 61 62 63"/>
+      <Unknown index="87" dependencies="60 61 62 63"/>
+      <Unknown index="88" dependencies=""/>
       <Unknown index="89" dependencies=""/>
       <Unknown index="90" dependencies=""/>
       <Unknown index="91" dependencies=""/>
-      <Unknown index="92" dependencies=""/>
-      <Unknown index="93" dependencies="61 62 63 64"/>
-      <Unknown index="94" dependencies="61 62 63 64"/>
+      <Unknown index="92" dependencies="60 61 62 63"/>
+      <Unknown index="93" dependencies="60 61 62 63"/>
+      <Unknown index="94" dependencies=""/>
       <Unknown index="95" dependencies=""/>
       <Unknown index="96" dependencies=""/>
       <Unknown index="97" dependencies=""/>
-      <Unknown index="98" dependencies=""/>
     </Outputs>
     <InitialUnknowns>
-      <Unknown index="66" dependencies="2 5 35 36 37 63"/>
-      <Unknown index="67" dependencies="35 36 37 63"/>
+      <Unknown index="65" dependencies="1 4 34 35 36 62"/>
+      <Unknown index="66" dependencies="34 35 36 62"/>
+      <Unknown index="67" dependencies=""/>
       <Unknown index="68" dependencies=""/>
       <Unknown index="69" dependencies=""/>
       <Unknown index="70" dependencies=""/>
-      <Unknown index="71" dependencies=""/>
-      <Unknown index="72" dependencies="35 36 37 63"/>
-      <Unknown index="73" dependencies="35 36 64"/>
+      <Unknown index="71" dependencies="34 35 36 62"/>
+      <Unknown index="72" dependencies="34 35 63"/>
+      <Unknown index="73" dependencies="60"/>
       <Unknown index="74" dependencies="61"/>
-      <Unknown index="75" dependencies="62"/>
-      <Unknown index="76" dependencies="35 36 61 64"/>
-      <Unknown index="77" dependencies=""/>
-      <Unknown index="78" dependencies="35 36 61 64"/>
-      <Unknown index="79" dependencies="30 35 36 61 64"/>
-      <Unknown index="80" dependencies="8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 28 29 30 31 35 36 61 62 64"/>
-      <Unknown index="81" dependencies="8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 28 29 30 31 35 36 61 62 64"/>
-      <Unknown index="82" dependencies="8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 28 29 30 31 35 36 61 62 64"/>
-      <Unknown index="83" dependencies="8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 28 29 30 31 35 36 61 62 64"/>
-      <Unknown index="84" dependencies="8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 28 29 30 31 35 36 61 62 64"/>
-      <Unknown index="85" dependencies="8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 28 29 30 31 35 36 61 62 64"/>
-      <Unknown index="86" dependencies=""/>
-      <Unknown index="87" dependencies="8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 28 29 30 31 35 36 61 62 64"/>
-      <Unknown index="88" dependencies="8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 28 29 30 31 35 36 61 62 64"/>
-      <Unknown index="89" dependencies="10 11 12 13 17 18 19 20 26 27"/>
-      <Unknown index="90" dependencies="46"/>
-      <Unknown index="91" dependencies="48"/>
-      <Unknown index="92" dependencies="50"/>
-      <Unknown index="93" dependencies="8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 28 29 30 31 35 36 56 58 61 62 64"/>
-      <Unknown index="94" dependencies="8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 28 29 30 31 35 36 58 61 62 64"/>
-      <Unknown index="95" dependencies=""/>
-      <Unknown index="96" dependencies="35 63"/>
-      <Unknown index="97" dependencies=""/>
-      <Unknown index="98" dependencies="2 35 36 37 63"/>
+      <Unknown index="75" dependencies="34 35 60 63"/>
+      <Unknown index="76" dependencies=""/>
+      <Unknown index="77" dependencies="34 35 60 63"/>
+      <Unknown index="78" dependencies="29 34 35 60 63"/>
+      <Unknown index="79" dependencies="7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 27 28 29 30 34 35 60 61 63"/>
+      <Unknown index="80" dependencies="7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 27 28 29 30 34 35 60 61 63"/>
+      <Unknown index="81" dependencies="7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 27 28 29 30 34 35 60 61 63"/>
+      <Unknown index="82" dependencies="7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 27 28 29 30 34 35 60 61 63"/>
+      <Unknown index="83" dependencies="7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 27 28 29 30 34 35 60 61 63"/>
+      <Unknown index="84" dependencies="7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 27 28 29 30 34 35 60 61 63"/>
+      <Unknown index="85" dependencies=""/>
+      <Unknown index="86" dependencies="7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 27 28 29 30 34 35 60 61 63"/>
+      <Unknown index="87" dependencies="7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 27 28 29 30 34 35 60 61 63"/>
+      <Unknown index="88" dependencies="9 10 11 12 16 17 18 19 25 26"/>
+      <Unknown index="89" dependencies="45"/>
+      <Unknown index="90" dependencies="47"/>
+      <Unknown index="91" dependencies="49"/>
+      <Unknown index="92" dependencies="7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 27 28 29 30 34 35 55 57 60 61 63"/>
+      <Unknown index="93" dependencies="7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 27 28 29 30 34 35 57 60 61 63"/>
+      <Unknown index="94" dependencies=""/>
+      <Unknown index="95" dependencies="34 62"/>
+      <Unknown index="96" dependencies=""/>
+      <Unknown index="97" dependencies="1 34 35 36 62"/>
     </InitialUnknowns>
   </ModelStructure>
 </fmiModelDescription>

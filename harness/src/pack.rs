@@ -1,16 +1,21 @@
-//! `caev pack`: build the release cdylib for each platform and write the FMU archive.
+//! `caev pack`: build the release cdylib for each platform and write the two FMU archives,
+//! FMI 2.0 (`SecureCaev.fmu`) and FMI 3.0 (`SecureCaev-fmi3.fmu`, beside it), from the same
+//! binaries.
 //!
-//! Layout of `SecureCaev.fmu` (a zip):
-//! - `modelDescription.xml` — generated from the variable table (and identical to the
-//!   checked-in `modelDescription/modelDescription.xml`, which is verified first);
+//! Layout of each archive (a zip):
+//! - `modelDescription.xml` — the version's dialect, generated from the variable table (and
+//!   identical to the checked-in `modelDescription/modelDescription.xml`, FMI 2.0, or
+//!   `modelDescription/fmi3/modelDescription.xml`, FMI 3.0, which are verified first);
 //! - `binaries/<platform>/SecureCaev.<so|dll|dylib>` — the cdylib renamed to the model
 //!   identifier as the standard requires, one per platform built: `linux64` natively, `win64`
 //!   with the MinGW-w64 linker, `darwin64` with LLVM's ld64.lld and zig's libSystem stub; each one
-//!   passes [`check_binary`] (34 fmi2 exports, system libraries only) before it is packed;
-//! - `documentation/index.html` — the variables table and a model summary.
+//!   passes [`check_binary`] (34 fmi2 and 75 fmi3 exports, system libraries only) before it is
+//!   packed. FMI 3.0 names the folders by platform tuple (`x86_64-linux`, `x86_64-windows`,
+//!   `x86_64-darwin`);
+//! - `documentation/index.html` — the variables table and a model summary (both versions).
 
 use crate::platform::{check_binary, BinaryReport, Platform, PlatformError, ALL};
-use secure_caev::{docs, model_description, MODEL_IDENTIFIER};
+use secure_caev::{docs, model_description, Version, MODEL_IDENTIFIER};
 use std::ffi::OsString;
 use std::io::Write;
 use std::path::{Path, PathBuf};
@@ -77,7 +82,10 @@ impl Selection {
 
 /// What `pack` wrote.
 pub struct Packed {
+    /// The FMI 2.0 archive.
     pub path: PathBuf,
+    /// The FMI 3.0 archive ([`fmi3_path`] of `path`).
+    pub path3: PathBuf,
     /// The platforms packed, with what the binary check found.
     pub built: Vec<(Platform, BinaryReport)>,
     /// The platforms left out under `Selection::Auto`, with the reason.
@@ -90,10 +98,14 @@ impl Packed {
         let mut s = String::new();
         for (p, r) in &self.built {
             s += &format!(
-                "  {p:<9} packed: binaries/{}/{MODEL_IDENTIFIER}{} ({} fmi2 exports, {} other; needs {})\n",
+                "  {p:<9} packed: binaries/{}/{MODEL_IDENTIFIER}{} and binaries/{}/{MODEL_IDENTIFIER}{} \
+                 ({} fmi2 and {} fmi3 exports, {} other; needs {})\n",
                 p.folder(),
                 p.suffix(),
+                p.tuple(),
+                p.suffix(),
                 r.fmi2_exports,
+                r.fmi3_exports,
                 r.other_exports,
                 r.dependencies.join(", ")
             );
@@ -253,16 +265,35 @@ fn build(workspace_root: &Path, p: Platform, b: &Build) -> Result<(Vec<u8>, Bina
     Ok((bytes, report))
 }
 
-/// Build `caev-fmu` in release mode under `workspace_root` for the selected platforms and write
-/// the FMU to `out` (a `.fmu` file path, or a folder that receives `SecureCaev.fmu`).
-pub fn pack(workspace_root: &Path, out: &Path, selection: &Selection) -> Result<Packed, PackError> {
-    let checked_in = workspace_root.join("modelDescription/modelDescription.xml");
-    let xml = model_description();
+/// The FMI 3.0 archive beside an FMI 2.0 one: `dist/SecureCaev.fmu` → `dist/SecureCaev-fmi3.fmu`.
+pub fn fmi3_path(fmi2: &Path) -> PathBuf {
+    let stem = fmi2.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
+    fmi2.with_file_name(format!("{stem}-fmi3.fmu"))
+}
+
+/// The generated model description of `version`, after checking that the checked-in copy is
+/// the same.
+fn checked_model_description(workspace_root: &Path, version: Version) -> Result<String, PackError> {
+    let file = match version {
+        Version::Fmi2 => "modelDescription/modelDescription.xml",
+        Version::Fmi3 => "modelDescription/fmi3/modelDescription.xml",
+    };
+    let checked_in = workspace_root.join(file);
+    let xml = model_description(version);
     let on_disk =
         std::fs::read_to_string(&checked_in).map_err(io(format!("reading {}", checked_in.display())))?;
     if on_disk != xml {
         return Err(PackError::StaleModelDescription(checked_in));
     }
+    Ok(xml)
+}
+
+/// Build `caev-fmu` in release mode under `workspace_root` for the selected platforms and write
+/// the FMI 2.0 FMU to `out` (a `.fmu` file path, or a folder that receives `SecureCaev.fmu`) and
+/// the FMI 3.0 FMU beside it ([`fmi3_path`]).
+pub fn pack(workspace_root: &Path, out: &Path, selection: &Selection) -> Result<Packed, PackError> {
+    let xml2 = checked_model_description(workspace_root, Version::Fmi2)?;
+    let xml3 = checked_model_description(workspace_root, Version::Fmi3)?;
 
     let wanted: Vec<Platform> = match selection {
         Selection::Auto => ALL.to_vec(),
@@ -295,6 +326,21 @@ pub fn pack(workspace_root: &Path, out: &Path, selection: &Selection) -> Result<
     } else {
         out.join(format!("{MODEL_IDENTIFIER}.fmu"))
     };
+    let path3 = fmi3_path(&path);
+    let html = docs::index_html();
+    write_archive(&path, &xml2, &html, binaries.iter().map(|(p, b)| (p.folder(), p.suffix(), b.as_slice())))?;
+    write_archive(&path3, &xml3, &html, binaries.iter().map(|(p, b)| (p.tuple(), p.suffix(), b.as_slice())))?;
+    Ok(Packed { path, path3, built, skipped })
+}
+
+/// Write one archive: the model description, the binaries under `binaries/<folder>/`, the
+/// documentation page.
+fn write_archive<'a>(
+    path: &Path,
+    xml: &str,
+    html: &str,
+    binaries: impl Iterator<Item = (&'static str, &'static str, &'a [u8])>,
+) -> Result<(), PackError> {
     if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
         std::fs::create_dir_all(dir).map_err(io(format!("creating {}", dir.display())))?;
     }
@@ -306,10 +352,9 @@ pub fn pack(workspace_root: &Path, out: &Path, selection: &Selection) -> Result<
     let opts = SimpleFileOptions::default()
         .compression_method(CompressionMethod::Deflated)
         .last_modified_time(DateTime::default());
-    let html = docs::index_html();
     let mut entries: Vec<(String, &[u8], u32)> = vec![("modelDescription.xml".into(), xml.as_bytes(), 0o644)];
-    for (p, bytes) in &binaries {
-        entries.push((format!("binaries/{}/{MODEL_IDENTIFIER}{}", p.folder(), p.suffix()), bytes, 0o755));
+    for (folder, suffix, bytes) in binaries {
+        entries.push((format!("binaries/{folder}/{MODEL_IDENTIFIER}{suffix}"), bytes, 0o755));
     }
     entries.push(("documentation/index.html".into(), html.as_bytes(), 0o644));
     for (name, bytes, mode) in entries {
@@ -318,6 +363,6 @@ pub fn pack(workspace_root: &Path, out: &Path, selection: &Selection) -> Result<
         zip.write_all(bytes).map_err(io(format!("writing {name}")))?;
     }
     zip.finish().map_err(zip_err("finishing the archive".into()))?;
-    std::fs::rename(&tmp, &path).map_err(io(format!("moving to {}", path.display())))?;
-    Ok(Packed { path, built, skipped })
+    std::fs::rename(&tmp, path).map_err(io(format!("moving to {}", path.display())))?;
+    Ok(())
 }

@@ -1,13 +1,15 @@
 //! The platforms an FMU binary is built for, and the check every packed binary passes.
 //!
-//! A binary is shipped only when its export table holds all 34 FMI 2.0 functions (and, where
-//! the linker honours rustc's export list, nothing else) and it loads nothing but the
-//! operating system's own libraries — so an importer on a bare machine can load it.
+//! A binary is shipped only when its export table holds all 34 FMI 2.0 and all 75 FMI 3.0
+//! functions (the one binary serves both archives; where the linker honours rustc's export
+//! list, nothing else) and it loads nothing but the operating system's own libraries — so an
+//! importer on a bare machine can load it.
 
 use crate::importer::REQUIRED_SYMBOLS;
 use goblin::Object;
+use secure_caev::fmi3::EXPORTED as FMI3_SYMBOLS;
 
-/// A platform of the FMI 2.0 standard's `binaries/<folder>/` layout.
+/// A platform: its FMI 2.0 `binaries/<folder>/` and FMI 3.0 `binaries/<tuple>/` names.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash)]
 pub enum Platform {
     Linux64,
@@ -47,6 +49,15 @@ impl Platform {
             Platform::Linux64 => "linux64",
             Platform::Win64 => "win64",
             Platform::Darwin64 => "darwin64",
+        }
+    }
+
+    /// The folder name under `binaries/` in an FMI 3.0 archive (the standard's platform tuple).
+    pub fn tuple(self) -> &'static str {
+        match self {
+            Platform::Linux64 => "x86_64-linux",
+            Platform::Win64 => "x86_64-windows",
+            Platform::Darwin64 => "x86_64-darwin",
         }
     }
 
@@ -101,8 +112,8 @@ pub enum PlatformError {
     ExportTrie { what: String, source: goblin::error::Error },
     #[error("{what}: not a 64-bit x86-64 {format} binary for {platform}")]
     WrongFormat { what: String, format: &'static str, platform: Platform },
-    #[error("{what}: does not export {} of the 34 fmi2 functions: {}", missing.len(), missing.join(", "))]
-    MissingExports { what: String, missing: Vec<&'static str> },
+    #[error("{what}: does not export {} of the {expected} FMI functions (34 fmi2, 75 fmi3): {}", missing.len(), missing.join(", "))]
+    MissingExports { what: String, missing: Vec<&'static str>, expected: usize },
     #[error("{what}: depends on libraries that are not part of {system}: {}", libraries.join(", "))]
     ForeignLibraries { what: String, system: &'static str, libraries: Vec<String> },
 }
@@ -112,6 +123,8 @@ pub enum PlatformError {
 pub struct BinaryReport {
     /// The fmi2 functions exported (all 34 when the check passed).
     pub fmi2_exports: usize,
+    /// The fmi3 functions exported (all 75 when the check passed).
+    pub fmi3_exports: usize,
     /// Exported symbols that are not FMI functions.
     pub other_exports: usize,
     /// The libraries it loads, as the binary names them.
@@ -130,8 +143,8 @@ fn is_system(platform: Platform, lib: &str) -> bool {
     }
 }
 
-/// Check a binary built for `platform`: the right object format, all 34 fmi2 exports, and
-/// only system libraries as dependencies. `what` names it in every message.
+/// Check a binary built for `platform`: the right object format, all 34 fmi2 and 75 fmi3
+/// exports, and only system libraries as dependencies. `what` names it in every message.
 pub fn check_binary(platform: Platform, bytes: &[u8], what: &str) -> Result<BinaryReport, PlatformError> {
     let object =
         Object::parse(bytes).map_err(|source| PlatformError::NotObject { what: what.to_string(), source })?;
@@ -172,10 +185,11 @@ pub fn check_binary(platform: Platform, bytes: &[u8], what: &str) -> Result<Bina
             })
         }
     };
-    let missing: Vec<&'static str> =
-        REQUIRED_SYMBOLS.iter().copied().filter(|s| !exports.iter().any(|e| e == s)).collect();
+    let required = || REQUIRED_SYMBOLS.iter().chain(FMI3_SYMBOLS.iter()).copied();
+    let missing: Vec<&'static str> = required().filter(|s| !exports.iter().any(|e| e == s)).collect();
     if !missing.is_empty() {
-        return Err(PlatformError::MissingExports { what: what.to_string(), missing });
+        let expected = required().count();
+        return Err(PlatformError::MissingExports { what: what.to_string(), missing, expected });
     }
     let foreign: Vec<String> = dependencies.iter().filter(|l| !is_system(platform, l)).cloned().collect();
     if !foreign.is_empty() {
@@ -186,7 +200,13 @@ pub fn check_binary(platform: Platform, bytes: &[u8], what: &str) -> Result<Bina
         });
     }
     let fmi2_exports = exports.iter().filter(|e| REQUIRED_SYMBOLS.contains(&e.as_str())).count();
-    Ok(BinaryReport { fmi2_exports, other_exports: exports.len() - fmi2_exports, dependencies })
+    let fmi3_exports = exports.iter().filter(|e| FMI3_SYMBOLS.contains(&e.as_str())).count();
+    Ok(BinaryReport {
+        fmi2_exports,
+        fmi3_exports,
+        other_exports: exports.len() - fmi2_exports - fmi3_exports,
+        dependencies,
+    })
 }
 
 fn format_name(p: Platform) -> &'static str {

@@ -104,3 +104,54 @@ mod panic_tests {
         }
     }
 }
+
+#[cfg(test)]
+mod panic_tests_fmi3 {
+    //! The same through FMI 3.0: a panic inside a call comes back as `fmi3Fatal`.
+    use crate::common::status::Status;
+    use crate::fmi3::exports::*;
+    use crate::fmi3::values::*;
+    use std::ffi::CString;
+
+    #[test]
+    fn a_panic_inside_an_fmi3_call_is_caught_and_reported_as_fatal() {
+        let name = CString::new("panic3").unwrap();
+        let token = CString::new(crate::guid()).unwrap();
+        let null = std::ptr::null_mut();
+        unsafe {
+            let c = fmi3InstantiateCoSimulation(
+                name.as_ptr(),
+                token.as_ptr(),
+                std::ptr::null(),
+                0,
+                0,
+                0,
+                0,
+                std::ptr::null(),
+                0,
+                null,
+                None,
+                None,
+            );
+            assert!(!c.is_null());
+            assert_eq!(fmi3EnterInitializationMode(c, 0, 0.0, 0.0, 0, 0.0), Status::Ok as i32);
+            assert_eq!(fmi3ExitInitializationMode(c), Status::Ok as i32);
+            let (mut e, mut term, mut early, mut last) = (0u8, 0u8, 0u8, 0.0);
+            assert_eq!(
+                fmi3DoStep(c, 0.0, 0.01, 0, &mut e, &mut term, &mut early, &mut last),
+                Status::Ok as i32
+            );
+            crate::test_hooks::arm("fmi3DoStep");
+            let s = fmi3DoStep(c, 0.01, 0.01, 0, &mut e, &mut term, &mut early, &mut last);
+            assert_eq!(s, Status::Fatal as i32);
+            let inst = crate::instance::Instance::from_handle(c).unwrap();
+            assert_eq!(inst.phase, crate::phase::Phase::Fatal);
+            assert_eq!(fmi3Reset(c), Status::Error as i32);
+            crate::test_hooks::arm("fmi3GetFloat64");
+            let vr = 1000u32;
+            let mut v = 0.0;
+            assert_eq!(fmi3GetFloat64(c, &vr, 1, &mut v, 1), Status::Fatal as i32);
+            fmi3FreeInstance(c);
+        }
+    }
+}

@@ -1,30 +1,33 @@
-//! `fmi2DeSerializeFMUstate` never crashes and accepts nothing but intact blobs.
+//! `fmi2DeSerializeFMUstate` and `fmi3DeserializeFMUState` never crash and accept nothing but
+//! intact blobs.
 
 mod common;
 
+use common::fmi3::Fmu3;
 use common::*;
 use proptest::prelude::*;
 use std::sync::OnceLock;
 
-/// A valid blob from a run that is well under way.
-fn valid_blob() -> &'static [u8] {
-    static BLOB: OnceLock<Vec<u8>> = OnceLock::new();
-    BLOB.get_or_init(|| {
-        let f = Fmu::new("src");
-        f.setup(0.0);
-        f.enter();
-        f.set_real("attack.delta_a", 10.0);
-        f.set_real("attack.delta_i", -2.0);
-        f.exit();
-        for n in 0..200 {
-            assert_eq!(f.step(n as f64 * 0.01, 0.01), OK);
-        }
-        assert_eq!(f.last_successful_time(), (OK, T_SAVED));
-        let s = f.get_state();
-        let b = f.serialize(s);
-        f.free_state(s);
-        b
-    })
+fn saved<H: Host>() -> Vec<u8> {
+    let f = start::<H>("src", &[], &[("attack.delta_a", 10.0), ("attack.delta_i", -2.0)]);
+    for n in 0..200 {
+        assert_eq!(f.step(n as f64 * 0.01, 0.01), OK);
+    }
+    assert_eq!(f.last_successful_time(), T_SAVED);
+    let s = f.get_state();
+    let b = f.serialize(s);
+    f.free_state(s);
+    b
+}
+
+/// A valid blob from a run that is well under way, per version.
+fn valid_blob<H: Host>() -> &'static [u8] {
+    static FMI2: OnceLock<Vec<u8>> = OnceLock::new();
+    static FMI3: OnceLock<Vec<u8>> = OnceLock::new();
+    match H::NAME {
+        "FMI 2.0" => FMI2.get_or_init(saved::<H>),
+        _ => FMI3.get_or_init(saved::<H>),
+    }
 }
 
 #[derive(Debug, Clone)]
@@ -65,17 +68,17 @@ fn apply(b: &mut Vec<u8>, m: &Mutation) {
 /// After a restored state, a step may fail in an orderly way (a model failure is a discard, an
 /// illegal call an error) but never with fmi2Fatal, which is also what a panic inside comes back
 /// as.
-fn assert_orderly(status: i32, f: &Fmu) {
+fn assert_orderly<H: Host>(status: i32, f: &H) {
     assert!([OK, WARNING, DISCARD, ERROR].contains(&status), "step status {status}: {:?}", f.messages());
 }
 
 /// The time the valid blob was saved at (200 steps of 0.01 s).
 const T_SAVED: f64 = 2.0;
 
-fn check(bytes: &[u8]) {
-    let f = Fmu::new("dst");
+fn check<H: Host>(bytes: &[u8]) {
+    let f = H::new("dst");
     let (st, s) = f.deserialize(bytes);
-    if bytes == valid_blob() {
+    if bytes == valid_blob::<H>() {
         // The intact blob is accepted, restores and steps on normally.
         assert_eq!(st, OK);
         assert_eq!(f.set_state(s), OK, "{:?}", f.messages());
@@ -91,7 +94,43 @@ fn check(bytes: &[u8]) {
 
 #[test]
 fn the_intact_blob_is_accepted_and_steps_on() {
-    check(valid_blob());
+    check::<Fmu>(valid_blob::<Fmu>());
+    check::<Fmu3>(valid_blob::<Fmu3>());
+}
+
+fn mutated<H: Host>(ms: &[Mutation]) {
+    let mut b = valid_blob::<H>().to_vec();
+    for m in ms {
+        if b.is_empty() {
+            break;
+        }
+        apply(&mut b, m);
+    }
+    check::<H>(&b);
+}
+
+fn forged<H: Host>(at: usize, byte: u8) -> Result<(), TestCaseError> {
+    let mut b = valid_blob::<H>().to_vec();
+    let at = at.min(b.len() - 1);
+    b[at] = byte;
+    let sum = secure_caev::snapshot::fnv1a64(&[&b[..20], &b[28..]]);
+    b[20..28].copy_from_slice(&sum.to_le_bytes());
+    let f = H::new("forged");
+    let (st, s) = f.deserialize(&b);
+    if st == OK {
+        // Accepted: it must then also be usable without crashing or hanging, and the
+        // unchanged blob (the byte written was the one there) steps normally.
+        prop_assert_eq!(f.set_state(s), OK, "{:?}", f.messages());
+        let status = f.step(T_SAVED, 0.01);
+        assert_orderly(status, &f);
+        if b == valid_blob::<H>() {
+            prop_assert_eq!(status, OK, "{:?}", f.messages());
+        }
+        f.free_state(s);
+    } else {
+        prop_assert_eq!(st, ERROR);
+    }
+    Ok(())
 }
 
 proptest! {
@@ -99,43 +138,20 @@ proptest! {
 
     #[test]
     fn mutated_blobs_are_rejected(ms in proptest::collection::vec(mutation(), 1..6)) {
-        let mut b = valid_blob().to_vec();
-        for m in &ms {
-            if b.is_empty() {
-                break;
-            }
-            apply(&mut b, m);
-        }
-        check(&b);
+        mutated::<Fmu>(&ms);
+        mutated::<Fmu3>(&ms);
     }
 
     #[test]
     fn random_bytes_are_rejected(b in proptest::collection::vec(any::<u8>(), 0..12_000)) {
-        check(&b);
+        check::<Fmu>(&b);
+        check::<Fmu3>(&b);
     }
 
     /// A forged blob with a *valid* checksum but hostile fields is still bounded.
     #[test]
     fn forged_fields_with_a_valid_checksum_never_crash(at in 28usize..4000, byte in any::<u8>()) {
-        let mut b = valid_blob().to_vec();
-        let at = at.min(b.len() - 1);
-        b[at] = byte;
-        let sum = secure_caev::snapshot::fnv1a64(&[&b[..20], &b[28..]]);
-        b[20..28].copy_from_slice(&sum.to_le_bytes());
-        let f = Fmu::new("forged");
-        let (st, s) = f.deserialize(&b);
-        if st == OK {
-            // Accepted: it must then also be usable without crashing or hanging, and the
-            // unchanged blob (the byte written was the one there) steps normally.
-            prop_assert_eq!(f.set_state(s), OK, "{:?}", f.messages());
-            let status = f.step(T_SAVED, 0.01);
-            assert_orderly(status, &f);
-            if b == valid_blob() {
-                prop_assert_eq!(status, OK, "{:?}", f.messages());
-            }
-            f.free_state(s);
-        } else {
-            prop_assert_eq!(st, ERROR);
-        }
+        forged::<Fmu>(at, byte)?;
+        forged::<Fmu3>(at, byte)?;
     }
 }

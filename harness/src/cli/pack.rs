@@ -7,7 +7,8 @@ use std::process::ExitCode;
 
 #[derive(Debug, clap::Args)]
 pub struct Args {
-    /// Output .fmu file, or a folder that receives SecureCaev.fmu.
+    /// Output .fmu file (FMI 2.0; the FMI 3.0 archive goes beside it as NAME-fmi3.fmu), or a
+    /// folder that receives SecureCaev.fmu and SecureCaev-fmi3.fmu.
     #[arg(long, default_value = "dist/SecureCaev.fmu")]
     pub out: PathBuf,
     /// Workspace root (default: the one this binary was built from).
@@ -22,6 +23,11 @@ pub struct Args {
 pub fn run(args: &Args) -> Result<ExitCode> {
     let root = args.root.clone().unwrap_or_else(super::workspace_root);
     let packed = pack::pack(&root, &args.out, &pack::Selection::parse(&args.platforms)?)?;
-    print!("wrote {}\n{}", packed.path.display(), packed.summary());
+    print!(
+        "wrote {} (FMI 2.0) and {} (FMI 3.0)\n{}",
+        packed.path.display(),
+        packed.path3.display(),
+        packed.summary()
+    );
     Ok(ExitCode::SUCCESS)
 }

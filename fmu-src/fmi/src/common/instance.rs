@@ -263,6 +263,7 @@ impl Instance {
     fn lookup(&self, vr: u32, accepts: &[Type], accessor: &str) -> Res<&'static Variable> {
         let v = TABLE
             .get(vr)
+            .filter(|v| v.declared_in(self.version))
             .ok_or_else(|| Failure::error(format!("value reference {vr} is not a variable of this FMU")))?;
         if !accepts.contains(&v.ty) {
             let types: Vec<&str> = accepts.iter().map(|t| t.name(self.version)).collect();

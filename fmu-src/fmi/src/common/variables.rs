@@ -6,8 +6,10 @@
 //! dialects ([`crate::xml`]), the documentation ([`crate::docs`]), the GUID and the FMU-state
 //! format all come from this table, so value references can never drift between them.
 //!
-//! - `time` (value reference 0) is the independent variable (FMI 3.0 requires one; the FMI
-//!   2.0 description declares it too, as the Reference FMUs do).
+//! - `time` (value reference 0) is the independent variable, declared in FMI 3.0 (which
+//!   requires one) and not in FMI 2.0 (where it is optional, and the FMI Library 2.0 inside
+//!   libcosim logs an error for an independent variable without a start value, which the
+//!   standard forbids it to have); [`Variable::declared_in`].
 //! - Parameters are the core's parameter table ([`caev_core::parameters`]), in its order:
 //!   named by the dotted path of the field of [`caev_core::Params`] they set (`cacc.h`,
 //!   `battery.anode.radius`, …), with its units, ranges and descriptions; this table adds the
@@ -15,7 +17,9 @@
 //!   `Params::default()`. The core's kind gives the type: a real is Real (FMI 3.0 `Float64`), a
 //!   count or seed Integer (`Int32`), a switch Boolean (false = its first name), an enumeration
 //!   Enumeration of the enumeration type named after the core's (`DefenderMode`), whose items
-//!   are the core's coded variants.
+//!   are the core's coded variants. FMI 2.0 declares the enumerations as `Integer` variables
+//!   (their type named in a tool annotation): libcosim and Ecos ignore FMI 2.0 `Enumeration`
+//!   variables (tested), so a platoon could not set `leader.profile` through them.
 //! - Inputs are the core's input table ([`caev_core::inputs`]): the attack signals, for the
 //!   external leader the predecessor's speed and acceleration, and for the external defender
 //!   the agent's action u_RL.
@@ -49,7 +53,8 @@ impl Type {
             (Type::Integer, Version::Fmi2) => "Integer",
             (Type::Integer, Version::Fmi3) => "Int32",
             (Type::Boolean, _) => "Boolean",
-            (Type::Enumeration, _) => "Enumeration",
+            (Type::Enumeration, Version::Fmi2) => "Integer",
+            (Type::Enumeration, Version::Fmi3) => "Enumeration",
         }
     }
     /// Whether values are whole numbers (Integer, Boolean, Enumeration).
@@ -166,6 +171,11 @@ pub struct Variable {
 }
 
 impl Variable {
+    /// Whether `version`'s `modelDescription.xml` declares it (and its ABI reaches it): all
+    /// but `time` in FMI 2.0 (see the module documentation).
+    pub fn declared_in(&self, version: Version) -> bool {
+        self.causality != Causality::Independent || version == Version::Fmi3
+    }
     pub fn is_settable_before_init(&self) -> bool {
         matches!(self.causality, Causality::Parameter | Causality::Input)
     }
@@ -248,7 +258,7 @@ impl Table {
     pub fn outputs(&self) -> impl Iterator<Item = &Variable> {
         self.vars.iter().filter(|v| v.causality == Causality::Output)
     }
-    /// 1-based position in `<ModelVariables>`.
+    /// 1-based position in the table (the order of `<ModelVariables>` in both dialects).
     pub fn position(&self, vr: u32) -> Option<usize> {
         self.index.get(vr as usize).copied().flatten().map(|k| k as usize + 1)
     }

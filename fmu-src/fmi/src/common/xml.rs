@@ -166,8 +166,16 @@ pub trait Dialect {
     /// One variable inside `<ModelVariables>`; `index` is its 1-based position.
     fn variable(&self, x: &mut Xml, v: &Variable, index: usize);
     /// One output in `<ModelStructure>` (`initial`: as an initial unknown) with the
-    /// variables it depends on.
-    fn unknown(&self, x: &mut Xml, v: &Variable, deps: Option<&[&Variable]>, initial: bool);
+    /// variables it depends on; `index` gives a variable's 1-based position among the declared
+    /// ones.
+    fn unknown(
+        &self,
+        x: &mut Xml,
+        v: &Variable,
+        deps: Option<&[&Variable]>,
+        initial: bool,
+        index: &dyn Fn(&Variable) -> usize,
+    );
     /// The model structure's elements: `Outputs`/`InitialUnknowns` containers in FMI 2.0, none
     /// in FMI 3.0 (`None`).
     fn structure_groups(&self) -> Option<[&'static str; 2]>;
@@ -194,12 +202,13 @@ pub fn variable_attributes(v: &Variable) -> Vec<(&'static str, String)> {
     attrs
 }
 
-/// The typed attributes of a variable: unit and display unit (Real), declared type
-/// (Enumeration), start, and min/max where finite (not for Boolean and Enumeration, whose
-/// values the type bounds).
-pub fn type_attributes(v: &Variable) -> Vec<(&'static str, String)> {
+/// The typed attributes of a variable in `version`'s dialect: unit and display unit (Real),
+/// declared type (an FMI 3.0 Enumeration), start, and min/max where finite (not for Boolean
+/// and FMI 3.0 Enumeration variables, whose values the type bounds; FMI 2.0 declares
+/// enumerations as Integer, with their codes' range).
+pub fn type_attributes(v: &Variable, version: Version) -> Vec<(&'static str, String)> {
     let mut ty: Vec<(&str, String)> = Vec::new();
-    if let Some(t) = v.enumeration {
+    if let Some(t) = v.enumeration.filter(|_| version == Version::Fmi3) {
         ty.push(("declaredType", t.type_name.to_string()));
     }
     if !v.unit.is_empty() && v.ty == Type::Real {
@@ -211,7 +220,9 @@ pub fn type_attributes(v: &Variable) -> Vec<(&'static str, String)> {
     if let Some(s) = v.start {
         ty.push(("start", attr_value(v, s)));
     }
-    if let Some(r) = v.range.filter(|_| matches!(v.ty, Type::Real | Type::Integer)) {
+    if let Some(r) =
+        v.range.filter(|_| matches!(v.ty.name(version), "Real" | "Float64" | "Integer" | "Int32"))
+    {
         if r.min.is_finite() {
             ty.push(("min", attr_value(v, r.min)));
         }
@@ -268,11 +279,13 @@ pub fn document<D: Dialect>(dialect: &D) -> String {
         "DefaultExperiment",
         &[("startTime", real(0.0)), ("stopTime", real(DEFAULT_STOP_TIME)), ("stepSize", real(DEFAULT_STEP))],
     );
+    let declared: Vec<&Variable> = t.vars.iter().filter(|v| v.declared_in(D::VERSION)).collect();
     x.start("ModelVariables", &[]);
-    for (k, v) in t.vars.iter().enumerate() {
+    for (k, v) in declared.iter().enumerate() {
         dialect.variable(&mut x, v, k + 1);
     }
     x.end("ModelVariables");
+    let index = |v: &Variable| declared.iter().position(|d| d.vr == v.vr).map_or(0, |k| k + 1);
     x.start("ModelStructure", &[]);
     let groups = dialect.structure_groups();
     for (g, initial) in [(0, false), (1, true)] {
@@ -281,7 +294,7 @@ pub fn document<D: Dialect>(dialect: &D) -> String {
         }
         for v in t.outputs().filter(|v| !initial || v.initial == Initial::Calculated) {
             let deps = dependencies(v, initial);
-            dialect.unknown(&mut x, v, deps.as_deref(), initial);
+            dialect.unknown(&mut x, v, deps.as_deref(), initial, &index);
         }
         if let Some(names) = groups {
             x.end(names[g]);

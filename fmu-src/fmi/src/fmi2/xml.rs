@@ -1,15 +1,26 @@
 //! The FMI 2.0 dialect of `modelDescription.xml`: `guid`, `<ScalarVariable>` elements with a
 //! typed child, `<SimpleType><Enumeration>` type definitions and a model structure that refers
 //! to variables by their 1-based index.
+//!
+//! The modes are `Integer` variables, not `Enumeration`: libcosim and Ecos ignore FMI 2.0
+//! Enumeration variables (libcosim: "FMI 2.0 Enumeration variable type not supported,
+//! variable … will be ignored"; Ecos: "No variable named 'defender.mode' of type int"), so
+//! neither could set `defender.mode` or `leader.profile`. Their enumeration types are still
+//! declared in `<TypeDefinitions>`, and each mode names its type in a tool annotation,
+//! `<Annotations><Tool name="SecureCaev"><Enumeration declaredType="DefenderMode"/>`, which
+//! every importer the tests use accepts.
 
 use crate::common::status::Version;
-use crate::common::variables::{Variable, TABLE};
+use crate::common::variables::Variable;
 use crate::common::xml::{
     capitalized, document, guid, type_attributes, variable_attributes, Dialect, Xml, MODEL_IDENTIFIER,
 };
 use caev_core::enumeration::Table as EnumerationTable;
 
 pub struct Fmi2;
+
+/// The tool name of the annotations that name a mode's enumeration type.
+pub const TOOL: &str = "SecureCaev";
 
 impl Dialect for Fmi2 {
     const VERSION: Version = Version::Fmi2;
@@ -65,15 +76,28 @@ impl Dialect for Fmi2 {
     fn variable(&self, x: &mut Xml, v: &Variable, index: usize) {
         x.comment(&format!(" index {index} "));
         x.start("ScalarVariable", &variable_attributes(v));
-        x.empty(v.ty.name(Version::Fmi2), &type_attributes(v));
+        x.empty(v.ty.name(Version::Fmi2), &type_attributes(v, Version::Fmi2));
+        if let Some(t) = v.enumeration {
+            x.start("Annotations", &[]);
+            x.start("Tool", &[("name", TOOL.into())]);
+            x.empty("Enumeration", &[("declaredType", t.type_name.into())]);
+            x.end("Tool");
+            x.end("Annotations");
+        }
         x.end("ScalarVariable");
     }
 
-    fn unknown(&self, x: &mut Xml, v: &Variable, deps: Option<&[&Variable]>, _initial: bool) {
-        let position = |v: &Variable| TABLE.position(v.vr).unwrap_or(0).to_string();
-        let mut a = vec![("index", position(v))];
+    fn unknown(
+        &self,
+        x: &mut Xml,
+        v: &Variable,
+        deps: Option<&[&Variable]>,
+        _initial: bool,
+        index: &dyn Fn(&Variable) -> usize,
+    ) {
+        let mut a = vec![("index", index(v).to_string())];
         if let Some(deps) = deps {
-            a.push(("dependencies", deps.iter().map(|d| position(d)).collect::<Vec<_>>().join(" ")));
+            a.push(("dependencies", deps.iter().map(|d| index(d).to_string()).collect::<Vec<_>>().join(" ")));
         }
         x.empty("Unknown", &a);
     }

@@ -79,11 +79,18 @@ impl Dialect for Fmi3 {
 
     fn variable(&self, x: &mut Xml, v: &Variable, _index: usize) {
         let mut attrs = variable_attributes(v);
-        attrs.extend(type_attributes(v));
+        attrs.extend(type_attributes(v, Version::Fmi3));
         x.empty(v.ty.name(Version::Fmi3), &attrs);
     }
 
-    fn unknown(&self, x: &mut Xml, v: &Variable, deps: Option<&[&Variable]>, initial: bool) {
+    fn unknown(
+        &self,
+        x: &mut Xml,
+        v: &Variable,
+        deps: Option<&[&Variable]>,
+        initial: bool,
+        _index: &dyn Fn(&Variable) -> usize,
+    ) {
         let mut a = vec![("valueReference", v.vr.to_string())];
         if let Some(deps) = deps {
             a.push(("dependencies", deps.iter().map(|d| d.vr.to_string()).collect::<Vec<_>>().join(" ")));
