@@ -1,7 +1,9 @@
-"""Shared fixtures: the packed FMU and the model core's in-process Case-1 reference.
+"""Shared fixtures: the packed FMUs (FMI 2.0 and FMI 3.0), the model core's in-process Case-1
+reference, and the golden cases run once per session and FMU.
 
-The FMU is built once per session with `cargo run --release -p caev-harness -- pack`
-unless the environment variable CAEV_FMU names an existing .fmu.
+The FMUs are built once per session with `cargo run --release -p caev-harness -- pack` (which
+writes both archives) unless the environment variable CAEV_FMU names an existing .fmu; the
+FMI 3.0 archive is then CAEV_FMU3, or `<name>-fmi3.fmu` beside CAEV_FMU.
 """
 
 import os
@@ -34,6 +36,32 @@ def fmu_path():
     out = ROOT / "dist" / "SecureCaev.fmu"
     cargo_run("pack", "--out", str(out))
     return str(out)
+
+
+@pytest.fixture(scope="session")
+def fmu3_path(fmu_path):
+    """The FMI 3.0 archive `caev pack` writes beside the FMI 2.0 one."""
+    p = Path(os.environ.get("CAEV_FMU3") or Path(fmu_path).with_name(Path(fmu_path).stem + "-fmi3.fmu"))
+    assert p.is_file(), f"{p} does not exist (caev pack writes it beside {fmu_path})"
+    return str(p)
+
+
+_GOLDEN_RUNS = {}
+
+
+def golden_run(fmu, folder):
+    """One golden case through `fmu` by FMPy (secure_caev.runs.run_golden_case), once per session:
+    (reference, result at the reference times, opt, wall seconds)."""
+    import time
+
+    from secure_caev.runs import run_golden_case
+
+    key = (str(fmu), str(folder))
+    if key not in _GOLDEN_RUNS:
+        t0 = time.perf_counter()
+        ref, res, opt = run_golden_case(fmu, folder)
+        _GOLDEN_RUNS[key] = (ref, res, opt, time.perf_counter() - t0)
+    return _GOLDEN_RUNS[key]
 
 
 @pytest.fixture(scope="session")

@@ -46,7 +46,8 @@ def test_archive_layout_and_exported_symbols(fmu_path, tmp_path):
     so = tmp_path / "binaries/linux64/SecureCaev.so"
     nm = subprocess.run(["nm", "-D", "--defined-only", str(so)], capture_output=True, text=True, check=True)
     syms = sorted(line.split()[2] for line in nm.stdout.splitlines())
-    assert syms == sorted(EXPORTED)
+    # The one binary serves both archives: the 34 fmi2 functions and the fmi3 ones (test_fmi3.py).
+    assert [s for s in syms if not s.startswith("fmi3")] == sorted(EXPORTED)
 
 
 def test_case1_equals_the_core_to_1e9(fmu_path, case1_reference):

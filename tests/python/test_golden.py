@@ -15,7 +15,6 @@ Two checks per case:
 Each case is simulated once (cached) and costs about 2 s (60 000 doSteps).
 """
 
-import time
 from pathlib import Path
 
 import numpy as np
@@ -23,22 +22,16 @@ import pytest
 from fmpy.util import validate_signal
 from fmpy.validation import validate_fmu
 
-from secure_caev.runs import golden_cases, run_golden_case
+from conftest import golden_run as cached_run
+from secure_caev.runs import golden_cases
 
 GOLDEN = Path(__file__).resolve().parents[1] / "golden"
 CASES = [p.name for p in golden_cases(GOLDEN)]
 
 
-_RESULTS = {}
-
-
 def golden_run(case, fmu_path, model_description):
     """Simulate one case once per session: (reference, result subsampled at the ref times, opt, wall s)."""
-    if case not in _RESULTS:
-        t0 = time.perf_counter()
-        ref, res, opt = run_golden_case(fmu_path, GOLDEN / case)
-        _RESULTS[case] = (ref, res, opt, time.perf_counter() - t0)
-    return _RESULTS[case]
+    return cached_run(fmu_path, GOLDEN / case)
 
 
 def test_golden_cases_were_found():

@@ -460,3 +460,15 @@ fn get_version_is_a_static_3_0() {
     assert_eq!(v.to_str().unwrap(), "3.0");
     assert_eq!(fmi3GetVersion(), fmi3GetVersion());
 }
+
+/// fmusim passes the state to `fmi3FreeFMUState` instead of its address: the state is freed
+/// (logged as a life-cycle event), the instance goes on.
+#[test]
+fn free_fmu_state_given_the_state_itself_frees_it() {
+    let f = Fmu3::with_logging("free", true);
+    f.init(0.0);
+    let s = Host::get_state(&f);
+    assert_eq!(unsafe { fmi3FreeFMUState(f.c, s as *mut fmi3FMUState) }, OK);
+    assert!(f.last_message().contains("not the address of the variable"), "{}", f.last_message());
+    assert_eq!(f.do_step(0.0, 0.01), OK);
+}

@@ -9,8 +9,8 @@ Scenario files (TOML or JSON) have the schema `caev simulate` reads: `name`, `st
 `residual`, `defender`, `solver`) whose keys are the FMU's dotted parameter names
 (`[cacc] h = 0.6` is `cacc.h`), and `attack.delta_a` / `attack.delta_i`, lists of profiles
 (`step`, `ramp`, `sine`, `pulse`, each with `onset` and an optional `end`; profiles on one
-channel add up). Names of integer codes (`mode = "oracle"`, `profile = "udds"`) are looked up
-in the FMU's own documentation (`documentation/index.html`, generated from its variable table),
+channel add up). Names of the modes' codes (`mode = "oracle"`, `profile = "udds"`) are looked up
+in the enumeration types of the FMU's `modelDescription.xml` (generated from its variable table),
 so the codes are declared once, in the FMU.
 
 The master is the one `caev simulate` and the FMI cross-check use: inputs sampled at the start
@@ -18,7 +18,6 @@ of every output interval and held over it, `fmi2DoStep(k*dt, dt)`, the time colu
 """
 
 import json
-import re
 import shutil
 import sys
 import tempfile
@@ -100,21 +99,48 @@ def attack_value(profiles, t):
     return float(sum(_profile_value(p, t) for p in profiles))
 
 
-# -- the FMU's integer codes ----------------------------------------------------------------
-_CODES = re.compile(r"<td><code>([^<]+)</code></td>(?:<td>[^<]*</td>){6}<td>\{\d+\.\.\d+\} \(([^)]*)\)</td>")
+# -- the FMU's mode codes --------------------------------------------------------------------
+# The tool name of the FMI 2.0 annotation that names an Integer mode's enumeration type.
+_TOOL = "SecureCaev"
+
+
+def _local(tag):
+    return tag.rsplit("}", 1)[-1]
 
 
 def integer_codes(fmu):
-    """{parameter: [name of code 0, name of code 1, ...]} from the FMU's documentation page."""
+    """{parameter: [name of code 0, name of code 1, ...]} for every mode of the FMU, read from the
+    enumeration types of its modelDescription.xml. FMI 3.0 declares `<EnumerationType>`s and
+    `<Enumeration declaredType=...>` variables; FMI 2.0 declares `<SimpleType><Enumeration>`s and
+    the modes as Integer variables naming their type in `<Annotations><Tool name="SecureCaev">
+    <Enumeration declaredType=.../>` (an FMI 2.0 `<Enumeration>` variable is read too)."""
+    import xml.etree.ElementTree as ET
+
     with zipfile.ZipFile(fmu) as z:
-        try:
-            html = z.read("documentation/index.html").decode("utf-8")
-        except KeyError:
-            return {}
+        root = ET.fromstring(z.read("modelDescription.xml"))
+    types = {}
+    for t in root.iter():
+        tag = _local(t.tag)
+        if tag == "EnumerationType":
+            items = t.findall("Item")
+        elif tag == "SimpleType" and t.find("Enumeration") is not None:
+            items = t.find("Enumeration").findall("Item")
+        else:
+            continue
+        types[t.get("name")] = [i.get("name") for i in sorted(items, key=lambda i: int(i.get("value")))]
     out = {}
-    for name, codes in _CODES.findall(html):
-        pairs = [c.split("=", 1) for c in codes.split(", ")]
-        out[name] = [label for _, label in sorted(pairs, key=lambda kv: int(kv[0]))]
+    variables = root.find("ModelVariables")
+    for v in variables if variables is not None else []:
+        declared = None
+        if _local(v.tag) == "Enumeration":  # FMI 3.0
+            declared = v.get("declaredType")
+        elif _local(v.tag) == "ScalarVariable":  # FMI 2.0
+            found = v.find("Enumeration")
+            if found is None:
+                found = v.find(f"Annotations/Tool[@name='{_TOOL}']/Enumeration")
+            declared = found.get("declaredType") if found is not None else None
+        if declared in types:
+            out[v.get("name")] = types[declared]
     return out
 
 

@@ -300,13 +300,29 @@ pub fn set_state(inst: &mut Instance, state: *mut c_void, func: &str) -> Res {
 
 /// `FreeFMUState`: a NULL slot or a NULL state is a no-op.
 ///
+/// A host that passes the state itself instead of the address of its handle (fmusim's
+/// `FMISaveFMUStateToFile` and `FMIRestoreFMUStateFromFile` do, in both versions) gets the
+/// state freed and a life-cycle event saying so (fmusim stops on anything but OK): the
+/// handle's mark tells the two apart, since no pointer a host holds equals it.
+///
 /// # Safety
 /// A non-null `slot` must be readable and writable.
-pub unsafe fn free_state(slot: *mut *mut c_void) -> Res {
+pub unsafe fn free_state(inst: &Instance, slot: *mut *mut c_void) -> Res {
     if slot.is_null() {
         return Ok(Status::Ok);
     }
     non_null(slot as *const *mut c_void, "FMUState")?;
+    // SAFETY: the same 8 bytes the dereference below reads.
+    if let Some(s) = unsafe { FmuState::from_handle(slot as *mut c_void) } {
+        s.magic = 0;
+        // SAFETY: the state came from Box::into_raw in `put_state`; its mark is gone now.
+        drop(unsafe { Box::from_raw(slot as *mut FmuState) });
+        inst.event(
+            "FreeFMUState: the argument is the FMU state itself, not the address of the variable that \
+             holds it: the state is freed, but the caller's handle is not set to NULL",
+        );
+        return Ok(Status::Ok);
+    }
     // SAFETY: checked non-null and aligned.
     let p = unsafe { *slot };
     if p.is_null() {

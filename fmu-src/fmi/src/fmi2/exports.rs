@@ -341,7 +341,7 @@ pub unsafe extern "C" fn fmi2SetFMUstate(c: fmi2Component, FMUstate: fmi2FMUstat
 
 #[no_mangle]
 pub unsafe extern "C" fn fmi2FreeFMUstate(c: fmi2Component, FMUstate: *mut fmi2FMUstate) -> fmi2Status {
-    guarded(c, "fmi2FreeFMUstate", mask::FMU_STATE, |_| unsafe { abi::free_state(FMUstate) })
+    guarded(c, "fmi2FreeFMUstate", mask::FMU_STATE, |inst| unsafe { abi::free_state(inst, FMUstate) })
 }
 
 #[no_mangle]

@@ -261,7 +261,7 @@ pub unsafe extern "C" fn fmi3SetFMUState(instance: fmi3Instance, FMUState: fmi3F
 
 #[no_mangle]
 pub unsafe extern "C" fn fmi3FreeFMUState(instance: fmi3Instance, FMUState: *mut fmi3FMUState) -> fmi3Status {
-    guarded(instance, "fmi3FreeFMUState", mask::FMU_STATE, |_| unsafe { abi::free_state(FMUState) })
+    guarded(instance, "fmi3FreeFMUState", mask::FMU_STATE, |inst| unsafe { abi::free_state(inst, FMUState) })
 }
 
 #[no_mangle]
