@@ -105,6 +105,16 @@
     <Category name="logBmsLimit" description="Warnings when the BMS current window engages (the current saturates at its edge; the step still succeeds)"/>
   </LogCategories>
   <DefaultExperiment startTime="0.0" stopTime="600.0" stepSize="0.01"/>
+  <VendorAnnotations>
+    <Tool name="SecureCaev">
+      <EnumerationVariables>
+        <Variable name="bms.mode" declaredType="PowerLoop"/>
+        <Variable name="leader.profile" declaredType="LeaderProfile"/>
+        <Variable name="defender.mode" declaredType="DefenderMode"/>
+        <Variable name="solver.voltage_window" declaredType="WindowPolicy"/>
+      </EnumerationVariables>
+    </Tool>
+  </VendorAnnotations>
   <ModelVariables>
     <!-- index 1 -->
     <ScalarVariable name="cacc.h" valueReference="1" description="Time headway h" causality="parameter" variability="fixed" initial="exact">
@@ -217,11 +227,6 @@
     <!-- index 28 -->
     <ScalarVariable name="bms.mode" valueReference="28" description="Power-loop mode (0=ideal, 1=literal). ideal: The BMS drives the sensed power to the request (K_b -&gt; infinity). literal: Paper Eq. 10 with the literal K_b (u = 0.29 u_cmd: the attack-free follower collides)." causality="parameter" variability="fixed" initial="exact">
       <Integer start="0" min="0" max="1"/>
-      <Annotations>
-        <Tool name="SecureCaev">
-          <Enumeration declaredType="PowerLoop"/>
-        </Tool>
-      </Annotations>
     </ScalarVariable>
     <!-- index 29 -->
     <ScalarVariable name="bms.kappa" valueReference="29" description="u/P converter gain kappa" causality="parameter" variability="fixed" initial="exact">
@@ -246,11 +251,6 @@
     <!-- index 34 -->
     <ScalarVariable name="leader.profile" valueReference="34" description="Leader speed source (0=us06, 1=udds, 2=hwfet, 3=constant, 4=external). us06: EPA US06 Supplemental FTP (600 s), the paper&apos;s profile. udds: EPA Urban Dynamometer Driving Schedule (1369 s). hwfet: EPA Highway Fuel Economy Test (765 s). constant: Constant speed leader.initial_speed. external: w_c and a_c supplied by the caller every step (platoon chaining)." causality="parameter" variability="fixed" initial="exact">
       <Integer start="0" min="0" max="4"/>
-      <Annotations>
-        <Tool name="SecureCaev">
-          <Enumeration declaredType="LeaderProfile"/>
-        </Tool>
-      </Annotations>
     </ScalarVariable>
     <!-- index 35 -->
     <ScalarVariable name="leader.time_offset" valueReference="35" description="Where in the drive cycle the run starts" causality="parameter" variability="fixed" initial="exact">
@@ -271,11 +271,6 @@
     <!-- index 39 -->
     <ScalarVariable name="defender.mode" valueReference="39" description="Defender (0=off, 1=baseline, 2=oracle, 3=ppo, 4=external, 5=ppo_paper). off: u_RL = 0 (no defender). baseline: Model-based baseline: cancels the net disturbance estimated from the motion residual. oracle: Oracle bound: knows the attack exactly (what no defender can beat). ppo: The recommended embedded PPO policy (incremental, odd in the residuals, on the baseline). external: u_RL from the u_rl input (an external agent), sampled at the agent sample times. ppo_paper: The paper-faithful embedded PPO policy (memoryless on [e, r_v])." causality="parameter" variability="tunable" initial="exact">
       <Integer start="0" min="0" max="5"/>
-      <Annotations>
-        <Tool name="SecureCaev">
-          <Enumeration declaredType="DefenderMode"/>
-        </Tool>
-      </Annotations>
     </ScalarVariable>
     <!-- index 40 -->
     <ScalarVariable name="defender.sample_time" valueReference="40" description="Agent sample time T_s" causality="parameter" variability="fixed" initial="exact">
@@ -356,11 +351,6 @@
     <!-- index 59 -->
     <ScalarVariable name="solver.voltage_window" valueReference="59" description="When V leaves [v_min, v_max] (0=error, 1=warn). error: Stop the run with a voltage-window error. warn: Keep going (the model counts the internal steps where V left the window)." causality="parameter" variability="fixed" initial="exact">
       <Integer start="0" min="0" max="1"/>
-      <Annotations>
-        <Tool name="SecureCaev">
-          <Enumeration declaredType="WindowPolicy"/>
-        </Tool>
-      </Annotations>
     </ScalarVariable>
     <!-- index 60 -->
     <ScalarVariable name="attack.delta_a" valueReference="100" description="Acceleration attack Delta_a, added to the communicated a_c" causality="input" variability="continuous">

@@ -1,8 +1,10 @@
 //! The FMU's other platforms: the win64 DLL runs every golden case under Wine through a small
-//! C master (tests/platforms/fmi_master.c, built with MinGW-w64) and agrees with the linux64
-//! binary run by the same master built natively; every packed binary (darwin64 too, which is
-//! checked but cannot be run here) passes the export and dependency check, and the check refuses
-//! what it must; `caev verify` passes on the three-platform FMU.
+//! C master (tests/platforms/fmi_master.c, built with MinGW-w64), through its FMI 2.0 and its
+//! FMI 3.0 functions, and agrees with the linux64 binary run by the same master built natively
+//! (FMI 3.0 bit for bit equal to FMI 2.0 on each platform); the FMI 3.0 archive ships the same
+//! binaries; every packed binary (darwin64 too, which is checked but cannot be run here) passes
+//! the export and dependency check, and the check refuses what it must; `caev verify` passes on
+//! the three-platform FMU.
 //!
 //! Needs the toolchains of `tests/setup/toolchains.sh` (MinGW-w64, Wine, lld, ziglang, the Rust
 //! win64 and darwin targets).
@@ -13,6 +15,7 @@ use caev_harness::crosscheck::{compare, Table};
 use caev_harness::importer::{Fmu, VarType};
 use caev_harness::platform::{check_binary, Platform};
 use caev_harness::verify::{case_dirs, Golden};
+use secure_caev::variables::{Type, TABLE};
 use std::io::Read;
 use std::path::{Path, PathBuf};
 use std::process::Command;
@@ -63,12 +66,24 @@ fn run(cmd: &mut Command, what: &str) -> String {
     text
 }
 
-/// The work folder: the FMU packed for linux64 and win64, its two binaries, the master built
-/// twice and the ProcessPrng stand-in.
+/// The work folder: both FMUs packed for linux64, win64 and darwin64, their binaries, the
+/// master built twice and the ProcessPrng stand-in.
 struct Work {
     dir: PathBuf,
     fmu: PathBuf,
+    fmu3: PathBuf,
     wine: PathBuf,
+}
+
+/// An archive entry's bytes.
+fn entry(fmu: &Path, name: &str) -> Vec<u8> {
+    let mut zip = zip::ZipArchive::new(std::fs::File::open(fmu).unwrap()).unwrap();
+    let mut bytes = Vec::new();
+    zip.by_name(name)
+        .unwrap_or_else(|e| panic!("{}: {name}: {e}", fmu.display()))
+        .read_to_end(&mut bytes)
+        .unwrap();
+    bytes
 }
 
 fn work() -> Option<&'static Work> {
@@ -85,14 +100,26 @@ fn work() -> Option<&'static Work> {
                 .arg(&fmu),
             "caev pack --platforms linux64,win64,darwin64",
         );
-        let mut zip = zip::ZipArchive::new(std::fs::File::open(&fmu).unwrap()).unwrap();
-        for (entry, to) in [
-            ("binaries/linux64/SecureCaev.so", dir.join("SecureCaev.so")),
-            ("binaries/win64/SecureCaev.dll", dir.join("win/SecureCaev.dll")),
-            ("binaries/darwin64/SecureCaev.dylib", dir.join("SecureCaev.dylib")),
+        let fmu3 = dir.join("SecureCaev-fmi3.fmu");
+        for (name, name3, to) in [
+            (
+                "binaries/linux64/SecureCaev.so",
+                "binaries/x86_64-linux/SecureCaev.so",
+                dir.join("SecureCaev.so"),
+            ),
+            (
+                "binaries/win64/SecureCaev.dll",
+                "binaries/x86_64-windows/SecureCaev.dll",
+                dir.join("win/SecureCaev.dll"),
+            ),
+            (
+                "binaries/darwin64/SecureCaev.dylib",
+                "binaries/x86_64-darwin/SecureCaev.dylib",
+                dir.join("SecureCaev.dylib"),
+            ),
         ] {
-            let mut bytes = Vec::new();
-            zip.by_name(entry).unwrap_or_else(|e| panic!("{entry}: {e}")).read_to_end(&mut bytes).unwrap();
+            let bytes = entry(&fmu, name);
+            assert!(entry(&fmu3, name3) == bytes, "{name3} of the FMI 3.0 archive is not {name}");
             std::fs::write(to, bytes).unwrap();
         }
         let src = Path::new(ROOT).join("tests/platforms");
@@ -122,7 +149,7 @@ fn work() -> Option<&'static Work> {
                 .arg("-lbcrypt"),
             "x86_64-w64-mingw32-gcc process_prng.c",
         );
-        Some(Work { dir, fmu, wine })
+        Some(Work { dir, fmu, fmu3, wine })
     })
     .as_ref()
 }
@@ -133,11 +160,15 @@ fn plan(fmu: &Fmu, g: &Golden, signals: &[&str]) -> String {
     let mut p = format!("guid {}\n", fmu.guid);
     for (name, v) in &g.start {
         let var = fmu.variable(name).unwrap();
-        match var.kind {
-            VarType::Real => p += &format!("real {} {v:e}\n", var.value_reference),
-            VarType::Integer => p += &format!("int {} {}\n", var.value_reference, *v as i64),
-            k => panic!("{name}: start value of a {k:?} variable"),
-        }
+        // The type from the variable table: an FMI 2.0 Integer may be an FMI 3.0 Enumeration.
+        let kind = match (var.kind, TABLE.by_name(name).map(|t| t.ty)) {
+            (VarType::Real, _) => "real",
+            (VarType::Integer, Some(Type::Enumeration)) => "enum",
+            (VarType::Integer, _) => "int",
+            (VarType::Boolean, _) => "bool",
+            (k, _) => panic!("{name}: start value of a {k:?} variable"),
+        };
+        p += &format!("{kind} {} {v:e}\n", var.value_reference);
     }
     let refs = |names: &[&str]| -> String {
         names
@@ -178,11 +209,39 @@ fn read_out(path: &Path, names: &[String]) -> Table {
     t
 }
 
+/// The master over one binary and one version: `dir/out` from the plan `dir/plan.txt`.
+fn master(w: &Work, version: u8, windows: bool, out: &str, what: &str) {
+    if windows {
+        // Relative names inside the folder: the DLL, the stand-in beside the master, the files.
+        run(
+            Command::new(&w.wine)
+                .args(["fmi_master.exe", &version.to_string(), "SecureCaev.dll", "plan.txt", out])
+                .current_dir(w.dir.join("win"))
+                .env("WINEPREFIX", w.dir.join("wineprefix"))
+                .env("WINEDEBUG", "-all")
+                .env("WINEDLLOVERRIDES", "mscoree,mshtml=;bcryptprimitives=n"),
+            what,
+        );
+    } else {
+        run(
+            Command::new(w.dir.join("fmi_master"))
+                .arg(version.to_string())
+                .arg(w.dir.join("SecureCaev.so"))
+                .arg(w.dir.join("win/plan.txt"))
+                .arg(w.dir.join(out)),
+            what,
+        );
+    }
+}
+
+fn bitwise(a: &Table, b: &Table) -> bool {
+    a.cols.iter().zip(&b.cols).all(|(x, y)| x.iter().zip(y).all(|(p, q)| p.to_bits() == q.to_bits()))
+}
+
 #[test]
-fn win64_under_wine_agrees_with_linux64_on_every_golden_case() {
+fn win64_under_wine_agrees_with_linux64_on_every_golden_case_through_both_versions() {
     let Some(w) = work() else { return };
     let fmu = Fmu::open(&w.fmu).unwrap();
-    let prefix = w.dir.join("wineprefix");
     let mut report = Vec::new();
     let mut bitwise_cases = 0;
     let cases = case_dirs(&Path::new(ROOT).join("tests/golden")).unwrap();
@@ -191,41 +250,31 @@ fn win64_under_wine_agrees_with_linux64_on_every_golden_case() {
         let g = Golden::load(dir).unwrap();
         let signals: Vec<&str> = g.reference.names[1..].iter().map(String::as_str).collect();
         std::fs::write(w.dir.join("win/plan.txt"), plan(&fmu, &g, &signals)).unwrap();
-        run(
-            Command::new(w.dir.join("fmi_master"))
-                .arg(w.dir.join("SecureCaev.so"))
-                .arg(w.dir.join("win/plan.txt"))
-                .arg(w.dir.join("linux.txt")),
-            &format!("{case}: linux64 master"),
-        );
-        // Relative names inside the folder: the DLL, the stand-in beside the master, the files.
-        run(
-            Command::new(&w.wine)
-                .args(["fmi_master.exe", "SecureCaev.dll", "plan.txt", "win.txt"])
-                .current_dir(w.dir.join("win"))
-                .env("WINEPREFIX", &prefix)
-                .env("WINEDEBUG", "-all")
-                .env("WINEDLLOVERRIDES", "mscoree,mshtml=;bcryptprimitives=n"),
-            &format!("{case}: win64 master under Wine"),
-        );
-        let linux = read_out(&w.dir.join("linux.txt"), &g.reference.names);
-        let win = read_out(&w.dir.join("win/win.txt"), &g.reference.names);
+        master(w, 2, false, "linux.txt", &format!("{case}: linux64 master, FMI 2.0"));
+        master(w, 3, false, "linux3.txt", &format!("{case}: linux64 master, FMI 3.0"));
+        master(w, 2, true, "win.txt", &format!("{case}: win64 master under Wine, FMI 2.0"));
+        master(w, 3, true, "win3.txt", &format!("{case}: win64 master under Wine, FMI 3.0"));
+        let names = &g.reference.names;
+        let linux = read_out(&w.dir.join("linux.txt"), names);
+        let win = read_out(&w.dir.join("win/win.txt"), names);
         // The native master reproduces the golden (what `caev verify` checks with the Rust importer).
         for c in compare(&linux, &g.reference, g.opt.rel_tol, g.opt.abs_tol).unwrap() {
             assert!(c.ok(), "{case}: linux64 through the C master vs golden: {c}");
         }
+        // FMI 3.0 gives FMI 2.0's bits on each platform.
+        assert!(
+            bitwise(&read_out(&w.dir.join("linux3.txt"), names), &linux),
+            "{case}: linux64 FMI 3.0 vs 2.0"
+        );
+        assert!(bitwise(&read_out(&w.dir.join("win/win3.txt"), names), &win), "{case}: win64 FMI 3.0 vs 2.0");
         // Windows against Linux: the same rule as the goldens' strict one (atol + rtol·|ref|).
         let checks = compare(&win, &linux, g.opt.rel_tol, g.opt.abs_tol).unwrap();
-        let bitwise = linux
-            .cols
-            .iter()
-            .zip(&win.cols)
-            .all(|(a, b)| a.iter().zip(b).all(|(x, y)| x.to_bits() == y.to_bits()));
-        bitwise_cases += usize::from(bitwise);
+        let same = bitwise(&linux, &win);
+        bitwise_cases += usize::from(same);
         let worst = checks.iter().max_by(|a, b| a.max_abs.total_cmp(&b.max_abs)).unwrap();
         report.push(format!(
             "{case:<16} {} largest |win64 − linux64| {:.3e} ({}), rel {:.3e}",
-            if bitwise { "bitwise   " } else { "not bitwise" },
+            if same { "bitwise   " } else { "not bitwise" },
             worst.max_abs,
             worst.name,
             worst.max_rel
@@ -235,7 +284,10 @@ fn win64_under_wine_agrees_with_linux64_on_every_golden_case() {
         }
     }
     eprintln!("win64 (Wine) vs linux64, same C master, {} golden cases:\n{}", cases.len(), report.join("\n"));
-    eprintln!("{bitwise_cases} of {} cases bitwise identical", cases.len());
+    eprintln!(
+        "{bitwise_cases} of {} cases bitwise identical; FMI 3.0 = FMI 2.0 bitwise on both platforms",
+        cases.len()
+    );
 }
 
 #[test]
@@ -247,8 +299,13 @@ fn packed_binaries_export_exactly_the_fmi2_functions_and_need_only_system_librar
         (Platform::Darwin64, w.dir.join("SecureCaev.dylib")),
     ] {
         let r = check_binary(p, &std::fs::read(&path).unwrap(), &path.display().to_string()).unwrap();
-        assert_eq!((r.fmi2_exports, r.other_exports), (34, 0), "{p}: {r:?}");
+        assert_eq!((r.fmi2_exports, r.fmi3_exports, r.other_exports), (34, 75, 0), "{p}: {r:?}");
         assert!(!r.dependencies.is_empty(), "{p}: a shared library with no dependencies at all: {r:?}");
+    }
+    // Each archive carries its version's model description.
+    for (archive, version) in [(&w.fmu, secure_caev::Version::Fmi2), (&w.fmu3, secure_caev::Version::Fmi3)] {
+        let xml = String::from_utf8(entry(archive, "modelDescription.xml")).unwrap();
+        assert!(xml == secure_caev::model_description(version), "{}", archive.display());
     }
 }
 
@@ -261,7 +318,7 @@ fn the_binary_check_refuses_a_wrong_format_and_a_library_without_the_fmi2_functi
     // A real PE DLL that exports only ProcessPrng.
     let dll = std::fs::read(w.dir.join("win/bcryptprimitives.dll")).unwrap();
     let e = check_binary(Platform::Win64, &dll, "stand-in").unwrap_err().to_string();
-    assert!(e.contains("does not export 34 of the 34 fmi2 functions"), "{e}");
+    assert!(e.contains("does not export 109 of the 109 FMI functions (34 fmi2, 75 fmi3)"), "{e}");
     let e = check_binary(Platform::Linux64, b"not a binary", "junk").unwrap_err().to_string();
     assert!(e.contains("junk"), "{e}");
 }
@@ -327,7 +384,10 @@ fn a_rust_only_machine_packs_linux64_and_names_what_it_skipped() {
     let (ok, text) = caev(&["pack", "--out", fmu.to_str().unwrap()]);
     assert!(ok, "{text}");
     assert!(
-        text.contains("linux64   packed: binaries/linux64/SecureCaev.so (34 fmi2 exports, 0 other"),
+        text.contains(
+            "linux64   packed: binaries/linux64/SecureCaev.so and binaries/x86_64-linux/SecureCaev.so \
+             (34 fmi2 and 75 fmi3 exports, 0 other"
+        ),
         "{text}"
     );
     assert!(
@@ -335,9 +395,14 @@ fn a_rust_only_machine_packs_linux64_and_names_what_it_skipped() {
         "{text}"
     );
     assert!(text.contains("darwin64  skipped: "), "{text}");
-    let zip = zip::ZipArchive::new(std::fs::File::open(&fmu).unwrap()).unwrap();
-    let binaries: Vec<&str> = zip.file_names().filter(|n| n.starts_with("binaries/")).collect();
-    assert_eq!(binaries, ["binaries/linux64/SecureCaev.so"]);
+    for (archive, want) in [
+        (fmu.clone(), "binaries/linux64/SecureCaev.so"),
+        (dir.join("SecureCaev-fmi3.fmu"), "binaries/x86_64-linux/SecureCaev.so"),
+    ] {
+        let zip = zip::ZipArchive::new(std::fs::File::open(&archive).unwrap()).unwrap();
+        let binaries: Vec<&str> = zip.file_names().filter(|n| n.starts_with("binaries/")).collect();
+        assert_eq!(binaries, [want], "{}", archive.display());
+    }
 
     let (ok, text) = caev(&["pack", "--platforms", "linux64,win64", "--out", fmu.to_str().unwrap()]);
     assert!(!ok && text.contains("cannot build win64: the MinGW-w64 linker"), "{text}");

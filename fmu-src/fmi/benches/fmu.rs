@@ -1,11 +1,13 @@
 //! FMU costs through the C ABI (`cargo bench -p caev-fmu --bench fmu`):
-//! one 0.01-s `fmi2DoStep` of Case 1, the same with a master's set-inputs/get-outputs, the
-//! core's bare `advance_to` for comparison, and instantiate + free.
+//! one 0.01-s `fmi2DoStep` of Case 1 and the same through `fmi3DoStep`, each with a master's
+//! set-inputs/get-outputs, the core's bare `advance_to` for comparison, and instantiate + free.
 
 use caev_core::{Inputs, Model, Params};
 use criterion::{criterion_group, criterion_main, Criterion};
 use secure_caev::fmi2::exports::*;
 use secure_caev::fmi2::*;
+use secure_caev::fmi3::exports as fmi3;
+use secure_caev::fmi3::values as fmi3v;
 use secure_caev::variables::TABLE;
 use std::ffi::CString;
 use std::hint::black_box;
@@ -65,6 +67,60 @@ impl Drop for Host {
     }
 }
 
+/// The same Case 1 host through the FMI 3.0 functions.
+struct Host3 {
+    c: *mut std::ffi::c_void,
+    start: *mut std::ffi::c_void,
+    _name: CString,
+}
+
+impl Host3 {
+    fn new() -> Host3 {
+        let name = CString::new("bench3").unwrap();
+        let token = CString::new(secure_caev::guid()).unwrap();
+        unsafe {
+            let c = fmi3::fmi3InstantiateCoSimulation(
+                name.as_ptr(),
+                token.as_ptr(),
+                std::ptr::null(),
+                0,
+                0,
+                0,
+                0,
+                std::ptr::null(),
+                0,
+                std::ptr::null_mut(),
+                None,
+                None,
+            );
+            assert!(!c.is_null());
+            fmi3::fmi3EnterInitializationMode(c, 0, 0.0, 0.0, 0, 0.0);
+            let ins = [vr("attack.delta_a"), vr("attack.delta_i")];
+            fmi3v::fmi3SetFloat64(c, ins.as_ptr(), 2, [10.0, -2.0].as_ptr(), 2);
+            assert_eq!(fmi3::fmi3ExitInitializationMode(c), 0);
+            let mut start = std::ptr::null_mut();
+            fmi3::fmi3GetFMUState(c, &mut start);
+            Host3 { c, start, _name: name }
+        }
+    }
+    fn rewind(&self) {
+        unsafe { assert_eq!(fmi3::fmi3SetFMUState(self.c, self.start), 0) };
+    }
+    fn step(&self, t: f64) -> i32 {
+        let (mut e, mut term, mut early, mut last) = (0u8, 0u8, 0u8, 0.0);
+        unsafe { fmi3::fmi3DoStep(self.c, t, H, 0, &mut e, &mut term, &mut early, &mut last) }
+    }
+}
+
+impl Drop for Host3 {
+    fn drop(&mut self) {
+        unsafe {
+            fmi3::fmi3FreeFMUState(self.c, &mut self.start);
+            fmi3::fmi3FreeInstance(self.c);
+        }
+    }
+}
+
 /// Time `iters` steps of `step(n)`, rewinding (untimed) every `CYCLE` steps.
 fn timed_steps(iters: u64, rewind: &dyn Fn(), step: &mut dyn FnMut(u64)) -> Duration {
     let mut total = Duration::ZERO;
@@ -104,6 +160,27 @@ fn bench(c: &mut Criterion) {
                 fmi2SetReal(host.c, ins.as_ptr(), 2, vals.as_ptr());
                 fmi2DoStep(host.c, k as f64 * H, H, 0);
                 fmi2GetReal(host.c, outs.as_ptr(), outs.len(), buf.as_mut_ptr());
+                black_box(&buf);
+            })
+        })
+    });
+
+    let host3 = Host3::new();
+    c.bench_function("fmi3DoStep 0.01 s (Case 1, C ABI)", |b| {
+        b.iter_custom(|iters| {
+            timed_steps(iters, &|| host3.rewind(), &mut |k| {
+                let s = host3.step(k as f64 * H);
+                debug_assert_eq!(s, 0);
+                black_box(s);
+            })
+        })
+    });
+    c.bench_function("master step: fmi3SetFloat64(2) + fmi3DoStep + fmi3GetFloat64(all 31)", |b| {
+        b.iter_custom(|iters| {
+            timed_steps(iters, &|| host3.rewind(), &mut |k| unsafe {
+                fmi3v::fmi3SetFloat64(host3.c, ins.as_ptr(), 2, vals.as_ptr(), 2);
+                host3.step(k as f64 * H);
+                fmi3v::fmi3GetFloat64(host3.c, outs.as_ptr(), outs.len(), buf.as_mut_ptr(), buf.len());
                 black_box(&buf);
             })
         })

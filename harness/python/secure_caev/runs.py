@@ -100,7 +100,7 @@ def attack_value(profiles, t):
 
 
 # -- the FMU's mode codes --------------------------------------------------------------------
-# The tool name of the FMI 2.0 annotation that names an Integer mode's enumeration type.
+# The tool name of the FMI 2.0 vendor annotation that names the Integer modes' enumeration types.
 _TOOL = "SecureCaev"
 
 
@@ -112,8 +112,9 @@ def integer_codes(fmu):
     """{parameter: [name of code 0, name of code 1, ...]} for every mode of the FMU, read from the
     enumeration types of its modelDescription.xml. FMI 3.0 declares `<EnumerationType>`s and
     `<Enumeration declaredType=...>` variables; FMI 2.0 declares `<SimpleType><Enumeration>`s and
-    the modes as Integer variables naming their type in `<Annotations><Tool name="SecureCaev">
-    <Enumeration declaredType=.../>` (an FMI 2.0 `<Enumeration>` variable is read too)."""
+    the modes as Integer variables whose types `<VendorAnnotations><Tool name="SecureCaev">
+    <EnumerationVariables><Variable name=... declaredType=.../>` names (an FMI 2.0
+    `<Enumeration>` variable is read too)."""
     import xml.etree.ElementTree as ET
 
     with zipfile.ZipFile(fmu) as z:
@@ -128,20 +129,15 @@ def integer_codes(fmu):
         else:
             continue
         types[t.get("name")] = [i.get("name") for i in sorted(items, key=lambda i: int(i.get("value")))]
-    out = {}
+    declared = {v.get("name"): v.get("declaredType")
+                for v in root.findall(f"VendorAnnotations/Tool[@name='{_TOOL}']/EnumerationVariables/Variable")}
     variables = root.find("ModelVariables")
     for v in variables if variables is not None else []:
-        declared = None
         if _local(v.tag) == "Enumeration":  # FMI 3.0
-            declared = v.get("declaredType")
-        elif _local(v.tag) == "ScalarVariable":  # FMI 2.0
-            found = v.find("Enumeration")
-            if found is None:
-                found = v.find(f"Annotations/Tool[@name='{_TOOL}']/Enumeration")
-            declared = found.get("declaredType") if found is not None else None
-        if declared in types:
-            out[v.get("name")] = types[declared]
-    return out
+            declared[v.get("name")] = v.get("declaredType")
+        elif _local(v.tag) == "ScalarVariable" and v.find("Enumeration") is not None:  # FMI 2.0
+            declared[v.get("name")] = v.find("Enumeration").get("declaredType")
+    return {name: types[t] for name, t in declared.items() if t in types}
 
 
 # -- scenario files -------------------------------------------------------------------------

@@ -18,7 +18,7 @@
 //!   count or seed Integer (`Int32`), a switch Boolean (false = its first name), an enumeration
 //!   Enumeration of the enumeration type named after the core's (`DefenderMode`), whose items
 //!   are the core's coded variants. FMI 2.0 declares the enumerations as `Integer` variables
-//!   (their type named in a tool annotation): libcosim and Ecos ignore FMI 2.0 `Enumeration`
+//!   (their types named in a vendor annotation): libcosim and Ecos ignore FMI 2.0 `Enumeration`
 //!   variables (tested), so a platoon could not set `leader.profile` through them.
 //! - Inputs are the core's input table ([`caev_core::inputs`]): the attack signals, for the
 //!   external leader the predecessor's speed and acceleration, and for the external defender

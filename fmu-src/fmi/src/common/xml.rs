@@ -179,6 +179,8 @@ pub trait Dialect {
     /// The model structure's elements: `Outputs`/`InitialUnknowns` containers in FMI 2.0, none
     /// in FMI 3.0 (`None`).
     fn structure_groups(&self) -> Option<[&'static str; 2]>;
+    /// Anything the dialect adds between `<DefaultExperiment>` and `<ModelVariables>`.
+    fn before_variables(&self, _x: &mut Xml) {}
 }
 
 /// "Defender mode" from the core's "defender mode" (a type's description).
@@ -279,6 +281,7 @@ pub fn document<D: Dialect>(dialect: &D) -> String {
         "DefaultExperiment",
         &[("startTime", real(0.0)), ("stopTime", real(DEFAULT_STOP_TIME)), ("stepSize", real(DEFAULT_STEP))],
     );
+    dialect.before_variables(&mut x);
     let declared: Vec<&Variable> = t.vars.iter().filter(|v| v.declared_in(D::VERSION)).collect();
     x.start("ModelVariables", &[]);
     for (k, v) in declared.iter().enumerate() {

@@ -6,12 +6,14 @@
 //! Enumeration variables (libcosim: "FMI 2.0 Enumeration variable type not supported,
 //! variable … will be ignored"; Ecos: "No variable named 'defender.mode' of type int"), so
 //! neither could set `defender.mode` or `leader.profile`. Their enumeration types are still
-//! declared in `<TypeDefinitions>`, and each mode names its type in a tool annotation,
-//! `<Annotations><Tool name="SecureCaev"><Enumeration declaredType="DefenderMode"/>`, which
-//! every importer the tests use accepts.
+//! declared in `<TypeDefinitions>`, and which mode has which type is a vendor annotation,
+//! `<VendorAnnotations><Tool name="SecureCaev"><EnumerationVariables><Variable
+//! name="defender.mode" declaredType="DefenderMode"/>…`: the standard's place for tool data,
+//! which every importer the tests use reads or skips (the `fmi` crate refuses `<Annotations>` in
+//! a `<ScalarVariable>`, which the standard allows).
 
 use crate::common::status::Version;
-use crate::common::variables::Variable;
+use crate::common::variables::{Variable, TABLE};
 use crate::common::xml::{
     capitalized, document, guid, type_attributes, variable_attributes, Dialect, Xml, MODEL_IDENTIFIER,
 };
@@ -19,7 +21,7 @@ use caev_core::enumeration::Table as EnumerationTable;
 
 pub struct Fmi2;
 
-/// The tool name of the annotations that name a mode's enumeration type.
+/// The tool name of the vendor annotation that names the modes' enumeration types.
 pub const TOOL: &str = "SecureCaev";
 
 impl Dialect for Fmi2 {
@@ -77,13 +79,6 @@ impl Dialect for Fmi2 {
         x.comment(&format!(" index {index} "));
         x.start("ScalarVariable", &variable_attributes(v));
         x.empty(v.ty.name(Version::Fmi2), &type_attributes(v, Version::Fmi2));
-        if let Some(t) = v.enumeration {
-            x.start("Annotations", &[]);
-            x.start("Tool", &[("name", TOOL.into())]);
-            x.empty("Enumeration", &[("declaredType", t.type_name.into())]);
-            x.end("Tool");
-            x.end("Annotations");
-        }
         x.end("ScalarVariable");
     }
 
@@ -104,6 +99,21 @@ impl Dialect for Fmi2 {
 
     fn structure_groups(&self) -> Option<[&'static str; 2]> {
         Some(["Outputs", "InitialUnknowns"])
+    }
+
+    /// The modes' enumeration types (see the module documentation).
+    fn before_variables(&self, x: &mut Xml) {
+        x.start("VendorAnnotations", &[]);
+        x.start("Tool", &[("name", TOOL.into())]);
+        x.start("EnumerationVariables", &[]);
+        for v in TABLE.vars.iter().filter(|v| v.declared_in(Version::Fmi2)) {
+            if let Some(t) = v.enumeration {
+                x.empty("Variable", &[("name", v.name.into()), ("declaredType", t.type_name.into())]);
+            }
+        }
+        x.end("EnumerationVariables");
+        x.end("Tool");
+        x.end("VendorAnnotations");
     }
 }
 
