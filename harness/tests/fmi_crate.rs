@@ -97,9 +97,9 @@ fn rust_fmi_fmi3_imports_the_fmi3_archive_and_runs_case1_bitwise_as_fmi2() {
     // unit with amperes or kelvins. The archive as packed is refused for exactly that; the crate
     // gets a copy with its own spelling, and the rest (binding all 75 functions, the calls) is
     // the crate's as it is.
-    let e = fmi::import::from_path::<Fmi3Import>(&fmus().1)
-        .err()
-        .expect("rust-fmi 0.8 reads `A` now: drop the copy");
+    let Err(e) = fmi::import::from_path::<Fmi3Import>(&fmus().1) else {
+        panic!("rust-fmi reads `A` now: drop the copy with lowercase base units")
+    };
     assert!(format!("{e:?}").contains(r#"UnknownField { name: "BaseUnit", field: "A" }"#), "{e:?}");
     let import: Fmi3Import =
         fmi::import::new(std::io::Cursor::new(lowercase_base_units(&fmus().1))).expect("import FMI 3.0");

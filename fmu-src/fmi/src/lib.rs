@@ -18,7 +18,7 @@ pub mod fmi2;
 pub mod fmi3;
 
 pub use common::status::Version;
-pub use common::{abi, clock, docs, instance, logging, phase, snapshot, status, units, variables, xml};
+pub use common::{clock, docs, instance, logging, phase, snapshot, status, units, variables, xml};
 pub use xml::{guid, MODEL_IDENTIFIER};
 
 /// The `modelDescription.xml` of `version`.

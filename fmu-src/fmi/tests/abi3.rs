@@ -348,7 +348,8 @@ fn a_model_failure_ends_the_simulation_with_the_last_successful_time() {
 fn the_functions_of_undeclared_features_log_why_and_return_error() {
     let f = Fmu3::new("unsup");
     f.init(0.0);
-    let calls: [(&str, &str, Box<dyn Fn() -> i32>); 8] = [
+    type Call<'a> = (&'static str, &'static str, Box<dyn Fn() -> i32 + 'a>);
+    let calls: [Call; 8] = [
         ("fmi3EnterEventMode", "hasEventMode = false", Box::new(|| unsafe { fmi3EnterEventMode(f.c) })),
         ("fmi3EnterStepMode", "hasEventMode = false", Box::new(|| unsafe { fmi3EnterStepMode(f.c) })),
         (

@@ -16,7 +16,7 @@ use std::panic::{catch_unwind, AssertUnwindSafe};
 /// Run `body` on the instance behind `c` with the state check, under `catch_unwind`. A handle
 /// that is not a live instance, or an instance of the other version's ABI, is an error (and
 /// leaves that instance as it is).
-pub fn guarded(
+pub(crate) fn guarded(
     c: *mut c_void,
     version: Version,
     func: &'static str,
@@ -46,7 +46,7 @@ pub fn guarded(
 }
 
 /// `f()` under `catch_unwind` for the functions without an instance; `fallback` on a panic.
-pub fn unguarded<T>(fallback: T, f: impl FnOnce() -> T) -> T {
+pub(crate) fn unguarded<T>(fallback: T, f: impl FnOnce() -> T) -> T {
     catch_unwind(AssertUnwindSafe(f)).unwrap_or(fallback)
 }
 
@@ -81,7 +81,7 @@ fn on_panic(c: *mut c_void, func: &str, payload: Box<dyn Any + Send>) {
 ///
 /// # Safety
 /// A non-null `p` must point to `n` readable elements.
-pub unsafe fn slice<'a, T>(p: *const T, n: usize, what: &str) -> Res<&'a [T]> {
+pub(crate) unsafe fn slice<'a, T>(p: *const T, n: usize, what: &str) -> Res<&'a [T]> {
     if n == 0 {
         return Ok(&[]);
     }
@@ -94,7 +94,7 @@ pub unsafe fn slice<'a, T>(p: *const T, n: usize, what: &str) -> Res<&'a [T]> {
 ///
 /// # Safety
 /// A non-null `p` must point to `n` writable elements.
-pub unsafe fn slice_mut<'a, T>(p: *mut T, n: usize, what: &str) -> Res<&'a mut [T]> {
+pub(crate) unsafe fn slice_mut<'a, T>(p: *mut T, n: usize, what: &str) -> Res<&'a mut [T]> {
     if n == 0 {
         return Ok(&mut []);
     }
@@ -117,7 +117,7 @@ fn check_array<T>(p: *const T, n: usize, what: &str) -> Res<()> {
 }
 
 /// A non-null, aligned pointer, or an error naming the argument.
-pub fn non_null<T>(p: *const T, what: &str) -> Res<()> {
+pub(crate) fn non_null<T>(p: *const T, what: &str) -> Res<()> {
     if p.is_null() {
         Err(Failure::error(format!("argument `{what}` is NULL")))
     } else if !p.is_aligned() {
@@ -131,7 +131,7 @@ pub fn non_null<T>(p: *const T, what: &str) -> Res<()> {
 ///
 /// # Safety
 /// A non-null `p` must be writable.
-pub unsafe fn put<T>(p: *mut T, v: T, what: &str) -> Res<()> {
+pub(crate) unsafe fn put<T>(p: *mut T, v: T, what: &str) -> Res<()> {
     non_null(p as *const T, what)?;
     // SAFETY: checked non-null and aligned.
     unsafe { *p = v };
@@ -142,7 +142,7 @@ pub unsafe fn put<T>(p: *mut T, v: T, what: &str) -> Res<()> {
 ///
 /// # Safety
 /// A non-null `p` must be NUL-terminated.
-pub unsafe fn c_text(p: *const c_char) -> Option<String> {
+pub(crate) unsafe fn c_text(p: *const c_char) -> Option<String> {
     if p.is_null() {
         None
     } else {
@@ -152,7 +152,7 @@ pub unsafe fn c_text(p: *const c_char) -> Option<String> {
 }
 
 /// The answer of a function this FMU does not support.
-pub fn unsupported(what: &str, why: &str) -> Res {
+pub(crate) fn unsupported(what: &str, why: &str) -> Res {
     Err(Failure::error(format!("{what} is not supported: {why}")))
 }
 
@@ -160,7 +160,7 @@ pub fn unsupported(what: &str, why: &str) -> Res {
 ///
 /// # Safety
 /// `categories` must hold `n` C strings (each null or NUL-terminated).
-pub unsafe fn set_debug_logging(
+pub(crate) unsafe fn set_debug_logging(
     inst: &mut Instance,
     on: bool,
     n: usize,
@@ -193,7 +193,7 @@ pub unsafe fn set_debug_logging(
 /// # Safety
 /// The arrays must have the lengths passed with them.
 #[allow(clippy::too_many_arguments)]
-pub unsafe fn get_values<T>(
+pub(crate) unsafe fn get_values<T>(
     inst: &mut Instance,
     vr: *const u32,
     n_vrs: usize,
@@ -216,7 +216,7 @@ pub unsafe fn get_values<T>(
 /// # Safety
 /// The arrays must have the lengths passed with them.
 #[allow(clippy::too_many_arguments)]
-pub unsafe fn set_values<T: Copy>(
+pub(crate) unsafe fn set_values<T: Copy>(
     inst: &mut Instance,
     vr: *const u32,
     n_vrs: usize,
@@ -254,7 +254,7 @@ fn check_counts(n_vrs: usize, n_values: usize) -> Res<()> {
 }
 
 /// The FMU state behind a handle, or an error naming the argument.
-pub fn state_of<'a>(p: *mut c_void, what: &str) -> Res<&'a mut FmuState> {
+pub(crate) fn state_of<'a>(p: *mut c_void, what: &str) -> Res<&'a mut FmuState> {
     // SAFETY: the FMI contract: p is null or a state handle of this FMU.
     unsafe { FmuState::from_handle(p) }.ok_or_else(|| {
         Failure::error(format!("`{what}` is not an FMU state of this FMU (NULL, freed or foreign)"))
@@ -265,7 +265,7 @@ pub fn state_of<'a>(p: *mut c_void, what: &str) -> Res<&'a mut FmuState> {
 ///
 /// # Safety
 /// A non-null `slot` must be writable.
-pub unsafe fn put_state(slot: *mut *mut c_void, snap: Snapshot) -> Res<()> {
+pub(crate) unsafe fn put_state(slot: *mut *mut c_void, snap: Snapshot) -> Res<()> {
     non_null(slot as *const *mut c_void, "FMUState")?;
     // SAFETY: checked non-null and aligned.
     let existing = unsafe { *slot };
@@ -282,7 +282,7 @@ pub unsafe fn put_state(slot: *mut *mut c_void, snap: Snapshot) -> Res<()> {
 ///
 /// # Safety
 /// As [`put_state`].
-pub unsafe fn get_state(inst: &mut Instance, slot: *mut *mut c_void, func: &str) -> Res {
+pub(crate) unsafe fn get_state(inst: &mut Instance, slot: *mut *mut c_void, func: &str) -> Res {
     let snap = inst.snapshot();
     // SAFETY: checked inside.
     unsafe { put_state(slot, snap) }?;
@@ -291,7 +291,7 @@ pub unsafe fn get_state(inst: &mut Instance, slot: *mut *mut c_void, func: &str)
 }
 
 /// `SetFMUState`.
-pub fn set_state(inst: &mut Instance, state: *mut c_void, func: &str) -> Res {
+pub(crate) fn set_state(inst: &mut Instance, state: *mut c_void, func: &str) -> Res {
     let snap = state_of(state, "FMUState")?.snapshot;
     inst.restore(&snap)?;
     inst.event(func);
@@ -307,7 +307,7 @@ pub fn set_state(inst: &mut Instance, state: *mut c_void, func: &str) -> Res {
 ///
 /// # Safety
 /// A non-null `slot` must be readable and writable.
-pub unsafe fn free_state(inst: &Instance, slot: *mut *mut c_void) -> Res {
+pub(crate) unsafe fn free_state(inst: &Instance, slot: *mut *mut c_void) -> Res {
     if slot.is_null() {
         return Ok(Status::Ok);
     }
@@ -342,7 +342,7 @@ pub unsafe fn free_state(inst: &Instance, slot: *mut *mut c_void) -> Res {
 ///
 /// # Safety
 /// A non-null `size` must be writable.
-pub unsafe fn state_size(state: *mut c_void, size: *mut usize) -> Res {
+pub(crate) unsafe fn state_size(state: *mut c_void, size: *mut usize) -> Res {
     state_of(state, "FMUState")?;
     // SAFETY: checked inside.
     unsafe { put(size, snapshot::serialized_len(), "size") }?;
@@ -353,7 +353,7 @@ pub unsafe fn state_size(state: *mut c_void, size: *mut usize) -> Res {
 ///
 /// # Safety
 /// A non-null `out` must have `size` writable bytes.
-pub unsafe fn serialize_state(state: *mut c_void, out: *mut u8, size: usize, size_func: &str) -> Res {
+pub(crate) unsafe fn serialize_state(state: *mut c_void, out: *mut u8, size: usize, size_func: &str) -> Res {
     let blob = snapshot::serialize(&state_of(state, "FMUState")?.snapshot);
     if size < blob.len() {
         return Err(Failure::error(format!(
@@ -371,7 +371,7 @@ pub unsafe fn serialize_state(state: *mut c_void, out: *mut u8, size: usize, siz
 ///
 /// # Safety
 /// A non-null `bytes` must have `size` readable bytes; a non-null `slot` must be writable.
-pub unsafe fn deserialize_state(
+pub(crate) unsafe fn deserialize_state(
     inst: &mut Instance,
     bytes: *const u8,
     size: usize,
@@ -393,7 +393,7 @@ pub unsafe fn deserialize_state(
 ///
 /// # Safety
 /// `c` must be null or a handle this FMU returned and the host has not freed.
-pub unsafe fn free_instance(c: *mut c_void, version: Version, func: &str) {
+pub(crate) unsafe fn free_instance(c: *mut c_void, version: Version, func: &str) {
     // SAFETY: the caller's contract.
     let Some(inst) = (unsafe { Instance::from_handle(c) }) else { return };
     if inst.version != version {

@@ -5,7 +5,7 @@
 //! ([`xml`]: the document and the identity; each version adds its dialect) and the
 //! documentation ([`docs`]). No physics: the numbers come from `caev_core`.
 
-pub mod abi;
+pub(crate) mod abi;
 pub mod clock;
 pub mod docs;
 pub mod instance;
