@@ -222,6 +222,12 @@ impl Host for Fmu3 {
     fn terminate(&self) -> i32 {
         unsafe { fmi3Terminate(self.c) }
     }
+    fn enter_init(&self) -> i32 {
+        self.enter(0.0, None)
+    }
+    fn exit_init(&self) -> i32 {
+        self.exit()
+    }
     fn init_with(&self, inputs: &[(&str, f64)]) {
         assert_eq!(self.enter(0.0, None), OK);
         for (n, v) in inputs {

@@ -266,6 +266,9 @@ pub trait Host: Sized {
     fn terminate(&self) -> i32;
     /// Start at t = 0 with `inputs` set in initialization mode.
     fn init_with(&self, inputs: &[(&str, f64)]);
+    /// Enter initialization mode at t = 0 (FMI 2.0: setup, then enter).
+    fn enter_init(&self) -> i32;
+    fn exit_init(&self) -> i32;
 }
 
 /// Setup at t0 with the parameters and start inputs `set`, then enter and exit
@@ -330,6 +333,15 @@ impl Host for Fmu {
     }
     fn terminate(&self) -> i32 {
         unsafe { fmi2Terminate(self.c) }
+    }
+    fn enter_init(&self) -> i32 {
+        match self.setup(0.0) {
+            OK => self.enter(),
+            s => s,
+        }
+    }
+    fn exit_init(&self) -> i32 {
+        self.exit()
     }
     fn init_with(&self, inputs: &[(&str, f64)]) {
         assert_eq!(self.setup(0.0), OK);
