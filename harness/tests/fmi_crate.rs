@@ -56,9 +56,11 @@ fn case1_fmi2() -> [f64; 3] {
     out
 }
 
-/// The FMI 3.0 archive with `A="` and `K="` in its `<BaseUnit>` elements spelled as rust-fmi's
-/// schema expects (`a`, `k`); every other byte as packed.
-fn lowercase_base_units(fmu: &std::path::Path) -> Vec<u8> {
+/// The FMI 3.0 archive in the dialect rust-fmi 0.8's schema reads: `A="` and `K="` in its
+/// `<BaseUnit>` elements spelled `a`, `k`, and the `<Float64>` variables without their `unit` and
+/// `displayUnit` attributes (which the standard allows there and the crate's strict schema
+/// refuses: `UnknownField { name: "FmiFloat64", field: "unit" }`); every other byte as packed.
+fn rust_fmi_dialect(fmu: &std::path::Path) -> Vec<u8> {
     use std::io::{Read, Write};
     let mut zip = zip::ZipArchive::new(std::fs::File::open(fmu).expect("open")).expect("zip");
     let mut out = zip::ZipWriter::new(std::io::Cursor::new(Vec::new()));
@@ -74,6 +76,8 @@ fn lowercase_base_units(fmu: &std::path::Path) -> Vec<u8> {
                 .map(|l| {
                     if l.contains("<BaseUnit ") {
                         l.replace(" A=\"", " a=\"").replace(" K=\"", " k=\"")
+                    } else if l.trim_start().starts_with("<Float64 ") {
+                        without_attribute(&without_attribute(l, "unit"), "displayUnit")
                     } else {
                         l.into()
                     }
@@ -87,6 +91,19 @@ fn lowercase_base_units(fmu: &std::path::Path) -> Vec<u8> {
     out.finish().expect("finish").into_inner()
 }
 
+/// `line` without its attribute ` name="…"` (unchanged if it has none).
+fn without_attribute(line: &str, name: &str) -> String {
+    let key = format!(" {name}=\"");
+    match line.find(&key) {
+        Some(at) => {
+            let value = at + key.len();
+            let end = value + line[value..].find('"').expect("closing quote");
+            format!("{}{}", &line[..at], &line[end + 1..])
+        }
+        None => line.into(),
+    }
+}
+
 #[test]
 fn rust_fmi_fmi3_imports_the_fmi3_archive_and_runs_case1_bitwise_as_fmi2() {
     use fmi::fmi3::import::Fmi3Import;
@@ -94,15 +111,16 @@ fn rust_fmi_fmi3_imports_the_fmi3_archive_and_runs_case1_bitwise_as_fmi2() {
     use secure_caev::variables::TABLE;
     // rust-fmi 0.8's schema spells the FMI 3.0 base units `a` and `k` (the standard: `A`, `K`,
     // as FMI 2.0, which it reads right) and refuses any other attribute, so it cannot read a
-    // unit with amperes or kelvins. The archive as packed is refused for exactly that; the crate
-    // gets a copy with its own spelling, and the rest (binding all 75 functions, the calls) is
-    // the crate's as it is.
+    // unit with amperes or kelvins; nor does it accept `unit`/`displayUnit` on a `<Float64>`
+    // variable. The archive as packed is refused for the first; the crate gets a copy in its own
+    // dialect (`rust_fmi_dialect`), and the rest (binding all 75 functions, the calls) is the
+    // crate's as it is.
     let Err(e) = fmi::import::from_path::<Fmi3Import>(&fmus().1) else {
         panic!("rust-fmi reads `A` now: drop the copy with lowercase base units")
     };
     assert!(format!("{e:?}").contains(r#"UnknownField { name: "BaseUnit", field: "A" }"#), "{e:?}");
     let import: Fmi3Import =
-        fmi::import::new(std::io::Cursor::new(lowercase_base_units(&fmus().1))).expect("import FMI 3.0");
+        fmi::import::new(std::io::Cursor::new(rust_fmi_dialect(&fmus().1))).expect("import FMI 3.0");
     let md = import.model_description();
     assert_eq!(md.fmi_version, "3.0");
     assert_eq!(md.instantiation_token, secure_caev::guid());
