@@ -286,13 +286,13 @@ fn the_string_stability_condition_is_tau_at_most_h_plus_h2_kd_over_2() {
 /// e_i of a follower i ≥ 3 is e_(i−1) through Γ; with τ = h that is the first-order lag
 /// 1/(1 + h s), here discretised exactly for a piecewise-constant input, plus the master's one
 /// step of communication delay. Γ is the transfer function of the linear vehicle model, so the
-/// followers run it (`vehicle.brake_hold = 0`): with the brakes holding at standstill (the
+/// followers run it (`vehicle.brake_hold = false`): with the brakes holding at standstill (the
 /// default) a follower that would roll back at US06's stops is held, which Γ does not describe.
 #[test]
 fn down_the_string_the_error_is_the_predecessors_through_gamma() {
     let mut p = platoon(4, (2.0, 0.0));
     for f in &mut p.followers {
-        f.params.push(("vehicle.brake_hold".to_string(), Value::Integer(0)));
+        f.params.push(("vehicle.brake_hold".to_string(), Value::Boolean(false)));
     }
     let loaded = open(&p.system().unwrap(), "gamma").unwrap();
     let opts = Options { start: 0.0, stop: 60.0, step: 0.01, parallel: true };
