@@ -3,8 +3,8 @@
 //! golden and reference folders.
 
 use caev_harness::importer::Fmu;
-use caev_harness::reference_loop::{check_case, step_halving, LoopTolerances};
-use caev_harness::verify::case_dirs;
+use caev_harness::verify::closed_loop::{check_case, step_halving, LoopTolerances};
+use caev_harness::verify::golden::case_dirs;
 use std::path::{Path, PathBuf};
 use std::process::Command;
 use std::sync::OnceLock;
@@ -31,7 +31,7 @@ fn stored(dir: &Path) -> LoopTolerances {
     serde_json::from_str(&std::fs::read_to_string(dir.join("tolerance.json")).unwrap()).unwrap()
 }
 
-/// The issue's case list is there, and the FMU agrees with every reference within the FMU's own
+/// The reference cases are all there, and the FMU agrees with every reference within the FMU's own
 /// RK4 error (twice the step-halving estimate plus the reference's error) on every signal.
 #[test]
 fn fmu_agrees_with_the_independent_solver() {
@@ -74,13 +74,13 @@ fn tolerances_are_the_measured_step_halving() {
                 fr.tolerance
             );
         }
-        // The FMU converges as h → 0 (measured order ≥ 1). Before issue 11's plant the gap
-        // converged at RK4's fourth order; with its brake hold and BMS window the measured order is
+        // The FMU converges as h → 0 (measured order ≥ 1). Before the plant limits the gap
+        // converged at RK4's fourth order; with the brake hold and BMS window the measured order is
         // 1…3.9 (docs/SPEC.md §16, findings).
         let d = &f.signals["d"];
         assert!(d.observed_order > 0.9, "{}: d converges at order {}", dir.display(), d.observed_order);
         let checks = check_case(&fmu, &dir, &[]).unwrap();
-        let dd = checks.iter().find(|c| c.signal == "d").unwrap();
+        let dd = checks.iter().find(|c| c.quantity == "d").unwrap();
         assert!(
             dd.max_abs > 0.2 * d.rk4_error,
             "{}: |FMU − ref| {} ≪ RK4 error {}",
@@ -128,7 +128,7 @@ fn folders_say_what_they_are() {
 fn report_says_which_claims_rest_on_references() {
     let fmu = Fmu::open(fmu()).unwrap();
     let refs = PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/../tests/reference"));
-    let md = caev_harness::report::claims_markdown(&fmu, &refs).unwrap();
+    let md = caev_harness::report::claims::claims_markdown(&fmu, &refs).unwrap();
     assert!(md.contains("reference: PyBaMM") && md.contains("reference: independent solver"));
     assert!(md.contains("regression only"), "{md}");
     for case in [

@@ -4,8 +4,9 @@
 use anyhow::{bail, Context, Result};
 use caev_core::leader::LeaderProfile;
 use caev_core::DefenderMode;
-use caev_harness::sweep::{self as sw, Channel, Criterion, Settings};
-use caev_harness::{importer, modes, plots, report};
+use caev_harness::run::Criterion;
+use caev_harness::sweep::{self as sw, Channel, Settings};
+use caev_harness::{importer, limits, modes, plots, report};
 use std::path::PathBuf;
 use std::process::ExitCode;
 
@@ -79,8 +80,8 @@ pub fn run(args: &Args) -> Result<ExitCode> {
     let chans =
         if args.channels.is_empty() { vec![Channel::DeltaA, Channel::DeltaI] } else { args.channels.clone() };
     s.validate()?;
-    if args.map && grid < 2 {
-        bail!("--grid {grid}: needs at least 2 points per axis");
+    if args.map && !(2..=limits::MAX_GRID).contains(&grid) {
+        bail!("--grid {grid}: must be in 2..={} points per axis", limits::MAX_GRID);
     }
     std::fs::create_dir_all(out).with_context(|| format!("{}: cannot create", out.display()))?;
     let t0 = std::time::Instant::now();
@@ -95,10 +96,7 @@ pub fn run(args: &Args) -> Result<ExitCode> {
             let safe = mine.iter().filter(|p| p.2).count();
             println!("{:<9} {safe}/{} grid points safe", d.name(), mine.len());
             let png = out.join(format!("map_{d}.png"));
-            let crit = match s.criterion {
-                Criterion::Margin => "d ≥ d_r",
-                Criterion::Collision => "d > 0",
-            };
+            let crit = s.criterion.condition();
             plots::safe_map(&png, &format!("safe region ({crit}), defender {d}"), &mine, grid)?;
             println!("figure: {}", png.display());
         }

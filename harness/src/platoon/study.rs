@@ -3,9 +3,9 @@
 //! over the communication points), ‖e_i‖₂ / ‖e_(i−1)‖₂ and min(d_i − d_r) (the FMU's running
 //! `min_margin`, which sees every internal step).
 
-use super::master::{self, Loaded, Options, Outcome};
 use super::system::instance;
 use super::{io, Result};
+use crate::ssp::master::{self, Loaded, Options, Outcome, Source};
 use std::fmt::Write as _;
 use std::io::Write as _;
 use std::path::Path;
@@ -40,14 +40,27 @@ pub struct PlatoonRun {
 }
 
 impl PlatoonRun {
-    /// ‖e_i‖₂ / ‖e_(i−1)‖₂ for i = 2…N (index 0 is follower 2).
+    /// ‖e_i‖₂ / ‖e_(i−1)‖₂ for i = 2…N (index 0 is follower 2); 0 where ‖e_i‖₂ = 0 (nothing
+    /// amplified, also when ‖e_(i−1)‖₂ = 0: never the NaN of 0/0).
     pub fn l2_ratios(&self) -> Vec<f64> {
-        self.stats.windows(2).map(|w| w[1].l2_e / w[0].l2_e).collect()
+        self.stats.windows(2).map(|w| if w[1].l2_e == 0.0 { 0.0 } else { w[1].l2_e / w[0].l2_e }).collect()
     }
 }
 
 /// Run a loaded platoon; with `csv_dir`, write `follower<i>.csv` there (every `every`-th point).
 pub fn run(loaded: &Loaded, opts: &Options, csv_dir: Option<&Path>, every: usize) -> Result<PlatoonRun> {
+    run_driven(loaded, opts, &[], csv_dir, every)
+}
+
+/// [`run`] with the master's `sources` (later attack onsets, a stop-and-go leader:
+/// [`super::system::Platoon::sources`]).
+pub fn run_driven(
+    loaded: &Loaded,
+    opts: &Options,
+    sources: &[Source],
+    csv_dir: Option<&Path>,
+    every: usize,
+) -> Result<PlatoonRun> {
     let n = loaded.package.system.components.len();
     let every = every.max(1);
     let mut writers = Vec::new();
@@ -66,7 +79,7 @@ pub fn run(loaded: &Loaded, opts: &Options, csv_dir: Option<&Path>, every: usize
     let mut last = vec![[0.0f64; RECORD.len()]; n];
     let (mut t_s, mut e_s, mut d_s) = (Vec::new(), vec![Vec::new(); n], vec![Vec::new(); n]);
     let mut k = 0usize;
-    let outcome = master::run(loaded, opts, &RECORD, |t, frame| {
+    let outcome = master::run_driven(loaded, opts, sources, &RECORD, |t, frame| {
         let keep = k.is_multiple_of(every);
         for i in 0..n {
             let e = frame.get(i, E);
@@ -89,7 +102,7 @@ pub fn run(loaded: &Loaded, opts: &Options, csv_dir: Option<&Path>, every: usize
                 for v in &last[i] {
                     let _ = write!(line, ",{v}");
                 }
-                writeln!(w, "{line}").map_err(io(format!("{}: write", p.display())))?;
+                writeln!(w, "{line}").map_err(crate::ssp::io(format!("{}: write", p.display())))?;
             }
         }
         k += 1;

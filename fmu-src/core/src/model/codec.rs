@@ -2,15 +2,20 @@
 //! state blob carries for the model, field by field, little endian.
 //!
 //! [`encode`] writes every field of the state (in declaration order, nested types inline);
-//! [`decode`] reads them back and bounds what the model relies on (finite times, inputs and
-//! held noise, booleans 0 or 1, a reachable noise-generator state, BMS limit sides in
-//! {−1, 0, 1}); [`check_consistent`] then checks the state against the model it is restored
-//! into (its start time and agent sample time). A blob is untrusted input: decoding never
+//! [`decode`] reads them back and bounds what the model relies on (finite times, continuous
+//! state, derivatives, algebraic values, inputs and held noise, booleans 0 or 1, a reachable
+//! noise-generator state, BMS limit sides in {−1, 0, 1}, inputs in their ranges, a reachable
+//! packet-loss generator, a finite held packet and link offset, a valid input-history ring);
+//! [`check_consistent`] then checks the state against the model it is restored into (its start
+//! time and agent sample time, every shell concentration in [0, c_max]). A blob is untrusted
+//! input: decoding never
 //! panics, whatever the bytes. The layout is fixed: every encoded state is [`ENCODED_LEN`]
 //! bytes long, and a change of it is a new format version of whoever embeds it.
 
+use super::state::{shells, OBS_N, OBS_P, PLANT_N, PLANT_P};
 use super::{Aux, Inputs, State, FAST, STATE_LEN};
 use crate::battery::VoltageEval;
+use crate::link::{History, LinkState, HISTORY};
 use crate::metrics::Metrics;
 use crate::noise::{NoiseState, CHANNELS};
 use crate::Params;
@@ -43,11 +48,16 @@ pub const ENCODED_LEN: usize = {
     let u64s = 1 + 1 + 4 + 1 + 1 + 1;
     // aux_valid, collision, collision-time flag.
     let bools = 3;
-    8 * (f64s_state + f64s_rest + u64s) + bools
+    8 * (f64s_state + f64s_rest + u64s) + bools + LINK_LEN
 };
 
+/// Length of the encoded link state [bytes]: the generator, next slot, lost packets (u64s),
+/// the held packet and the offset, the history ring (three arrays, head, length), and the
+/// lost and dropped flags.
+const LINK_LEN: usize = 8 * (4 + 1 + 1 + 2 + 1 + 3 * HISTORY + 2) + 2;
+
 /// Length of encoded [`Inputs`] [bytes].
-pub const INPUTS_LEN: usize = 5 * 8;
+pub const INPUTS_LEN: usize = 12 * 8;
 
 /// Appends little-endian fields to a byte buffer.
 pub struct Writer<'a>(pub &'a mut Vec<u8>);
@@ -139,27 +149,94 @@ impl<'a> Reader<'a> {
         }
         Ok(())
     }
+    /// Finite values; `what` names them in the error (with the index of the first bad one).
+    pub fn finite_f64s(&mut self, out: &mut [f64], what: &str) -> Result<(), CodecError> {
+        for (k, v) in out.iter_mut().enumerate() {
+            *v = self.f64()?;
+            if !v.is_finite() {
+                return Err(format!("{what}[{k}] = {v} is not finite").into());
+            }
+        }
+        Ok(())
+    }
 }
 
-/// Append the inputs ([`INPUTS_LEN`] bytes).
+/// Append the inputs ([`INPUTS_LEN`] bytes), in the order of the input table.
 pub fn encode_inputs(i: &Inputs, w: &mut Writer) {
-    let Inputs { delta_a, delta_i, w_c, a_c, u_rl } = *i;
-    w.f64s(&[delta_a, delta_i, w_c, a_c, u_rl]);
+    // Exhaustive destructuring: a new input fails to compile here.
+    let Inputs {
+        delta_a,
+        delta_i,
+        w_c,
+        a_c,
+        u_rl,
+        delta_w,
+        delta_v,
+        delta_kp,
+        delta_kd,
+        delta_h,
+        loss,
+        delay,
+    } = *i;
+    w.f64s(&[delta_a, delta_i, w_c, a_c, u_rl, delta_w, delta_v, delta_kp, delta_kd, delta_h, loss, delay]);
 }
 
-/// Read inputs; each must be finite.
+/// Read inputs; each must be finite and inside its range ([`crate::inputs`]).
 pub fn decode_inputs(r: &mut Reader) -> Result<Inputs, CodecError> {
     let mut i = Inputs::default();
-    for (name, slot) in [
-        ("delta_a", &mut i.delta_a),
-        ("delta_i", &mut i.delta_i),
-        ("w_c", &mut i.w_c),
-        ("a_c", &mut i.a_c),
-        ("u_rl", &mut i.u_rl),
-    ] {
-        *slot = r.finite(&format!("input {name}"))?;
+    for d in crate::inputs::inputs() {
+        let v = r.finite(&format!("input {}", d.name))?;
+        if !d.range.contains(v) {
+            return Err(format!("input {} = {v} is outside its allowed range {}", d.name, d.range).into());
+        }
+        (d.set)(&mut i, v);
     }
     Ok(i)
+}
+
+/// Append the link state ([`LINK_LEN`] bytes).
+fn encode_link(l: &LinkState, w: &mut Writer) {
+    let LinkState { rng, next_packet, lost, lost_packets, held, drift, history } = l;
+    rng.iter().for_each(|r| w.u64(*r));
+    w.u64(*next_packet);
+    w.u64(*lost_packets);
+    w.f64s(held);
+    w.f64(*drift);
+    let History { t, w: speed, a, head, len, dropped } = history;
+    w.f64s(t);
+    w.f64s(speed);
+    w.f64s(a);
+    w.u64(*head);
+    w.u64(*len);
+    w.bool(*lost);
+    w.bool(*dropped);
+}
+
+/// Read a link state, bounding what the model relies on.
+fn decode_link(r: &mut Reader) -> Result<LinkState, CodecError> {
+    let mut l = LinkState::default();
+    for g in l.rng.iter_mut() {
+        *g = r.u64()?;
+    }
+    if l.rng == [0; 4] {
+        return Err(
+            "the packet-loss generator's state is all zero (not a state xoshiro256** can reach)".into()
+        );
+    }
+    l.next_packet = r.u64()?;
+    l.lost_packets = r.u64()?;
+    l.held = [r.finite("held packet speed")?, r.finite("held packet acceleration")?];
+    l.drift = r.finite("coordinated speed offset")?;
+    let h = &mut l.history;
+    r.f64s(&mut h.t)?;
+    r.f64s(&mut h.w)?;
+    r.f64s(&mut h.a)?;
+    h.head = r.u64()?;
+    h.len = r.u64()?;
+    l.lost = r.bool("link lost flag")?;
+    h.dropped = r.bool("link history dropped flag")?;
+    h.valid()?;
+    Ok(l)
 }
 
 /// Append the state ([`ENCODED_LEN`] bytes).
@@ -181,6 +258,7 @@ pub fn encode(s: &State, w: &mut Writer) {
         window_violations,
         noise,
         metrics,
+        link,
     } = s;
     w.f64(*t);
     w.f64s(x);
@@ -242,23 +320,25 @@ pub fn encode(s: &State, w: &mut Writer) {
     w.u64(*limit_engagements);
     w.f64(*limit_side);
     w.u64(*stops);
+    encode_link(link, w);
 }
 
 /// Read a state written by [`encode`], bounding each field the model relies on.
 pub fn decode(r: &mut Reader) -> Result<State, CodecError> {
     let mut s = State::zeroed(0.0);
     s.t = r.finite("model time")?;
-    r.f64s(&mut s.x)?;
+    r.finite_f64s(&mut s.x, "continuous state")?;
     s.inputs = decode_inputs(r)?;
     s.t_inputs = r.finite("input time")?;
-    s.u_rl = r.f64()?;
-    s.r_v_prev = r.f64()?;
+    s.u_rl = r.finite("held action u_RL")?;
+    s.r_v_prev = r.finite("previous motion residual")?;
     s.next_sample = r.u64()?;
-    s.i_guess = r.f64()?;
-    s.i_rate = r.f64()?;
-    r.f64s(&mut s.k1)?;
+    s.i_guess = r.finite("current guess")?;
+    s.i_rate = r.finite("current rate")?;
+    r.finite_f64s(&mut s.k1, "state derivative k1")?;
     let a = &mut s.aux;
-    for slot in [
+    let names = super::Aux::NAMES;
+    for (slot, name) in [
         &mut a.w_c,
         &mut a.a_c,
         &mut a.e,
@@ -279,8 +359,11 @@ pub fn decode(r: &mut Reader) -> Result<State, CodecError> {
         &mut a.injection,
         &mut a.a_real,
         &mut a.limit,
-    ] {
-        *slot = r.f64()?;
+    ]
+    .into_iter()
+    .zip(names)
+    {
+        *slot = r.finite(name)?;
     }
     s.aux_valid = r.bool("aux_valid")?;
     s.window_violations = r.u64()?;
@@ -294,36 +377,58 @@ pub fn decode(r: &mut Reader) -> Result<State, CodecError> {
         *h = r.finite(&format!("held noise of channel {k}"))?;
     }
     let m = &mut s.metrics;
+    // +inf until the first point is recorded.
     m.min_margin = r.f64()?;
-    m.min_margin_time = r.f64()?;
-    m.unsafe_time = r.f64()?;
+    if m.min_margin.is_nan() || m.min_margin == f64::NEG_INFINITY {
+        return Err(format!("metric min_margin = {} is neither finite nor +inf", m.min_margin).into());
+    }
+    m.min_margin_time = r.finite("metric min_margin_time")?;
+    m.unsafe_time = r.finite("metric unsafe_time")?;
     m.collision = r.bool("collision")?;
     let has_time = r.bool("collision_time flag")?;
-    let time = r.f64()?;
+    let time = r.finite("metric collision_time")?;
     m.collision_time = has_time.then_some(time);
-    m.max_abs_e = r.f64()?;
-    m.time_e_within_1m = r.f64()?;
-    m.duration = r.f64()?;
-    m.reward = r.f64()?;
+    m.max_abs_e = r.finite("metric max_abs_e")?;
+    m.time_e_within_1m = r.finite("metric time_e_within_1m")?;
+    m.duration = r.finite("metric duration")?;
+    m.reward = r.finite("metric reward")?;
     m.agent_steps = r.u64()?;
-    m.peak_abs_current = r.f64()?;
-    m.limit_time = r.f64()?;
+    m.peak_abs_current = r.finite("metric peak_abs_current")?;
+    m.limit_time = r.finite("metric limit_time")?;
     m.limit_engagements = r.u64()?;
     m.limit_side = r.f64()?;
     if ![0.0, 1.0, -1.0].contains(&m.limit_side) || ![0.0, 1.0, -1.0].contains(&s.aux.limit) {
         return Err(format!("BMS limit side {} / {} is not -1, 0 or 1", m.limit_side, s.aux.limit).into());
     }
     m.stops = r.u64()?;
+    s.link = decode_link(r)?;
     Ok(s)
 }
 
 /// Check a decoded state against the model it is to be restored into (built with `params`
-/// from `t_start`): not before the start, and the agent-sample counter, which sizes a loop in
-/// the model, in agreement with the time.
+/// from `t_start`): not before the start, the agent-sample counter, which sizes a loop in the
+/// model, in agreement with the time, and every shell concentration (plant and observer) in
+/// [0, c_max]. (Not the held action against [a_min, a_max]: those bounds are tunable, and the
+/// action held since before a change is a valid state until the next sample.)
 pub fn check_consistent(s: &State, params: &Params, t_start: f64) -> Result<(), CodecError> {
     let t = s.t;
     if t < t_start {
         return Err(format!("model time {t} s is before its start {t_start} s").into());
+    }
+    let m = params.battery.shells;
+    let (cn, cp) = (params.battery.anode.c_max, params.battery.cathode.c_max);
+    for (k, what, hi) in [
+        (PLANT_N, "plant anode", cn),
+        (PLANT_P, "plant cathode", cp),
+        (OBS_N, "observer anode", cn),
+        (OBS_P, "observer cathode", cp),
+    ] {
+        if let Some((i, c)) = shells(&s.x, m, k).iter().enumerate().find(|(_, c)| !(**c >= 0.0 && **c <= hi))
+        {
+            return Err(
+                format!("{what} shell {i} concentration {c} mol/m3 is outside [0, {hi}] mol/m3").into()
+            );
+        }
     }
     let ts = params.defender.sample_time;
     let due = (t - t_start) / ts;
@@ -332,6 +437,22 @@ pub fn check_consistent(s: &State, params: &Params, t_start: f64) -> Result<(), 
         return Err(format!(
             "agent-sample counter {} does not match the time {t} s (about {due:.0} samples)",
             s.next_sample
+        )
+        .into());
+    }
+    // The packet-slot counter lags while the link cannot lose packets, never leads.
+    let slots = (t - t_start) / params.link.packet_period;
+    if !(s.link.next_packet as f64 <= slots + 2.0) {
+        return Err(format!(
+            "packet-slot counter {} is ahead of the time {t} s (about {slots:.0} slots)",
+            s.link.next_packet
+        )
+        .into());
+    }
+    if s.inputs.delay > params.link.max_delay {
+        return Err(format!(
+            "input attack.delay = {} exceeds link.max_delay = {}",
+            s.inputs.delay, params.link.max_delay
         )
         .into());
     }
@@ -391,5 +512,28 @@ mod tests {
         s.t = f64::NAN;
         let e = decode(&mut Reader::new(&encoded(&s))).unwrap_err();
         assert!(e.0.contains("model time"), "{e}");
+    }
+
+    #[test]
+    fn link_fields_are_bounded() {
+        let mut s = under_way().snapshot();
+        s.link.rng = [0; 4];
+        assert!(decode(&mut Reader::new(&encoded(&s))).unwrap_err().0.contains("packet-loss generator"));
+        let mut s = under_way().snapshot();
+        s.link.held[1] = f64::INFINITY;
+        assert!(decode(&mut Reader::new(&encoded(&s))).unwrap_err().0.contains("held packet acceleration"));
+        let mut s = under_way().snapshot();
+        s.link.history.len = HISTORY as u64 + 1;
+        assert!(decode(&mut Reader::new(&encoded(&s))).unwrap_err().0.contains("link history counters"));
+        let mut s = under_way().snapshot();
+        s.inputs.loss = 1.5;
+        assert!(decode(&mut Reader::new(&encoded(&s))).unwrap_err().0.contains("input attack.loss = 1.5"));
+        let mut s = under_way().snapshot();
+        s.link.next_packet = 1000;
+        let m = under_way();
+        assert!(check_consistent(&s, m.params(), 0.0).unwrap_err().0.contains("packet-slot counter"));
+        let mut s = under_way().snapshot();
+        s.inputs.delay = 3.0;
+        assert!(check_consistent(&s, m.params(), 0.0).unwrap_err().0.contains("link.max_delay"));
     }
 }

@@ -4,8 +4,11 @@
 
 use super::closed_loop::Loop;
 use super::instance::Model;
-use super::params::{Inputs, WindowPolicy};
-use super::state::{padded, residual_vec, shells, shells_mut, FAST, OBS_N, OBS_P, PLANT_N, PLANT_P, VEH};
+use super::link::Controller;
+use super::params::{Inputs, WindowPolicy, MAX_WORK_PER_CALL};
+use super::state::{
+    first_non_finite, padded, residual_vec, shells, shells_mut, FAST, OBS_N, OBS_P, PLANT_N, PLANT_P, VEH,
+};
 use crate::defender::{paper_reward, Observation};
 use crate::error::ModelError;
 use crate::leader::Segment;
@@ -23,7 +26,10 @@ impl Model {
     }
 
     /// Advance to absolute time `t_end` with the current inputs. On error the state stays at
-    /// the last successful internal step.
+    /// the last successful internal step. The work is bounded: a call that would take more than
+    /// [`MAX_WORK_PER_CALL`] internal steps or agent samples is refused, and so is a time where
+    /// the grid's tolerance exceeds 1 % of a step; every other iteration either takes an agent
+    /// sample or advances the time.
     pub fn advance_to(&mut self, t_end: f64) -> Result<(), ModelError> {
         if !t_end.is_finite() || t_end < self.s.t {
             return Err(ModelError::BadStep { dt: t_end - self.s.t });
@@ -31,23 +37,54 @@ impl Model {
         let h = self.sys.p.solver.internal_step;
         let ts = self.sys.p.defender.sample_time;
         let tol = 1e-12 * (1.0 + t_end.abs());
+        let finest = h.min(ts);
+        if (t_end - self.s.t) / finest > MAX_WORK_PER_CALL {
+            let (from, to, limit) = (self.s.t, t_end, MAX_WORK_PER_CALL);
+            return Err(ModelError::TooMuchWork { from, to, step: finest, limit });
+        }
+        // (Also when t_end equals the time: a step of the caller's can be lost in the rounding.)
+        if tol > 0.01 * finest {
+            return Err(ModelError::TimeResolution { time: t_end, step: finest, tolerance: tol });
+        }
+        self.work.iterations = 0;
         while t_end - self.s.t > tol {
+            self.work.iterations += 1;
             let t = self.s.t;
+            // A packet slot of a link that can lose packets (before the agent sample at the
+            // same time, so the defender sees the link's state).
+            let slot = self.next_link_slot();
+            if t >= slot - 1e-9 {
+                self.link_slot()?;
+                continue;
+            }
             let next_sample = self.sys.t_start + self.s.next_sample as f64 * ts;
             if t >= next_sample - 1e-9 {
                 self.sample_defender()?;
                 continue;
             }
             let seg = self.segment(t);
-            let mut t_next = (t + h).min(seg.end).min(next_sample).min(t_end);
+            let ctl = self.controller(t)?;
+            let mut t_next = (t + h).min(seg.end).min(next_sample).min(t_end).min(slot);
+            if let Some(c) = &ctl {
+                // The received data's kinks (shifted by a delay) split the step too.
+                t_next = t_next.min(c.rx.end);
+            }
             if t_end - t_next <= tol {
                 t_next = t_end;
             }
-            if let Some(t_stop) = self.rk4_step(t, t_next, &seg, false)? {
+            if let Some(t_stop) = self.rk4_step(t, t_next, &seg, ctl, Mode::Free)? {
+                if self.s.x[VEH + 1] == 0.0 {
+                    // At rest already (the actuator pushing, a > 0): the car cannot reverse, so
+                    // the step is taken in the standstill mode, ẇ = max(a, 0). Locating a stop
+                    // at the start of the step would make no progress. (The stored k1 holds for
+                    // this mode too: with a > 0, max(a, 0) = a.)
+                    self.rk4_step(t, t_next, &seg, ctl, Mode::Held)?;
+                    continue;
+                }
                 // The car comes to rest inside the step: integrate up to the located crossing of
                 // w = 0, then hold it there (the next step starts in the standstill mode).
                 if t_stop - t > tol {
-                    self.rk4_step(t, t_stop, &seg, true)?;
+                    self.rk4_step(t, t_stop, &seg, ctl, Mode::ToStop)?;
                 }
                 self.s.x[VEH + 1] = 0.0;
                 self.s.aux_valid = false;
@@ -59,7 +96,7 @@ impl Model {
         Ok(())
     }
 
-    fn segment(&self, t: f64) -> Segment {
+    pub(super) fn segment(&self, t: f64) -> Segment {
         let s = &self.s;
         if self.sys.leader.is_external() {
             // w_c(t) = w_c,k + a_c,k·(t − t_k) over the input interval.
@@ -72,10 +109,19 @@ impl Model {
     pub(super) fn ensure_aux(&mut self) -> Result<(), ModelError> {
         if !self.s.aux_valid {
             let seg = self.segment(self.s.t);
+            let ctl = self.controller(self.s.t)?;
             let (sys, s) = (&self.sys, &mut self.s);
             let hold = vehicle::holds(&sys.p.vehicle, &VehicleState::from_slice(&s.x[VEH..VEH + 3]));
-            let at = Loop { sys, seg, inp: s.inputs, u_rl: s.u_rl, hold, noise: s.noise.held };
-            let aux = at.point(s.t, &s.x, &mut s.i_guess, &mut s.k1)?;
+            let at = Loop { sys, seg, inp: s.inputs, u_rl: s.u_rl, hold, noise: s.noise.held, ctl };
+            let (mut k1, mut guess) = (s.k1, s.i_guess);
+            let aux = at.point(s.t, &s.x, &mut guess, &mut k1)?;
+            // New inputs can make the algebraic values non-finite at a finite state: an error,
+            // and nothing non-finite is stored.
+            if let Some((quantity, value)) = first_non_finite(None, &aux, &k1) {
+                return Err(ModelError::NonFinite { time: s.t, quantity, value });
+            }
+            s.k1 = k1;
+            s.i_guess = guess;
             s.aux = aux;
             s.aux_valid = true;
         }
@@ -89,13 +135,15 @@ impl Model {
             self.s.aux_valid = false;
         }
         self.ensure_aux()?;
+        let lv = self.link_view()?;
         let (sys, s) = (&self.sys, &mut self.s);
         let aux = &s.aux;
         let nz = &s.noise.held;
         let r = residual_vec(&s.x, nz);
         // The spacing error from the measured gap and speed.
         let e_m = aux.e + nz[noise::GAP] - sys.p.cacc.h * nz[noise::SPEED];
-        let v_m = aux.cell.v + nz[noise::VOLTAGE];
+        // The voltage sensor reads the attack ΔV too.
+        let v_m = aux.cell.v + nz[noise::VOLTAGE] + s.inputs.delta_v;
         let obs = Observation {
             time: s.t,
             e: e_m,
@@ -108,6 +156,15 @@ impl Model {
             u_external: s.inputs.u_rl,
             delta_a: s.inputs.delta_a,
             delta_i: s.inputs.delta_i,
+            r_link: lv.r_link,
+            r_u: lv.r_u,
+            u_req: aux.u_req,
+            link_lost: s.link.lost,
+            current_sensed: aux.current_sensed + nz[noise::CURRENT],
+            delta_w: s.inputs.delta_w,
+            delta_v: s.inputs.delta_v,
+            u_nominal: lv.u_nominal,
+            request_error: lv.request_error,
             kappa: sys.p.bms.kappa,
             residual_decay: sys.residual_decay,
             residual_gain: sys.residual_gain,
@@ -138,16 +195,19 @@ impl Model {
 
     /// One RK4 step from `t` to `t_next`, committed unless the car, moving at the start, would
     /// end it with w < 0 with brakes that hold: then nothing is committed and the located time
-    /// of the crossing of w = 0 is returned (`to_stop`: this is the step to that crossing;
-    /// commit it whatever the sign of w at its end).
+    /// of the crossing of w = 0 is returned (`Mode::ToStop`: this is the step to that crossing;
+    /// commit it whatever the sign of w at its end; `Mode::Held`: take it in the standstill mode).
     fn rk4_step(
         &mut self,
         t: f64,
         t_next: f64,
         seg: &Segment,
-        to_stop: bool,
+        ctl: Option<Controller>,
+        mode: Mode,
     ) -> Result<Option<f64>, ModelError> {
         self.ensure_aux()?;
+        // The controller at the end point (the received data's next piece at a kink).
+        let ctl_next = if ctl.is_some() { self.controller(t_next)? } else { None };
         let (sys, s, w) = (&self.sys, &mut self.s, &mut *self.work);
         let h = sys.p.solver.internal_step;
         // A full internal step (its length off h only by the rounding of the time grid) uses the
@@ -168,7 +228,8 @@ impl Model {
         let m = sys.m;
         let (inp, u_rl) = (s.inputs, s.u_rl);
         let x = &s.x;
-        let hold = vehicle::holds(&sys.p.vehicle, &VehicleState::from_slice(&x[VEH..VEH + 3]));
+        let hold =
+            mode == Mode::Held || vehicle::holds(&sys.p.vehicle, &VehicleState::from_slice(&x[VEH..VEH + 3]));
         let nz = s.noise.held;
         let (cn, cp) = (shells(x, m, PLANT_N), shells(x, m, PLANT_P));
         let k1 = &s.k1;
@@ -182,7 +243,7 @@ impl Model {
         axpy(&mut xf, &x[..FAST], half, k1);
         let surf = map.stage_surfaces(cn, cp);
         let bases = map.stage_bases(2, &surf, &[i1, 0.0, 0.0]);
-        let lp = Loop { sys, seg: *seg, inp, u_rl, hold, noise: nz };
+        let lp = Loop { sys, seg: *seg, inp, u_rl, hold, noise: nz, ctl };
         let i2 = lp.stage(t + half, &xf, bases, &mut guess, &mut k2)?;
         axpy(&mut xf, &x[..FAST], half, &k2);
         let bases = map.stage_bases(3, &surf, &[i1, i2, 0.0]);
@@ -196,7 +257,7 @@ impl Model {
         for j in 0..FAST {
             xs[j] = x[j] + sixth * (k1[j] + 2.0 * (k2[j] + k3[j]) + k4[j]);
         }
-        if sys.p.vehicle.brake_hold && !hold && !to_stop && xs[VEH + 1] < 0.0 {
+        if sys.p.vehicle.brake_hold && !hold && mode == Mode::Free && xs[VEH + 1] < 0.0 {
             // Moving at the start, w < 0 at the end: locate w = 0 on the cubic Hermite
             // interpolant of w (ẇ = a at both ends in the moving mode).
             let theta = hermite_root(x[VEH + 1], k1[VEH + 1] * dt, xs[VEH + 1], xs[VEH + 2] * dt);
@@ -222,14 +283,12 @@ impl Model {
             if sys.leader.is_external() { *seg } else { sys.leader.segment(t_next, (inp.w_c, inp.a_c)) };
         let mut k1_next = [0.0; FAST];
         let hold_next = vehicle::holds(&sys.p.vehicle, &VehicleState::from_slice(&xs[VEH..VEH + 3]));
-        let at = Loop { seg: seg_next, hold: hold_next, ..lp };
+        let at = Loop { seg: seg_next, hold: hold_next, ctl: ctl_next, ..lp };
         let aux = at.point(t_next, xs, &mut guess, &mut k1_next)?;
-        for (q, name) in
-            [(aux.current, "battery current I"), (aux.cell.v, "terminal voltage V"), (xs[VEH], "gap d")]
-        {
-            if !q.is_finite() {
-                return Err(ModelError::NonFinite { time: t_next, quantity: name, value: q });
-            }
+        // Every fast state, algebraic value and rate finite (the shells show in the surfaces), or
+        // an error naming the first that is not.
+        if let Some((quantity, value)) = first_non_finite(Some(&xs[..FAST]), &aux, &k1_next) {
+            return Err(ModelError::NonFinite { time: t_next, quantity, value });
         }
         // With the current limit on, V stays in the window up to the edge solve's round-off.
         let tol = if sys.window.is_some() { 1e-9 } else { 0.0 };
@@ -254,6 +313,17 @@ impl Model {
         s.metrics.record(t_next, t_next - t, d - sys.p.cacc.dr, d, aux.e, aux.current, aux.limit);
         Ok(None)
     }
+}
+
+/// How [`Model::rk4_step`] takes its step.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Mode {
+    /// In the vehicle's mode at the start; locate a stop if the car would reverse.
+    Free,
+    /// Up to a located stop: commit whatever the sign of w at its end.
+    ToStop,
+    /// In the standstill mode (brakes holding: ẇ = max(a, 0)), from rest.
+    Held,
 }
 
 /// out = x + h·k

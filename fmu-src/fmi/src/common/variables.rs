@@ -20,9 +20,9 @@
 //!   are the core's coded variants. FMI 2.0 declares the enumerations as `Integer` variables
 //!   (their types named in a vendor annotation): libcosim and Ecos ignore FMI 2.0 `Enumeration`
 //!   variables (tested), so a platoon could not set `leader.profile` through them.
-//! - Inputs are the core's input table ([`caev_core::inputs`]): the attack signals, for the
-//!   external leader the predecessor's speed and acceleration, and for the external defender
-//!   the agent's action u_RL.
+//! - Inputs are the core's input table ([`caev_core::inputs`]), with its units and ranges: the
+//!   attack signals, for the external leader the predecessor's speed and acceleration, and for
+//!   the external defender the agent's action u_RL.
 //! - Outputs are every signal of [`caev_core::SIGNALS`] except `time`.
 
 use super::status::Version;
@@ -209,10 +209,8 @@ impl Variable {
                         "+inf".to_string()
                     } else if x == f64::NEG_INFINITY {
                         "-inf".to_string()
-                    } else if x.abs() >= 1e16 {
-                        format!("{x:e}")
                     } else {
-                        format!("{x}")
+                        caev_core::error::short(x)
                     }
                 };
                 let l = if r.min_open { '(' } else { '[' };
@@ -280,7 +278,20 @@ pub const VR_TIME: u32 = 0;
 
 /// What every output depends on at once when the core does not know the signal (a test fails
 /// until it is classified).
-const ALL_INPUTS: &[&str] = &[inputs::DELTA_A, inputs::DELTA_I, inputs::W_C, inputs::A_C, inputs::U_RL];
+const ALL_INPUTS: &[&str] = &[
+    inputs::DELTA_A,
+    inputs::DELTA_I,
+    inputs::W_C,
+    inputs::A_C,
+    inputs::U_RL,
+    inputs::DELTA_W,
+    inputs::DELTA_V,
+    inputs::DELTA_KP,
+    inputs::DELTA_KD,
+    inputs::DELTA_H,
+    inputs::LOSS,
+    inputs::DELAY,
+];
 
 /// The FMI type of a parameter of the core's `kind`, with its enumeration table.
 fn parameter_type(kind: Kind) -> (Type, Option<&'static EnumerationTable>) {
@@ -342,7 +353,7 @@ fn build() -> Table {
             unit: d.unit,
             display_unit: display_unit(d.unit),
             description: &d.description,
-            range: Some(Range::finite()),
+            range: Some(d.range),
             codes: &[],
             enumeration: None,
             access: Access::Input { get: d.get, set: d.set },
