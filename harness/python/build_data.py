@@ -6,6 +6,10 @@ Where the FMU comes from, in this order:
 2. built from the workspace this folder sits in: ``cargo run --release -p caev-harness --
    pack --platforms <this platform> --out <build>/SecureCaev.fmu``;
 3. building from an sdist (no workspace): the ``_data/`` the sdist carries.
+
+``caev pack`` writes the FMI 3.0 archive ``SecureCaev-fmi3.fmu`` beside the FMI 2.0 one, so the
+package carries both; from ``$CAEV_FMU`` the ``<name>-fmi3.fmu`` beside it is copied too where
+there is one.
 """
 
 import importlib.util
@@ -68,6 +72,10 @@ def get_fmu(dest):
         check_fmu(given, "$CAEV_FMU")
         shutil.copyfile(given, dest)
         print(f"secure_caev: FMU copied from $CAEV_FMU = {given}")
+        fmi3 = Path(given).with_name(Path(given).stem + "-fmi3.fmu")
+        if fmi3.is_file():
+            shutil.copyfile(fmi3, Path(dest).with_name(Path(dest).stem + "-fmi3.fmu"))
+            print(f"secure_caev: FMI 3.0 FMU copied from {fmi3}")
         return
     folder, _ = host_platform()
     cargo = os.environ.get("CARGO", "cargo")

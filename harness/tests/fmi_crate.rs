@@ -29,7 +29,7 @@ fn fmus() -> &'static (PathBuf, PathBuf) {
                 out.join("SecureCaev.fmu")
             }
         };
-        let fmu3 = caev_harness::pack::fmi3_path(&fmu);
+        let fmu3 = caev_harness::package::pack::fmi3_path(&fmu);
         (fmu, fmu3)
     })
 }

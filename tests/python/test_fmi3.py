@@ -169,6 +169,36 @@ def test_fmu3slave_state_serialize_reset_enumerations_and_the_end_of_a_run(slave
     s.terminate()
 
 
+def test_the_link_attack_inputs_act_through_fmpy_fmi3(slave3):
+    """Delta_w and the jamming probability, set through FMPy's fmi3SetFloat64: the received speed is
+    the leader's plus Delta_w exactly; with every packet lost it stays put while the leader moves;
+    a jamming probability outside [0, 1] is refused with the range in the log."""
+    s = slave3
+    vr = {v.name: v.valueReference for v in s.md.modelVariables}
+    declared = {v.name: v for v in s.md.modelVariables}
+    assert declared["attack.loss"].causality == "input" and float(declared["attack.loss"].max) == 1.0
+    s.enterInitializationMode(startTime=0.0)
+    s.setFloat64([vr["attack.delta_w"]], [2.0])
+    s.exitInitializationMode()
+    h = 0.01
+    w, rx, lost = vr["w_c"], vr["w_c_rx"], vr["link_lost"]
+    for n in range(1000):
+        s.doStep(n * h, h)
+        w_c, w_c_rx, link_lost = s.getFloat64([w, rx, lost])
+        assert abs(w_c_rx - w_c - 2.0) < 1e-12 and link_lost == 0.0, (n, w_c, w_c_rx)
+    s.setFloat64([vr["attack.loss"]], [1.0])
+    jammed = []
+    for n in range(1000, 2000):
+        s.doStep(n * h, h)
+        jammed.append(s.getFloat64([w, rx, lost]))
+    held = jammed[10][1]
+    assert all(r[2] == 1.0 and r[1] == held for r in jammed[10:]), jammed[10:13]
+    assert max(abs(r[0] - jammed[10][0]) for r in jammed[10:]) > 0.5, "the leader moves on"
+    with pytest.raises(Exception):
+        s.setFloat64([vr["attack.loss"]], [1.5])
+    assert any(c == "logStatusError" and "`attack.loss`" in m and "[0, 1]" in m for _, c, m in s.seen), s.seen[-3:]
+
+
 # -- fmusim of the Reference FMUs and the FMU Compliance Checker (built outside the repo) -------
 def tool(env, name):
     path = os.environ.get(env) or shutil.which(name)

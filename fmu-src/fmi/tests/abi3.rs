@@ -1,6 +1,6 @@
 //! The FMI 3.0 ABI: instantiation and its refusals, the state machine, typed variables,
 //! `fmi3DoStep`'s out-arguments and the end of a simulation, the optional features the FMU
-//! does not declare, logging, and handles of the other ABI.
+//! does not declare, logging, handles of the other ABI, and the link's attack inputs acting.
 
 mod common;
 
@@ -472,4 +472,54 @@ fn free_fmu_state_given_the_state_itself_frees_it() {
     assert_eq!(unsafe { fmi3FreeFMUState(f.c, s as *mut fmi3FMUState) }, OK);
     assert!(f.last_message().contains("not the address of the variable"), "{}", f.last_message());
     assert_eq!(f.do_step(0.0, 0.01), OK);
+}
+
+/// 20 s of US06 at 0.01 s with the speed attack Δw = 2 m/s from the start and every packet
+/// jammed (`attack.loss` = 1) from 10 s on, the inputs set through the version's Float64/Real
+/// setter; the outputs after every step.
+fn link_attacked<H: Host>() -> Vec<Vec<f64>> {
+    let f = start::<H>("link", &[], &[("attack.delta_w", 2.0)]);
+    let mut rows = Vec::new();
+    for k in 0..2000 {
+        let t = k as f64 * 0.01;
+        if k == 1000 {
+            assert_eq!(f.set("attack.loss", 1.0), OK, "{:?}", f.messages());
+        }
+        assert_eq!(f.step(t, 0.01), OK, "{} at t = {t}: {:?}", H::NAME, f.messages());
+        rows.push(f.outputs());
+    }
+    rows
+}
+
+/// The attack inputs of the link reach the model through FMI 3.0: Δw shifts the received
+/// speed by exactly Δw, a jammed link holds the last packet received while the leader moves on,
+/// an out-of-range jamming probability is refused naming the input and its range, and the run
+/// is bit for bit the FMI 2.0 one.
+#[test]
+fn the_link_attack_inputs_act_through_fmi3() {
+    let rows = link_attacked::<Fmu3>();
+    let col = |name: &str| secure_caev::variables::TABLE.outputs().position(|v| v.name == name).unwrap();
+    let (w_c, w_c_rx, lost) = (col("w_c"), col("w_c_rx"), col("link_lost"));
+    for (k, r) in rows[..1000].iter().enumerate() {
+        assert!((r[w_c_rx] - r[w_c] - 2.0).abs() < 1e-12, "row {k}: w_c_rx {} w_c {}", r[w_c_rx], r[w_c]);
+        assert_eq!(r[lost], 0.0, "row {k}");
+    }
+    // From the first slot after 10 s on, nothing arrives: the received speed stays put while
+    // the leader's changes.
+    let jammed = &rows[1010..];
+    let held = jammed[0][w_c_rx];
+    for (k, r) in jammed.iter().enumerate() {
+        assert_eq!((r[lost], r[w_c_rx]), (1.0, held), "row {}", 1010 + k);
+    }
+    let moved = jammed.iter().map(|r| (r[w_c] - jammed[0][w_c]).abs()).fold(0.0, f64::max);
+    assert!(moved > 0.5, "the leader moves by {moved} m/s while the link is jammed");
+    let two = link_attacked::<Fmu>();
+    for (k, (a, b)) in two.iter().zip(&rows).enumerate() {
+        assert_bits_eq(a, b, &format!("row {k}: FMI 2.0 vs FMI 3.0"));
+    }
+    let f = Fmu3::new("range");
+    f.init(0.0);
+    assert_eq!(f.set_real("attack.loss", 1.5), ERROR);
+    let m = f.last_message();
+    assert!(m.contains("`attack.loss`") && m.contains("outside its allowed range [0, 1]"), "{m}");
 }

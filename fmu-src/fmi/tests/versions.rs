@@ -1,7 +1,8 @@
-//! The two ABIs over one glue: every golden case, every defender mode, the external leader and
-//! defender, tunable changes, variable step sizes and FMU-state replays give the same outputs
-//! bit for bit through FMI 2.0 and FMI 3.0; and what both versions promise (a restored state
-//! replays bit for bit, reset gives a fresh instance, instances share nothing) holds for each.
+//! The two ABIs over one glue: every golden case, every defender mode, every attack input, the
+//! external leader and defender, tunable changes, variable step sizes and FMU-state replays give
+//! the same outputs bit for bit through FMI 2.0 and FMI 3.0; and what both versions promise (a
+//! restored state replays bit for bit, reset gives a fresh instance, instances share nothing)
+//! holds for each.
 
 mod common;
 
@@ -173,6 +174,32 @@ fn modes_inputs_tuning_and_step_sizes_give_the_same_bits() {
         f.outputs()
     }
     assert_bits_eq(&tuned::<Fmu>(), &tuned::<Fmu3>(), "tunable change and variable steps");
+}
+
+/// Every attack input of the core's table (the communicated speed, the voltage sensor, the
+/// controller's gains and headway, jamming, delay), each switched on at its own time inside its
+/// range, gives the same bits through both ABIs.
+#[test]
+fn every_attack_input_gives_the_same_bits() {
+    let inputs = |t: f64| {
+        vec![
+            ("attack.delta_a", if t >= 1.0 { 2.0 } else { 0.0 }),
+            ("attack.delta_i", -1.0),
+            ("attack.delta_w", if t >= 2.0 { 1.5 } else { 0.0 }),
+            ("attack.delta_v", 0.05 * (0.5 * t).sin()),
+            ("attack.delta_kp", if t >= 5.0 { 0.5 } else { 0.0 }),
+            ("attack.delta_kd", if t >= 8.0 { -0.3 } else { 0.0 }),
+            ("attack.delta_h", if t >= 11.0 { 0.2 } else { 0.0 }),
+            ("attack.loss", if (14.0..18.0).contains(&t) { 0.5 } else { 0.0 }),
+            ("attack.delay", if t >= 20.0 { 0.5 } else { 0.0 }),
+        ]
+    };
+    let named: Vec<&str> = inputs(0.0).iter().map(|(n, _)| *n).collect();
+    for d in caev_core::inputs::inputs().iter().filter(|d| d.name.starts_with("attack.")) {
+        assert!(named.contains(&d.name), "the run does not set the attack input `{}`", d.name);
+    }
+    let r = Run { params: Vec::new(), inputs: &inputs, h: 0.01, steps: 3000, every: 10 };
+    same_in_both(&r, "every attack input");
 }
 
 /// Restore then step again is bit-identical, in memory and through the serialized form into a
