@@ -186,6 +186,7 @@ fn platoon_packages_with_a_tiny_step_or_a_broken_fmu_are_refused() {
         followers: vec![Follower::default(); 2],
         stop_time: 60.0,
         step: 1e-300,
+        stop_and_go: None,
     };
     let ssp = d.join("tiny.ssp");
     caev_harness::ssp::write_package(&ssp, &p.system().unwrap(), &[(FMU_SOURCE.to_string(), fmu())]).unwrap();
