@@ -115,12 +115,13 @@ def test_a_forged_nan_state_is_refused_even_with_a_valid_checksum(fmu_path, mode
     for n in range(200):
         h.s.doStep(n * 0.01, 0.01)
     blob = bytearray(h.s.serializeFMUstate(h.s.getFMUstate()))
-    # Payload after the 28-byte header: GUID, phase, flags, four times, the clock count, the last
-    # successful time, host parameters, every input, model parameters, model start time, then
-    # the model state (its time, then the continuous state x, whose x[0] is the gap d).
+    # Payload after the 28-byte header: GUID, FMI major version, phase, flags, four times, the
+    # clock count, the last successful time, host parameters, every input, model parameters,
+    # model start time, then the model state (its time, then the continuous state x, whose x[0]
+    # is the gap d).
     params = sum(1 for v in model_description.modelVariables if v.causality == "parameter")
     inputs = sum(1 for v in model_description.modelVariables if v.causality == "input")
-    x0 = 28 + 16 + 2 + 4 * 8 + 8 + 8 + 8 * params + 8 * inputs + 8 * params + 8 + 8
+    x0 = 28 + 16 + 3 + 4 * 8 + 8 + 8 + 8 * params + 8 * inputs + 8 * params + 8 + 8
     assert struct.unpack_from("<d", blob, x0)[0] == h.get("d"), "the layout is the one described"
     struct.pack_into("<d", blob, x0, float("nan"))
     struct.pack_into("<Q", blob, 20, fnv1a64(bytes(blob[:20]) + bytes(blob[28:])))

@@ -105,7 +105,7 @@ def test_caev_simulate_accepts_every_numeric_parameter_the_fmu_declares(fmu_path
     scenario = {"name": "every-parameter", "stop_time": 2.0, "output_interval": 0.01}
     written = []
     for name, var in vocab.parameters.items():
-        if name in coded:
+        if name in coded or var.type == "Boolean":
             continue
         *path, key = name.split(".")
         table = scenario
