@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="SecureCaev" guid="{cee15e4f-68ad-afb2-b66e-7115de7e2fde}" description="Ego follower of a CACC platoon with a single-particle-model battery behind a BMS power loop, under acceleration (Delta_a) and current-sensor (Delta_I) attacks and attacks on the communicated speed, the voltage sensor, the controller&apos;s parameters and the V2V link (jammed, delayed, replayed), with motion, battery, link and controller residuals and a defender adding u_RL" version="0.1.0" license="Apache-2.0" generationTool="caev-fmu 0.1.0" variableNamingConvention="structured" numberOfEventIndicators="0">
+<fmiModelDescription fmiVersion="2.0" modelName="SecureCaev" guid="{b896db69-216e-1da1-e3f7-125d02354751}" description="Ego follower of a CACC platoon with a single-particle-model battery behind a BMS power loop, under acceleration (Delta_a) and current-sensor (Delta_I) attacks and attacks on the communicated speed, the voltage sensor, the controller&apos;s parameters and the V2V link (jammed, delayed, replayed), with motion, battery, link and controller residuals and a defender adding u_RL" version="0.1.0" license="Apache-2.0" generationTool="caev-fmu 0.1.0" variableNamingConvention="structured" numberOfEventIndicators="0">
   <CoSimulation modelIdentifier="SecureCaev" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>
   <UnitDefinitions>
     <Unit name="1"/>
@@ -17,6 +17,7 @@
     </Unit>
     <Unit name="m/s">
       <BaseUnit m="1" s="-1"/>
+      <DisplayUnit name="km/h" factor="3.6"/>
     </Unit>
     <Unit name="m/s2">
       <BaseUnit m="1" s="-2"/>
@@ -41,9 +42,11 @@
     </Unit>
     <Unit name="C">
       <BaseUnit s="1" A="1"/>
+      <DisplayUnit name="A.h" factor="0.0002777777777777778"/>
     </Unit>
     <Unit name="K">
       <BaseUnit K="1"/>
+      <DisplayUnit name="degC" factor="1.0" offset="-273.15"/>
     </Unit>
     <Unit name="Ohm">
       <BaseUnit kg="1" m="2" s="-3" A="-2"/>
@@ -59,16 +62,66 @@
     </Unit>
     <Unit name="A.m2.5/mol1.5"/>
   </UnitDefinitions>
+  <TypeDefinitions>
+    <SimpleType name="PowerLoop" description="Power loop">
+      <Enumeration>
+        <Item name="ideal" value="0" description="The BMS drives the sensed power to the request (K_b -&gt; infinity)."/>
+        <Item name="literal" value="1" description="Paper Eq. 10 with the literal K_b (u = 0.29 u_cmd: the attack-free follower collides)."/>
+      </Enumeration>
+    </SimpleType>
+    <SimpleType name="LeaderProfile" description="Leader profile">
+      <Enumeration>
+        <Item name="us06" value="0" description="EPA US06 Supplemental FTP (600 s), the paper&apos;s profile."/>
+        <Item name="udds" value="1" description="EPA Urban Dynamometer Driving Schedule (1369 s)."/>
+        <Item name="hwfet" value="2" description="EPA Highway Fuel Economy Test (765 s)."/>
+        <Item name="constant" value="3" description="Constant speed leader.initial_speed."/>
+        <Item name="external" value="4" description="w_c and a_c supplied by the caller every step (platoon chaining)."/>
+      </Enumeration>
+    </SimpleType>
+    <SimpleType name="DefenderMode" description="Defender mode">
+      <Enumeration>
+        <Item name="off" value="0" description="u_RL = 0 (no defender)."/>
+        <Item name="baseline" value="1" description="Model-based baseline: cancels the net disturbance estimated from the motion residual."/>
+        <Item name="oracle" value="2" description="Oracle bound: knows the attack exactly (what no defender can beat)."/>
+        <Item name="ppo" value="3" description="The recommended embedded PPO policy (incremental, odd in the residuals, on the baseline)."/>
+        <Item name="external" value="4" description="u_RL from the u_rl input (an external agent), sampled at the agent sample times."/>
+        <Item name="ppo_paper" value="5" description="The paper-faithful embedded PPO policy (memoryless on [e, r_v])."/>
+      </Enumeration>
+    </SimpleType>
+    <SimpleType name="WindowPolicy" description="Voltage-window policy">
+      <Enumeration>
+        <Item name="error" value="0" description="Stop the run with a voltage-window error."/>
+        <Item name="warn" value="1" description="Keep going (the model counts the internal steps where V left the window)."/>
+      </Enumeration>
+    </SimpleType>
+    <SimpleType name="Fallback" description="Link fallback">
+      <Enumeration>
+        <Item name="hold" value="0" description="Hold the last data received (speed and acceleration) until packets arrive again."/>
+        <Item name="acc" value="1" description="ACC from the ego&apos;s own sensors while packets are lost: radar gap and closing speed, no a_c feed-forward."/>
+      </Enumeration>
+    </SimpleType>
+  </TypeDefinitions>
   <LogCategories>
     <Category name="logEvents" description="Life-cycle events: instantiation, initialization, reset, FMU states"/>
-    <Category name="logStatusWarning" description="Calls that return fmi2Warning"/>
-    <Category name="logStatusDiscard" description="Calls that return fmi2Discard (a step the model could not take)"/>
-    <Category name="logStatusError" description="Calls that return fmi2Error"/>
-    <Category name="logStatusFatal" description="Calls that return fmi2Fatal"/>
+    <Category name="logStatusWarning" description="Calls that return a Warning status"/>
+    <Category name="logStatusDiscard" description="Calls that return Discard (FMI 2.0: a step the model could not take)"/>
+    <Category name="logStatusError" description="Calls that return Error"/>
+    <Category name="logStatusFatal" description="Calls that return Fatal"/>
     <Category name="logAll" description="Everything, including a trace of every call"/>
     <Category name="logBmsLimit" description="Warnings when the BMS current window engages (the current saturates at its edge; the step still succeeds)"/>
   </LogCategories>
   <DefaultExperiment startTime="0.0" stopTime="600.0" stepSize="0.01"/>
+  <VendorAnnotations>
+    <Tool name="SecureCaev">
+      <EnumerationVariables>
+        <Variable name="bms.mode" declaredType="PowerLoop"/>
+        <Variable name="leader.profile" declaredType="LeaderProfile"/>
+        <Variable name="defender.mode" declaredType="DefenderMode"/>
+        <Variable name="solver.voltage_window" declaredType="WindowPolicy"/>
+        <Variable name="link.fallback" declaredType="Fallback"/>
+      </EnumerationVariables>
+    </Tool>
+  </VendorAnnotations>
   <ModelVariables>
     <!-- index 1 -->
     <ScalarVariable name="cacc.h" valueReference="1" description="Time headway h" causality="parameter" variability="fixed" initial="exact">
@@ -92,7 +145,7 @@
     </ScalarVariable>
     <!-- index 6 -->
     <ScalarVariable name="vehicle.brake_hold" valueReference="6" description="Brakes at standstill: 0 = linear (the paper&apos;s model, brakes through zero into reverse), 1 = hold (w &gt;= 0)" causality="parameter" variability="fixed" initial="exact">
-      <Integer start="1" min="0" max="1"/>
+      <Boolean start="true"/>
     </ScalarVariable>
     <!-- index 7 -->
     <ScalarVariable name="battery.anode.radius" valueReference="7" description="Anode particle radius R_p,n" causality="parameter" variability="fixed" initial="exact">
@@ -160,7 +213,7 @@
     </ScalarVariable>
     <!-- index 23 -->
     <ScalarVariable name="battery.temperature" valueReference="23" description="Cell temperature T (isothermal)" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="K" start="298.15" min="0.0"/>
+      <Real unit="K" displayUnit="degC" start="298.15" min="0.0"/>
     </ScalarVariable>
     <!-- index 24 -->
     <ScalarVariable name="battery.contact_resistance" valueReference="24" description="Contact (film) resistance R_f" causality="parameter" variability="fixed" initial="exact">
@@ -192,7 +245,7 @@
     </ScalarVariable>
     <!-- index 31 -->
     <ScalarVariable name="bms.current_limit" valueReference="31" description="BMS current window [-I_ch, I_dis] and [v_min, v_max]: 0 = off (an infeasible request or V outside the window fails the step), 1 = on (the current saturates at the window&apos;s edge)" causality="parameter" variability="fixed" initial="exact">
-      <Integer start="1" min="0" max="1"/>
+      <Boolean start="true"/>
     </ScalarVariable>
     <!-- index 32 -->
     <ScalarVariable name="bms.i_discharge_max" valueReference="32" description="BMS discharge current limit I_dis" causality="parameter" variability="fixed" initial="exact">
@@ -212,7 +265,7 @@
     </ScalarVariable>
     <!-- index 36 -->
     <ScalarVariable name="leader.initial_speed" valueReference="36" description="Speed added to the cycle (the constant leader&apos;s speed)" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="m/s" start="0.0" min="0.0"/>
+      <Real unit="m/s" displayUnit="km/h" start="0.0" min="0.0"/>
     </ScalarVariable>
     <!-- index 37 -->
     <ScalarVariable name="residual.lambda" valueReference="37" description="Motion-estimator pole lambda (0 selects 1/tau)" causality="parameter" variability="fixed" initial="exact">
@@ -252,11 +305,11 @@
     </ScalarVariable>
     <!-- index 46 -->
     <ScalarVariable name="noise.speed.sigma" valueReference="46" description="Measurement noise: standard deviation on the ego speed w" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="m/s" start="0.0" min="0.0"/>
+      <Real unit="m/s" displayUnit="km/h" start="0.0" min="0.0"/>
     </ScalarVariable>
     <!-- index 47 -->
     <ScalarVariable name="noise.speed.bias" valueReference="47" description="Measurement noise: constant bias on the ego speed w" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="m/s" start="0.0"/>
+      <Real unit="m/s" displayUnit="km/h" start="0.0"/>
     </ScalarVariable>
     <!-- index 48 -->
     <ScalarVariable name="noise.accel.sigma" valueReference="48" description="Measurement noise: standard deviation on the ego acceleration a" causality="parameter" variability="fixed" initial="exact">
@@ -268,11 +321,11 @@
     </ScalarVariable>
     <!-- index 50 -->
     <ScalarVariable name="noise.pred_speed.sigma" valueReference="50" description="Measurement noise: standard deviation on the received predecessor speed w_c" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="m/s" start="0.0" min="0.0"/>
+      <Real unit="m/s" displayUnit="km/h" start="0.0" min="0.0"/>
     </ScalarVariable>
     <!-- index 51 -->
     <ScalarVariable name="noise.pred_speed.bias" valueReference="51" description="Measurement noise: constant bias on the received predecessor speed w_c" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="m/s" start="0.0"/>
+      <Real unit="m/s" displayUnit="km/h" start="0.0"/>
     </ScalarVariable>
     <!-- index 52 -->
     <ScalarVariable name="noise.pred_accel.sigma" valueReference="52" description="Measurement noise: standard deviation on the received predecessor acceleration a_c" causality="parameter" variability="fixed" initial="exact">
@@ -324,7 +377,7 @@
     </ScalarVariable>
     <!-- index 64 -->
     <ScalarVariable name="link.coordinated" valueReference="64" description="Speed attack on the link: 0 = independent (w_c + Delta_w), 1 = coordinated (w_c + Delta_w + the integral of Delta_a: a consistent speed/acceleration pair)" causality="parameter" variability="fixed" initial="exact">
-      <Integer start="0" min="0" max="1"/>
+      <Boolean start="false"/>
     </ScalarVariable>
     <!-- index 65 -->
     <ScalarVariable name="attack.delta_a" valueReference="100" description="Acceleration attack Delta_a, added to the communicated a_c" causality="input" variability="continuous">
@@ -336,7 +389,7 @@
     </ScalarVariable>
     <!-- index 67 -->
     <ScalarVariable name="leader.w_c" valueReference="102" description="Predecessor speed w_c (used when leader.profile = 4, external)" causality="input" variability="continuous">
-      <Real unit="m/s" start="0.0"/>
+      <Real unit="m/s" displayUnit="km/h" start="0.0"/>
     </ScalarVariable>
     <!-- index 68 -->
     <ScalarVariable name="leader.a_c" valueReference="103" description="Predecessor acceleration a_c (used when leader.profile = 4, external)" causality="input" variability="continuous">
@@ -348,7 +401,7 @@
     </ScalarVariable>
     <!-- index 70 -->
     <ScalarVariable name="attack.delta_w" valueReference="105" description="Speed attack Delta_w, added to the communicated w_c (with link.coordinated = 1 the attacker also adds its integrated Delta_a)" causality="input" variability="continuous">
-      <Real unit="m/s" start="0.0"/>
+      <Real unit="m/s" displayUnit="km/h" start="0.0"/>
     </ScalarVariable>
     <!-- index 71 -->
     <ScalarVariable name="attack.delta_v" valueReference="106" description="Voltage-sensor attack Delta_V, added to the sensed terminal voltage (the BMS power loop and the battery observer read it)" causality="input" variability="continuous">
@@ -380,7 +433,7 @@
     </ScalarVariable>
     <!-- index 78 -->
     <ScalarVariable name="w" valueReference="1001" description="Ego speed w" causality="output" variability="continuous" initial="calculated">
-      <Real unit="m/s"/>
+      <Real unit="m/s" displayUnit="km/h"/>
     </ScalarVariable>
     <!-- index 79 -->
     <ScalarVariable name="a" valueReference="1002" description="Ego acceleration a (the powertrain/brake actuator&apos;s, first-order lag of u)" causality="output" variability="continuous" initial="calculated">
@@ -396,11 +449,11 @@
     </ScalarVariable>
     <!-- index 82 -->
     <ScalarVariable name="e_dot" valueReference="1005" description="Spacing-error rate de/dt = w_c - w - h*a" causality="output" variability="continuous" initial="calculated">
-      <Real unit="m/s"/>
+      <Real unit="m/s" displayUnit="km/h"/>
     </ScalarVariable>
     <!-- index 83 -->
     <ScalarVariable name="w_c" valueReference="1006" description="Predecessor speed w_c" causality="output" variability="continuous" initial="calculated">
-      <Real unit="m/s"/>
+      <Real unit="m/s" displayUnit="km/h"/>
     </ScalarVariable>
     <!-- index 84 -->
     <ScalarVariable name="a_c" valueReference="1007" description="Predecessor acceleration a_c (true, before the attack)" causality="output" variability="continuous" initial="calculated">
@@ -476,7 +529,7 @@
     </ScalarVariable>
     <!-- index 102 -->
     <ScalarVariable name="r_v_w" valueReference="1025" description="Motion residual, speed component w_m - w_hat (measured speed)" causality="output" variability="continuous" initial="calculated">
-      <Real unit="m/s"/>
+      <Real unit="m/s" displayUnit="km/h"/>
     </ScalarVariable>
     <!-- index 103 -->
     <ScalarVariable name="r_v" valueReference="1026" description="Motion residual r_v = a_m - a_hat (measured acceleration; the agent&apos;s observation)" causality="output" variability="continuous" initial="calculated">
@@ -492,7 +545,7 @@
     </ScalarVariable>
     <!-- index 106 -->
     <ScalarVariable name="charge" valueReference="1029" description="Charge delivered since the start, integral of I dt" causality="output" variability="continuous" initial="calculated">
-      <Real unit="C"/>
+      <Real unit="C" displayUnit="A.h"/>
     </ScalarVariable>
     <!-- index 107 -->
     <ScalarVariable name="unsafe_gap" valueReference="1030" description="1 while d &lt; d_r" causality="output" variability="discrete" initial="calculated">
@@ -508,7 +561,7 @@
     </ScalarVariable>
     <!-- index 110 -->
     <ScalarVariable name="delta_w" valueReference="1033" description="Speed attack Delta_w on the communicated w_c" causality="output" variability="continuous" initial="calculated">
-      <Real unit="m/s"/>
+      <Real unit="m/s" displayUnit="km/h"/>
     </ScalarVariable>
     <!-- index 111 -->
     <ScalarVariable name="delta_v" valueReference="1034" description="Voltage-sensor attack Delta_V" causality="output" variability="continuous" initial="calculated">
@@ -516,7 +569,7 @@
     </ScalarVariable>
     <!-- index 112 -->
     <ScalarVariable name="w_c_rx" valueReference="1035" description="Predecessor speed as received (delayed or held by the link, with Delta_w and the coordinated attacker&apos;s integrated Delta_a)" causality="output" variability="continuous" initial="calculated">
-      <Real unit="m/s"/>
+      <Real unit="m/s" displayUnit="km/h"/>
     </ScalarVariable>
     <!-- index 113 -->
     <ScalarVariable name="a_c_rx" valueReference="1036" description="Predecessor acceleration as received (delayed or held by the link, with Delta_a)" causality="output" variability="continuous" initial="calculated">
@@ -528,7 +581,7 @@
     </ScalarVariable>
     <!-- index 115 -->
     <ScalarVariable name="r_link_w" valueReference="1038" description="Link residual, speed: received w_c - locally predicted w_c" causality="output" variability="continuous" initial="calculated">
-      <Real unit="m/s"/>
+      <Real unit="m/s" displayUnit="km/h"/>
     </ScalarVariable>
     <!-- index 116 -->
     <ScalarVariable name="r_link_a" valueReference="1039" description="Link residual, acceleration: received a_c - locally predicted a_c" causality="output" variability="continuous" initial="calculated">

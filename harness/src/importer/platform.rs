@@ -1,7 +1,8 @@
-//! The platforms of FMI 2.0's `binaries/<folder>/` layout: which binary the importer loads on
-//! this host, and which ones the packer builds (`crate::package`).
+//! The platforms of FMI 2.0's `binaries/<folder>/` layout (and their FMI 3.0 `binaries/<tuple>/`
+//! names): which binary the importer loads on this host, and which ones the packer builds
+//! (`crate::package`).
 
-/// A platform of the FMI 2.0 standard's `binaries/<folder>/` layout.
+/// A platform: its FMI 2.0 `binaries/<folder>/` and FMI 3.0 `binaries/<tuple>/` names.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash)]
 pub enum Platform {
     Linux64,
@@ -19,6 +20,15 @@ impl Platform {
             Platform::Linux64 => "linux64",
             Platform::Win64 => "win64",
             Platform::Darwin64 => "darwin64",
+        }
+    }
+
+    /// The folder name under `binaries/` in an FMI 3.0 archive (the standard's platform tuple).
+    pub fn tuple(self) -> &'static str {
+        match self {
+            Platform::Linux64 => "x86_64-linux",
+            Platform::Win64 => "x86_64-windows",
+            Platform::Darwin64 => "x86_64-darwin",
         }
     }
 
