@@ -1,4 +1,4 @@
-//! Issue 11 through the FMU's C ABI: the BMS current window instead of a failed step, its log
+//! The plant limits through the FMU's C ABI: the BMS current window instead of a failed step, its log
 //! category, and measurement noise whose generator state is part of the FMU state.
 
 mod common;
