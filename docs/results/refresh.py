@@ -33,6 +33,9 @@ KEEP = (".md", ".csv", ".txt")
 SKIP = ("sweep_points.csv", "map_points.csv")
 MAX_BYTES = 2_000_000
 OWN = {"refresh.py", "PROVENANCE.md"}
+# Folders here that other commands write (`caev train --study`: the defenders' evidence, with its
+# own PROVENANCE.md): never emptied or copied over by this script.
+OTHERS = {"defenders"}
 
 
 def git(*args):
@@ -79,7 +82,7 @@ def results(folder):
 
 def copy(folder):
     for p in sorted(HERE.rglob("*"), reverse=True):
-        if p.relative_to(HERE).parts[0] in OWN:
+        if p.relative_to(HERE).parts[0] in OWN | OTHERS:
             continue
         p.unlink() if p.is_file() else p.rmdir()
     files = results(folder)
