@@ -4,17 +4,20 @@
 build_data.py says where the FMU comes from: ``$CAEV_FMU`` if set, else ``caev pack`` in the
 workspace this folder sits in (cargo's incremental build), else the ``_data/`` of an sdist.
 
-The wheel is tagged ``py3-none-<platform>``: pure Python, but the FMU's binary is this
-platform's. A native extension (setuptools-rust's ``RustExtension``) slots into ``setup()``
-below beside these commands.
+The native extension ``secure_caev._native`` (the batched environment's plants and the
+trainer's episode drawing, the crate ``native/``, a member of the project's Cargo workspace) is
+built by setuptools-rust with cargo's release profile into the workspace's ``target/`` (so a
+rebuild in a checkout is incremental). setuptools-rust rather than maturin: the build already
+is setuptools' (the FMU and data staging below), and setuptools-rust slots an extension into
+it. The wheel is then tagged for this Python and platform (``cp311-cp311-linux_x86_64``).
 """
 
 import sys
 from pathlib import Path
 
 from setuptools import setup
-from setuptools.command.bdist_wheel import bdist_wheel
 from setuptools.command.build_py import build_py
+from setuptools_rust import Binding, RustExtension
 from setuptools.command.sdist import sdist
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
@@ -35,14 +38,9 @@ class SdistWithData(sdist):
         stage(Path(base_dir) / "secure_caev" / "_data")
 
 
-class PlatformWheel(bdist_wheel):
-    def finalize_options(self):
-        super().finalize_options()
-        self.root_is_pure = False
-
-    def get_tag(self):
-        return ("py3", "none", super().get_tag()[2])
+NATIVE = RustExtension("secure_caev._native", path="native/Cargo.toml", binding=Binding.PyO3,
+                       features=["python"], debug=False)
 
 
 if __name__ == "__main__":  # setuptools' build backend runs this file as __main__
-    setup(cmdclass={"build_py": BuildPyWithData, "sdist": SdistWithData, "bdist_wheel": PlatformWheel})
+    setup(cmdclass={"build_py": BuildPyWithData, "sdist": SdistWithData}, rust_extensions=[NATIVE], zip_safe=False)

@@ -5,6 +5,11 @@ with the FMU for this platform, the scenario files and the golden cases in the p
   cases are (``paths().fmu``, ``paths().scenarios["case1-baseline"]``, ``paths().golden[…]``);
 - :mod:`secure_caev.gym_env`: :class:`SecureCaevEnv`, the Gymnasium environment over the FMU,
   registered as ``"SecureCaev-v0"`` (``gymnasium.make("SecureCaev-v0")``; the ``gym`` extra);
+- :mod:`secure_caev.vector_env`: :func:`make_vec`, the batched environment: N plants stepped in
+  Rust (the native extension ``secure_caev._native``) as a Gymnasium ``VectorEnv``, the same
+  numbers as ``SecureCaev-v0`` (``gymnasium.make_vec("SecureCaev-v0", num_envs=N)`` too);
+  :mod:`secure_caev.sb3`: it as a Stable-Baselines3 ``VecEnv``; :mod:`secure_caev.episodes`:
+  the episodes of both environments (the trainer's distribution);
 - :mod:`secure_caev.runs`: run scenario files (TOML/JSON, the schema of ``caev simulate``) and
   golden cases through any FMU with FMPy;
 - :mod:`secure_caev.model`: the FMU's vocabulary read from its ``modelDescription.xml``
@@ -19,7 +24,7 @@ with the FMU for this platform, the scenario files and the golden cases in the p
 from secure_caev.files import paths
 
 __version__ = "0.1.0"
-__all__ = ["ENV_ID", "paths"]
+__all__ = ["ENV_ID", "make_vec", "paths"]
 
 ENV_ID = "SecureCaev-v0"
 
@@ -30,7 +35,16 @@ def _register():
     except ImportError:  # the environment needs the `gym` extra; the FMPy helpers do not
         return
     if ENV_ID not in gymnasium.registry:
-        gymnasium.register(id=ENV_ID, entry_point="secure_caev.gym_env:SecureCaevEnv")
+        gymnasium.register(id=ENV_ID, entry_point="secure_caev.gym_env:SecureCaevEnv",
+                           vector_entry_point="secure_caev.vector_env:SecureCaevVecEnv")
+
+
+def make_vec(num_envs, **kw):
+    """``num_envs`` SecureCaev-v0 environments stepped natively, as a Gymnasium ``VectorEnv``
+    (:class:`secure_caev.vector_env.SecureCaevVecEnv`; the ``gym`` extra)."""
+    from secure_caev.vector_env import SecureCaevVecEnv
+
+    return SecureCaevVecEnv(num_envs, **kw)
 
 
 _register()

@@ -8,13 +8,15 @@ to be trained on by RL libraries as they are (Stable-Baselines3 PPO with its def
     obs, reward, terminated, truncated, info = env.step(env.action_space.sample())
 """
 
-import math
+import json
 
 import gymnasium
 import numpy as np
 from fmpy import read_model_description
 from fmpy.fmi1 import FMICallException
 
+from secure_caev import _native
+from secure_caev.episodes import LEADER, OFFSET, OPTIONS, episode_config, forced_options, leader_names
 from secure_caev.fmu import Instance
 from secure_caev.model import Vocabulary
 from secure_caev.runs import checked_start_values, integer_codes
@@ -28,7 +30,6 @@ REQUIRED = ["e", "r_v", "d", "min_margin", "u_rl", "attack.delta_a", "attack.del
 OBS_HIGH = (100.0, 100.0)
 # The returned reward is the paper's times this (+0.01 / -1 per agent step).
 REWARD_SCALE = 1e-3
-OPTIONS = ("delta_a", "delta_i", "onset")
 
 
 def external_mode(fmu, model_description=None):
@@ -69,18 +70,20 @@ class SecureCaevEnv(gymnasium.Env):
                      |r_v| ≤ 100 m/s² (``obs_high``); ``info`` has them unclipped.
     Step
         one agent sample T_s = ``defender.sample_time`` (0.1 s), T_s / comm_step FMU steps
-        of ``comm_step`` (0.01 s), attack inputs set before every FMU step.
+        of ``comm_step`` (0.01 s), the attack's value at each FMU step's start set before it.
     Reward
-        ``reward_scale`` × the paper's reward (+10 if |e| ≤ 1 m after the step else −1000);
-        ``reward_scale = 1e-3`` by default (+0.01 / −1), the scale at which Stable-Baselines3's
-        default PPO learns. ``info["paper_reward"]`` is always the paper's, unscaled.
+        ``reward_scale`` × the paper's reward (+10 if |e| ≤ 1 m after the step else −1000, the
+        core's ``paper_reward``); ``reward_scale = 1e-3`` by default (+0.01 / −1), the scale at
+        which Stable-Baselines3's default PPO learns. ``info["paper_reward"]`` is the paper's.
     Episode
-        starts at t = 0 (the FMU state saved after initialization, restored by
-        fmi2SetFMUstate on every reset) with an attack drawn from the seeded ``np_random``: none
-        with probability ``p_nominal``, else steps Δa ~ U(``delta_a_range``) m/s² and
-        ΔI ~ U(``delta_i_range``) A from an onset ~ U(``onset_range``) s;
-        ``reset(options={"delta_a": …, "delta_i": …, "onset": …})`` forces any of the three.
-        Ends ``terminated`` on a collision (d ≤ 0) or a step the FMU cannot complete
+        drawn by the trainer's code from ``episodes`` (the trainer's ``[env]`` episode fields,
+        :mod:`secure_caev.episodes`; its defaults: US06 from t = 0, steps of |Δa| ≤ 10 m/s² and
+        |ΔI| ≤ 5 A, onsets on the agent grid up to 10 s, 10 % nominal, 30 % one channel) with
+        the stream ``reset(seed=s)`` seeds with s; ``reset(options=…)`` forces one
+        (``delta_a``/``delta_i``/``onset`` steps, or a whole ``episode``); ``info["episode"]``
+        is it. Starts at t = 0 (the FMU state saved after initialization, restored by
+        fmi2SetFMUstate; a new leader or start re-initializes the FMU by fmi2Reset). Ends
+        ``terminated`` on a collision (d ≤ 0) or a step the FMU cannot complete
         (``info["fmu_error"]``; step() then needs a reset()), ``truncated`` after
         ``max_episode_steps`` agent steps (300 = 30 s, the paper's).
     Options
@@ -88,13 +91,15 @@ class SecureCaevEnv(gymnasium.Env):
         name or number; checked against the declared range); ``defender.mode`` is the
         environment's own and refused. ``log_categories``: the FMU's log categories to switch
         on (all off by default; messages go to the logger ``secure_caev.fmu``).
+
+    The batched native environment (:mod:`secure_caev.vector_env`) returns the same numbers,
+    bit for bit, for the same seeds and actions.
     """
 
     metadata = {"render_modes": []}
 
-    def __init__(self, fmu=None, max_episode_steps=300, comm_step=0.01,
-                 delta_a_range=(-12.0, 12.0), delta_i_range=(-30.0, 30.0), onset_range=(0.0, 30.0),
-                 p_nominal=0.1, reward_scale=REWARD_SCALE, obs_high=OBS_HIGH, start_values=None,
+    def __init__(self, fmu=None, max_episode_steps=300, comm_step=0.01, episodes=None,
+                 reward_scale=REWARD_SCALE, obs_high=OBS_HIGH, start_values=None,
                  log_categories=(), action_input=ACTION_INPUT):
         super().__init__()
         if fmu is None:
@@ -121,13 +126,11 @@ class SecureCaevEnv(gymnasium.Env):
             raise ValueError(f"defender.sample_time {self.sample_time} is not a multiple of comm_step {comm_step}")
         self.a_min, self.a_max = start("defender.a_min"), start("defender.a_max")
         self.max_episode_steps = max_episode_steps
-        self.delta_a_range, self.delta_i_range, self.onset_range = delta_a_range, delta_i_range, onset_range
-        for name, (lo, hi) in (("attack.delta_a", delta_a_range), ("attack.delta_i", delta_i_range)):
-            var = vocab.inputs[name]
-            if not (var.in_range(lo) and var.in_range(hi)):
-                raise ValueError(f"the attack range [{lo:g}, {hi:g}] of {name} is outside the FMU's declared "
-                                 f"range {var.range_text()}")
-        self.p_nominal, self.reward_scale = p_nominal, float(reward_scale)
+        self.episodes_json, self._values, self._base_offset = episode_config(episodes, start_values, codes)
+        self._leaders = leader_names(codes)
+        self._stream = _native.EpisodeStream(self.episodes_json, max_episode_steps, self.sample_time, 0)
+        self._seeded = False
+        self.reward_scale = float(reward_scale)
         self._vocab = vocab
 
         high = np.asarray(obs_high, dtype=np.float32)
@@ -141,23 +144,36 @@ class SecureCaevEnv(gymnasium.Env):
         self._vr_attack = [self.vr["attack.delta_a"], self.vr["attack.delta_i"]]
         self._vr_action = [self.vr[action_input]]
 
-        # One instance for the environment's lifetime; its post-initialization state is kept.
+        # One instance for the environment's lifetime; the state after initialization is kept
+        # per leader and start (the first of `episodes.leaders` from the cycle's start here).
         self._instance = Instance(fmu_path, "caev_gym", log_categories, self.md)
         self.fmu = self._instance.slave
+        self._key, self._state0 = None, None
+        first = json.loads(self.episodes_json).get("leaders", ["us06"])[0]
         try:
-            self._initialize(start_values)
+            self._initialize((first, 0.0))
         except Exception:
             self._instance.close()
             raise
         self._k = 0          # communication steps since t = 0
         self._steps = 0      # agent steps in this episode
         self._failed = False
-        self.scenario = {"delta_a": 0.0, "delta_i": 0.0, "onset": 0.0}
+        self.episode = None
+        self._attack = ([], [])
 
-    def _initialize(self, start_values):
+    def _initialize(self, key):
+        """The FMU initialized for the leader and start `key` (kept if it already is)."""
+        if key == self._key:
+            return
+        if self._state0 is not None:
+            self.fmu.freeFMUstate(self._state0)
+            self._state0, self._key = None, None
+            self.fmu.reset()
+        leader, offset = key
+        values = {**self._values, LEADER: self._leaders.index(leader), OFFSET: self._base_offset + offset}
         self.fmu.setupExperiment(startTime=0.0)
         self.fmu.setInteger([self.vr["defender.mode"]], [self.external_mode])
-        for name, value in start_values.items():
+        for name, value in values.items():
             var = self._vocab.parameters[name]
             if var.type in ("Integer", "Enumeration"):
                 self.fmu.setInteger([var.value_reference], [int(value)])
@@ -168,7 +184,7 @@ class SecureCaevEnv(gymnasium.Env):
         self.fmu.enterInitializationMode()
         self.fmu.setReal(self._vr_attack + self._vr_action, [0.0, 0.0, 0.0])
         self.fmu.exitInitializationMode()
-        self._state0 = self.fmu.getFMUstate()
+        self._state0, self._key = self.fmu.getFMUstate(), key
 
     # -- scaling --------------------------------------------------------------------------
     def u_of(self, action):
@@ -181,49 +197,32 @@ class SecureCaevEnv(gymnasium.Env):
         a = 2.0 * (float(u) - self.a_min) / (self.a_max - self.a_min) - 1.0
         return np.array([a], dtype=np.float32)
 
-    # -- scenario -------------------------------------------------------------------------
-    def _draw_scenario(self):
-        rng = self.np_random
-        if rng.random() < self.p_nominal:
-            return {"delta_a": 0.0, "delta_i": 0.0, "onset": 0.0}
-        return {"delta_a": float(rng.uniform(*self.delta_a_range)),
-                "delta_i": float(rng.uniform(*self.delta_i_range)),
-                "onset": float(rng.uniform(*self.onset_range))}
-
-    def _forced(self, options):
-        unknown = [k for k in options if k not in OPTIONS]
-        if unknown:
-            raise ValueError(f"reset(options=...): unknown option(s) {', '.join(map(repr, unknown))} "
-                             f"(allowed: {', '.join(OPTIONS)})")
-        out = {}
-        for k, v in options.items():
-            try:
-                x = float(v)
-            except (TypeError, ValueError):
-                raise ValueError(f"reset(options=...): {k} = {v!r} must be a number") from None
-            if not math.isfinite(x) or (k == "onset" and x < 0):
-                raise ValueError(f"reset(options=...): {k} = {v!r} must be finite{' and >= 0' if k == 'onset' else ''}")
-            if k != "onset":
-                var = self._vocab.attack_input(k)
-                if not var.in_range(x):
-                    raise ValueError(f"reset(options=...): {k} = {x:g} is outside the declared range "
-                                     f"{var.range_text()} of {var.name}")
-            out[k] = x
-        return out
-
-    def _attack_at(self, t):
-        s = self.scenario
-        return [s["delta_a"], s["delta_i"]] if t >= s["onset"] else [0.0, 0.0]
+    # -- the attack's inputs --------------------------------------------------------------
+    def _attack_at(self, k):
+        """[Δa, ΔI] at the start of communication step k (computed per episode by the core's
+        attack profiles, in blocks of one episode's steps)."""
+        da, di = self._attack
+        if k >= len(da):
+            n = max(k + 1, len(da) + self.max_episode_steps * self.substeps)
+            da, di = (a.tolist() for a in _native.attack_inputs(self.episode_json, n, self.h))
+            self._attack = (da, di)
+        return [da[k], di[k]]
 
     # -- gymnasium API --------------------------------------------------------------------
     def reset(self, *, seed=None, options=None):
         super().reset(seed=seed)
-        forced = self._forced(options or {})
+        forced = forced_options(options)
+        if seed is not None:
+            self._stream.seed(int(seed))
+        elif not self._seeded:
+            self._stream.seed(int(self.np_random.integers(2**63)))
+        self._seeded = True
+        self.episode_json = self._stream.next(forced)
+        self.episode = json.loads(self.episode_json)
+        self._initialize((self.episode["leader"], float(self.episode["time_offset"])))
         self.fmu.setFMUstate(self._state0)
         self._k, self._steps, self._failed = 0, 0, False
-        scenario = self._draw_scenario()
-        scenario.update(forced)
-        self.scenario = scenario
+        self._attack = ([], [])
         raw = self.fmu.getReal(self._vr_obs)
         return self._observe(raw), self._info(raw, reward=None)
 
@@ -235,7 +234,7 @@ class SecureCaevEnv(gymnasium.Env):
         error = None
         for _ in range(self.substeps):
             t = self._k * self.h
-            self.fmu.setReal(self._vr_attack, self._attack_at(t))
+            self.fmu.setReal(self._vr_attack, self._attack_at(self._k))
             try:
                 self.fmu.doStep(t, self.h)
             except FMICallException as err:
@@ -245,7 +244,7 @@ class SecureCaevEnv(gymnasium.Env):
             self._k += 1
         self._steps += 1
         raw = self.fmu.getReal(self._vr_obs)
-        paper_reward = 10.0 if abs(raw[0]) <= 1.0 else -1000.0
+        paper_reward = _native.paper_reward(raw[0])
         info = self._info(raw, reward=paper_reward, u=u)
         if error:
             info["fmu_error"] = error
@@ -260,7 +259,7 @@ class SecureCaevEnv(gymnasium.Env):
     def _info(self, raw, reward, u=None):
         d, min_margin, u_rl = self.fmu.getReal(self._vr_info)
         info = {"time": self._k * self.h, "e": raw[0], "r_v": raw[1], "d": d, "min_margin": min_margin,
-                "u_rl": u_rl, **self.scenario}
+                "u_rl": u_rl, "episode": self.episode}
         if reward is not None:
             info["paper_reward"] = reward
             info["action"] = u
@@ -269,7 +268,8 @@ class SecureCaevEnv(gymnasium.Env):
     def close(self):
         inst, self._instance = getattr(self, "_instance", None), None
         if inst is not None and inst.slave is not None:
-            inst.slave.freeFMUstate(self._state0)
+            if self._state0 is not None:
+                inst.slave.freeFMUstate(self._state0)
             inst.close()
             self.fmu = None
         super().close()

@@ -86,6 +86,61 @@ impl Defender for SharedAction {
     }
 }
 
+/// One episode of `c`'s training distribution, drawn from `rng` (the trainer's environment and
+/// the Python package's environments draw their episodes with this function).
+pub fn draw_episode(rng: &mut Stream, c: &CaevEnvConfig) -> EpisodeSpec {
+    let ts = c.sample_time;
+    let duration = c.episode_steps as f64 * ts;
+    let leader = Leader::from_name(&c.leaders[rng.below(c.leaders.len())]).unwrap_or(Leader::Us06);
+    let cycle = leader.table().map_or(0.0, |t| t.len() as f64 - 1.0);
+    let max_offset = c.time_offset_max.min(cycle - duration).max(0.0);
+    let time_offset = if max_offset > 0.0 { rng.range(0.0, max_offset).floor() } else { 0.0 };
+    let sign = |rng: &mut Stream| if rng.uniform() < 0.5 { -1.0 } else { 1.0 };
+    let ma = sign(rng) * rng.range(0.0, c.delta_a_max);
+    let mi = sign(rng) * rng.range(0.0, c.delta_i_max);
+    let onset_zero = rng.uniform() < c.p_onset_zero;
+    let steps = (c.onset_max / ts).floor().max(1.0) as usize;
+    let onset = if onset_zero { 0.0 } else { (1 + rng.below(steps)) as f64 * ts };
+    let end = if rng.uniform() < c.p_attack_end {
+        let left = ((duration - onset) / ts).floor().max(1.0) as usize;
+        Some(onset + (1 + rng.below(left)) as f64 * ts)
+    } else {
+        None
+    };
+    let (p_ramp, p_sine, p_pulse) = (c.p_ramp, c.p_sine, c.p_pulse);
+    let profile = |m: f64, rng: &mut Stream| {
+        let u = rng.uniform();
+        if u < p_ramp {
+            let t_r = rng.range(1.0, 10.0);
+            Profile::Ramp { slope: m / t_r, onset, end, limit: Some(m.abs()) }
+        } else if u < p_ramp + p_sine {
+            let frequency = rng.range(0.02, 0.5);
+            let phase = rng.range(0.0, 2.0 * std::f64::consts::PI);
+            Profile::Sine { amplitude: m, frequency, phase, bias: 0.0, onset, end }
+        } else if u < p_ramp + p_sine + p_pulse {
+            let period = rng.range(2.0, 10.0);
+            let width = period * rng.range(0.2, 0.8);
+            Profile::Pulse { amplitude: m, period, width, onset, end }
+        } else {
+            Profile::Step { magnitude: m, onset, end }
+        }
+    };
+    let pa = profile(ma, rng);
+    let pi = profile(mi, rng);
+    let u = rng.uniform();
+    let mut attack = Attack { delta_a: vec![pa], delta_i: vec![pi] };
+    if u < c.p_nominal {
+        attack = Attack::default();
+    } else if u < c.p_nominal + (1.0 - c.p_nominal) * c.p_single_channel {
+        if rng.uniform() < 0.5 {
+            attack.delta_i.clear();
+        } else {
+            attack.delta_a.clear();
+        }
+    }
+    EpisodeSpec { leader, time_offset, attack }
+}
+
 /// Where episodes come from.
 #[derive(Debug, Clone)]
 enum Source {
@@ -232,59 +287,7 @@ impl CaevEnv {
                 *k += 1;
                 s
             }
-            Source::Random(rng) => {
-                let ts = c.sample_time;
-                let duration = c.episode_steps as f64 * ts;
-                let leader =
-                    Leader::from_name(&c.leaders[rng.below(c.leaders.len())]).unwrap_or(Leader::Us06);
-                let cycle = leader.table().map_or(0.0, |t| t.len() as f64 - 1.0);
-                let max_offset = c.time_offset_max.min(cycle - duration).max(0.0);
-                let time_offset = if max_offset > 0.0 { rng.range(0.0, max_offset).floor() } else { 0.0 };
-                let sign = |rng: &mut Stream| if rng.uniform() < 0.5 { -1.0 } else { 1.0 };
-                let ma = sign(rng) * rng.range(0.0, c.delta_a_max);
-                let mi = sign(rng) * rng.range(0.0, c.delta_i_max);
-                let onset_zero = rng.uniform() < c.p_onset_zero;
-                let steps = (c.onset_max / ts).floor().max(1.0) as usize;
-                let onset = if onset_zero { 0.0 } else { (1 + rng.below(steps)) as f64 * ts };
-                let end = if rng.uniform() < c.p_attack_end {
-                    let left = ((duration - onset) / ts).floor().max(1.0) as usize;
-                    Some(onset + (1 + rng.below(left)) as f64 * ts)
-                } else {
-                    None
-                };
-                let (p_ramp, p_sine, p_pulse) = (c.p_ramp, c.p_sine, c.p_pulse);
-                let profile = |m: f64, rng: &mut Stream| {
-                    let u = rng.uniform();
-                    if u < p_ramp {
-                        let t_r = rng.range(1.0, 10.0);
-                        Profile::Ramp { slope: m / t_r, onset, end, limit: Some(m.abs()) }
-                    } else if u < p_ramp + p_sine {
-                        let frequency = rng.range(0.02, 0.5);
-                        let phase = rng.range(0.0, 2.0 * std::f64::consts::PI);
-                        Profile::Sine { amplitude: m, frequency, phase, bias: 0.0, onset, end }
-                    } else if u < p_ramp + p_sine + p_pulse {
-                        let period = rng.range(2.0, 10.0);
-                        let width = period * rng.range(0.2, 0.8);
-                        Profile::Pulse { amplitude: m, period, width, onset, end }
-                    } else {
-                        Profile::Step { magnitude: m, onset, end }
-                    }
-                };
-                let pa = profile(ma, rng);
-                let pi = profile(mi, rng);
-                let u = rng.uniform();
-                let mut attack = Attack { delta_a: vec![pa], delta_i: vec![pi] };
-                if u < c.p_nominal {
-                    attack = Attack::default();
-                } else if u < c.p_nominal + (1.0 - c.p_nominal) * c.p_single_channel {
-                    if rng.uniform() < 0.5 {
-                        attack.delta_i.clear();
-                    } else {
-                        attack.delta_a.clear();
-                    }
-                }
-                EpisodeSpec { leader, time_offset, attack }
-            }
+            Source::Random(rng) => draw_episode(rng, c),
         }
     }
 
