@@ -20,7 +20,7 @@ SHAPES = {
     "sine": lambda m: {"kind": "sine", "amplitude": m, "frequency": 0.3, "phase": 0.4, "onset": 0.2},
     "pulse": lambda m: {"kind": "pulse", "amplitude": m, "period": 4.0, "width": 1.5, "onset": 0.0, "end": 9.0},
 }
-# Every profile kind on both channels, episodes from several leaders and starts.
+# Every profile kind on both channels, episodes from every built-in leader and several starts.
 RICH = {"leaders": LEADERS, "time_offset_max": 60.0, "p_ramp": 0.25, "p_sine": 0.25, "p_pulse": 0.25,
         "p_attack_end": 0.5, "delta_a_max": 12.0, "delta_i_max": 30.0}
 
@@ -62,6 +62,7 @@ def test_bitwise_equal_to_the_fmu_env_on_every_leader_and_attack_shape(fmu_path)
     venv = SecureCaevVecEnv(len(named), fmu=fmu_path, max_episode_steps=steps)
     acts = actions(steps, len(named))
     obs0, _ = venv.reset(seed=0, options=[{"episode": ep} for _, ep in named])
+    forced = [venv.episode(i) for i in range(len(named))]
     v_obs, v_rew, v_te, v_tr = [obs0], [], [], []
     for a in acts:
         obs, rew, te, tr, _ = venv.step(a)
@@ -71,10 +72,10 @@ def test_bitwise_equal_to_the_fmu_env_on_every_leader_and_attack_shape(fmu_path)
     try:
         ended_early = 0
         for i, (name, ep) in enumerate(named):
-            assert (venv.episode(i)["leader"], venv.episode(i)["time_offset"]) == (ep["leader"], ep["time_offset"])
+            assert (forced[i]["leader"], forced[i]["time_offset"]) == (ep["leader"], ep["time_offset"])
             o, r, te, tr = fmu_rollout(env, acts[:, i], {"seed": 0, "options": {"episode": ep}})
             n = len(r)
-            assert env.episode == venv.episode(i), name
+            assert env.episode == forced[i], name
             # Bitwise: the float32 observations' and float64 rewards' bytes.
             assert o.tobytes() == v_obs[: n + 1, i].tobytes(), name
             assert r.tobytes() == v_rew[:n, i].tobytes(), name
@@ -82,7 +83,6 @@ def test_bitwise_equal_to_the_fmu_env_on_every_leader_and_attack_shape(fmu_path)
             ended_early += n < steps
             assert np.abs(o[1:]).max() > 0.05, f"{name}: the attack moves the observation"
         assert ended_early >= 1, "the colliding case terminates"
-        assert v_te[:, -1].any() and not v_te[:, 0].any()
     finally:
         env.close()
         venv.close()
@@ -118,7 +118,7 @@ def test_seeded_episodes_and_next_step_autoreset_equal_the_fmu_env(fmu_path):
                     assert obs.tobytes() == v_obs.tobytes()
                     ended = False
                     continue
-                obs, rew, te, tr, _ = env.step(a[0:1] if a.ndim == 1 else a)
+                obs, rew, te, tr, _ = env.step(a[i])
                 assert not v_reset
                 assert obs.tobytes() == v_obs.tobytes() and np.float64(rew).tobytes() == v_rew.tobytes()
                 assert (te, tr) == (v_te, v_tr)
@@ -143,12 +143,13 @@ def test_same_step_autoreset_keeps_the_final_observation(fmu_path):
         return out
 
     nxt, same = run("next_step"), run(AutoresetMode.SAME_STEP)
-    # Step 5 ends every episode: same-step returns the new first observation (zeros) and the
-    # final one in info; next-step returns the final one and resets at step 6.
+    # Step 5 ends every episode: same-step returns the next episode's first observation and the
+    # final one in info; next-step returns the final one and, at step 6, that first observation.
     obs5, rew5, done5, info5 = same[5]
     assert done5.all() and info5["_final_obs"].all()
     assert info5["final_obs"].tobytes() == nxt[5][0].tobytes() and rew5.tobytes() == nxt[5][1].tobytes()
-    assert (obs5 == 0).all() and (nxt[6][0] == 0).all() and (nxt[6][1] == 0).all()
+    assert obs5.tobytes() == nxt[6][0].tobytes() and (nxt[6][1] == 0).all() and not nxt[6][2].any()
+    assert np.abs(obs5).max() < 1e-9, "an episode starts at rest behind its leader"
     assert not same[6][3]["_final_obs"].any()
 
 

@@ -4,7 +4,7 @@ package's native extension ``secure_caev._native``): one seed gives the same epi
 environments, and the distribution is the trainer's ``[env]`` table.
 
 ``episodes`` (a dict, both environments' keyword) takes the episode fields of the trainer's
-``[env]`` table (docs/TRAINING.md): ``leaders`` (``us06``, ``udds``, ``hwfet``, ``constant``),
+``[env]`` table: ``leaders`` (``us06``, ``udds``, ``hwfet``, and here also ``constant``),
 ``time_offset_max``, ``p_nominal``, ``p_single_channel``, ``delta_a_max``, ``delta_i_max``,
 ``p_onset_zero``, ``onset_max``, ``p_ramp``, ``p_sine``, ``p_pulse``, ``p_attack_end`` and the
 learning-only ``shaping_*`` terms (unused here: the environments return the paper's reward);

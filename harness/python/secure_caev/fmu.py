@@ -65,12 +65,20 @@ class Instance:
         self._callbacks.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
         try:
             self.slave.instantiate(callbacks=self._callbacks, loggingOn=False)
-            self.slave.setDebugLogging(False, [])        # every category off ...
-            if self.log_categories:                      # ... then the chosen ones on
-                self.slave.setDebugLogging(True, list(self.log_categories))
+            self._set_categories()
         except Exception:
             shutil.rmtree(self._unzipdir, ignore_errors=True)
             raise
+
+    def _set_categories(self):
+        self.slave.setDebugLogging(False, [])        # every category off ...
+        if self.log_categories:                      # ... then the chosen ones on
+            self.slave.setDebugLogging(True, list(self.log_categories))
+
+    def reset(self):
+        """fmi2Reset (back to the state after instantiation), the log categories kept."""
+        self.slave.reset()
+        self._set_categories()
 
     def _log(self, _env, instance, status, category, message):
         text = (message or b"").decode("utf-8", "replace").replace("%%", "%")

@@ -80,8 +80,8 @@ class SecureCaevEnv(gymnasium.Env):
         :mod:`secure_caev.episodes`; its defaults: US06 from t = 0, steps of |Δa| ≤ 10 m/s² and
         |ΔI| ≤ 5 A, onsets on the agent grid up to 10 s, 10 % nominal, 30 % one channel) with
         the stream ``reset(seed=s)`` seeds with s; ``reset(options=…)`` forces one
-        (``delta_a``/``delta_i``/``onset`` steps, or a whole ``episode``); ``info["episode"]``
-        is it. Starts at t = 0 (the FMU state saved after initialization, restored by
+        (``delta_a``/``delta_i``/``onset`` steps, or a whole ``episode``); reset's
+        ``info["episode"]`` and ``env.episode`` are it. Starts at t = 0 (the FMU state saved after initialization, restored by
         fmi2SetFMUstate; a new leader or start re-initializes the FMU by fmi2Reset). Ends
         ``terminated`` on a collision (d ≤ 0) or a step the FMU cannot complete
         (``info["fmu_error"]``; step() then needs a reset()), ``truncated`` after
@@ -168,7 +168,7 @@ class SecureCaevEnv(gymnasium.Env):
         if self._state0 is not None:
             self.fmu.freeFMUstate(self._state0)
             self._state0, self._key = None, None
-            self.fmu.reset()
+            self._instance.reset()
         leader, offset = key
         values = {**self._values, LEADER: self._leaders.index(leader), OFFSET: self._base_offset + offset}
         self.fmu.setupExperiment(startTime=0.0)
@@ -259,8 +259,10 @@ class SecureCaevEnv(gymnasium.Env):
     def _info(self, raw, reward, u=None):
         d, min_margin, u_rl = self.fmu.getReal(self._vr_info)
         info = {"time": self._k * self.h, "e": raw[0], "r_v": raw[1], "d": d, "min_margin": min_margin,
-                "u_rl": u_rl, "episode": self.episode}
-        if reward is not None:
+                "u_rl": u_rl}
+        if reward is None:
+            info["episode"] = json.loads(self.episode_json)   # a copy: infos share no objects
+        else:
             info["paper_reward"] = reward
             info["action"] = u
         return info

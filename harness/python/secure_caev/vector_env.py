@@ -57,7 +57,7 @@ class SecureCaevVecEnv(VectorEnv):
                  reward_scale=REWARD_SCALE, obs_high=OBS_HIGH, start_values=None,
                  autoreset_mode="next_step", threads=0, defender=EXTERNAL, render_mode=None):
         if isinstance(autoreset_mode, AutoresetMode):
-            autoreset_mode = autoreset_mode.value
+            autoreset_mode = {m: name for name, m in MODES.items()}.get(autoreset_mode, autoreset_mode)
         if autoreset_mode not in MODES:
             raise ValueError(f"autoreset_mode {autoreset_mode!r}: allowed {', '.join(MODES)}")
         if fmu is None:

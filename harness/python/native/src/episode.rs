@@ -4,6 +4,7 @@
 //! (`SecureCaev-v0`) and the batched one both draw through [`Episodes`], so one seed gives the
 //! same episodes in both and in the trainer.
 
+use caev_core::leader::LeaderProfile;
 use caev_train::config::CaevEnvConfig;
 use caev_train::env::{draw_episode, EpisodeSpec};
 use caev_train::rng::Stream;
@@ -37,11 +38,16 @@ pub fn config(text: &str, steps: usize, sample_time: f64) -> Result<CaevEnvConfi
     let mut c: CaevEnvConfig = serde_json::from_value(value).map_err(|e| format!("episodes: {e}"))?;
     c.episode_steps = steps;
     c.sample_time = sample_time;
+    // The trainer's checks, but its leaders may also be the constant leader here (a start
+    // value of the FMU environment; its episodes start at 0 s, it has no cycle to start in).
+    let leaders = std::mem::replace(&mut c.leaders, vec!["us06".into()]);
     c.validate().map_err(|e| e.to_string())?;
+    c.leaders = leaders;
+    if c.leaders.is_empty() {
+        return Err("episodes.leaders: give at least one leader".into());
+    }
     for name in &c.leaders {
-        let ok = caev_core::leader::LeaderProfile::from_name(name)
-            .is_some_and(|l| l != caev_core::leader::LeaderProfile::External);
-        if !ok {
+        if !LeaderProfile::from_name(name).is_some_and(|l| l != LeaderProfile::External) {
             return Err(format!(
                 "episodes.leaders: `{name}` is not a built-in leader (us06, udds, hwfet, constant)"
             ));
@@ -116,7 +122,7 @@ pub fn forced(drawn: EpisodeSpec, options: &Value) -> Result<EpisodeSpec, String
 pub fn episode(v: &Value) -> Result<EpisodeSpec, String> {
     let s: EpisodeSpec =
         serde_json::from_value(v.clone()).map_err(|e| format!("reset(options=...): episode: {e}"))?;
-    if s.leader == caev_core::leader::LeaderProfile::External {
+    if s.leader == LeaderProfile::External {
         return Err("reset(options=...): episode.leader: `external` needs the caller's w_c, a_c".into());
     }
     if !(s.time_offset.is_finite() && s.time_offset >= 0.0) {

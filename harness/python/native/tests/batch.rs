@@ -96,8 +96,9 @@ fn next_step_autoreset_returns_the_first_observation_with_reward_zero() {
     assert_eq!(b.reset_now, vec![true, true]);
     for (s, f) in b.out.iter().zip(&first) {
         assert_eq!((s.paper_reward, s.terminated, s.truncated), (0.0, false, false));
-        // Every episode starts at rest behind the leader: e = r_v = 0.
-        assert_eq!((s.obs, f.obs), ([0.0, 0.0], [0.0, 0.0]));
+        // Every episode starts at rest behind the leader: e = r_v = 0 (to round-off of the
+        // leader's speed at a start inside its cycle).
+        assert!(s.obs.iter().chain(&f.obs).all(|x| x.abs() < 1e-9), "{:?} {:?}", s.obs, f.obs);
     }
     // The second episode of environment 0 is its stream's second draw.
     let mut e = Episodes::new(b.plant(0).episodes.config.clone(), 5);
@@ -115,7 +116,7 @@ fn same_step_autoreset_keeps_the_final_observation() {
         let (n, s) = (next[24][i], same[24][i]);
         assert!(n.4 && s.4);
         assert_eq!((n.2, n.3), (s.2, s.3));
-        assert_eq!((s.0, s.1), (0, 0));
+        assert!(f32::from_bits(s.0).abs() < 1e-9 && f32::from_bits(s.1).abs() < 1e-9);
     }
     let mut b = Batch::new(1, settings(2), rich(), Autoreset::SameStep, 1).unwrap();
     b.reset(Some(&[1]), None).unwrap();
@@ -124,7 +125,7 @@ fn same_step_autoreset_keeps_the_final_observation() {
     b.step(&[0.5]).unwrap();
     assert!(b.reset_now[0] && b.out[0].truncated);
     assert_ne!(b.final_obs[0], before);
-    assert_eq!(b.out[0].obs, [0.0, 0.0]);
+    assert!(b.out[0].obs.iter().all(|x| x.abs() < 1e-9));
 }
 
 #[test]
@@ -137,7 +138,7 @@ fn a_nominal_episode_with_u_zero_earns_the_full_reward() {
     for _ in 0..300 {
         b.step(&[0.0]).unwrap();
         total += b.out[0].paper_reward;
-        assert_eq!((b.out[0].e, b.out[0].r_v), (0.0, 0.0));
+        assert!(b.out[0].e.abs() < 1e-12 && b.out[0].r_v.abs() < 1e-12, "{:?}", b.out[0]);
     }
     assert_eq!(total, 3000.0);
     assert!(b.out[0].truncated && !b.out[0].terminated);
@@ -145,7 +146,9 @@ fn a_nominal_episode_with_u_zero_earns_the_full_reward() {
 
 #[test]
 fn bad_settings_and_options_are_named() {
-    let err = |r: Result<_, String>| r.err().unwrap();
+    fn err<T>(r: Result<T, String>) -> String {
+        r.err().unwrap()
+    }
     assert!(err(with_start_values(&[("cacc.hh".into(), 1.0)])).contains("`cacc.hh` is not a parameter"));
     assert!(err(with_start_values(&[("cacc.h".into(), -1.0)])).contains("cacc.h"));
     assert!(err(with_start_values(&[("defender.mode".into(), 0.0)])).contains("set by the environment"));
