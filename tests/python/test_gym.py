@@ -151,22 +151,29 @@ def test_same_seed_same_episode(env):
     assert a_info == b_info
     assert np.array_equal(a_obs, b_obs) and np.array_equal(a_rew, b_rew)
     c_obs, _, c_info = rollout(env, seed=8)
-    assert (c_info["delta_a"], c_info["onset"]) != (a_info["delta_a"], a_info["onset"])
+    assert c_info["episode"] != a_info["episode"]
 
 
-def test_attack_distribution_and_truncation(fmu_path, model_description):
+def test_episode_distribution_and_truncation(fmu_path, model_description):
+    """Episodes are the trainer's distribution (its defaults: steps of |Δa| <= 10 m/s2 and
+    |ΔI| <= 5 A on US06 from t = 0, onsets on the agent grid up to 10 s, about 10 % nominal);
+    a forced step attack; truncation after max_episode_steps."""
     require_external_input(fmu_path, model_description)
     env = SecureCaevEnv(fmu_path, max_episode_steps=5)
     try:
         _, info = env.reset(seed=0)
-        scenarios = [info] + [env.reset()[1] for _ in range(199)]
-        nominal = [s for s in scenarios if s["delta_a"] == s["delta_i"] == 0.0]
-        attacked = [s for s in scenarios if s not in nominal]
-        assert 0 < len(nominal) < 60, len(nominal)
-        assert all(-12 <= s["delta_a"] <= 12 and -30 <= s["delta_i"] <= 30 and 0 <= s["onset"] <= 30 for s in attacked)
-        # a forced scenario, and truncation after max_episode_steps
+        episodes = [info["episode"]] + [env.reset()[1]["episode"] for _ in range(199)]
+        nominal = [e for e in episodes if not e["attack"]["delta_a"] and not e["attack"]["delta_i"]]
+        assert 5 < len(nominal) < 45, len(nominal)
+        assert all(e["leader"] == "us06" and e["time_offset"] == 0.0 for e in episodes)
+        for e in episodes:
+            for ch, bound in (("delta_a", 10.0), ("delta_i", 5.0)):
+                for p in e["attack"][ch]:
+                    assert p["kind"] == "step" and abs(p["magnitude"]) <= bound and 0 <= p.get("onset", 0) <= 10.0
+                    assert abs(p.get("onset", 0) / 0.1 - round(p.get("onset", 0) / 0.1)) < 1e-9
         obs, info = env.reset(options={"delta_a": 10.0, "delta_i": -2.0, "onset": 0.0})
-        assert (info["delta_a"], info["delta_i"], info["onset"]) == (10.0, -2.0, 0.0)
+        assert info["episode"]["attack"] == {"delta_a": [{"kind": "step", "magnitude": 10.0, "onset": 0.0}],
+                                             "delta_i": [{"kind": "step", "magnitude": -2.0, "onset": 0.0}]}
         flags = [env.step(np.array([0.0], dtype=np.float32))[2:4] for _ in range(5)]
         assert flags == [(False, False)] * 4 + [(False, True)]
     finally:
@@ -222,11 +229,11 @@ def test_refused_settings_name_what_is_allowed(env, fmu_path):
         SecureCaevEnv(fmu_path, start_values={"cacc.h": -1.0})
     with pytest.raises(ScenarioError, match=r"external leader"):
         SecureCaevEnv(fmu_path, start_values={"leader.profile": "external"})
-    with pytest.raises(ValueError, match=r"unknown option\(s\) 'delta_A' \(allowed: delta_a, delta_i, onset\)"):
+    with pytest.raises(ValueError, match=r"unknown option 'delta_A' \(allowed: delta_a, delta_i, onset, episode\)"):
         env.reset(options={"delta_A": 3.0})
     with pytest.raises(ValueError, match=r"onset = -1 must be finite and >= 0"):
         env.reset(options={"onset": -1})
-    with pytest.raises(ValueError, match=r"delta_a = 'x' must be a number"):
+    with pytest.raises(ValueError, match=r'delta_a = "x" must be a number'):
         env.reset(options={"delta_a": "x"})
 
 
