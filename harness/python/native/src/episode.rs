@@ -129,5 +129,20 @@ pub fn episode(v: &Value) -> Result<EpisodeSpec, String> {
         return Err(format!("reset(options=...): episode.time_offset = {} must be >= 0", s.time_offset));
     }
     s.attack.validate().map_err(|e| format!("reset(options=...): episode: {e}"))?;
+    let a = &s.attack;
+    let others = [
+        ("delta_w", &a.delta_w),
+        ("delta_v", &a.delta_v),
+        ("delta_kp", &a.delta_kp),
+        ("delta_kd", &a.delta_kd),
+        ("delta_h", &a.delta_h),
+        ("loss", &a.loss),
+    ];
+    if let Some((name, _)) = others.iter().find(|(_, p)| !p.is_empty()) {
+        return Err(format!(
+            "reset(options=...): episode.attack.{name}: the environments drive the attack inputs \
+             delta_a and delta_i only (the trainer's episodes attack those two)"
+        ));
+    }
     Ok(s)
 }
