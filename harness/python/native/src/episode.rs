@@ -137,6 +137,7 @@ pub fn episode(v: &Value) -> Result<EpisodeSpec, String> {
         ("delta_kd", &a.delta_kd),
         ("delta_h", &a.delta_h),
         ("loss", &a.loss),
+        ("delay", &a.delay),
     ];
     if let Some((name, _)) = others.iter().find(|(_, p)| !p.is_empty()) {
         return Err(format!(
