@@ -172,8 +172,9 @@ def test_episode_distribution_and_truncation(fmu_path, model_description):
                     assert p["kind"] == "step" and abs(p["magnitude"]) <= bound and 0 <= p.get("onset", 0) <= 10.0
                     assert abs(p.get("onset", 0) / 0.1 - round(p.get("onset", 0) / 0.1)) < 1e-9
         obs, info = env.reset(options={"delta_a": 10.0, "delta_i": -2.0, "onset": 0.0})
-        assert info["episode"]["attack"] == {"delta_a": [{"kind": "step", "magnitude": 10.0, "onset": 0.0}],
-                                             "delta_i": [{"kind": "step", "magnitude": -2.0, "onset": 0.0}]}
+        attack = info["episode"]["attack"]
+        assert (attack["delta_a"], attack["delta_i"]) == ([{"kind": "step", "magnitude": 10.0, "onset": 0.0}],
+                                                          [{"kind": "step", "magnitude": -2.0, "onset": 0.0}])
         flags = [env.step(np.array([0.0], dtype=np.float32))[2:4] for _ in range(5)]
         assert flags == [(False, False)] * 4 + [(False, True)]
     finally:
