@@ -177,15 +177,12 @@ impl EpisodeStream {
     }
 }
 
+type Floats<'py> = Bound<'py, PyArray1<f64>>;
+
 /// Δa, ΔI of episode `spec` (JSON) at t = k·h for k = 0..n (the attack inputs of each
 /// communication step).
 #[pyfunction]
-fn attack_inputs<'py>(
-    py: Python<'py>,
-    spec: &str,
-    n: usize,
-    h: f64,
-) -> PyResult<(Bound<'py, PyArray1<f64>>, Bound<'py, PyArray1<f64>>)> {
+fn attack_inputs<'py>(py: Python<'py>, spec: &str, n: usize, h: f64) -> PyResult<(Floats<'py>, Floats<'py>)> {
     let s: EpisodeSpec = serde_json::from_str(spec).map_err(|e| err(format!("episode: {e}")))?;
     let (da, di): (Vec<f64>, Vec<f64>) = (0..n).map(|k| s.attack.value(k as f64 * h)).unzip();
     Ok((PyArray1::from_vec(py, da), PyArray1::from_vec(py, di)))

@@ -48,7 +48,10 @@ fn episodes_are_the_trainers_for_the_same_seed() {
     }
 }
 
-fn run(threads: usize, mode: Autoreset, n: usize, steps: usize) -> Vec<Vec<(u32, u32, u64, bool, bool)>> {
+/// Per step and environment: the observation's and reward's bits, terminated, truncated.
+type Row = (u32, u32, u64, bool, bool);
+
+fn run(threads: usize, mode: Autoreset, n: usize, steps: usize) -> Vec<Vec<Row>> {
     let mut b = Batch::new(n, settings(25), rich(), mode, threads).unwrap();
     let seeds: Vec<u64> = (0..n as u64).map(|i| 40 + i).collect();
     b.reset(Some(&seeds), None).unwrap();
