@@ -1,5 +1,5 @@
 """The episodes of the Python environments (``SecureCaev-v0`` over the FMU and the batched
-native one), drawn by the trainer's own code (``caev_train::env::draw_episode``, through the
+native one), drawn by the trainer's own code (``caev_train::episodes::draw_episode``, through the
 package's native extension ``secure_caev._native``): one seed gives the same episodes in both
 environments, and the distribution is the trainer's ``[env]`` table.
 

@@ -3,9 +3,9 @@
 //! over the communication points), ‖e_i‖₂ / ‖e_(i−1)‖₂ and min(d_i − d_r) (the FMU's running
 //! `min_margin`, which sees every internal step).
 
-use super::master::{self, Loaded, Options, Outcome};
 use super::system::instance;
 use super::{io, Result};
+use crate::ssp::master::{self, Loaded, Options, Outcome};
 use std::fmt::Write as _;
 use std::io::Write as _;
 use std::path::Path;
@@ -89,7 +89,7 @@ pub fn run(loaded: &Loaded, opts: &Options, csv_dir: Option<&Path>, every: usize
                 for v in &last[i] {
                     let _ = write!(line, ",{v}");
                 }
-                writeln!(w, "{line}").map_err(io(format!("{}: write", p.display())))?;
+                writeln!(w, "{line}").map_err(crate::ssp::io(format!("{}: write", p.display())))?;
             }
         }
         k += 1;

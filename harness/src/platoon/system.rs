@@ -5,12 +5,15 @@
 //! bindings (the attack as the start values of the inputs `attack.delta_a`, `attack.delta_i`:
 //! constant from t = 0, which is what a standard SSP can carry without a signal source).
 
-use super::ssp::{Binding, Component, Connection, Connector, Kind, System, Type, Value};
 use super::{PlatoonError, Result};
+use crate::modes;
+use crate::ssp::{self, Binding, Component, Connection, Connector, Kind, System, Type, Value};
 use caev_core::attack::Profile;
+use caev_core::inputs::{A_C, DELTA_A, DELTA_I, W_C};
 use caev_core::leader::LeaderProfile;
 use caev_core::scenario::Scenario;
-use caev_core::DefenderMode;
+use caev_core::{param, DefenderMode};
+use std::path::Path;
 
 /// Path of the FMU inside the package.
 pub const FMU_SOURCE: &str = "resources/SecureCaev.fmu";
@@ -47,16 +50,6 @@ pub fn instance(i: usize) -> String {
     format!("follower{i}")
 }
 
-/// The FMI code of a defender mode (`defender.mode`).
-pub fn defender_code(m: DefenderMode) -> Result<i64> {
-    match m.code() {
-        Some(c) => Ok(i64::from(c)),
-        None => Err(PlatoonError::Invalid(format!(
-            "defender `{m}` (an in-process policy) cannot be set through the FMU"
-        ))),
-    }
-}
-
 /// The constant (Δa, ΔI) of a scenario file's attack, which must be steps from t = 0 that
 /// never end: the only attacks a standard SSP binding can carry.
 pub fn constant_attack(sc: &Scenario, file: &str) -> Result<(f64, f64)> {
@@ -83,75 +76,34 @@ impl Platoon {
         if self.followers.is_empty() {
             return Err(PlatoonError::Invalid("a platoon needs at least one follower".to_string()));
         }
-        let cycle = match self.cycle.code() {
-            Some(c) if crate::modes::built_in(self.cycle) => i64::from(c),
+        let cycle = match modes::code(self.cycle) {
+            Ok(c) if modes::built_in(self.cycle) => i64::from(c),
             _ => {
                 return Err(PlatoonError::Invalid(format!(
                     "cycle `{}` (allowed: {})",
                     self.cycle,
-                    crate::modes::names(crate::modes::built_in)
+                    modes::names(modes::built_in)
                 )))
             }
         };
-        let external = i64::from(LeaderProfile::External.code().expect("external is a coded leader profile"));
+        let external = i64::from(modes::code(LeaderProfile::External)?);
         let mut components = Vec::new();
         let mut connections = Vec::new();
         for (k, f) in self.followers.iter().enumerate() {
             let i = k + 1;
-            let name = instance(i);
-            let mut connectors = vec![
-                Connector { name: "w".into(), kind: Kind::Output, ty: Some(Type::Real), line: 0 },
-                Connector { name: "a".into(), kind: Kind::Output, ty: Some(Type::Real), line: 0 },
-            ];
             let profile = if i == 1 { cycle } else { external };
-            let mut bindings = vec![
-                Binding { name: "leader.profile".into(), value: Value::Integer(profile), line: 0 },
-                Binding {
-                    name: "defender.mode".into(),
-                    value: Value::Integer(defender_code(f.defender)?),
-                    line: 0,
-                },
-            ];
-            for (n, v) in [("attack.delta_a", f.delta_a), ("attack.delta_i", f.delta_i)] {
-                if !v.is_finite() {
-                    return Err(PlatoonError::Invalid(format!("follower {i}: {n} = {v} must be finite")));
-                }
-                if v != 0.0 {
-                    bindings.push(Binding { name: n.into(), value: Value::Real(v), line: 0 });
-                }
-            }
-            for (n, v) in &f.params {
-                if bindings.iter().any(|b| &b.name == n) {
-                    return Err(PlatoonError::Invalid(format!(
-                        "follower {i}: `{n}` is set by the platoon itself (leader, defender, attack options)"
-                    )));
-                }
-                bindings.push(Binding { name: n.clone(), value: *v, line: 0 });
-            }
+            components.push(follower(i, f, profile)?);
             if i > 1 {
-                connectors.push(Connector {
-                    name: "leader.w_c".into(),
-                    kind: Kind::Input,
-                    ty: Some(Type::Real),
-                    line: 0,
-                });
-                connectors.push(Connector {
-                    name: "leader.a_c".into(),
-                    kind: Kind::Input,
-                    ty: Some(Type::Real),
-                    line: 0,
-                });
-                for (out, inp) in [("w", "leader.w_c"), ("a", "leader.a_c")] {
+                for (out, inp) in [("w", W_C), ("a", A_C)] {
                     connections.push(Connection {
                         start_element: instance(i - 1),
                         start_connector: out.into(),
-                        end_element: name.clone(),
+                        end_element: instance(i),
                         end_connector: inp.into(),
                         line: 0,
                     });
                 }
             }
-            components.push(Component { name, source: FMU_SOURCE.into(), connectors, bindings, line: 0 });
         }
         if !(self.step > 0.0 && self.step.is_finite() && self.stop_time.is_finite() && self.stop_time > 0.0) {
             return Err(PlatoonError::Invalid(format!(
@@ -166,7 +118,56 @@ impl Platoon {
             start_time: 0.0,
             stop_time: Some(self.stop_time),
             step_size: Some(self.step),
-            file: super::ssp::SSD_NAME.into(),
+            file: ssp::SSD_NAME.into(),
         })
     }
+
+    /// Write the platoon as an SSP package at `ssp_path`, with the FMU `fmu_path` inside.
+    pub fn write_package(&self, fmu_path: &Path, ssp_path: &Path) -> Result<()> {
+        Ok(ssp::write_package(ssp_path, &self.system()?, &[(FMU_SOURCE.to_string(), fmu_path)])?)
+    }
+}
+
+/// Follower `i` (1-based) as a component: its outputs `w`, `a`, the external-leader inputs
+/// (from follower 2 on), and its bindings (leader `profile`, defender, attack, parameters).
+fn follower(i: usize, f: &Follower, profile: i64) -> Result<Component> {
+    let mut connectors = vec![
+        Connector { name: "w".into(), kind: Kind::Output, ty: Some(Type::Real), line: 0 },
+        Connector { name: "a".into(), kind: Kind::Output, ty: Some(Type::Real), line: 0 },
+    ];
+    let mut bindings = vec![
+        Binding { name: param!(leader.profile).into(), value: Value::Integer(profile), line: 0 },
+        Binding {
+            name: param!(defender.mode).into(),
+            value: Value::Integer(i64::from(modes::code(f.defender)?)),
+            line: 0,
+        },
+    ];
+    for (n, v) in [(DELTA_A, f.delta_a), (DELTA_I, f.delta_i)] {
+        if !v.is_finite() {
+            return Err(PlatoonError::Invalid(format!("follower {i}: {n} = {v} must be finite")));
+        }
+        if v != 0.0 {
+            bindings.push(Binding { name: n.into(), value: Value::Real(v), line: 0 });
+        }
+    }
+    for (n, v) in &f.params {
+        if bindings.iter().any(|b| &b.name == n) {
+            return Err(PlatoonError::Invalid(format!(
+                "follower {i}: `{n}` is set by the platoon itself (leader, defender, attack options)"
+            )));
+        }
+        bindings.push(Binding { name: n.clone(), value: *v, line: 0 });
+    }
+    if i > 1 {
+        for input in [W_C, A_C] {
+            connectors.push(Connector {
+                name: input.into(),
+                kind: Kind::Input,
+                ty: Some(Type::Real),
+                line: 0,
+            });
+        }
+    }
+    Ok(Component { name: instance(i), source: FMU_SOURCE.into(), connectors, bindings, line: 0 })
 }

@@ -2,10 +2,12 @@
 //! charge, initial state, rates, and the observer's clamp.
 
 use super::ocp::{ocp_anode, ocp_cathode};
-use super::params::{CellParams, ElectrodeParams, FARADAY, GAS_CONSTANT, OBSERVER_THETA_CLAMP};
+use super::params::{
+    CellParams, ElectrodeParams, FARADAY, GAS_CONSTANT, OBSERVER_THETA_CLAMP, PARTICLE_STEP_MARGIN,
+};
 use super::particle::Particle;
 use super::rk4_map::{CellStep, Rk4Map};
-use crate::error::{ModelError, ParamError};
+use crate::error::{round_sig, sig4, ModelError, ParamError, Remedy, StiffnessError};
 
 /// One electrode: the particle plus the layer constants that turn the cell current into flux.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -106,15 +108,70 @@ impl Cell {
         Ok(cell)
     }
 
+    /// Check both particles' diffusion against RK4 with step `h` (SPEC §9): `h·|λ|max ≤ 2.7`.
+    /// The message names the diffusivity, its bound and, when one of at least `min_step`
+    /// exists, the longest stable step.
+    pub fn check_particles(&self, h: f64, min_step: f64) -> Result<(), StiffnessError> {
+        let p = &self.params;
+        let m = p.shells;
+        let electrodes = [
+            ("anode", &p.anode, "battery.anode.diffusivity", "battery.anode.radius"),
+            ("cathode", &p.cathode, "battery.cathode.diffusivity", "battery.cathode.radius"),
+        ];
+        for (which, e, diffusivity, radius) in electrodes {
+            let h_max = e.max_stable_step(m);
+            if h <= h_max {
+                continue;
+            }
+            let delta = e.radius / m as f64;
+            let rate = Particle::unit_max_decay_rate(m) * (e.diffusivity / delta / delta);
+            let detail = if h_max < min_step {
+                format!(
+                    "its fastest diffusion mode decays at {} 1/s, which needs h ≤ {} s, shorter \
+                     than any allowed internal step (≥ {min_step:?} s)",
+                    sig4(rate),
+                    sig4(h_max)
+                )
+            } else {
+                format!(
+                    "its fastest diffusion mode decays at {} 1/s: h·|λ|max = {} > {PARTICLE_STEP_MARGIN}",
+                    sig4(rate),
+                    sig4(h * rate)
+                )
+            };
+            let d_max = round_sig(e.max_stable_diffusivity(m, h), false);
+            let mut remedies = vec![Remedy::at_most(diffusivity, d_max, "m2/s")];
+            remedies.extend(Remedy::internal_step(h_max, min_step, f64::INFINITY));
+            return Err(StiffnessError {
+                subsystem: if which == "anode" {
+                    "anode particle's diffusion"
+                } else {
+                    "cathode particle's diffusion"
+                },
+                parameters: vec![
+                    (diffusivity, e.diffusivity, "m2/s"),
+                    (radius, e.radius, "m"),
+                    ("battery.shells", m as f64, ""),
+                ],
+                internal_step: h,
+                method: "RK4",
+                detail,
+                remedies,
+            });
+        }
+        Ok(())
+    }
+
     /// The RK4 step maps of both particles for step `dt`.
     pub fn step_map(&self, dt: f64) -> CellStep {
         CellStep { anode: self.anode.step_map(dt), cathode: self.cathode.step_map(dt) }
     }
 
     /// The largest internal step [s] explicit RK4 takes stably for this cell's particles
-    /// (2.7/|λ|max, a little inside RK4's real-axis limit 2.785).
+    /// (2.7/|λ|max, a little inside RK4's real-axis limit 2.785; never overflows).
     pub fn max_stable_step(&self) -> f64 {
-        2.7 / self.anode.particle.max_decay_rate().max(self.cathode.particle.max_decay_rate())
+        let m = self.params.shells;
+        self.params.anode.max_stable_step(m).min(self.params.cathode.max_stable_step(m))
     }
 
     /// Cathode stoichiometry on the lithium-inventory line through the initial state.

@@ -3,7 +3,7 @@
 
 use super::instance::Model;
 use super::link::LinkView;
-use super::state::{residual_vec, shells, CHARGE, PLANT_N, VEH};
+use super::state::{all_finite, residual_vec, shells, CHARGE, PLANT_N, VEH};
 use crate::error::ModelError;
 use crate::noise;
 use crate::vehicle::VehicleState;
@@ -122,20 +122,48 @@ signals! {
 
 impl Model {
     /// Outputs at the current time (solves the power loop if inputs changed since the step).
+    /// A non-finite output is an error naming it, never a value.
     pub fn outputs(&mut self) -> Result<Outputs, ModelError> {
         self.ensure_aux()?;
         let lv = self.link_view()?;
-        Ok(self.outputs_from_aux(&lv))
+        self.outputs_from_aux(&lv)
     }
 
-    fn outputs_from_aux(&self, lv: &LinkView) -> Outputs {
+    /// The outputs from the committed state and its algebraic values. Every output is a copy of
+    /// a checked value — a fast state, an algebraic value (both checked finite whenever they are
+    /// stored, SPEC §9.2), an input (finite), the held action, a flag — or one of the values
+    /// derived here and in the link's view, which are checked.
+    fn outputs_from_aux(&self, lv: &LinkView) -> Result<Outputs, ModelError> {
         let (sys, s) = (&self.sys, &self.s);
         let a = &s.aux;
         let x = VehicleState::from_slice(&s.x[VEH..VEH + 3]);
         let r = residual_vec(&s.x, &s.noise.held);
         let margin = x.d - sys.p.cacc.dr;
         let m = sys.m;
-        Outputs {
+        let soc = sys.cell.soc(shells(&s.x, m, PLANT_N));
+        let r_b = a.cell.v + s.noise.held[noise::VOLTAGE] + s.inputs.delta_v - a.v_hat;
+        let min_margin = s.metrics.min_margin.min(margin);
+        let derived =
+            [soc, r[0], r[1], r[2], r_b, min_margin, lv.w_rx, lv.a_rx, lv.r_link[0], lv.r_link[1], lv.r_u];
+        if !all_finite(&derived) {
+            let names = [
+                "soc",
+                "r_v_d",
+                "r_v_w",
+                "r_v",
+                "r_b",
+                "min_margin",
+                "w_c_rx",
+                "a_c_rx",
+                "r_link_w",
+                "r_link_a",
+                "r_u",
+            ];
+            if let Some((name, value)) = names.into_iter().zip(derived).find(|(_, v)| !v.is_finite()) {
+                return Err(ModelError::NonFiniteOutput { time: s.t, name, value });
+            }
+        }
+        Ok(Outputs {
             time: s.t,
             d: x.d,
             w: x.w,
@@ -160,16 +188,16 @@ impl Model {
             bms_limit: a.limit,
             cs_anode: a.cell.cs_n,
             cs_cathode: a.cell.cs_p,
-            soc: sys.cell.soc(shells(&s.x, m, PLANT_N)),
+            soc,
             r_v_d: r[0],
             r_v_w: r[1],
             r_v: r[2],
-            r_b: a.cell.v + s.noise.held[noise::VOLTAGE] + s.inputs.delta_v - a.v_hat,
+            r_b,
             v_hat: a.v_hat,
             charge: s.x[CHARGE],
             unsafe_gap: if margin < 0.0 { 1.0 } else { 0.0 },
             collision: if s.metrics.collision { 1.0 } else { 0.0 },
-            min_margin: s.metrics.min_margin.min(margin),
+            min_margin,
             delta_w: s.inputs.delta_w,
             delta_v: s.inputs.delta_v,
             w_c_rx: lv.w_rx,
@@ -178,6 +206,6 @@ impl Model {
             r_link_w: lv.r_link[0],
             r_link_a: lv.r_link[1],
             r_u: lv.r_u,
-        }
+        })
     }
 }

@@ -1,12 +1,12 @@
 //! Where the Python environments' episodes come from: the trainer's episode distribution
-//! ([`caev_train::env::draw_episode`] over a [`CaevEnvConfig`]), one seeded stream per
+//! ([`caev_train::episodes::draw_episode`] over a [`CaevEnvConfig`]), one seeded stream per
 //! environment, and the episodes a `reset(options=…)` forces. The FMU environment
 //! (`SecureCaev-v0`) and the batched one both draw through [`Episodes`], so one seed gives the
 //! same episodes in both and in the trainer.
 
 use caev_core::leader::LeaderProfile;
 use caev_train::config::CaevEnvConfig;
-use caev_train::env::{draw_episode, EpisodeSpec};
+use caev_train::episodes::{draw_episode, EpisodeSpec};
 use caev_train::rng::Stream;
 use serde_json::Value;
 
@@ -40,18 +40,16 @@ pub fn config(text: &str, steps: usize, sample_time: f64) -> Result<CaevEnvConfi
     c.sample_time = sample_time;
     // The trainer's checks, but its leaders may also be the constant leader here (a start
     // value of the FMU environment; its episodes start at 0 s, it has no cycle to start in).
-    let leaders = std::mem::replace(&mut c.leaders, vec!["us06".into()]);
+    let leaders = std::mem::replace(&mut c.leaders, vec![LeaderProfile::Us06]);
     c.validate().map_err(|e| e.to_string())?;
     c.leaders = leaders;
     if c.leaders.is_empty() {
         return Err("episodes.leaders: give at least one leader".into());
     }
-    for name in &c.leaders {
-        if !LeaderProfile::from_name(name).is_some_and(|l| l != LeaderProfile::External) {
-            return Err(format!(
-                "episodes.leaders: `{name}` is not a built-in leader (us06, udds, hwfet, constant)"
-            ));
-        }
+    if c.leaders.contains(&LeaderProfile::External) {
+        return Err(
+            "episodes.leaders: `external` is not a built-in leader (us06, udds, hwfet, constant)".into()
+        );
     }
     Ok(c)
 }

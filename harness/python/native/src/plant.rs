@@ -13,7 +13,7 @@ use crate::episode::Episodes;
 use caev_core::defender::paper_reward;
 use caev_core::leader::LeaderProfile;
 use caev_core::{DefenderMode, Inputs, Model, Outputs, Params, State};
-use caev_train::env::EpisodeSpec;
+use caev_train::episodes::EpisodeSpec;
 
 /// What every environment of a batch shares.
 #[derive(Debug, Clone)]

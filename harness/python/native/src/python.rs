@@ -9,7 +9,7 @@ use crate::params::with_start_values;
 use crate::plant::Settings;
 use caev_core::enumeration::Enumeration;
 use caev_core::DefenderMode;
-use caev_train::env::{CaevEnv, EpisodeSpec};
+use caev_train::episodes::{evaluation_specs, EpisodeSpec};
 use numpy::{PyArray1, PyArray2, PyArrayMethods, PyReadonlyArray1};
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
@@ -207,7 +207,7 @@ fn core_rate(py: Python<'_>, num_envs: usize, steps: usize, threads: usize) -> P
 /// the learned defender, the baseline and the oracle on).
 #[pyfunction]
 fn evaluation_episodes() -> PyResult<String> {
-    serde_json::to_string(&CaevEnv::evaluation_specs()).map_err(|e| err(e.to_string()))
+    serde_json::to_string(&evaluation_specs()).map_err(|e| err(e.to_string()))
 }
 
 /// The paper's reward of a spacing error e [m] (the core's).

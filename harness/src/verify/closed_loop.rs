@@ -3,24 +3,27 @@
 //! The traces come from `tests/reference/closed_loop.py` (the plant and residual generators
 //! written again from the spec in Python, integrated by an adaptive solver at tight tolerance);
 //! they use the FMI cross-check layout, so the FMU runs them exactly like the golden cases
-//! ([`crate::importer::master::simulate`]). The tolerance is the FMU's own time-integration error at its
+//! ([`super::master::simulate`]). The tolerance is the FMU's own time-integration error at its
 //! default internal step, measured by step halving (h, h/2, h/4: observed order and the
 //! Richardson estimate of the error at h), plus the reference's own error (its run at a looser
 //! tolerance, from `provenance.json`), times a safety factor; [`convergence`] writes it to
 //! `tolerance.json` next to the traces.
 
-use crate::crosscheck::Table;
+use super::crosscheck::Table;
+use super::golden::{case_dirs, Golden};
+use super::master::simulate;
+use super::reference::{json, Check, ReferenceError, Result, Source};
 use crate::error::At;
-use crate::importer::master::simulate;
 use crate::importer::Fmu;
-use crate::reference::{json, ReferenceError, Result};
-use crate::verify::{case_dirs, Golden};
+use caev_core::{param, Params};
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 use std::path::Path;
 
 /// The FMU's default internal RK4 step [s] (parameter `solver.internal_step`).
-pub const INTERNAL_STEP: f64 = 0.01;
+pub fn internal_step() -> f64 {
+    Params::default().solver.internal_step
+}
 /// Tolerance = SAFETY × (RK4 error at the default step + the reference's own error).
 pub const SAFETY: f64 = 2.0;
 
@@ -77,8 +80,8 @@ fn max_abs(a: &Table, b: &Table, name: &str) -> Result<f64> {
 
 fn run(fmu: &Fmu, g: &Golden, h: f64) -> Result<Table> {
     let mut start = g.start.clone();
-    start.retain(|(n, _)| n != "solver.internal_step");
-    start.push(("solver.internal_step".into(), h));
+    start.retain(|(n, _)| n != param!(solver.internal_step));
+    start.push((param!(solver.internal_step).into(), h));
     let signals: Vec<&str> = g.reference.names[1..].iter().map(String::as_str).collect();
     Ok(simulate(fmu, &start, &g.inputs, &g.opt, &signals)?)
 }
@@ -94,7 +97,7 @@ pub fn step_halving(fmu: &Fmu, dir: &Path) -> Result<LoopTolerances> {
     let g = Golden::load(dir)?;
     let prov = provenance(dir)?;
     let runs: Vec<Table> =
-        [1.0, 0.5, 0.25].iter().map(|f| run(fmu, &g, f * INTERNAL_STEP)).collect::<Result<_>>()?;
+        [1.0, 0.5, 0.25].iter().map(|f| run(fmu, &g, f * internal_step())).collect::<Result<_>>()?;
     let mut signals = BTreeMap::new();
     for name in &g.reference.names[1..] {
         let d1 = max_abs(&runs[0], &runs[1], name)?;
@@ -119,11 +122,12 @@ pub fn step_halving(fmu: &Fmu, dir: &Path) -> Result<LoopTolerances> {
     }
     Ok(LoopTolerances {
         how: format!(
-            "the FMU at internal steps h, h/2, h/4 (h = {INTERNAL_STEP} s); order p from the two differences; RK4 error at h \
-             = max|y(h) − y(h/2)|/(1 − 2^−p); tolerance = {SAFETY} × (that + the reference's own error)"
+            "the FMU at internal steps h, h/2, h/4 (h = {} s); order p from the two differences; RK4 error at h \
+             = max|y(h) − y(h/2)|/(1 − 2^−p); tolerance = {SAFETY} × (that + the reference's own error)",
+            internal_step()
         ),
         command: "caev verify --loop --convergence".into(),
-        internal_step: INTERNAL_STEP,
+        internal_step: internal_step(),
         safety_factor: SAFETY,
         signals,
     })
@@ -138,38 +142,9 @@ pub fn convergence(fmu: &Fmu, dir: &Path) -> Result<LoopTolerances> {
     Ok(t)
 }
 
-/// One signal of one case against the reference.
-#[derive(Debug, Clone)]
-pub struct LoopCheck {
-    pub case: String,
-    pub signal: String,
-    pub max_abs: f64,
-    pub tolerance: f64,
-}
-
-impl LoopCheck {
-    pub fn ok(&self) -> bool {
-        self.max_abs <= self.tolerance
-    }
-}
-
-impl std::fmt::Display for LoopCheck {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        write!(
-            f,
-            "{:<18} {:<10} max |FMU − reference| = {:.3e}, tolerance {:.3e}  {}",
-            self.case,
-            self.signal,
-            self.max_abs,
-            self.tolerance,
-            if self.ok() { "ok" } else { "FAIL" }
-        )
-    }
-}
-
 /// The FMU (with extra start values `extra`, e.g. a deliberately wrong parameter) against one
 /// case's reference under its stored tolerances.
-pub fn check_case(fmu: &Fmu, dir: &Path, extra: &[(String, f64)]) -> Result<Vec<LoopCheck>> {
+pub fn check_case(fmu: &Fmu, dir: &Path, extra: &[(String, f64)]) -> Result<Vec<Check>> {
     let mut g = Golden::load(dir)?;
     let tp = dir.join("tolerance.json");
     let text = std::fs::read_to_string(&tp)
@@ -177,7 +152,11 @@ pub fn check_case(fmu: &Fmu, dir: &Path, extra: &[(String, f64)]) -> Result<Vec<
     let tol: LoopTolerances = serde_json::from_str(&text).map_err(json(&tp, "not a tolerance file"))?;
     g.start.extend(extra.iter().cloned());
     // An internal step among the extras replaces the default one.
-    let h = extra.iter().rev().find(|(n, _)| n == "solver.internal_step").map_or(INTERNAL_STEP, |(_, v)| *v);
+    let h = extra
+        .iter()
+        .rev()
+        .find(|(n, _)| n == param!(solver.internal_step))
+        .map_or(internal_step(), |(_, v)| *v);
     let ours = run(fmu, &g, h)?;
     let case = dir.file_name().map(|n| n.to_string_lossy().to_string()).unwrap_or_default();
     let mut out = Vec::new();
@@ -186,9 +165,10 @@ pub fn check_case(fmu: &Fmu, dir: &Path, extra: &[(String, f64)]) -> Result<Vec<
             .signals
             .get(name)
             .ok_or_else(|| ReferenceError::Case(format!("{}: no tolerance for `{name}`", tp.display())))?;
-        out.push(LoopCheck {
+        out.push(Check {
+            source: Source::ClosedLoop,
             case: case.clone(),
-            signal: name.clone(),
+            quantity: name.clone(),
             max_abs: max_abs(&ours, &g.reference, name)?,
             tolerance: t.tolerance,
         });
@@ -216,7 +196,7 @@ pub fn verify_loop(fmu_path: &Path, root: &Path, study: bool) -> Result<bool> {
             }
         }
         let checks = check_case(&fmu, &dir, &[])?;
-        let case_ok = checks.iter().all(LoopCheck::ok);
+        let case_ok = checks.iter().all(Check::ok);
         for c in &checks {
             if !c.ok() || study {
                 println!("{c}");

@@ -7,6 +7,7 @@
 //!   of its range (10 % of |value| for a constant, 0.5 around zero), widened in time by a
 //!   20-sample min/max filter; a signal fails when more than 10 % of its samples leave the band.
 
+use caev_core::inputs::{DELTA_A, DELTA_I};
 use std::fmt;
 use std::path::Path;
 use thiserror::Error;
@@ -45,6 +46,27 @@ impl Table {
         for (c, v) in self.cols.iter_mut().zip(row) {
             c.push(*v);
         }
+    }
+
+    /// An input table of the two attack inputs (Δa, ΔI) from rows `[time, Δa, ΔI]` (linearly
+    /// interpolated by the master; a time given twice is a step).
+    pub fn attack_inputs(rows: &[[f64; 3]]) -> Table {
+        let mut t = Table::new(vec!["time".into(), DELTA_A.into(), DELTA_I.into()]);
+        for r in rows {
+            t.push(r);
+        }
+        t
+    }
+
+    /// The attack inputs `attack(t) = (Δa, ΔI)` sampled at t = k·dt, k = 0 … n.
+    pub fn sampled_attack(attack: impl Fn(f64) -> (f64, f64), dt: f64, n: usize) -> Table {
+        let mut t = Table::attack_inputs(&[]);
+        for k in 0..=n {
+            let time = k as f64 * dt;
+            let (da, di) = attack(time);
+            t.push(&[time, da, di]);
+        }
+        t
     }
 
     /// Read a cross-check CSV: a header of names with `time` first (double-quoted, the
@@ -426,6 +448,18 @@ mod tests {
         assert_eq!(o[0], 0.0);
         t.interpolate(9.0, &mut o);
         assert_eq!(o[0], 5.0);
+    }
+
+    #[test]
+    fn attack_input_tables() {
+        let t = Table::attack_inputs(&[[0.0, 1.0, -2.0], [5.0, 1.0, -2.0]]);
+        assert_eq!(t.names, ["time", "attack.delta_a", "attack.delta_i"]);
+        let mut o = [0.0; 2];
+        t.interpolate(2.5, &mut o);
+        assert_eq!(o, [1.0, -2.0]);
+        let s = Table::sampled_attack(|t| (t, -t * t), 0.5, 4);
+        assert_eq!(s.time(), [0.0, 0.5, 1.0, 1.5, 2.0]);
+        assert_eq!(s.column("attack.delta_i").unwrap(), [0.0, -0.25, -1.0, -2.25, -4.0]);
     }
 
     #[test]
