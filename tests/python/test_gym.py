@@ -7,6 +7,7 @@ The environment drives the FMU input `defender.u_rl` with the FMU's external `de
 An FMU without that input fails here with a clear message (it is not skipped).
 """
 
+import json
 import logging
 import warnings
 
@@ -295,3 +296,48 @@ def test_default_fmu_is_the_packaged_one(fmu_path):
         env.step(env.action_space.sample())
     finally:
         env.close()
+
+
+def test_earlier_episode_keywords_still_work(fmu_path, model_description):
+    """The keywords SecureCaev-v0 took before its episodes were the trainer's (delta_a_range,
+    delta_i_range, onset_range, p_nominal; through gymnasium.make as well) draw the same
+    episodes as the episodes fields they translate to, with a DeprecationWarning; the batched
+    environment takes them too; what the trainer's distribution cannot draw is refused."""
+    require_external_input(fmu_path, model_description)
+    legacy = {"delta_a_range": (-4.0, 4.0), "delta_i_range": (-2.0, 2.0), "onset_range": (0.0, 5.0),
+              "p_nominal": 0.2}
+    fields = {"delta_a_max": 4.0, "delta_i_max": 2.0, "onset_max": 5.0, "p_onset_zero": 0.0, "p_nominal": 0.2}
+
+    def draws(env, n=40):
+        try:
+            first = env.reset(seed=3)[1]["episode"]
+            return json.loads(env.unwrapped.episodes_json), [first] + [env.reset()[1]["episode"] for _ in range(n - 1)]
+        finally:
+            env.close()
+
+    with pytest.warns(DeprecationWarning, match=r"delta_a_range, delta_i_range, onset_range, p_nominal: the "
+                                                r"earlier spelling of episodes=\{'delta_a_max': 4.0"):
+        old = draws(gymnasium.make("SecureCaev-v0", fmu=fmu_path, max_episode_steps=5, **legacy))
+    new = draws(SecureCaevEnv(fmu_path, max_episode_steps=5, episodes=fields))
+    assert old == new
+    onsets = [p.get("onset", 0.0) for e in new[1] for ch in ("delta_a", "delta_i") for p in e["attack"][ch]]
+    assert onsets and all(0.0 < t <= 5.0 for t in onsets), onsets
+    with pytest.warns(DeprecationWarning, match=r"^p_nominal: the earlier spelling of episodes=\{'p_nominal': 1.0\}"):
+        vec = secure_caev.make_vec(2, fmu=fmu_path, max_episode_steps=5, p_nominal=1.0)
+    try:
+        assert json.loads(vec.episodes_json) == {"p_nominal": 1.0}
+        vec.reset(seed=0)
+        attacks = [vec.episode(i)["attack"] for i in range(2)]
+        assert all(not a["delta_a"] and not a["delta_i"] for a in attacks), attacks
+    finally:
+        vec.close()
+    with pytest.raises(ValueError, match=r"delta_a_range = \(-3, 5\): the episodes draw a magnitude ~ U\(0, m\) "
+                                         r"with a random sign, the range \(-m, m\); give a symmetric range or "
+                                         r"episodes=\{'delta_a_max': m\}"):
+        SecureCaevEnv(fmu_path, delta_a_range=(-3.0, 5.0))
+    with pytest.raises(ValueError, match=r"onset_range = \(1, 30\): the episodes draw onsets in \(0, onset_max\]"):
+        SecureCaevEnv(fmu_path, onset_range=(1.0, 30.0))
+    with pytest.raises(ValueError, match=r"delta_i_range = 5: must be a pair \(low, high\) of numbers"):
+        SecureCaevEnv(fmu_path, delta_i_range=5)
+    with pytest.raises(ValueError, match=r"episodes.p_nominal is also set by an earlier keyword"):
+        SecureCaevEnv(fmu_path, episodes={"p_nominal": 0.5}, p_nominal=0.1)

@@ -16,9 +16,15 @@ in its cycle adds to the ``leader.time_offset`` start value.
 (missing ones 0) on the drawn leader, or ``{"episode": {...}}`` a whole episode in the trainer's
 format, e.g. ``{"leader": "udds", "time_offset": 0, "attack": {"delta_a": [{"kind": "sine",
 "amplitude": 3, "frequency": 0.2}], "delta_i": []}}`` (profiles as in scenario files).
+
+The keywords ``SecureCaev-v0`` took before its episodes were the trainer's (``delta_a_range``,
+``delta_i_range``, ``onset_range``, ``p_nominal``) still work, with a ``DeprecationWarning``:
+:func:`legacy_episodes` says what each sets.
 """
 
 import json
+import math
+import warnings
 
 from secure_caev import _native
 
@@ -45,6 +51,58 @@ def episode_config(episodes, start_values, codes):
         cfg["leaders"] = [name]
     base_offset = float(values.get(OFFSET, 0.0))
     return json.dumps(cfg), values, base_offset
+
+
+# The earlier keywords of SecureCaev-v0 (and of the batched environment, for the same vocabulary).
+LEGACY = ("delta_a_range", "delta_i_range", "onset_range", "p_nominal")
+
+
+def _range(name, value):
+    try:
+        lo, hi = (float(x) for x in value)
+    except (TypeError, ValueError):
+        raise ValueError(f"{name} = {value!r}: must be a pair (low, high) of numbers") from None
+    if not (math.isfinite(lo) and math.isfinite(hi) and lo <= hi):
+        raise ValueError(f"{name} = ({lo:g}, {hi:g}): must be finite with low <= high")
+    return lo, hi
+
+
+def legacy_episodes(episodes, delta_a_range=None, delta_i_range=None, onset_range=None, p_nominal=None):
+    """``episodes`` (a dict or None) with the earlier keywords translated into its fields:
+    ``delta_a_range=(-m, m)`` is ``delta_a_max = m`` (the draw U(-m, m) is |Δa| ~ U(0, m) with a
+    random sign, the trainer's), ``delta_i_range=(-m, m)`` is ``delta_i_max = m``,
+    ``onset_range=(0, m)`` is ``onset_max = m`` with ``p_onset_zero = 0`` (onsets on the agent
+    grid in (0, m]; m = 0: every onset 0), ``p_nominal`` is itself. A range the trainer's
+    distribution cannot draw, or a field given both here and in ``episodes``, is refused."""
+    cfg = dict(episodes or {})
+    fields = {}
+    for name, value, field in (("delta_a_range", delta_a_range, "delta_a_max"),
+                               ("delta_i_range", delta_i_range, "delta_i_max")):
+        if value is not None:
+            lo, hi = _range(name, value)
+            if lo != -hi:
+                raise ValueError(f"{name} = ({lo:g}, {hi:g}): the episodes draw a magnitude ~ U(0, m) with a "
+                                 f"random sign, the range (-m, m); give a symmetric range or episodes="
+                                 f"{{'{field}': m}}")
+            fields[field] = hi
+    if onset_range is not None:
+        lo, hi = _range("onset_range", onset_range)
+        if lo != 0.0:
+            raise ValueError(f"onset_range = ({lo:g}, {hi:g}): the episodes draw onsets in (0, onset_max] "
+                             "(or 0); give a range (0, m) or episodes={'onset_max': m, 'p_onset_zero': p}")
+        fields.update(onset_max=hi, p_onset_zero=1.0 if hi == 0.0 else 0.0)
+    if p_nominal is not None:
+        fields["p_nominal"] = p_nominal
+    both = [k for k in fields if k in cfg]
+    if both:
+        raise ValueError(f"episodes.{both[0]} is also set by an earlier keyword ({', '.join(LEGACY)}); "
+                         "give it in episodes alone")
+    if fields:
+        given = [k for k, v in zip(LEGACY, (delta_a_range, delta_i_range, onset_range, p_nominal)) if v is not None]
+        warnings.warn(f"{', '.join(given)}: the earlier spelling of episodes={fields!r}; give that instead",
+                      DeprecationWarning, stacklevel=3)
+    cfg.update(fields)
+    return cfg
 
 
 def forced_options(options):

@@ -16,7 +16,8 @@ from fmpy import read_model_description
 from fmpy.fmi1 import FMICallException
 
 from secure_caev import _native
-from secure_caev.episodes import LEADER, OFFSET, OPTIONS, episode_config, forced_options, leader_names
+from secure_caev.episodes import (LEADER, OFFSET, OPTIONS, episode_config, forced_options, leader_names,
+                                  legacy_episodes)
 from secure_caev.fmu import Instance
 from secure_caev.model import Vocabulary
 from secure_caev.runs import checked_start_values, integer_codes
@@ -91,6 +92,8 @@ class SecureCaevEnv(gymnasium.Env):
         name or number; checked against the declared range); ``defender.mode`` is the
         environment's own and refused. ``log_categories``: the FMU's log categories to switch
         on (all off by default; messages go to the logger ``secure_caev.fmu``).
+        ``delta_a_range``, ``delta_i_range``, ``onset_range``, ``p_nominal``: the earlier
+        spelling of ``episodes`` fields (:func:`secure_caev.episodes.legacy_episodes`).
 
     The batched native environment (:mod:`secure_caev.vector_env`) returns the same numbers,
     bit for bit, for the same seeds and actions.
@@ -100,8 +103,10 @@ class SecureCaevEnv(gymnasium.Env):
 
     def __init__(self, fmu=None, max_episode_steps=300, comm_step=0.01, episodes=None,
                  reward_scale=REWARD_SCALE, obs_high=OBS_HIGH, start_values=None,
-                 log_categories=(), action_input=ACTION_INPUT):
+                 log_categories=(), action_input=ACTION_INPUT, delta_a_range=None, delta_i_range=None,
+                 onset_range=None, p_nominal=None):
         super().__init__()
+        episodes = legacy_episodes(episodes, delta_a_range, delta_i_range, onset_range, p_nominal)
         if fmu is None:
             from secure_caev.files import paths
 

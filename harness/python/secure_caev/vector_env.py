@@ -28,8 +28,10 @@ Options as ``SecureCaev-v0``'s: ``episodes`` (:mod:`secure_caev.episodes`), ``st
 environments or a list of one per environment. ``threads``: the pool's size (default: one per
 core). ``defender``: ``"external"`` (the agent's action is u_RL) or a built-in defender of the
 core (``"off"``, ``"baseline"``, ``"oracle"``, ``"ppo"``, ``"ppo_paper"``) that ignores the
-action, to score it on the same episodes. A step that the model cannot complete ends its episode ``terminated`` with
-``info["failed"]``; the next reset starts a new one.
+action, to score it on the same episodes. ``delta_a_range``, ``delta_i_range``, ``onset_range``,
+``p_nominal``: the earlier spelling of ``episodes`` fields, as ``SecureCaev-v0`` takes it. A step
+that the model cannot complete ends its episode ``terminated`` with ``info["failed"]``; the next
+reset starts a new one.
 """
 
 import json
@@ -41,7 +43,7 @@ from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
 from secure_caev import _native
-from secure_caev.episodes import episode_config
+from secure_caev.episodes import episode_config, legacy_episodes
 from secure_caev.gym_env import EXTERNAL, OBS_HIGH, REWARD_SCALE
 from secure_caev.model import Vocabulary
 from secure_caev.runs import checked_start_values, integer_codes
@@ -55,7 +57,9 @@ class SecureCaevVecEnv(VectorEnv):
 
     def __init__(self, num_envs, fmu=None, max_episode_steps=300, comm_step=0.01, episodes=None,
                  reward_scale=REWARD_SCALE, obs_high=OBS_HIGH, start_values=None,
-                 autoreset_mode="next_step", threads=0, defender=EXTERNAL, render_mode=None):
+                 autoreset_mode="next_step", threads=0, defender=EXTERNAL, render_mode=None,
+                 delta_a_range=None, delta_i_range=None, onset_range=None, p_nominal=None):
+        episodes = legacy_episodes(episodes, delta_a_range, delta_i_range, onset_range, p_nominal)
         if isinstance(autoreset_mode, AutoresetMode):
             autoreset_mode = {m: name for name, m in MODES.items()}.get(autoreset_mode, autoreset_mode)
         if autoreset_mode not in MODES:
