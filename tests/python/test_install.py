@@ -72,7 +72,9 @@ def test_readme_example_runs_from_an_empty_directory_in_a_fresh_venv(fmu_path, t
     assert len(lines) == 2, "the example prints two lines (no FMU log on stdout)"
     assert list(empty.iterdir()) == [], "the example wrote into the working directory"
     wheel = next((venv / "lib").glob("python3*/site-packages/secure_caev-*.dist-info/WHEEL")).read_text()
-    assert "Root-Is-Purelib: false" in wheel and "Tag: py3-none-linux_x86_64" in wheel, wheel
+    # Platform-specific (the FMU) and built for this CPython (the native extension).
+    tag = f"cp{sys.version_info.major}{sys.version_info.minor}"
+    assert "Root-Is-Purelib: false" in wheel and f"Tag: {tag}-{tag}-linux_x86_64" in wheel, wheel
 
 
 def files_under(base, globs):

@@ -61,7 +61,7 @@ def test_the_sweep_takes_its_defenders_from_the_fmu_and_keeps_to_the_declared_ra
 
 def test_the_environment_refuses_attack_ranges_outside_the_declared_ones(fmu_path, monkeypatch):
     pytest.importorskip("gymnasium")
-    from secure_caev import gym_env
+    from secure_caev import gym_env, vector_env
 
     class Narrow(Vocabulary):
         def __init__(self, md):
@@ -70,8 +70,16 @@ def test_the_environment_refuses_attack_ranges_outside_the_declared_ones(fmu_pat
             self.inputs[v.name] = dataclasses.replace(v, min=-5.0, max=5.0)
 
     monkeypatch.setattr(gym_env, "Vocabulary", Narrow)
-    with pytest.raises(ValueError, match=r"attack range \[-12, 12\] of attack.delta_a is outside .*\[-5, 5\]"):
+    monkeypatch.setattr(vector_env, "Vocabulary", Narrow)
+    message = (r"episodes.delta_a_max = 10: the attack range \[-10, 10\] of attack.delta_a is outside the FMU's "
+               r"declared range \[-5, 5\]")
+    with pytest.raises(ValueError, match=message):
         gym_env.SecureCaevEnv(fmu=fmu_path)
+    with pytest.raises(ValueError, match=message):
+        vector_env.SecureCaevVecEnv(2, fmu=fmu_path)
+    for env in (gym_env.SecureCaevEnv(fmu=fmu_path, episodes={"delta_a_max": 5.0}),
+                vector_env.SecureCaevVecEnv(2, fmu=fmu_path, episodes={"delta_a_max": 5.0})):
+        env.close()
 
 
 def test_attack_profiles_add_up():

@@ -53,6 +53,19 @@ def episode_config(episodes, start_values, codes):
     return json.dumps(cfg), values, base_offset
 
 
+def check_attack_ranges(distribution, vocab):
+    """The episodes' attack values within the FMU's declared ranges of its attack inputs: a
+    channel's drawn profile (step, ramp, sine or pulse of magnitude m) stays within ±m, m up
+    to ``delta_a_max`` or ``delta_i_max`` of ``distribution`` (the JSON of the fields in use,
+    the native stream's ``distribution``)."""
+    c = json.loads(distribution)
+    for field, name in (("delta_a_max", "attack.delta_a"), ("delta_i_max", "attack.delta_i")):
+        m, var = float(c[field]), vocab.inputs[name]
+        if not (var.in_range(-m) and var.in_range(m)):
+            raise ValueError(f"episodes.{field} = {m:g}: the attack range [{-m:g}, {m:g}] of {name} is outside "
+                             f"the FMU's declared range {var.range_text()}")
+
+
 # The earlier keywords of SecureCaev-v0 (and of the batched environment, for the same vocabulary).
 LEGACY = ("delta_a_range", "delta_i_range", "onset_range", "p_nominal")
 

@@ -16,8 +16,8 @@ from fmpy import read_model_description
 from fmpy.fmi1 import FMICallException
 
 from secure_caev import _native
-from secure_caev.episodes import (LEADER, OFFSET, OPTIONS, episode_config, forced_options, leader_names,
-                                  legacy_episodes)
+from secure_caev.episodes import (LEADER, OFFSET, OPTIONS, check_attack_ranges, episode_config, forced_options,
+                                  leader_names, legacy_episodes)
 from secure_caev.fmu import Instance
 from secure_caev.model import Vocabulary
 from secure_caev.runs import checked_start_values, integer_codes
@@ -134,6 +134,7 @@ class SecureCaevEnv(gymnasium.Env):
         self.episodes_json, self._values, self._base_offset = episode_config(episodes, start_values, codes)
         self._leaders = leader_names(codes)
         self._stream = _native.EpisodeStream(self.episodes_json, max_episode_steps, self.sample_time, 0)
+        check_attack_ranges(self._stream.distribution, vocab)
         self._seeded = False
         self.reward_scale = float(reward_scale)
         self._vocab = vocab

@@ -43,7 +43,7 @@ from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
 from secure_caev import _native
-from secure_caev.episodes import episode_config, legacy_episodes
+from secure_caev.episodes import check_attack_ranges, episode_config, legacy_episodes
 from secure_caev.gym_env import EXTERNAL, OBS_HIGH, REWARD_SCALE
 from secure_caev.model import Vocabulary
 from secure_caev.runs import checked_start_values, integer_codes
@@ -79,6 +79,7 @@ class SecureCaevVecEnv(VectorEnv):
         self._plant = _native.VecPlant(int(num_envs), [(k, float(v)) for k, v in values.items()], text,
                                        int(max_episode_steps), float(comm_step), float(reward_scale),
                                        (float(high[0]), float(high[1])), autoreset_mode, int(threads), defender)
+        check_attack_ranges(self._plant.distribution, vocab)
         self.num_envs = int(num_envs)
         self.reward_scale = float(reward_scale)
         self.max_episode_steps = int(max_episode_steps)

@@ -75,6 +75,11 @@ impl VecPlant {
     fn threads(&self) -> usize {
         self.batch.threads()
     }
+    /// The episode distribution in use (JSON of the trainer's `[env]` fields, defaults filled in).
+    #[getter]
+    fn distribution(&self) -> PyResult<String> {
+        serde_json::to_string(&self.batch.plant(0).episodes.config).map_err(|e| err(e.to_string()))
+    }
 
     /// Reset all environments; `seeds` one per environment (or none), `options` a JSON list
     /// of one options object per environment (or none). Returns the arrays of `step`.
@@ -167,6 +172,11 @@ impl EpisodeStream {
     }
     fn seed(&mut self, seed: u64) {
         self.episodes.seed(seed);
+    }
+    /// The episode distribution in use (JSON of the trainer's `[env]` fields, defaults filled in).
+    #[getter]
+    fn distribution(&self) -> PyResult<String> {
+        serde_json::to_string(&self.episodes.config).map_err(|e| err(e.to_string()))
     }
     /// The next episode (JSON), with what `options` (JSON object, or none) forces.
     #[pyo3(signature = (options=None))]
