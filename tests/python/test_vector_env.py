@@ -193,6 +193,12 @@ def test_refused_settings_name_what_is_allowed(fmu_path):
         SecureCaevVecEnv(2, fmu=fmu_path, autoreset_mode="sometimes")
     with pytest.raises(ValueError, match=r"disagree"):
         SecureCaevVecEnv(2, fmu=fmu_path, start_values={"leader.profile": "udds"}, episodes={"leaders": ["us06"]})
+    # The trainer's plant-model mismatch, noise and further channels are refused, never ignored.
+    for field in ("mismatch", "noise_max", "p_extra_surface"):
+        with pytest.raises(ValueError, match=rf"episodes.{field} = 0.1: the environments run the exact model"):
+            SecureCaevVecEnv(2, fmu=fmu_path, episodes={field: 0.1})
+    with pytest.raises(ValueError, match=r"episode: speed = 3, noise = 0.*exact model"):
+        v.reset(options={"episode": {"leader": "us06", "time_offset": 0, "speed": 3.0, "attack": {}}})
     with pytest.raises(ValueError, match=r"num_envs must be >= 1"):
         SecureCaevVecEnv(0, fmu=fmu_path)
     v.close()

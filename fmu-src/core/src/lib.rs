@@ -24,6 +24,7 @@ pub mod link;
 pub mod metrics;
 pub mod model;
 pub mod noise;
+pub mod nominal;
 pub mod parameters;
 pub mod policy;
 pub mod residual;

@@ -30,6 +30,7 @@ use crate::link::LinkParams;
 use crate::metrics::Metrics;
 use crate::model::{stiffness, Model, Outputs, Params, SolverParams, MAX_WORK_PER_CALL, MIN_INTERNAL_STEP};
 use crate::noise::NoiseParams;
+use crate::nominal::NominalParams;
 use crate::residual::ResidualParams;
 use crate::vehicle::VehicleParams;
 use crate::Defender;
@@ -59,6 +60,8 @@ pub struct Scenario {
     pub noise: NoiseParams,
     /// The V2V link (packet slots, fallback, delay bound, coordinated attacker).
     pub link: LinkParams,
+    /// The defender's model of the plant (defaults: the plant's default values).
+    pub nominal: NominalParams,
     pub attack: Attack,
 }
 
@@ -79,6 +82,7 @@ impl Default for Scenario {
             solver: p.solver,
             noise: p.noise,
             link: p.link,
+            nominal: p.nominal,
             attack: Attack::default(),
         }
     }
@@ -131,6 +135,7 @@ impl Scenario {
             solver: self.solver,
             noise: self.noise,
             link: self.link,
+            nominal: self.nominal,
         }
     }
 

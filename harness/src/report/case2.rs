@@ -61,8 +61,8 @@ pub fn section(
            uncancelled — the one-sample delay of a residual-based defender, or the oracle's zero-order hold of V — puts d below \
            d_r at once, which is why the paper's criterion gives 0 for the residual-based baseline and the recommended PPO policy \
            there (both exactly 0 without an attack, one sample late with one). The paper-faithful PPO policy (memoryless on \
-           [e, r_v]) brakes at t = 0 and then holds a small negative bias without an attack, so it builds its own margin at the \
-           start; it acts without an attack. Where the ego does not stop during the attack (cruise, cycle + 5 m/s) the time-headway \
+           [e, r_v]) acts at t = 0 without an attack: π(0, 0) is not 0 (it accelerates at the first sample, then brakes), so it \
+           leaves d = d_r on its own. Where the ego does not stop during the attack (cruise, cycle + 5 m/s) the time-headway \
            part of the gap absorbs what the saturated action leaves, so the thresholds reach the closed form Δa* = a_max + k_p·h·w_min; \
            the no-collision criterion tolerates the overshoot beyond the bound.\n\n";
     writeln!(

@@ -1,6 +1,7 @@
-//! The report's generalisation section: 600-s runs with attacks and leaders the learned
-//! policies never trained or were validated on, each defender's metrics and regret to the
-//! oracle.
+//! The report's generalisation section: whole 600-s runs on leaders and attacks of the
+//! training distribution's families (the training episodes are 30-s windows at random points
+//! of the cycles; the held-out test set is the defenders' study), each defender's metrics and
+//! regret to the oracle.
 
 use super::traces::{metrics, trace, RunMetrics};
 use super::{Result, Stages};

@@ -107,10 +107,10 @@ fn study(
         Study::Case1 => case1::section(fmu, out, defenders, stages)?,
         Study::Case2 => case2::section(fmu_path, fmu, out, defenders, stages)?,
         Study::Generalisation => {
-            let mut md =
-                String::from("## Generalisation: attacks and leaders the PPO policy never trained on\n\n");
-            md += "These 600-s runs are not in any training or validation set (those are 30-s windows at random points of the \
-                   cycles); regret is the paper reward's shortfall from the oracle on the same run (0 = as good as the oracle).\n\n";
+            let mut md = String::from("## Generalisation: whole 600-s runs\n\n");
+            md += "UDDS, HWFET and sine attacks are in the training distribution; these whole 600-s runs are not in any training \
+                   or validation set (those are 30-s windows at random points of the cycles); the held-out test set is \
+                   docs/results/defenders/report.md. Regret is the paper reward's shortfall from the oracle on the same run (0 = as good as the oracle).\n\n";
             md += &generalisation::table(fmu, defenders, stages)?;
             md + "\n"
         }

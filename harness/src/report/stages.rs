@@ -12,7 +12,7 @@ pub enum Study {
     Case1,
     /// Paper Case 2: the attack limits in every setting, Case 1 at speed, the grid figures.
     Case2,
-    /// 600-s runs with attacks and leaders the policies never trained on.
+    /// Whole 600-s runs on leaders and attacks of the training distribution's families.
     Generalisation,
     /// Measurement noise: residuals, Case 1 and the Case-2 thresholds at three levels.
     Robustness,

@@ -48,6 +48,19 @@ pub struct TrainArgs {
     /// No progress bar.
     #[arg(long)]
     pub quiet: bool,
+    /// The defenders' study: train every seed of --seeds (reusing a seed folder of --out
+    /// trained with the same configuration), choose checkpoint and seed on the validation
+    /// set, and score every defender and ablation on the held-out test set (tables in --out;
+    /// --policy-out receives the selected seed's policy).
+    #[arg(long)]
+    pub study: bool,
+    /// Seeds of the study (comma-separated).
+    #[arg(long, default_value = "1,2,3,4,5")]
+    pub seeds: String,
+    /// Write the first N episodes of the study's held-out test set as the FMU runs them (start
+    /// values and the attack inputs per agent sample) to `--out`/fmu_episodes.json, and exit.
+    #[arg(long, value_name = "N")]
+    pub fmu_episodes: Option<usize>,
 }
 
 /// Resolve the configuration from the arguments.
@@ -116,6 +129,15 @@ pub fn run(args: &TrainArgs) -> Result<()> {
     }
 
     let cfg = resolve_config(args)?;
+    if let Some(n) = args.fmu_episodes {
+        let path = args.out.join("fmu_episodes.json");
+        write_json(&path, &crate::study::fmu_episodes::document(&cfg, n)?)?;
+        println!("wrote {}", path.display());
+        return Ok(());
+    }
+    if args.study {
+        return crate::study::run(args, &cfg);
+    }
     write_text(
         &args.out.join("config.toml"),
         &toml::to_string(&cfg).context("serialising the configuration")?,
@@ -139,7 +161,7 @@ pub fn run(args: &TrainArgs) -> Result<()> {
     Ok(())
 }
 
-fn progress_bar(total: usize, quiet: bool) -> ProgressBar {
+pub(crate) fn progress_bar(total: usize, quiet: bool) -> ProgressBar {
     let pb = ProgressBar::with_draw_target(
         Some(total as u64),
         if quiet { ProgressDrawTarget::hidden() } else { ProgressDrawTarget::stderr() },
@@ -191,16 +213,16 @@ fn mean_std(v: &[f64]) -> (f64, f64) {
     (m, (v.iter().map(|x| (x - m).powi(2)).sum::<f64>() / n).sqrt())
 }
 
-fn write_text(path: &Path, text: &str) -> Result<()> {
+pub(crate) fn write_text(path: &Path, text: &str) -> Result<()> {
     std::fs::write(path, text).with_context(|| format!("cannot write {}", path.display()))
 }
 
-fn write_json(path: &Path, v: &Value) -> Result<()> {
+pub(crate) fn write_json(path: &Path, v: &Value) -> Result<()> {
     write_text(path, &(serde_json::to_string_pretty(v)? + "\n"))
 }
 
 /// `<stem>.csv` (episode, total_steps, length, reward, moving average 50) and `<stem>.png`.
-fn write_curve(dir: &Path, stem: &str, title: &str, eps: &[EpisodeRecord]) -> Result<()> {
+pub(crate) fn write_curve(dir: &Path, stem: &str, title: &str, eps: &[EpisodeRecord]) -> Result<()> {
     let rewards: Vec<f64> = eps.iter().map(|e| e.reward).collect();
     let ma = moving_average(&rewards, 50);
     let path = dir.join(format!("{stem}.csv"));

@@ -18,13 +18,11 @@
 //!   some episodes attack one channel only and some are nominal.
 
 pub use crate::config::{CaevEnvConfig, StructureSpec};
-use crate::episodes::{EpisodeSpec, Source};
+use crate::episodes::{self, reward, EpisodeSpec, Source};
 use crate::ppo::{Env, StepResult};
 use crate::rng::Stream;
-use caev_core::defender::paper_reward;
-use caev_core::leader::LeaderProfile as Leader;
-use caev_core::policy::{compose, Base, Structure};
-use caev_core::{Defender, DefenderMode, Inputs, Model, Observation, Params};
+use caev_core::policy::{compose, quiet_action, Base, Structure};
+use caev_core::{Defender, DefenderMode, Model, Observation, Params};
 use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::Arc;
 
@@ -55,6 +53,9 @@ impl Defender for SharedAction {
         let net = f64::from_bits(self.net.load(Ordering::Relaxed));
         compose(self.structure, self.base, self.gate, o, net, self.a_min, self.a_max)
     }
+    fn quiet_action(&self, o: &Observation) -> Option<f64> {
+        Some(quiet_action(self.structure, o))
+    }
 }
 
 /// The CAEV environment. With `builtin = Some(mode)` the core's own defender acts and the
@@ -67,7 +68,7 @@ pub struct CaevEnv {
     action: Arc<SharedAction>,
     builtin: Option<DefenderMode>,
     model: Option<Model>,
-    model_key: Option<(Leader, u64)>,
+    model_key: Option<String>,
     initial: Option<caev_core::State>,
     source: Source,
     pub spec: EpisodeSpec,
@@ -156,10 +157,21 @@ impl CaevEnv {
         self.source.next(&self.cfg)
     }
 
-    fn build_model(&mut self, leader: Leader, time_offset: f64) -> Result<(), String> {
-        let mut p = self.params;
-        p.leader.profile = leader;
-        p.leader.time_offset = time_offset;
+    /// What identifies the model an episode needs (all but the attack, which is an input).
+    fn model_key(spec: &EpisodeSpec) -> String {
+        format!(
+            "{:?}|{}|{}|{:?}|{}|{}",
+            spec.leader,
+            spec.time_offset.to_bits(),
+            spec.speed.to_bits(),
+            spec.plant,
+            spec.noise.to_bits(),
+            spec.noise_seed
+        )
+    }
+
+    fn build_model(&mut self, spec: &EpisodeSpec) -> Result<(), String> {
+        let mut p = episodes::params_for(&self.params, spec, self.cfg.threshold);
         let model = match self.builtin {
             Some(mode) => {
                 p.defender.mode = mode;
@@ -173,7 +185,7 @@ impl CaevEnv {
         .map_err(|e| e.to_string())?;
         self.initial = Some(model.snapshot());
         self.model = Some(model);
-        self.model_key = Some((leader, time_offset.to_bits()));
+        self.model_key = Some(Self::model_key(spec));
         Ok(())
     }
 
@@ -243,9 +255,10 @@ impl Env for CaevEnv {
         self.action_variation = 0.0;
         self.action_effort = 0.0;
         self.peak_current = 0.0;
-        let key = (self.spec.leader, self.spec.time_offset.to_bits());
-        let ok = if self.model.is_none() || self.model_key != Some(key) {
-            self.build_model(self.spec.leader, self.spec.time_offset)
+        let key = Self::model_key(&self.spec);
+        let ok = if self.model.is_none() || self.model_key.as_ref() != Some(&key) {
+            let spec = self.spec.clone();
+            self.build_model(&spec)
         } else {
             Ok(())
         };
@@ -272,7 +285,7 @@ impl Env for CaevEnv {
         let truncated = self.step >= self.cfg.episode_steps;
         let Some(model) = self.model.as_mut() else {
             return StepResult {
-                reward: paper_reward(f64::INFINITY),
+                reward: reward::paper(f64::INFINITY),
                 shaping: 0.0,
                 terminated: true,
                 truncated: false,
@@ -280,12 +293,12 @@ impl Env for CaevEnv {
         };
         let t0 = model.start_time();
         let t = t0 + k as f64 * ts;
-        let (da, di) = self.spec.attack.value(t - t0);
+        let inputs = self.spec.attack.inputs(t - t0);
         // r_v at this sample becomes the next sample's r_v_prev.
         let r_now = model.outputs().map(|o| o.r_v).unwrap_or(0.0);
         self.action.set(action);
         let r = model
-            .set_inputs(Inputs::attack(da, di))
+            .set_inputs(inputs)
             .and_then(|_| model.advance_to(t0 + (k + 1) as f64 * ts))
             .map_err(|e| e.to_string())
             .and_then(|_| model.outputs().map_err(|e| e.to_string()));
@@ -299,12 +312,8 @@ impl Env for CaevEnv {
                 self.action_effort += u.abs();
                 self.peak_current = self.peak_current.max(o.current.abs());
                 let (e, margin) = self.observe(&o, obs);
-                let c = &self.cfg;
-                let shaping = -c.shaping_u2 * u * u
-                    - c.shaping_du2 * du * du
-                    - c.shaping_e2 * e * e
-                    - c.shaping_margin2 * margin.min(0.0).powi(2);
-                StepResult { reward: paper_reward(e), shaping, terminated: false, truncated }
+                let shaping = reward::shaping(&self.cfg, e, margin, u, du);
+                StepResult { reward: reward::paper(e), shaping, terminated: false, truncated }
             }
             Err(e) => {
                 // The model stopped (e.g. a particle surface reached its stoichiometry limit):
@@ -314,7 +323,7 @@ impl Env for CaevEnv {
                 self.last_error = Some(e);
                 let remaining = (self.cfg.episode_steps - k) as f64;
                 StepResult {
-                    reward: remaining * paper_reward(f64::INFINITY),
+                    reward: remaining * reward::paper(f64::INFINITY),
                     shaping: 0.0,
                     terminated: true,
                     truncated: false,
@@ -329,7 +338,9 @@ mod tests {
     use super::*;
     use crate::rng::StreamId;
     use caev_core::attack::{Attack, Profile};
+    use caev_core::leader::LeaderProfile as Leader;
     use caev_core::policy::Policy;
+    use caev_core::Inputs;
 
     /// The agent's action really reaches the model as u_RL: a constant u_RL = c applied with no
     /// attack drives the residual like an attack of +c (SPEC §6: DC gain 1).
@@ -426,7 +437,12 @@ mod tests {
         let (_, policy) = crate::export::policy_text(&doc).expect("valid");
         let mut attack = Attack::steps(6.0, -8.0, 1.0);
         attack.delta_a.push(Profile::Ramp { slope: 0.5, onset: 5.0, end: Some(15.0), limit: Some(4.0) });
-        let spec = EpisodeSpec { leader: Leader::Us06, time_offset: 20.0, attack: attack.clone() };
+        let spec = EpisodeSpec {
+            time_offset: 20.0,
+            attack: attack.clone(),
+            ..EpisodeSpec::steps(0.0, 0.0, 0.0, 0.0)
+        };
+        assert_eq!(spec.leader, Leader::Us06);
         let mut env = CaevEnv::fixed(cfg.clone(), Params::default(), vec![spec], None);
         let mut env_u = Vec::new();
         let n = env.obs_dim();

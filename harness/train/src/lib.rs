@@ -9,10 +9,12 @@
 //! - [`mlp`]: the networks; [`ppo`]: the algorithm (CleanRL / SB3 semantics), over the
 //!   [`agent`], its [`loss`], the [`adam`] optimiser and the observation normaliser
 //!   ([`normalize`]);
-//! - [`env`](mod@env): the CAEV environment, its [`episodes`]; [`pendulum`]: Pendulum-v1;
+//! - [`env`](mod@env): the CAEV environment, its [`episodes`] (drawing, the validation and
+//!   test sets, the reward and the metrics); [`pendulum`]: Pendulum-v1;
 //! - [`config`]: hyperparameters (TOML/JSON, documented defaults, presets);
 //! - [`export`]: the `caev-ppo-policy` file the core embeds; [`defender`]: training the CAEV
-//!   defender end to end; [`cli`]: `caev train`.
+//!   defender end to end; [`study`]: the defenders' study (`caev train --study`: seeds,
+//!   ablations, the held-out test set); [`cli`]: `caev train`.
 
 pub mod adam;
 pub mod agent;
@@ -29,6 +31,7 @@ pub mod pendulum;
 pub mod plot;
 pub mod ppo;
 pub mod rng;
+pub mod study;
 
 pub use cli::{run as cli_main, TrainArgs};
 pub use config::{PpoConfig, TrainConfig};

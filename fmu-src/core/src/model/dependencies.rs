@@ -133,8 +133,23 @@ pub fn initial_dependencies(signal: &str) -> Option<&'static [&'static str]> {
     }
     const LOOP: &[&str] = power_loop!();
     // The battery observer reads the current sensor (with its bias) and r_b the measured voltage.
-    const OBSERVER: &[&str] = power_loop!("noise.current.bias");
-    const BATTERY_RESIDUAL: &[&str] = power_loop!("noise.current.bias", "noise.voltage.bias");
+    // V̂ is the nominal cell's voltage (the defender's model: its active material, film
+    // resistance and temperature).
+    const OBSERVER: &[&str] = power_loop!(
+        "noise.current.bias",
+        "nominal.anode_active_fraction",
+        "nominal.cathode_active_fraction",
+        "nominal.contact_resistance",
+        "nominal.temperature"
+    );
+    const BATTERY_RESIDUAL: &[&str] = power_loop!(
+        "noise.current.bias",
+        "noise.voltage.bias",
+        "nominal.anode_active_fraction",
+        "nominal.cathode_active_fraction",
+        "nominal.contact_resistance",
+        "nominal.temperature"
+    );
     // SOC = (θ̄_n − θ_n,0%)/(θ_n,100% − θ_n,0%): the window ends lie on the lithium-inventory
     // line (capacities ε_s·L·c_max) where the OCV reaches v_min and v_max.
     const SOC: &[&str] = &[

@@ -9,6 +9,7 @@ use crate::error::{ModelError, ParamError};
 use crate::leader::LeaderParams;
 use crate::link::LinkParams;
 use crate::noise::NoiseParams;
+use crate::nominal::NominalParams;
 use crate::residual::ResidualParams;
 use crate::vehicle::VehicleParams;
 use serde::{Deserialize, Serialize};
@@ -61,6 +62,8 @@ pub struct Params {
     pub noise: NoiseParams,
     /// The V2V link (packet slots, fallback, delay bound, coordinated attacker).
     pub link: LinkParams,
+    /// The defender's model of the plant (defaults: the plant's default values).
+    pub nominal: NominalParams,
 }
 
 impl Params {

@@ -6,7 +6,7 @@
 
 use caev_core::leader::LeaderProfile;
 use caev_train::config::CaevEnvConfig;
-use caev_train::episodes::{draw_episode, EpisodeSpec};
+use caev_train::episodes::{draw_episode, EpisodeSpec, PlantVariation};
 use caev_train::rng::Stream;
 use serde_json::Value;
 
@@ -43,6 +43,16 @@ pub fn config(text: &str, steps: usize, sample_time: f64) -> Result<CaevEnvConfi
     let leaders = std::mem::replace(&mut c.leaders, vec![LeaderProfile::Us06]);
     c.validate().map_err(|e| e.to_string())?;
     c.leaders = leaders;
+    // What the environments do not run: the trainer's plant–model mismatch, sensor noise and
+    // attacks on further channels. Refused, never drawn and then ignored.
+    let trainer_only =
+        [("mismatch", c.mismatch), ("noise_max", c.noise_max), ("p_extra_surface", c.p_extra_surface)];
+    if let Some((name, v)) = trainer_only.iter().find(|(_, v)| *v != 0.0) {
+        return Err(format!(
+            "episodes.{name} = {v}: the environments run the exact model without noise and attack \
+             delta_a and delta_i only (0 here); the trainer's `caev train` draws such episodes"
+        ));
+    }
     if c.leaders.is_empty() {
         return Err("episodes.leaders: give at least one leader".into());
     }
@@ -141,6 +151,15 @@ pub fn episode(v: &Value) -> Result<EpisodeSpec, String> {
         return Err(format!(
             "reset(options=...): episode.attack.{name}: the environments drive the attack inputs \
              delta_a and delta_i only (the trainer's episodes attack those two)"
+        ));
+    }
+    let exact = PlantVariation::default();
+    if s.speed != 0.0 || s.noise != 0.0 || s.plant != exact {
+        return Err(format!(
+            "reset(options=...): episode: speed = {}, noise = {}, plant = {:?}: the environments \
+             run the drive cycles at their own speed on the exact model without noise (speed 0, \
+             noise 0, the exact plant); the trainer's `caev train` draws such episodes",
+            s.speed, s.noise, s.plant
         ));
     }
     Ok(s)

@@ -63,6 +63,24 @@ pub struct CaevEnvConfig {
     /// none: off.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub gate: Option<f64>,
+    /// Domain randomisation over the plant–model mismatch: each episode's plant deviates from
+    /// the defender's nominal model by up to this level (`episodes::PlantVariation::draw`:
+    /// τ, κ ratios in 1 ± m, capacity in [1 − m, 1], film resistance up to m·0.05 Ω,
+    /// temperature ± m·50 K). 0: the exact model.
+    pub mismatch: f64,
+    /// Noise level per episode ~ U(0, noise_max) × the typical sensor σ (0: no noise).
+    pub noise_max: f64,
+    /// Detector threshold θ at typical noise [m/s²]: an episode at noise level k runs with
+    /// `defender.threshold` = k·θ (SPEC §7; 0 without noise, the detector off).
+    pub threshold: f64,
+    /// Probability that an attacked episode also attacks the communicated speed (Δw, up to
+    /// `delta_w_max`) or the voltage sensor (ΔV, up to `delta_v_max`), 50/50, with a profile of
+    /// the same families (0: Δa and ΔI only).
+    pub p_extra_surface: f64,
+    /// |Δw| ~ U(0, delta_w_max) [m/s].
+    pub delta_w_max: f64,
+    /// |ΔV| ~ U(0, delta_v_max) [V] (the input's range is ±1 V).
+    pub delta_v_max: f64,
 }
 
 impl Default for CaevEnvConfig {
@@ -91,6 +109,12 @@ impl Default for CaevEnvConfig {
             base: Base::None,
             observation: vec!["e".into(), "r_v".into()],
             gate: None,
+            mismatch: 0.0,
+            noise_max: 0.0,
+            threshold: 0.0,
+            p_extra_surface: 0.0,
+            delta_w_max: 0.0,
+            delta_v_max: 0.0,
         }
     }
 }
@@ -122,6 +146,7 @@ impl CaevEnvConfig {
             ("env.p_sine", self.p_sine),
             ("env.p_pulse", self.p_pulse),
             ("env.p_attack_end", self.p_attack_end),
+            ("env.p_extra_surface", self.p_extra_surface),
         ] {
             if !(0.0..=1.0).contains(&v) {
                 return bad(f, format!("{v} is not a probability"));
@@ -140,10 +165,22 @@ impl CaevEnvConfig {
             ("env.shaping_du2", self.shaping_du2),
             ("env.shaping_margin2", self.shaping_margin2),
             ("env.gate", self.gate.unwrap_or(0.0)),
+            ("env.noise_max", self.noise_max),
+            ("env.threshold", self.threshold),
+            ("env.delta_w_max", self.delta_w_max),
         ] {
             if !(v.is_finite() && v >= 0.0) {
                 return bad(f, format!("{v} must be finite and ≥ 0"));
             }
+        }
+        if !(0.0..=1.0).contains(&self.delta_v_max) {
+            return bad(
+                "env.delta_v_max",
+                format!("{} must be in [0, 1] V (the input's range)", self.delta_v_max),
+            );
+        }
+        if !(0.0..0.5).contains(&self.mismatch) {
+            return bad("env.mismatch", format!("{} must be in [0, 0.5)", self.mismatch));
         }
         if !(self.sample_time.is_finite() && self.sample_time > 0.0) {
             return bad("env.sample_time", format!("{} must be > 0", self.sample_time));

@@ -87,6 +87,18 @@ impl TrainConfig {
         e.structure = Structure::IncrementalOdd;
         e.base = Base::Baseline;
         e.observation = vec!["e".into(), "r_v".into(), "r_v_prev".into(), "u_prev".into()];
+        // Domain randomisation: the plant deviates from the defender's nominal model by up to
+        // 20 % (lag, gain, capacity; film resistance up to 0.01 Ω, ±10 K), the sensors carry
+        // up to twice the typical noise, and the detector's threshold is 0.3 m/s² at typical
+        // noise (P(|r_v| > 0.3) < 1e-4 per sample there; SPEC §12.4).
+        e.mismatch = 0.2;
+        e.noise_max = 2.0;
+        e.threshold = 0.3;
+        // The further attack surfaces the plant has: the communicated speed and the voltage
+        // sensor, in 30 % of the attacked episodes.
+        e.p_extra_surface = 0.3;
+        e.delta_w_max = 3.0;
+        e.delta_v_max = 0.2;
         c.ppo.total_steps = e.episodes * e.episode_steps;
         c.ppo.log_std_init = -2.0;
         c.select = SelectConfig { episodes: 48, every: 20 };

@@ -1,25 +1,63 @@
-//! The episodes of the CAEV environment: what one is ([`EpisodeSpec`]), where they come from
-//! (random draws from the configured distribution, or a fixed list), and the fixed evaluation
-//! and validation sets.
+//! The episode vocabulary of the CAEV defender, in one place for the trainer, its validation
+//! and test sets, the evaluation and any batched environment:
+//!
+//! - [`EpisodeSpec`] (alias [`Episode`]): leader, start, speed shift, attack, the plant's
+//!   deviation from the defender's nominal model ([`PlantVariation`]) and the noise level;
+//! - [`draw_episode`]`(rng, config)`: one episode of the training distribution; `Source`:
+//!   where an environment's episodes come from (random draws, or a fixed list);
+//! - [`validation_specs`], [`test_set`], [`evaluation_specs`]: the fixed sets;
+//! - [`params_for`]: the model parameters an episode runs with;
+//! - [`reward`]: the paper's reward and the learning-only shaping, [`EpisodeMetrics`] and
+//!   [`MetricsAcc`]: what an episode is scored by.
+//!
+//! The test set cannot be produced by a training or validation draw: its leaders are the
+//! constant leader and the drive cycles shifted up in speed (training: cycles at their own
+//! speed), and a quarter of its mismatches lie beyond the training range.
+
+mod plant;
+mod score;
+mod sets;
+
+pub use plant::{PlantVariation, AGED_FILM_RESISTANCE, TEMPERATURE_SPAN};
+pub use score::{reward, EpisodeMetrics, MetricsAcc};
+pub use sets::{
+    evaluation_specs, test_set, validation_specs, TEST_DELTA_A_MAX, TEST_DELTA_I_MAX, TEST_EPISODES,
+    TEST_NOISE,
+};
 
 use crate::config::CaevEnvConfig;
 use crate::rng::Stream;
 use caev_core::attack::{Attack, Profile};
 use caev_core::leader::LeaderProfile as Leader;
+use caev_core::noise::NoiseParams;
+use caev_core::Params;
 use serde::{Deserialize, Serialize};
 
-/// One episode: the leader cycle, where in it the episode starts, and the attack (times
-/// relative to the episode's start).
+/// One episode: the leader, where in its cycle the episode starts, the speed added to it, the
+/// attack (times relative to the episode's start), the plant's deviation from the nominal
+/// model and the noise level (factor on `noise::TYPICAL_SIGMA`, with its seed).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct EpisodeSpec {
     pub leader: Leader,
     pub time_offset: f64,
     pub attack: Attack,
+    /// Speed added to the cycle (the constant leader's speed) [m/s].
+    #[serde(default)]
+    pub speed: f64,
+    #[serde(default)]
+    pub plant: PlantVariation,
+    #[serde(default)]
+    pub noise: f64,
+    #[serde(default)]
+    pub noise_seed: u64,
 }
 
+/// The episode of the shared API (`draw_episode(rng, config) -> Episode`).
+pub type Episode = EpisodeSpec;
+
 impl EpisodeSpec {
-    /// Steps Δa, ΔI from `onset` on US06 from `time_offset` (the paper's attack shape).
-    /// A channel of magnitude 0 has no profile (so `steps(0, 0, …)` is nominal).
+    /// Steps Δa, ΔI from `onset` on US06 from `time_offset` (the paper's attack shape), exact
+    /// model, no noise. A channel of magnitude 0 has no profile (so `steps(0, 0, …)` is nominal).
     pub fn steps(delta_a: f64, delta_i: f64, onset: f64, time_offset: f64) -> EpisodeSpec {
         let mut attack = Attack::steps(delta_a, delta_i, onset);
         if delta_a == 0.0 {
@@ -28,12 +66,57 @@ impl EpisodeSpec {
         if delta_i == 0.0 {
             attack.delta_i.clear();
         }
-        EpisodeSpec { leader: Leader::Us06, time_offset, attack }
+        EpisodeSpec {
+            leader: Leader::Us06,
+            time_offset,
+            attack,
+            speed: 0.0,
+            plant: PlantVariation::exact(),
+            noise: 0.0,
+            noise_seed: 1,
+        }
     }
     /// Whether the episode has no attack at all.
     pub fn is_nominal(&self) -> bool {
-        self.attack.delta_a.is_empty() && self.attack.delta_i.is_empty()
+        let a = &self.attack;
+        a.delta_a.is_empty() && a.delta_i.is_empty() && a.delta_w.is_empty() && a.delta_v.is_empty()
     }
+    /// The attack family of the episode (for the tables): `none`, or the profile kinds of
+    /// the attacked channels (`step`, `ramp`, …; two channels joined by `+`).
+    pub fn family(&self) -> String {
+        let kind = |p: &Profile| match p {
+            Profile::Step { .. } => "step",
+            Profile::Ramp { .. } => "ramp",
+            Profile::Sine { .. } => "sine",
+            Profile::Pulse { .. } => "pulse",
+        };
+        let a = &self.attack;
+        let mut names: Vec<String> =
+            a.delta_a.iter().chain(&a.delta_i).map(|p| kind(p).to_string()).collect();
+        names.extend(a.delta_w.iter().map(|p| format!("Δw {}", kind(p))));
+        names.extend(a.delta_v.iter().map(|p| format!("ΔV {}", kind(p))));
+        if names.is_empty() {
+            "none".into()
+        } else {
+            names.join("+")
+        }
+    }
+}
+
+/// The model parameters of an episode: `base` with the episode's leader, plant deviation,
+/// noise (typical σ × level, its seed) and the detector threshold `threshold` × the noise
+/// level (0, the detector off, without noise).
+pub fn params_for(base: &Params, ep: &EpisodeSpec, threshold: f64) -> Params {
+    let mut p = *base;
+    p.leader.profile = ep.leader;
+    p.leader.time_offset = ep.time_offset;
+    p.leader.initial_speed = ep.speed;
+    ep.plant.apply(&mut p);
+    if ep.noise > 0.0 {
+        p.noise = NoiseParams::typical(ep.noise, ep.noise_seed);
+        p.defender.threshold = threshold * ep.noise;
+    }
+    p
 }
 
 /// Where episodes come from.
@@ -57,28 +140,63 @@ impl Source {
                 *k += 1;
                 s
             }
-            Source::Random(rng) => random(c, rng),
+            Source::Random(rng) => draw_episode(rng, c),
         }
     }
 }
 
-/// An episode drawn from `c`'s distribution.
-/// One episode of `c`'s training distribution, drawn from `rng` (the trainer's environment and
-/// the Python package's environments draw their episodes with this function).
+/// One episode of the training distribution `c` (see [`CaevEnvConfig`]). The mismatch and
+/// noise draws come last and only when enabled, so a configuration without them draws the
+/// same episodes as before they existed.
 pub fn draw_episode(rng: &mut Stream, c: &CaevEnvConfig) -> EpisodeSpec {
-    random(c, rng)
-}
-
-fn random(c: &CaevEnvConfig, rng: &mut Stream) -> EpisodeSpec {
     let ts = c.sample_time;
     let duration = c.episode_steps as f64 * ts;
     let leader = c.leaders[rng.below(c.leaders.len())];
     let cycle = leader.table().map_or(0.0, |t| t.len() as f64 - 1.0);
     let max_offset = c.time_offset_max.min(cycle - duration).max(0.0);
     let time_offset = if max_offset > 0.0 { rng.range(0.0, max_offset).floor() } else { 0.0 };
+    let attack = draw_attack(rng, c, c.delta_a_max, c.delta_i_max);
+    let mut ep = EpisodeSpec { leader, time_offset, attack, ..EpisodeSpec::steps(0.0, 0.0, 0.0, 0.0) };
+    if c.mismatch > 0.0 {
+        ep.plant = PlantVariation::draw(rng, c.mismatch);
+    }
+    if c.p_extra_surface > 0.0 {
+        add_extra_surface(rng, c, &mut ep.attack);
+    }
+    if c.noise_max > 0.0 {
+        ep.noise = rng.range(0.0, c.noise_max);
+        ep.noise_seed = 1 + rng.below(1 << 30) as u64;
+    }
+    ep
+}
+
+/// With probability `c.p_extra_surface` (attacked episodes only) a Δw or a ΔV profile (50/50)
+/// of the same families, up to `delta_w_max` or `delta_v_max`.
+pub(super) fn add_extra_surface(rng: &mut Stream, c: &CaevEnvConfig, attack: &mut Attack) {
+    let attacked = !(attack.delta_a.is_empty() && attack.delta_i.is_empty());
+    if !(attacked && rng.uniform() < c.p_extra_surface) {
+        return;
+    }
+    let on_speed = rng.uniform() < 0.5;
+    let one = CaevEnvConfig { p_nominal: 0.0, p_single_channel: 1.0, ..c.clone() };
+    let m = if on_speed { c.delta_w_max } else { c.delta_v_max };
+    let extra = draw_attack(rng, &one, m, m);
+    if let Some(p) = extra.delta_a.into_iter().chain(extra.delta_i).next() {
+        if on_speed {
+            attack.delta_w.push(p);
+        } else {
+            attack.delta_v.push(p);
+        }
+    }
+}
+
+/// An attack of the distribution `c` with magnitudes up to `a_max`, `i_max`.
+pub(super) fn draw_attack(rng: &mut Stream, c: &CaevEnvConfig, a_max: f64, i_max: f64) -> Attack {
+    let ts = c.sample_time;
+    let duration = c.episode_steps as f64 * ts;
     let sign = |rng: &mut Stream| if rng.uniform() < 0.5 { -1.0 } else { 1.0 };
-    let ma = sign(rng) * rng.range(0.0, c.delta_a_max);
-    let mi = sign(rng) * rng.range(0.0, c.delta_i_max);
+    let ma = sign(rng) * rng.range(0.0, a_max);
+    let mi = sign(rng) * rng.range(0.0, i_max);
     let onset_zero = rng.uniform() < c.p_onset_zero;
     let steps = (c.onset_max / ts).floor().max(1.0) as usize;
     let onset = if onset_zero { 0.0 } else { (1 + rng.below(steps)) as f64 * ts };
@@ -109,7 +227,7 @@ fn random(c: &CaevEnvConfig, rng: &mut Stream) -> EpisodeSpec {
     let pa = profile(ma, rng);
     let pi = profile(mi, rng);
     let u = rng.uniform();
-    let mut attack = Attack { delta_a: vec![pa], delta_i: vec![pi], ..Attack::default() };
+    let mut attack = Attack { delta_a: vec![pa], delta_i: vec![pi], ..Default::default() };
     if u < c.p_nominal {
         attack = Attack::default();
     } else if u < c.p_nominal + (1.0 - c.p_nominal) * c.p_single_channel {
@@ -119,38 +237,7 @@ fn random(c: &CaevEnvConfig, rng: &mut Stream) -> EpisodeSpec {
             attack.delta_a.clear();
         }
     }
-    EpisodeSpec { leader, time_offset, attack }
-}
-
-/// The deterministic evaluation set: Δa ∈ {−8, −4, 0, 4, 8, 10} × ΔI ∈ {−4, −2, 0, 4} A,
-/// onsets 0 and 5 s, from the start of US06 (48 episodes; the paper-budget summary).
-pub fn evaluation_specs() -> Vec<EpisodeSpec> {
-    let mut v = Vec::new();
-    for onset in [0.0, 5.0] {
-        for da in [-8.0, -4.0, 0.0, 4.0, 8.0, 10.0] {
-            for di in [-4.0, -2.0, 0.0, 4.0] {
-                v.push(EpisodeSpec::steps(da, di, onset, 0.0));
-            }
-        }
-    }
-    v
-}
-
-/// The validation set the deployed checkpoint is chosen on: `n` episodes drawn with a
-/// fixed seed from `cfg`'s distribution, each starting at least 1 s into its cycle (so
-/// none is a case of the report: those start at t = 0 of US06 or HWFET, or run 600 s
-/// and more, and use attack magnitudes on the report's grids).
-pub fn validation_specs(cfg: &CaevEnvConfig, n: usize) -> Vec<EpisodeSpec> {
-    let mut cfg = cfg.clone();
-    cfg.time_offset_max = cfg.time_offset_max.max(10_000.0);
-    let mut source = Source::Random(Box::new(Stream::from_u64(0x05EE_D0F7_A11D)));
-    (0..n)
-        .map(|_| {
-            let mut s = source.next(&cfg);
-            s.time_offset = s.time_offset.max(1.0);
-            s
-        })
-        .collect()
+    attack
 }
 
 #[cfg(test)]
@@ -227,12 +314,18 @@ mod tests {
         assert!(late_start > 500, "starts past 300 s: {late_start}");
     }
 
-    /// The validation set is fixed (same episodes every run), none starts at t = 0 of a cycle.
+    /// Without mismatch and noise the draw is the old one (the mismatch and noise draws come
+    /// last): same leader, offset and attack as a draw with them, for the same stream.
     #[test]
-    fn validation_set_is_fixed_and_off_the_report_cases() {
-        let cfg = crate::TrainConfig::recommended().env;
-        let a = validation_specs(&cfg, 48);
-        assert_eq!(a, validation_specs(&cfg, 48));
-        assert!(a.iter().all(|s| s.time_offset >= 1.0));
+    fn mismatch_and_noise_draws_do_not_shift_the_attack_draws() {
+        let mut with = crate::TrainConfig::recommended().env;
+        with.mismatch = 0.2;
+        with.noise_max = 2.0;
+        let without = CaevEnvConfig { mismatch: 0.0, noise_max: 0.0, ..with.clone() };
+        let (a, b) =
+            (draw_episode(&mut Stream::from_u64(3), &with), draw_episode(&mut Stream::from_u64(3), &without));
+        assert_eq!((a.leader, a.time_offset, &a.attack), (b.leader, b.time_offset, &b.attack));
+        assert!(b.plant.is_exact() && b.noise == 0.0);
+        assert!(!a.plant.is_exact() && a.noise > 0.0);
     }
 }
