@@ -7,6 +7,7 @@ The environment drives the FMU input `defender.u_rl` with the FMU's external `de
 An FMU without that input fails here with a clear message (it is not skipped).
 """
 
+import json
 import logging
 import warnings
 
@@ -151,22 +152,30 @@ def test_same_seed_same_episode(env):
     assert a_info == b_info
     assert np.array_equal(a_obs, b_obs) and np.array_equal(a_rew, b_rew)
     c_obs, _, c_info = rollout(env, seed=8)
-    assert (c_info["delta_a"], c_info["onset"]) != (a_info["delta_a"], a_info["onset"])
+    assert c_info["episode"] != a_info["episode"]
 
 
-def test_attack_distribution_and_truncation(fmu_path, model_description):
+def test_episode_distribution_and_truncation(fmu_path, model_description):
+    """Episodes are the trainer's distribution (its defaults: steps of |Δa| <= 10 m/s2 and
+    |ΔI| <= 5 A on US06 from t = 0, onsets on the agent grid up to 10 s, about 10 % nominal);
+    a forced step attack; truncation after max_episode_steps."""
     require_external_input(fmu_path, model_description)
     env = SecureCaevEnv(fmu_path, max_episode_steps=5)
     try:
         _, info = env.reset(seed=0)
-        scenarios = [info] + [env.reset()[1] for _ in range(199)]
-        nominal = [s for s in scenarios if s["delta_a"] == s["delta_i"] == 0.0]
-        attacked = [s for s in scenarios if s not in nominal]
-        assert 0 < len(nominal) < 60, len(nominal)
-        assert all(-12 <= s["delta_a"] <= 12 and -30 <= s["delta_i"] <= 30 and 0 <= s["onset"] <= 30 for s in attacked)
-        # a forced scenario, and truncation after max_episode_steps
+        episodes = [info["episode"]] + [env.reset()[1]["episode"] for _ in range(199)]
+        nominal = [e for e in episodes if not e["attack"]["delta_a"] and not e["attack"]["delta_i"]]
+        assert 5 < len(nominal) < 45, len(nominal)
+        assert all(e["leader"] == "us06" and e["time_offset"] == 0.0 for e in episodes)
+        for e in episodes:
+            for ch, bound in (("delta_a", 10.0), ("delta_i", 5.0)):
+                for p in e["attack"][ch]:
+                    assert p["kind"] == "step" and abs(p["magnitude"]) <= bound and 0 <= p.get("onset", 0) <= 10.0
+                    assert abs(p.get("onset", 0) / 0.1 - round(p.get("onset", 0) / 0.1)) < 1e-9
         obs, info = env.reset(options={"delta_a": 10.0, "delta_i": -2.0, "onset": 0.0})
-        assert (info["delta_a"], info["delta_i"], info["onset"]) == (10.0, -2.0, 0.0)
+        attack = info["episode"]["attack"]
+        assert (attack["delta_a"], attack["delta_i"]) == ([{"kind": "step", "magnitude": 10.0, "onset": 0.0}],
+                                                          [{"kind": "step", "magnitude": -2.0, "onset": 0.0}])
         flags = [env.step(np.array([0.0], dtype=np.float32))[2:4] for _ in range(5)]
         assert flags == [(False, False)] * 4 + [(False, True)]
     finally:
@@ -222,11 +231,11 @@ def test_refused_settings_name_what_is_allowed(env, fmu_path):
         SecureCaevEnv(fmu_path, start_values={"cacc.h": -1.0})
     with pytest.raises(ScenarioError, match=r"external leader"):
         SecureCaevEnv(fmu_path, start_values={"leader.profile": "external"})
-    with pytest.raises(ValueError, match=r"unknown option\(s\) 'delta_A' \(allowed: delta_a, delta_i, onset\)"):
+    with pytest.raises(ValueError, match=r"unknown option 'delta_A' \(allowed: delta_a, delta_i, onset, episode\)"):
         env.reset(options={"delta_A": 3.0})
     with pytest.raises(ValueError, match=r"onset = -1 must be finite and >= 0"):
         env.reset(options={"onset": -1})
-    with pytest.raises(ValueError, match=r"delta_a = 'x' must be a number"):
+    with pytest.raises(ValueError, match=r'delta_a = "x" must be a number'):
         env.reset(options={"delta_a": "x"})
 
 
@@ -287,3 +296,48 @@ def test_default_fmu_is_the_packaged_one(fmu_path):
         env.step(env.action_space.sample())
     finally:
         env.close()
+
+
+def test_earlier_episode_keywords_still_work(fmu_path, model_description):
+    """The keywords SecureCaev-v0 took before its episodes were the trainer's (delta_a_range,
+    delta_i_range, onset_range, p_nominal; through gymnasium.make as well) draw the same
+    episodes as the episodes fields they translate to, with a DeprecationWarning; the batched
+    environment takes them too; what the trainer's distribution cannot draw is refused."""
+    require_external_input(fmu_path, model_description)
+    legacy = {"delta_a_range": (-4.0, 4.0), "delta_i_range": (-2.0, 2.0), "onset_range": (0.0, 5.0),
+              "p_nominal": 0.2}
+    fields = {"delta_a_max": 4.0, "delta_i_max": 2.0, "onset_max": 5.0, "p_onset_zero": 0.0, "p_nominal": 0.2}
+
+    def draws(env, n=40):
+        try:
+            first = env.reset(seed=3)[1]["episode"]
+            return json.loads(env.unwrapped.episodes_json), [first] + [env.reset()[1]["episode"] for _ in range(n - 1)]
+        finally:
+            env.close()
+
+    with pytest.warns(DeprecationWarning, match=r"delta_a_range, delta_i_range, onset_range, p_nominal: the "
+                                                r"earlier spelling of episodes=\{'delta_a_max': 4.0"):
+        old = draws(gymnasium.make("SecureCaev-v0", fmu=fmu_path, max_episode_steps=5, **legacy))
+    new = draws(SecureCaevEnv(fmu_path, max_episode_steps=5, episodes=fields))
+    assert old == new
+    onsets = [p.get("onset", 0.0) for e in new[1] for ch in ("delta_a", "delta_i") for p in e["attack"][ch]]
+    assert onsets and all(0.0 < t <= 5.0 for t in onsets), onsets
+    with pytest.warns(DeprecationWarning, match=r"^p_nominal: the earlier spelling of episodes=\{'p_nominal': 1.0\}"):
+        vec = secure_caev.make_vec(2, fmu=fmu_path, max_episode_steps=5, p_nominal=1.0)
+    try:
+        assert json.loads(vec.episodes_json) == {"p_nominal": 1.0}
+        vec.reset(seed=0)
+        attacks = [vec.episode(i)["attack"] for i in range(2)]
+        assert all(not a["delta_a"] and not a["delta_i"] for a in attacks), attacks
+    finally:
+        vec.close()
+    with pytest.raises(ValueError, match=r"delta_a_range = \(-3, 5\): the episodes draw a magnitude ~ U\(0, m\) "
+                                         r"with a random sign, the range \(-m, m\); give a symmetric range or "
+                                         r"episodes=\{'delta_a_max': m\}"):
+        SecureCaevEnv(fmu_path, delta_a_range=(-3.0, 5.0))
+    with pytest.raises(ValueError, match=r"onset_range = \(1, 30\): the episodes draw onsets in \(0, onset_max\]"):
+        SecureCaevEnv(fmu_path, onset_range=(1.0, 30.0))
+    with pytest.raises(ValueError, match=r"delta_i_range = 5: must be a pair \(low, high\) of numbers"):
+        SecureCaevEnv(fmu_path, delta_i_range=5)
+    with pytest.raises(ValueError, match=r"episodes.p_nominal is also set by an earlier keyword"):
+        SecureCaevEnv(fmu_path, episodes={"p_nominal": 0.5}, p_nominal=0.1)
